@@ -1,0 +1,208 @@
+"""Fixed-point formats and the rounding rules of the datapath.
+
+A code is an integer; its value is ``code / 2**frac_bits``. Every rounding rule
+is defined once here, as :func:`round_fraction` (the definition, on exact
+rationals) and :func:`shift_round` (the implementation used by the golden
+model, on Python ints and numpy int64 arrays alike). The tests prove the second
+against the first.
+"""
+
+import enum
+import re
+from dataclasses import dataclass
+from fractions import Fraction
+from math import floor
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = ["Rounding", "Overflow", "Format", "round_fraction", "shift_round", "div_round", "rescale"]
+
+
+class Rounding(enum.Enum):
+    """How a value is brought to fewer fractional bits.
+
+    ``FLOOR``: towards minus infinity (drop the bits).
+    ``HALF_UP``: to nearest, ties towards plus infinity.
+    ``HALF_EVEN``: to nearest, ties to the even code.
+    """
+
+    FLOOR = "floor"
+    HALF_UP = "half_up"
+    HALF_EVEN = "half_even"
+
+    @classmethod
+    def parse(cls, value):
+        if isinstance(value, cls):
+            return value
+        try:
+            return cls(value)
+        except ValueError:
+            choices = ", ".join(repr(m.value) for m in cls)
+            raise ConfigError(f"rounding must be one of {choices}, not {value!r}") from None
+
+    def __repr__(self):
+        return self.value
+
+
+class Overflow(enum.Enum):
+    """What happens when a value does not fit a format.
+
+    ``SATURATE``: clip to the nearest representable code.
+    ``ERROR``: raise :class:`ConfigError`. There is no wrapping mode.
+    """
+
+    SATURATE = "saturate"
+    ERROR = "error"
+
+
+_FORMAT_RE = re.compile(r"^(U|S)Q(\d+)\.(\d+)$")
+
+
+@dataclass(frozen=True)
+class Format:
+    """A fixed-point format.
+
+    Parameters
+    ----------
+    signed : bool
+        Two's complement when true.
+    int_bits : int
+        Integer bits, *including* the sign bit when signed. May be 0 (or
+        negative for formats whose values are all far below 1, not used here).
+    frac_bits : int
+        Fractional bits (>= 0).
+
+    The width is ``int_bits + frac_bits``; ``repr`` is ``UQ1.15`` or ``SQ10.18``.
+    """
+
+    signed: bool
+    int_bits: int
+    frac_bits: int
+
+    def __post_init__(self):
+        if not isinstance(self.int_bits, int) or isinstance(self.int_bits, bool) or self.int_bits < 0:
+            raise ConfigError(f"int_bits must be an integer >= 0, not {self.int_bits!r}")
+        if not isinstance(self.frac_bits, int) or isinstance(self.frac_bits, bool) or self.frac_bits < 0:
+            raise ConfigError(f"frac_bits must be an integer >= 0, not {self.frac_bits!r}")
+        if self.width < 1 + bool(self.signed):
+            raise ConfigError(f"format {self!r} has no value bits")
+
+    @classmethod
+    def parse(cls, text):
+        """Parse ``"UQ1.15"`` or ``"SQ10.18"``."""
+        m = _FORMAT_RE.match(str(text))
+        if m is None:
+            raise ConfigError(f"format must look like 'UQ1.15' or 'SQ10.18', not {text!r}")
+        return cls(m.group(1) == "S", int(m.group(2)), int(m.group(3)))
+
+    @property
+    def width(self):
+        return self.int_bits + self.frac_bits
+
+    @property
+    def min_code(self):
+        return -(1 << (self.width - 1)) if self.signed else 0
+
+    @property
+    def max_code(self):
+        return (1 << (self.width - 1)) - 1 if self.signed else (1 << self.width) - 1
+
+    @property
+    def one(self):
+        """The code of 1.0 (which may be above :attr:`max_code`)."""
+        return 1 << self.frac_bits
+
+    def __repr__(self):
+        return f"{'S' if self.signed else 'U'}Q{self.int_bits}.{self.frac_bits}"
+
+    __str__ = __repr__
+
+    def value(self, code):
+        """The exact value of ``code``, as a :class:`~fractions.Fraction`."""
+        return Fraction(int(code), self.one)
+
+    def fits(self, code):
+        return self.min_code <= code <= self.max_code
+
+    def quantize(self, value, rounding=Rounding.HALF_EVEN, overflow=Overflow.ERROR, what="value"):
+        """The code of ``value`` (a number or Fraction) in this format."""
+        code = round_fraction(Fraction(value) * self.one, rounding)
+        if self.fits(code):
+            return code
+        if overflow is Overflow.SATURATE:
+            return min(max(code, self.min_code), self.max_code)
+        raise ConfigError(f"{what} {float(value):.6g} does not fit {self!r} "
+                          f"(range {float(self.value(self.min_code)):.6g} .. "
+                          f"{float(self.value(self.max_code)):.6g})")
+
+    @staticmethod
+    def for_range(lo, hi, frac_bits, signed=True):
+        """The narrowest format with ``frac_bits`` that holds codes ``lo .. hi``."""
+        int_bits = 1 if signed else 0
+        while True:
+            try:
+                fmt = Format(signed, int_bits, frac_bits)
+            except ConfigError:
+                int_bits += 1
+                continue
+            if fmt.fits(lo) and fmt.fits(hi):
+                return fmt
+            int_bits += 1
+
+
+def round_fraction(q, rounding):
+    """Round the exact rational ``q`` to an integer. The definition of each mode."""
+    q = Fraction(q)
+    rounding = Rounding.parse(rounding)
+    if rounding is Rounding.FLOOR:
+        return floor(q)
+    if rounding is Rounding.HALF_UP:
+        return floor(q + Fraction(1, 2))
+    return round(q)  # Python rounds a Fraction half to even
+
+
+def div_round(num, den, rounding):
+    """``num / den`` (Python ints, ``den > 0``) rounded by ``rounding``.
+
+    The exact-integer counterpart of :func:`round_fraction`, by ``divmod``
+    (no shifts, no masks, no width limit), for the exact golden path.
+    """
+    q, r = divmod(num, den)
+    if rounding is Rounding.FLOOR:
+        return q
+    if rounding is Rounding.HALF_UP:
+        return q + (2 * r >= den)
+    return q + (2 * r > den or (2 * r == den and q % 2 == 1))
+
+
+def rescale(code, from_frac, to_frac, rounding):
+    """An exact-integer code with ``from_frac`` fractional bits, rounded to ``to_frac``."""
+    if to_frac >= from_frac:
+        return code * (1 << (to_frac - from_frac))
+    return div_round(code, 1 << (from_frac - to_frac), rounding)
+
+
+def shift_round(v, s, rounding):
+    """``v / 2**s`` rounded by ``rounding``, for ints or numpy int64 arrays.
+
+    ``s <= 0`` is an exact left shift. Uses only shifts, masks, adds and
+    compares, as the hardware does; numpy callers must make sure ``v`` and
+    ``v + 2**(s-1)`` fit int64.
+    """
+    if s <= 0:
+        return v << -s
+    if rounding is Rounding.FLOOR:
+        return v >> s
+    if rounding is Rounding.HALF_UP:
+        return (v + (1 << (s - 1))) >> s
+    # HALF_EVEN: round half up, except that an exact tie on an even result
+    # keeps the floor.
+    q = v >> s
+    r = v & ((1 << s) - 1)
+    half = 1 << (s - 1)
+    up = (r > half) | ((r == half) & ((q & 1) == 1))
+    if isinstance(up, np.ndarray):
+        return q + up.astype(q.dtype)
+    return q + int(up)
