@@ -1,0 +1,322 @@
+"""The ``cubispec`` command line.
+
+Every bad flag, value or scene ends with one line on stderr and exit status 2;
+a failed proof (a mismatch) with exit status 1.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cubispec.model.errors import ConfigError
+
+__all__ = ["main"]
+
+
+class UsageError(ConfigError):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    # argparse prints the whole usage block; the convention here is one line.
+    def error(self, message):
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _progress(msg):
+    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
+
+
+def _real(name, lo=None, open_lo=False, hi=None, open_hi=False):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, not {text!r}") from None
+        ok = math.isfinite(v)
+        if lo is not None:
+            ok = ok and (v > lo if open_lo else v >= lo)
+        if hi is not None:
+            ok = ok and (v < hi if open_hi else v <= hi)
+        if not ok:
+            rng = (f"{'(' if open_lo else '['}{lo}, {hi}{')' if open_hi else ']'}" if hi is not None
+                   else f">= {lo}")
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number {'in ' if hi is not None else ''}{rng}, "
+                                             f"not {text!r}")
+        return v
+    return parse
+
+
+def _count(name):
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = -1
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer >= 1, not {text!r}")
+        return v
+    return parse
+
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    raise TypeError(f"not JSON: {o!r}")
+
+
+def _print_json(obj):
+    print(json.dumps(obj, indent=2, default=_json_default))
+
+
+def _plan(path):
+    from cubispec.model.scene import load_scene, plan
+    return plan(load_scene(path))
+
+
+# -- fit -----------------------------------------------------------------
+def cmd_fit(args):
+    from cubispec.model.fit import fit
+    from cubispec.model.metrics import compare
+    cubic = fit(args.n, args.variant, q=args.q, g=args.g)
+    report = compare(cubic)
+    if args.json:
+        _print_json(report)
+        return 0
+    print(f"n = {cubic.n:g}, variant {cubic.variant}, Q = {report['q']}, G = {report['g']}")
+    print(f"f(x) = {cubic.a:.10g} x^3 + {cubic.b:.10g} x^2 + {cubic.c:.10g} x;  0 below x = {cubic.cutoff:.8f}")
+    print(f"zones: epicentre x >= r = {cubic.r:.8f}, blooming {cubic.l:.8f} <= x < r")
+    print(f"{'':10} {'epi abs':>10} {'epi rel':>10} {'bloom abs':>10} {'total abs':>10} {'mean abs':>10}")
+    for label, e in (("cubic", report["errors"]), ("Schlick", report["schlick"])):
+        print(f"{label:10} {e['epicentre_abs']:10.5f} {100 * e['epicentre_rel']:9.3f}% {e['blooming_abs']:10.5f} "
+              f"{e['total_abs']:10.5f} {e['mean_abs']:10.6f}")
+    return 0
+
+
+# -- info ----------------------------------------------------------------
+def cmd_info(args):
+    from cubispec.flow.summary import material_rows
+    p = _plan(args.scene)
+    rows = material_rows(p)
+    cfg = p.cfg
+    if args.json:
+        _print_json({"scene": args.scene, "datapath": cfg.describe(), "rom_bits": p.rom.bits,
+                     "rom_word_bits": p.rom.word_width, "materials": rows})
+        return 0
+    print(f"scene {args.scene}: {len(rows)} material(s), input {cfg.x!r}, output {cfg.out!r}, "
+          f"coefficients a {cfg.a!r} b {cfg.b!r} c {cfg.c!r}, x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}")
+    print(p.rom.dump())
+    print(f"{'material':12} {'n':>8} {'epi abs':>9} {'epi rel':>9} {'bloom abs':>9} {'total abs':>9} {'mean abs':>9}")
+    for r in rows:
+        e = r["errors"]
+        print(f"{r['name']:12} {r['n']:8g} {e['epicentre_abs']:9.5f} {100 * e['epicentre_rel']:8.3f}% "
+              f"{e['blooming_abs']:9.5f} {e['total_abs']:9.5f} {e['mean_abs']:9.6f}")
+    return 0
+
+
+# -- eval ----------------------------------------------------------------
+def _read_codes(text, source, n_materials, x_max):
+    lines = text.splitlines()
+    tokens = text.split()
+    if len(tokens) != 2 * sum(1 for ln in lines if ln.strip()):
+        for i, ln in enumerate(lines, 1):
+            if ln.strip() and len(ln.split()) != 2:
+                raise ConfigError(f"{source}:{i}: expected 'material_index x_code', not {ln.strip()!r}")
+    try:
+        arr = np.array(tokens, dtype=np.int64).reshape(-1, 2)
+    except (ValueError, OverflowError):
+        for i, ln in enumerate(lines, 1):
+            for t in ln.split():
+                try:
+                    int(t)
+                except ValueError:
+                    raise ConfigError(f"{source}:{i}: expected integers, not {t!r}") from None
+        raise ConfigError(f"{source}: a code does not fit 64 bits") from None
+    material, x = arr[:, 0], arr[:, 1]
+    for col, lo, hi, what in ((material, 0, n_materials - 1, "material index"), (x, 0, x_max, "x code")):
+        bad = np.flatnonzero((col < lo) | (col > hi))
+        if bad.size:
+            row = int(bad[0])
+            line = [i for i, ln in enumerate(lines, 1) if ln.strip()][row]
+            raise ConfigError(f"{source}:{line}: {what} must be in {lo} .. {hi}, not {int(col[row])}")
+    return material, x
+
+
+def cmd_eval(args):
+    from cubispec.model.golden import check_int64, evaluate, evaluate_exact
+    p = _plan(args.scene)
+    if args.codes is None or args.codes == "-":
+        text, source = sys.stdin.read(), "<stdin>"
+    else:
+        try:
+            text, source = Path(args.codes).read_text(), args.codes
+        except OSError as e:
+            raise ConfigError(f"--codes: cannot read {args.codes!r} ({e.strerror})") from None
+    material, x = _read_codes(text, source, len(p.rom), p.cfg.x.max_code)
+    try:
+        check_int64(p.cfg)
+        y = evaluate(p.cfg, p.rom, material, x).tolist()
+    except ConfigError:
+        y = evaluate_exact(p.cfg, p.rom, material.tolist(), x.tolist())
+    if y:
+        sys.stdout.write("\n".join(map(str, y)) + "\n")
+    return 0
+
+
+# -- verilog -------------------------------------------------------------
+def cmd_verilog(args):
+    from cubispec.hw.verilog import emit
+    p = _plan(args.scene)
+    manifest = emit(p.cfg, p.rom, args.output, multiplier_stages=p.multiplier_stages)
+    print(f"wrote {Path(args.output) / 'specular.v'} and {Path(args.output) / 'specular.json'} "
+          f"(latency {manifest['latency']} cycles, {len(p.rom)} material(s))")
+    return 0
+
+
+# -- sim -----------------------------------------------------------------
+def _run_sim(p, engine, exhaustive, vectors, seed, vcd):
+    from cubispec.sim.engines import simulate
+    return simulate(p.cfg, p.rom, engine=engine, exhaustive=exhaustive, vectors=vectors, seed=seed,
+                    multiplier_stages=p.multiplier_stages, vcd=vcd, progress=_progress)
+
+
+def _report_sim(res, as_json=False):
+    d = {"engine": res.engine, "vectors": res.vectors, "mismatches": res.mismatches,
+         "first_mismatch": res.first_mismatch, "vectors_per_second": res.vectors_per_second,
+         "seconds": res.seconds, "build_seconds": res.build_seconds, "latency": res.latency}
+    if as_json:
+        _print_json(d)
+    else:
+        print(f"{res.engine}: {res.vectors} vectors checked, {res.mismatches} mismatches, "
+              f"{res.vectors_per_second:,.0f} vectors/s (build {res.build_seconds:.1f} s, latency {res.latency} cycles)")
+        if res.first_mismatch:
+            fm = res.first_mismatch
+            print(f"first mismatch: material {fm['material']} x {fm['x']}: expected {fm['expected']}, got {fm['got']}")
+    return d
+
+
+def cmd_sim(args):
+    if args.exhaustive and args.vectors:
+        raise UsageError("cubispec sim: give --exhaustive or --vectors N, not both")
+    vectors = args.vectors or (None if args.exhaustive else 10000)
+    p = _plan(args.scene)
+    if args.vcd:
+        vcd_dir = Path(args.vcd).resolve().parent
+        if not vcd_dir.is_dir():
+            raise ConfigError(f"--vcd: directory {str(vcd_dir)!r} does not exist")
+    res = _run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd)
+    _report_sim(res, args.json)
+    return 1 if res.mismatches else 0
+
+
+# -- demo ----------------------------------------------------------------
+def _write_atomic(path, text):
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def cmd_demo(args):
+    from cubispec.flow.summary import material_rows, summary_markdown
+    from cubispec.hw.verilog import emit
+    t0 = time.perf_counter()
+    _progress(f"fitting and quantizing {args.scene}")
+    p = _plan(args.scene)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    _progress("measuring the fixed-point unit on every input code")
+    rows = material_rows(p)
+    _write_atomic(out / "summary.md", summary_markdown(p, rows))
+    _write_atomic(out / "rom.txt", p.rom.dump() + "\n")
+    _progress("generating Verilog")
+    vdir = out / "verilog"
+    manifest = emit(p.cfg, p.rom, vdir, multiplier_stages=p.multiplier_stages)
+    _progress("exhaustive proof in Verilator (every input code of every material)")
+    res = _run_sim(p, "verilator", True, None, args.seed, None)
+    proof = _report_sim(res)
+    _write_atomic(out / "proof.json", json.dumps(proof, indent=2, default=_json_default) + "\n")
+    print(f"summary: {out / 'summary.md'}")
+    print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
+    print(f"proof:   {out / 'proof.json'}")
+    _progress(f"done in {time.perf_counter() - t0:.1f} s")
+    return 1 if res.mismatches else 0
+
+
+def build_parser():
+    from cubispec.model.fit import VARIANTS
+    ap = _Parser(prog="cubispec", description="Fit, quantize, generate and prove a cubic specular unit.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    f = sub.add_parser("fit", help="fit the cubic for one n and compare it with x^n and Schlick")
+    f.add_argument("--n", required=True, type=_real("--n", lo=1), help="shininess exponent, real >= 1")
+    f.add_argument("--variant", default="interp", choices=VARIANTS)
+    f.add_argument("--q", type=_real("--q", lo=0, open_lo=True, hi=1, open_hi=True), default=None,
+                   help="epicentre level Q (default 0.5)")
+    f.add_argument("--g", type=_real("--g", lo=0, open_lo=True, hi=1, open_hi=True), default=None,
+                   help="blooming level G (default 1/18)")
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(func=cmd_fit)
+
+    i = sub.add_parser("info", help="quantized codes, formats and fixed-point errors of a scene")
+    i.add_argument("scene")
+    i.add_argument("--json", action="store_true")
+    i.set_defaults(func=cmd_info)
+
+    e = sub.add_parser("eval", help="golden-model output codes for lines 'material_index x_code'")
+    e.add_argument("scene")
+    e.add_argument("--codes", default=None, help="input file (default: stdin)")
+    e.set_defaults(func=cmd_eval)
+
+    v = sub.add_parser("verilog", help="write specular.v and specular.json")
+    v.add_argument("scene")
+    v.add_argument("-o", "--output", required=True, help="output directory")
+    v.set_defaults(func=cmd_verilog)
+
+    s = sub.add_parser("sim", help="prove the RTL against the golden model in simulation")
+    s.add_argument("scene")
+    s.add_argument("--engine", default="verilator", choices=("verilator", "amaranth"))
+    s.add_argument("--exhaustive", action="store_true", help="every input code of every material")
+    s.add_argument("--vectors", type=_count("--vectors"), default=None, help="random vectors (default 10000)")
+    s.add_argument("--seed", type=int, default=1)
+    s.add_argument("--vcd", default=None, help="write a waveform")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_sim)
+
+    d = sub.add_parser("demo", help="the main job: fit, summary, Verilog and exhaustive proof")
+    d.add_argument("scene")
+    d.add_argument("-o", "--output", default="out")
+    d.add_argument("--seed", type=int, default=1)
+    d.set_defaults(func=cmd_demo)
+    return ap
+
+
+def main(argv=None):
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except ConfigError as e:
+        msg = str(e).replace("\n", " ")
+        print(msg if msg.startswith("cubispec") else f"cubispec: {msg}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+    except KeyboardInterrupt:
+        print("cubispec: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

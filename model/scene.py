@@ -1,0 +1,230 @@
+"""Scene files: a TOML description of the materials and the unit's widths.
+
+A scene is read, checked completely and turned into a :class:`Plan` (the fits,
+the :class:`DatapathConfig` and the ROM) before anything is written, so a bad
+scene never leaves output behind. Every problem is a :class:`SceneError` whose
+message names the file, the key and the reason. ``docs/scenes.md`` documents
+every key and its default; :data:`DEFAULTS` is where the defaults live.
+"""
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .datapath import STRUCTURES, DatapathConfig, Step
+from .errors import ConfigError
+from .fit import VARIANTS, fit
+from .fixedpoint import Format, Rounding
+from .quantize import build_rom, coefficient_formats
+
+__all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "DEFAULTS"]
+
+
+class SceneError(ConfigError):
+    """A bad scene file."""
+
+
+#: Every key of ``[datapath]`` and ``[hardware]`` with its default.
+DEFAULTS = {
+    "datapath": {
+        "input_bits": 16,        # x is UQ1.(input_bits - 1)
+        "output_bits": 16,       # y is UQ0.output_bits (or UQ1.(output_bits - 1), below)
+        "output_one_bit": False,  # True: UQ1.(output_bits - 1), 1.0 is 2^(output_bits - 1)
+        "x2_frac": 30,
+        "x3_frac": 30,
+        "coef_frac": 12,
+        "coef_int": "auto",      # or an integer: integer bits (with sign) of a, b, c
+        "product_frac": 20,
+        "rounding": "half_up",   # every step not named in [datapath.step_rounding]
+        "coef_rounding": "half_even",
+        "structure": "direct",
+        "step_rounding": {},     # x2, x3, pa, pb, pc, out -> rounding
+    },
+    "hardware": {
+        "multiplier_stages": 1,  # register stages after each multiplier
+        "clock_mhz": 100.0,
+        "target": "ecp5-25k",
+    },
+}
+
+MATERIAL_KEYS = {"name", "n", "variant", "q", "g"}
+STEP_NAMES = ("x2", "x3", "pa", "pb", "pc", "out")
+MAX_BITS = 64
+
+
+@dataclass(frozen=True)
+class MaterialSpec:
+    name: str
+    n: float
+    variant: str
+    q: float | None
+    g: float | None
+
+
+@dataclass(frozen=True)
+class Scene:
+    path: str
+    materials: tuple
+    datapath: dict
+    hardware: dict
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What a scene becomes: fits, configuration and ROM, ready for hw/."""
+
+    scene: Scene
+    cubics: tuple          # (name, Cubic) in ROM order
+    cfg: DatapathConfig
+    rom: object
+
+    @property
+    def multiplier_stages(self):
+        return self.scene.hardware["multiplier_stages"]
+
+
+def load_scene(path):
+    """Read and check a scene file; returns a :class:`Scene`."""
+    p = Path(path)
+    try:
+        text = p.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SceneError(f"{path}: cannot read the scene file ({e})") from None
+    return parse_scene(text, str(path))
+
+
+def parse_scene(text, path="<scene>"):
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"{path}: not valid TOML ({e})") from None
+
+    def bad(key, why):
+        return SceneError(f"{path}: {key}: {why}")
+
+    unknown = set(data) - {"material", "datapath", "hardware"}
+    if unknown:
+        raise bad(sorted(unknown)[0], "unknown key (expected [[material]], [datapath] or [hardware])")
+
+    tables = {}
+    for section, defaults in DEFAULTS.items():
+        given = data.get(section, {})
+        if not isinstance(given, dict):
+            raise bad(section, f"must be a table, not {given!r}")
+        for key in given:
+            if key not in defaults:
+                raise bad(f"{section}.{key}", f"unknown key (expected one of {', '.join(defaults)})")
+        tables[section] = {**defaults, **given}
+    dp, hw = tables["datapath"], tables["hardware"]
+
+    def integer(section, key, lo, hi):
+        v = tables[section][key]
+        if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
+            raise bad(f"{section}.{key}", f"must be an integer in {lo} .. {hi}, not {v!r}")
+
+    def choice(key, value, choices):
+        if value not in choices:
+            raise bad(key, f"must be one of {', '.join(map(repr, choices))}, not {value!r}")
+
+    roundings = [r.value for r in Rounding]
+    integer("datapath", "input_bits", 2, 32)
+    integer("datapath", "output_bits", 1, 32)
+    for key in ("x2_frac", "x3_frac", "coef_frac", "product_frac"):
+        integer("datapath", key, 0, MAX_BITS)
+    if dp["coef_int"] != "auto":
+        integer("datapath", "coef_int", 2, MAX_BITS)
+    if not isinstance(dp["output_one_bit"], bool):
+        raise bad("datapath.output_one_bit", f"must be true or false, not {dp['output_one_bit']!r}")
+    choice("datapath.rounding", dp["rounding"], roundings)
+    choice("datapath.coef_rounding", dp["coef_rounding"], roundings)
+    choice("datapath.structure", dp["structure"], STRUCTURES)
+    if not isinstance(dp["step_rounding"], dict):
+        raise bad("datapath.step_rounding", f"must be a table, not {dp['step_rounding']!r}")
+    for key, value in dp["step_rounding"].items():
+        if key not in STEP_NAMES:
+            raise bad(f"datapath.step_rounding.{key}", f"unknown step (expected one of {', '.join(STEP_NAMES)})")
+        choice(f"datapath.step_rounding.{key}", value, roundings)
+    integer("hardware", "multiplier_stages", 0, 4)
+    clock = hw["clock_mhz"]
+    if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
+        raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
+    if not isinstance(hw["target"], str):
+        raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
+
+    mats = data.get("material")
+    if mats is None:
+        raise bad("material", "missing: a scene needs at least one [[material]]")
+    if not isinstance(mats, list) or not all(isinstance(m, dict) for m in mats):
+        raise bad("material", "must be an array of tables ([[material]])")
+    if not mats:
+        raise bad("material", "empty: a scene needs at least one [[material]]")
+    materials, names = [], set()
+    for i, m in enumerate(mats):
+        where = f"material[{i}]"
+        for key in m:
+            if key not in MATERIAL_KEYS:
+                raise bad(f"{where}.{key}", f"unknown key (expected one of {', '.join(sorted(MATERIAL_KEYS))})")
+        name = m.get("name")
+        if not isinstance(name, str) or not name.strip():
+            raise bad(f"{where}.name", f"must be a non-empty string, not {name!r}")
+        if name in names:
+            raise bad(f"{where}.name", f"duplicate material name {name!r}")
+        names.add(name)
+        n = m.get("n")
+        if n is None:
+            raise bad(f"{where}.n", "missing: every material needs its shininess exponent n")
+        if isinstance(n, bool) or not isinstance(n, (int, float)) or not math.isfinite(n) or n < 1:
+            raise bad(f"{where}.n", f"must be a finite number >= 1, not {n!r}")
+        variant = m.get("variant", "interp")
+        choice(f"{where}.variant", variant, VARIANTS)
+        q, g = m.get("q"), m.get("g")
+        for key, v in (("q", q), ("g", g)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
+                                  or not math.isfinite(v) or not 0 < v < 1):
+                raise bad(f"{where}.{key}", f"must be a number in (0, 1), not {v!r}")
+        qq = 0.5 if q is None else q
+        gg = 1 / 18 if g is None else g
+        if qq <= gg:
+            raise bad(f"{where}.q", f"Q must be greater than G, not Q = {qq!r} <= G = {gg!r}")
+        materials.append(MaterialSpec(name, float(n), variant, q, g))
+    return Scene(path, tuple(materials), dp, hw)
+
+
+def datapath_config(scene, cubics):
+    """The :class:`DatapathConfig` a scene asks for, sized for its cubics."""
+    dp = scene.datapath
+    rounding = dict.fromkeys(STEP_NAMES, dp["rounding"]) | dp["step_rounding"]
+    out = (Format(False, 1, dp["output_bits"] - 1) if dp["output_one_bit"]
+           else Format(False, 0, dp["output_bits"]))
+    coef_int = None if dp["coef_int"] == "auto" else dp["coef_int"]
+    try:
+        formats = coefficient_formats(cubics, dp["coef_frac"], Rounding.parse(dp["coef_rounding"]), coef_int)
+        return DatapathConfig(
+            x=Format(False, 1, dp["input_bits"] - 1),
+            x2=Step(dp["x2_frac"], rounding["x2"]), x3=Step(dp["x3_frac"], rounding["x3"]),
+            pa=Step(dp["product_frac"], rounding["pa"]), pb=Step(dp["product_frac"], rounding["pb"]),
+            pc=Step(dp["product_frac"], rounding["pc"]),
+            out=out, out_rounding=rounding["out"], coef_rounding=dp["coef_rounding"],
+            structure=dp["structure"], **formats)
+    except ConfigError as e:
+        raise SceneError(f"{scene.path}: datapath: {e}") from None
+
+
+def plan(scene):
+    """Fit, size and quantize a scene: a :class:`Plan`, or a :class:`SceneError`."""
+    cubics = []
+    for i, m in enumerate(scene.materials):
+        try:
+            cubics.append((m.name, fit(m.n, m.variant, q=m.q, g=m.g)))
+        except ConfigError as e:
+            raise SceneError(f"{scene.path}: material[{i}]: {e}") from None
+    cfg = datapath_config(scene, [cu for _, cu in cubics])
+    try:
+        rom = build_rom(cfg, cubics)
+    except ConfigError as e:
+        key = "datapath.coef_int" if scene.datapath["coef_int"] != "auto" else "datapath"
+        raise SceneError(f"{scene.path}: {key}: {e}") from None
+    return Plan(scene, tuple(cubics), cfg, rom)

@@ -1,0 +1,136 @@
+"""The command line end to end, as a user runs it."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cubispec.model.golden import evaluate_exact
+from cubispec.model.scene import load_scene, plan
+
+SCENE = "scenes/default.toml"
+
+
+def one_line_error(res):
+    assert res.returncode == 2, (res.returncode, res.stdout, res.stderr)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    return lines[0]
+
+
+def test_fit_json_keys_and_reference(cli):
+    res = cli("fit", "--n", "45", "--json")
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    for key in ("n", "variant", "q", "g", "a", "b", "c", "r", "l", "cutoff", "errors", "schlick"):
+        assert key in d
+    for part in ("errors", "schlick"):
+        assert set(d[part]) >= {"epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs", "mean_abs"}
+    # SUMMARY.md, variant 1 at n = 45: a = 364.0, b = -690.3, c = 327.2 (4 digits).
+    assert (round(d["a"], 1), round(d["b"], 1), round(d["c"], 1)) == (364.0, -690.3, 327.2)
+    assert d["errors"]["epicentre_rel"] <= 0.03 and d["errors"]["blooming_abs"] <= 0.1
+
+
+def test_fit_text(cli):
+    res = cli("fit", "--n", "10", "--variant", "minzero")
+    assert res.returncode == 0, res.stderr
+    assert "Schlick" in res.stdout and "minzero" in res.stdout
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("fit", "--n", "0.5"), "--n must be a finite number >= 1"),
+    (("fit", "--n", "nan"), "--n must be a finite number"),
+    (("fit", "--n", "abc"), "--n must be a number"),
+    (("fit",), "--n"),
+    (("fit", "--n", "5", "--variant", "best"), "--variant"),
+    (("fit", "--n", "5", "--q", "1.5"), "--q must be a finite number in (0, 1)"),
+    (("fit", "--n", "5", "--q", "0.05", "--g", "0.5"), "G"),
+    (("frobnicate",), "invalid choice"),
+    (("sim", SCENE, "--vectors", "0"), "--vectors must be an integer >= 1"),
+    (("sim", SCENE, "--engine", "iverilog"), "--engine"),
+    (("sim", SCENE, "--exhaustive", "--vectors", "5"), "not both"),
+    (("info", "scenes/nope.toml"), "no such scene file"),
+    (("verilog", SCENE), "-o"),
+])
+def test_bad_flags(cli, root, args, needle):
+    line = one_line_error(cli(*args, cwd=root))
+    assert needle in line, line
+
+
+BAD_SCENES = {
+    "n.toml": ('[[material]]\nname = "a"\nn = -3\n', "material[0].n"),
+    "qg.toml": ('[[material]]\nname = "a"\nn = 9\nq = 0.1\ng = 0.3\n', "material[0].q"),
+    "key.toml": ('[[material]]\nname = "a"\nn = 9\nsparkle = 1\n', "material[0].sparkle"),
+    "width.toml": ('[datapath]\ncoef_int = 3\n[[material]]\nname = "a"\nn = 45\n', "datapath.coef_int"),
+    "empty.toml": ("material = []\n", "material"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_SCENES))
+@pytest.mark.parametrize("command", ["info", "verilog", "demo", "eval"])
+def test_bad_scene_cli_writes_nothing(cli, tmp_path, name, command):
+    text, key = BAD_SCENES[name]
+    scene = tmp_path / name
+    scene.write_text(text)
+    out = tmp_path / "out"
+    args = [command, scene] + (["-o", out] if command in ("verilog", "demo") else [])
+    line = one_line_error(cli(*args, stdin=""))
+    assert str(scene) in line and key in line, line
+    assert not out.exists()
+
+
+def test_info_json_matches_rom(cli, root):
+    res = cli("info", SCENE, "--json", cwd=root)
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    p = plan(load_scene(root / SCENE))
+    assert [m["name"] for m in d["materials"]] == [m.name for m in p.rom.materials]
+    for m, codes in zip(d["materials"], p.rom.materials):
+        assert (m["codes"]["a"], m["codes"]["b"], m["codes"]["c"], m["codes"]["cutoff"]) == \
+            (codes.a, codes.b, codes.c, codes.cutoff)
+        # the fixed-point unit cannot beat x^n by more than the float fit plus rounding
+        assert m["errors"]["total_abs"] < 0.2
+
+
+def test_info_text(cli, root):
+    res = cli("info", SCENE, cwd=root)
+    assert res.returncode == 0, res.stderr
+    assert "plastic" in res.stdout and "ROM" in res.stdout
+
+
+def test_eval_matches_exact_model(cli, root, tmp_path):
+    p = plan(load_scene(root / SCENE))
+    rng = np.random.default_rng(7)
+    mats = rng.integers(0, len(p.rom), 500)
+    xs = rng.integers(0, p.cfg.x.max_code + 1, 500)
+    edges = [(m, x) for m in range(len(p.rom))
+             for x in (0, p.rom.codes(m).cutoff - 1, p.rom.codes(m).cutoff, p.cfg.x_sat.one, p.cfg.x.max_code)]
+    pairs = list(zip(mats.tolist(), xs.tolist())) + edges
+    text = "".join(f"{m} {x}\n" for m, x in pairs)
+    res = cli("eval", SCENE, stdin=text, cwd=root)
+    assert res.returncode == 0, res.stderr
+    got = [int(v) for v in res.stdout.split()]
+    want = [evaluate_exact(p.cfg, p.rom, m, x) for m, x in pairs]
+    assert got == want
+    f = tmp_path / "codes.txt"
+    f.write_text(text)
+    res2 = cli("eval", SCENE, "--codes", f, cwd=root)
+    assert res2.stdout == res.stdout
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("0 1 2\n", "<stdin>:1: expected 'material_index x_code'"),
+    ("0 5\n1 x\n", "<stdin>:2: expected integers"),
+    ("0 5\n\n9 5\n", "<stdin>:3: material index must be in 0 .. 4, not 9"),
+    ("0 -1\n", "<stdin>:1: x code must be in 0 .. 65535, not -1"),
+    ("0 70000\n", "x code must be in 0 .. 65535"),
+])
+def test_eval_bad_input(cli, root, text, needle):
+    line = one_line_error(cli("eval", SCENE, stdin=text, cwd=root))
+    assert needle in line, line
+
+
+def test_eval_missing_codes_file(cli, root):
+    line = one_line_error(cli("eval", SCENE, "--codes", "/nonexistent/codes", cwd=root))
+    assert "--codes" in line
