@@ -233,8 +233,8 @@ def cmd_demo(args):
     from cubispec.flow.summary import material_rows, summary_markdown
     from cubispec.hw.verilog import emit
     t0 = time.perf_counter()
-    _progress(f"fitting and quantizing {args.scene}")
-    p = _plan(args.scene)
+    p = _plan(args.scene)  # a bad scene stops here, before any output
+    _progress(f"fitted and quantized {len(p.rom)} material(s) of {args.scene}")
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     _progress("measuring the fixed-point unit on every input code")

@@ -128,6 +128,11 @@ class DatapathConfig:
         return Format(True, int_bits, frac)
 
     @property
+    def clamped_format(self):
+        """The sum after the clamp to [0, 1]."""
+        return Format(False, 1, self.sum_format.frac_bits)
+
+    @property
     def full_scale(self):
         """The output code for 1.0: 1.0 itself, or the largest code for UQ0.n."""
         return min(self.out.one, self.out.max_code)

@@ -11,7 +11,7 @@ from .rom import MaterialCodes, Rom
 
 __all__ = ["coefficient_formats", "quantize", "build_rom"]
 
-MAX_ADJUST = 1 << 16
+MAX_ADJUST = 8
 
 
 def coefficient_formats(cubics, frac_bits, rounding, int_bits=None):
@@ -48,13 +48,17 @@ def quantize(cubic, cfg, name):
     cutoff = ceil(Fraction(cubic.cutoff) * cfg.x_sat.one)
     mat = MaterialCodes(name, cubic.n, codes["a"], codes["b"], codes["c"], cutoff)
     one = cfg.x_sat.one
-    for adjust in range(MAX_ADJUST):
+    # Rounding three coefficients and three products can miss 1.0 by a few
+    # ulps of the coarsest of them; more means the fit itself is not f(1) = 1.
+    coarsest = cfg.c.frac_bits - min(cfg.c.frac_bits, cfg.pc.frac_bits, cfg.out.frac_bits)
+    for adjust in range(MAX_ADJUST << coarsest):
         trial = MaterialCodes(name, cubic.n, mat.a, mat.b, mat.c + adjust, cutoff, adjust)
         if not cfg.c.fits(trial.c):
             break
         if evaluate_exact(cfg, Rom(cfg, [trial]), 0, one) == cfg.full_scale:
             return trial
-    raise ConfigError(f"material {name!r}: no code of c in {cfg.c!r} makes x = 1.0 give full scale")
+    raise ConfigError(f"material {name!r}: x = 1.0 does not give full scale within {MAX_ADJUST} ulps of c "
+                      f"(a + b + c = {cubic.a + cubic.b + cubic.c:.6g}, expected 1)")
 
 
 def build_rom(cfg, named_cubics):
