@@ -1,0 +1,293 @@
+"""Zone errors of a unit against ``x**n``: the one metrics function used everywhere.
+
+The paper's zones, for levels ``Q`` and ``G`` (``r = Q**(1/n)``,
+``l = G**(1/n)``):
+
+- **epicentre**: ``x >= r`` (where ``x**n >= Q``), measured by max absolute
+  and max relative error;
+- **blooming**: ``l <= x < r``, measured by max absolute error;
+- the whole given range, measured by max, mean and RMS absolute error.
+
+:func:`zone_errors` takes any sorted sample points with the unit's outputs:
+a dense float grid (:func:`dense_grid`) or the exact values of every input
+code of a fixed-point format.
+"""
+
+import math
+import numbers
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .baselines import exact, schlick
+from .errors import ConfigError
+
+__all__ = ["ZoneErrors", "zone_errors", "dense_grid", "artifacts", "compare"]
+
+_COARSE_POINTS = 1 << 14     # uniform points on [0, zone start)
+_ZONE_POINTS = 1 << 16       # uniform points on [zone start, 1]
+
+
+@dataclass(frozen=True)
+class ZoneErrors:
+    """Errors of one unit's outputs against ``x**n``.
+
+    Attributes
+    ----------
+    epicentre_abs, epicentre_rel : float
+        Max ``|y - x**n|`` and max ``|y - x**n| / x**n`` over the points with
+        ``x >= r`` (NaN if there are none).
+    blooming_abs : float
+        Max ``|y - x**n|`` over ``l <= x < r`` (NaN if there are none).
+    total_abs, mean_abs, rms : float
+        Max, mean and root-mean-square of ``|y - x**n|`` over all points
+        (each point weighs the same: on a non-uniform grid the mean and RMS
+        are over the points, not over ``[0, 1]``).
+    monotone : bool
+        ``y`` is non-decreasing in ``x`` (``numpy.diff(y) >= 0`` exactly).
+    nonnegative : bool
+        Every ``y >= 0``.
+    """
+
+    epicentre_abs: float
+    epicentre_rel: float
+    blooming_abs: float
+    total_abs: float
+    mean_abs: float
+    rms: float
+    monotone: bool
+    nonnegative: bool
+
+    def as_dict(self):
+        """All fields as a plain ``dict`` (floats and bools)."""
+        return asdict(self)
+
+
+def _check_n(n):
+    if (not isinstance(n, numbers.Real) or isinstance(n, (bool, np.bool_))
+            or not math.isfinite(float(n)) or float(n) < 1.0):
+        raise ConfigError(f"n must be a finite number >= 1, not {n!r}")
+    return float(n)
+
+
+def _check_bound(name, value):
+    if (not isinstance(value, numbers.Real) or isinstance(value, (bool, np.bool_))
+            or not math.isfinite(float(value)) or not 0.0 <= float(value) <= 1.0):
+        raise ConfigError(f"{name} must be a finite number in [0, 1], not {value!r}")
+    return float(value)
+
+
+def _max(values):
+    return float(np.max(values)) if values.size else math.nan
+
+
+def zone_errors(x, y, n, r, l):
+    """Zone errors of outputs ``y`` at sample points ``x`` against ``x**n``.
+
+    Parameters
+    ----------
+    x : array_like
+        1-D, sorted (non-decreasing), finite sample points in ``[0, 1]``.
+    y : array_like
+        The unit's outputs at ``x``, same shape, finite.
+    n : float
+        Shininess exponent, a finite number ``>= 1``.
+    r, l : float
+        Zone bounds, ``0 <= l <= r <= 1`` and ``r > 0``: epicentre
+        ``x >= r``, blooming ``l <= x < r``.
+
+    Returns
+    -------
+    ZoneErrors
+        The reference ``x**n`` is computed in float64.
+
+    Raises
+    ------
+    ConfigError
+        For arguments of the wrong shape, unsorted or out-of-range ``x``,
+        non-finite values, or bad ``n``, ``r``, ``l``.
+    """
+    n = _check_n(n)
+    r = _check_bound("r", r)
+    l = _check_bound("l", l)
+    if not 0.0 < r or not l <= r:
+        raise ConfigError(f"zone bounds need 0 <= l <= r <= 1 and r > 0, not r = {r!r}, l = {l!r}")
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.ndim != 1 or x.size == 0:
+        raise ConfigError(f"x must be a non-empty 1-D array, not shape {x.shape}")
+    if y.shape != x.shape:
+        raise ConfigError(f"y must have the shape of x {x.shape}, not {y.shape}")
+    if not np.all(np.isfinite(x)) or x[0] < 0.0 or x[-1] > 1.0:
+        raise ConfigError("x must be finite and lie in [0, 1]")
+    if np.any(np.diff(x) < 0):
+        raise ConfigError("x must be sorted in increasing order")
+    if not np.all(np.isfinite(y)):
+        raise ConfigError("y must be finite")
+    ref = exact(x, n)
+    err = np.abs(y - ref)
+    epi = x >= r
+    bloom = (x >= l) & ~epi
+    return ZoneErrors(
+        epicentre_abs=_max(err[epi]),
+        epicentre_rel=_max(err[epi] / ref[epi]),
+        blooming_abs=_max(err[bloom]),
+        total_abs=float(np.max(err)),
+        mean_abs=float(np.mean(err)),
+        rms=float(np.sqrt(np.mean(err * err))),
+        monotone=bool(np.all(np.diff(y) >= 0)),
+        nonnegative=bool(np.all(y >= 0)),
+    )
+
+
+def dense_grid(n, l, cutoff=None):
+    """A sorted grid over ``[0, 1]``, dense where ``x**n`` varies fast.
+
+    Parameters
+    ----------
+    n : float
+        Shininess exponent (only validated: the zone comes from ``l``).
+    l : float
+        Lower bound of the blooming zone, ``0 <= l < 1``.
+    cutoff : float, optional
+        The unit's cutoff; the dense part starts below ``min(l, cutoff)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``2**14`` uniform points on ``[0, s)`` and ``2**16 + 1`` uniform
+        points on ``[s, 1]`` with ``s = max(0, 1 - 2 (1 - min(l, cutoff)))``
+        (the zone region extended by its own width), the fine points
+        computed as ``1 - k h`` so that they keep their accuracy near 1;
+        plus ``l``, ``cutoff`` and the float just below the cutoff, so that
+        the error just below the cutoff (``cutoff**n``) is seen. (No other
+        near-duplicate points: two points an ulp apart could make rounding
+        noise in a unit look like a decrease.) At
+        ``n = 1e5`` the zone's spacing is about ``9e-10``, 1/7700 of
+        ``1 - r``.
+    """
+    _check_n(n)
+    l = _check_bound("l", l)
+    lo = l
+    if cutoff is not None:
+        cutoff = _check_bound("cutoff", cutoff)
+        if cutoff > 0.0:
+            lo = min(lo, cutoff)
+    if lo >= 1.0:
+        raise ConfigError(f"l and cutoff must leave a zone below 1, not l = {l!r}, cutoff = {cutoff!r}")
+    width = min(1.0, 2.0 * (1.0 - lo))                 # 1 - s
+    s = 1.0 - width
+    fine = 1.0 - width * (np.arange(_ZONE_POINTS, -1, -1, dtype=float) / _ZONE_POINTS)
+    parts = [fine]
+    if s > 0.0:
+        parts.append(s * (np.arange(_COARSE_POINTS, dtype=float) / _COARSE_POINTS))
+    extra = [l]
+    if cutoff is not None and cutoff > 0.0:
+        extra += [cutoff, np.nextafter(cutoff, 0.0)]
+    parts.append(np.array(extra))
+    grid = np.unique(np.concatenate(parts))
+    return grid[(grid >= 0.0) & (grid <= 1.0)]
+
+
+def artifacts(cubic):
+    """The paper's artifacts of a cubic's bare curve on ``[cutoff, 1]``.
+
+    Parameters
+    ----------
+    cubic : Cubic
+
+    Returns
+    -------
+    list of str
+        Empty when clean; ``'negative'`` if the bare cubic is below 0
+        somewhere in ``[cutoff, 1]``; ``'non-monotone'`` if it decreases
+        somewhere there (the curve "rising again" as ``x`` falls towards the
+        cutoff).
+
+    Notes
+    -----
+    Decided analytically from ``f`` and the quadratic ``f'`` at the interval
+    ends and their interior extrema, with a tolerance of 64 ulps of the
+    coefficient scale (``|a| + |b| + |c|`` for ``f``, ``3|a| + 2|b| + |c|``
+    for ``f'``), so that a double root or a zero slope exactly at the cutoff
+    is not flagged by rounding.
+    """
+    a, b, c = float(cubic.a), float(cubic.b), float(cubic.c)
+    lo, hi = max(0.0, float(cubic.cutoff)), 1.0
+    eps = np.finfo(float).eps
+
+    def f(x):
+        return ((a * x + b) * x + c) * x
+
+    def fp(x):
+        return (3.0 * a * x + 2.0 * b) * x + c
+
+    # f' = 3a x^2 + 2b x + c: its extreme on [lo, hi] is at an end or the vertex
+    slope_points = [lo, hi]
+    if a != 0.0:
+        v = -b / (3.0 * a)
+        if lo < v < hi:
+            slope_points.append(v)
+    # f's interior extrema: the roots of f'
+    value_points = [lo, hi]
+    if a != 0.0:
+        disc = b * b - 3.0 * a * c
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            # numerically stable pair of roots of 3a x^2 + 2b x + c
+            qq = -(b + math.copysign(sq, b))
+            roots = [qq / (3.0 * a)] + ([c / qq] if qq != 0.0 else [])
+            value_points += [x0 for x0 in roots if lo < x0 < hi]
+    elif b != 0.0:
+        x0 = -c / (2.0 * b)
+        if lo < x0 < hi:
+            value_points.append(x0)
+    found = []
+    if min(f(x0) for x0 in value_points) < -64.0 * eps * (abs(a) + abs(b) + abs(c)):
+        found.append("negative")
+    if min(fp(x0) for x0 in slope_points) < -64.0 * eps * (3.0 * abs(a) + 2.0 * abs(b) + abs(c)):
+        found.append("non-monotone")
+    return found
+
+
+_REPORT_KEYS = ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs", "mean_abs", "rms",
+                "monotone", "nonnegative")
+
+
+def compare(cubic):
+    """A cubic's unit and Schlick's form, measured on the same zones.
+
+    Parameters
+    ----------
+    cubic : Cubic
+
+    Returns
+    -------
+    dict
+        ``n, variant, q, g, a, b, c, r, l, cutoff`` (the cubic's fields),
+        ``errors`` and ``schlick`` (each :meth:`ZoneErrors.as_dict`: at least
+        ``epicentre_abs, epicentre_rel, blooming_abs, total_abs, mean_abs``,
+        also ``rms, monotone, nonnegative``) and ``artifacts``
+        (:func:`artifacts`). Both are measured on
+        ``dense_grid(n, l, cutoff)`` with the cubic's ``r`` and ``l``;
+        Schlick has no cutoff and is clamped to ``[0, 1]``.
+    """
+    x = dense_grid(cubic.n, cubic.l, cubic.cutoff)
+    mine = zone_errors(x, cubic.unit(x), cubic.n, cubic.r, cubic.l)
+    theirs = zone_errors(x, np.clip(schlick(x, cubic.n), 0.0, 1.0), cubic.n, cubic.r, cubic.l)
+    out = {
+        "n": float(cubic.n),
+        "variant": cubic.variant,
+        "q": None if cubic.q is None else float(cubic.q),
+        "g": None if cubic.g is None else float(cubic.g),
+        "a": float(cubic.a),
+        "b": float(cubic.b),
+        "c": float(cubic.c),
+        "r": float(cubic.r),
+        "l": float(cubic.l),
+        "cutoff": float(cubic.cutoff),
+        "errors": {k: mine.as_dict()[k] for k in _REPORT_KEYS},
+        "schlick": {k: theirs.as_dict()[k] for k in _REPORT_KEYS},
+        "artifacts": artifacts(cubic),
+    }
+    return out

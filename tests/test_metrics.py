@@ -1,0 +1,191 @@
+"""Zone metrics: a hand-made case with exact answers, the SUMMARY's table, artifacts."""
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from cubispec.model.baselines import exact, schlick
+from cubispec.model.cubic import Cubic
+from cubispec.model.errors import ConfigError
+from cubispec.model.fit import fit, zone_bounds
+from cubispec.model.metrics import ZoneErrors, artifacts, compare, dense_grid, zone_errors
+
+# ---------------------------------------------------------------- zone_errors by hand
+
+X = [0.0, 0.25, 0.5, 0.75, 1.0]
+
+
+def test_zone_errors_hand_made():
+    # n = 2: x^2 = 0, 1/16, 1/4, 9/16, 1;  errors 0, 1/16, 1/8, 1/16, 0 (all exact in binary)
+    e = zone_errors(X, [0.0, 0.0, 0.375, 0.5, 1.0], 2, 0.75, 0.5)
+    assert e.epicentre_abs == 1 / 16                     # x in {0.75, 1}
+    assert e.epicentre_rel == pytest.approx(1 / 9, rel=1e-15)   # (1/16) / (9/16)
+    assert e.blooming_abs == 1 / 8                       # x = 0.5 only
+    assert e.total_abs == 1 / 8
+    assert e.mean_abs == pytest.approx(1 / 20, rel=1e-15)        # (1/4) / 5
+    assert e.rms == pytest.approx(math.sqrt(float(Fraction(6, 256) / 5)), rel=1e-15)
+    assert e.monotone and e.nonnegative
+    d = e.as_dict()
+    for key in ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs", "mean_abs", "rms"):
+        assert d[key] == getattr(e, key)
+
+
+def test_zone_errors_flags():
+    e = zone_errors(X, [0.0, -0.0625, 0.5, 0.25, 1.0], 2, 0.75, 0.5)
+    assert not e.monotone and not e.nonnegative
+    assert e.epicentre_abs == 0.5625 - 0.25
+    assert e.blooming_abs == 0.25
+
+
+def test_zone_errors_empty_zone_is_nan():
+    e = zone_errors([0.0, 0.5], [0.0, 0.25], 2, 0.75, 0.6)
+    assert math.isnan(e.epicentre_abs) and math.isnan(e.epicentre_rel)
+    assert math.isnan(e.blooming_abs)
+    assert e.total_abs == 0.0
+
+
+def test_zone_errors_is_frozen():
+    e = zone_errors(X, np.array(X) ** 2, 2, 0.75, 0.5)
+    assert isinstance(e, ZoneErrors)
+    with pytest.raises(Exception):
+        e.total_abs = 1.0
+
+
+@pytest.mark.parametrize("args, match", [
+    (([0.5, 0.25], [0, 0], 2, 0.7, 0.5), "sorted"),
+    (([0.0, 1.5], [0, 0], 2, 0.7, 0.5), r"\[0, 1\]"),
+    (([0.0, math.nan], [0, 0], 2, 0.7, 0.5), r"\[0, 1\]"),
+    (([0.0, 1.0], [0, 0, 0], 2, 0.7, 0.5), "shape"),
+    (([0.0, 1.0], [0, math.inf], 2, 0.7, 0.5), "finite"),
+    (([], [], 2, 0.7, 0.5), "non-empty"),
+    (([0.0, 1.0], [0, 1], 0.5, 0.7, 0.5), "^n must be a finite number >= 1"),
+    (([0.0, 1.0], [0, 1], True, 0.7, 0.5), "^n must be"),
+    (([0.0, 1.0], [0, 1], 2, 1.7, 0.5), "^r must be"),
+    (([0.0, 1.0], [0, 1], 2, 0.4, 0.5), "l <= r"),
+    (([0.0, 1.0], [0, 1], 2, 0.0, 0.0), "r > 0"),
+])
+def test_zone_errors_rejects(args, match):
+    with pytest.raises(ConfigError, match=match):
+        zone_errors(*args)
+
+
+# ---------------------------------------------------------------- dense_grid
+
+@pytest.mark.parametrize("n", [1.5, 45, 1e5])
+def test_dense_grid(n):
+    c = fit(n, "minimax")
+    x = dense_grid(n, c.l, c.cutoff)
+    assert x[0] == 0.0 and x[-1] == 1.0
+    assert np.all(np.diff(x) > 0)
+    assert c.l in x and c.cutoff in x and np.nextafter(c.cutoff, 0.0) in x
+    r, l, zr, zl = zone_bounds(n)
+    zone = x[x >= min(l, c.cutoff)]
+    # the zone is resolved: thousands of points across 1 - r at any n
+    assert np.max(np.diff(zone)) < zr / 1000
+    assert np.sum(x >= r) > 5000
+
+
+def test_dense_grid_finds_the_jump_below_the_cutoff():
+    c = fit(45)
+    x = dense_grid(45, c.l, c.cutoff)
+    e = zone_errors(x, c.unit(x), 45, c.r, c.l)
+    assert e.total_abs >= c.g * (1 - 1e-12)      # just below l the error is x^n ~ G
+
+
+def test_dense_grid_rejects():
+    with pytest.raises(ConfigError, match="^l must be"):
+        dense_grid(45, 1.5)
+    with pytest.raises(ConfigError, match="^n must be"):
+        dense_grid(math.nan, 0.9)
+
+
+# ---------------------------------------------------------------- SUMMARY table (variant 1)
+
+# n, a, b, c, epicentre abs, epicentre rel %, blooming abs, Schlick epicentre rel %
+SUMMARY_TABLE = [
+    (5, "3.992", "-4.180", "1.187", "0.0050", "0.69", "0.0156", "14.7"),
+    (10, "17.62", "-27.12", "10.51", "0.0120", "1.66", "0.0470", "16.4"),
+    (45, "364.0", "-690.3", "327.2", "0.0192", "2.69", "0.0915", "17.8"),
+    (100, "1797", "-3510", "1714", "0.0205", "2.87", "0.1007", "18.0"),
+    (1000, "1.796e5", "-3.584e5", "1.788e5", "0.0215", "3.01", "0.1080", "18.1"),
+]
+
+
+def _close(value, printed):
+    """``value`` rounds to the printed number (half a unit of its last digit, plus a hair)."""
+    mant, _, exp = printed.partition("e")
+    decimals = len(mant.split(".")[1]) if "." in mant else 0
+    half = 0.5 * 10.0 ** (-decimals) * 10.0 ** (int(exp) if exp else 0)
+    return abs(value - float(printed)) <= half * 1.02
+
+
+@pytest.mark.parametrize("row", SUMMARY_TABLE, ids=[str(r[0]) for r in SUMMARY_TABLE])
+def test_summary_table(row):
+    n, a, b, c, epi_abs, epi_rel, bloom, s_rel = row
+    d = compare(fit(n))
+    assert _close(d["a"], a) and _close(d["b"], b) and _close(d["c"], c)
+    assert _close(d["errors"]["epicentre_abs"], epi_abs)
+    assert _close(100 * d["errors"]["epicentre_rel"], epi_rel)
+    assert _close(d["errors"]["blooming_abs"], bloom)
+    assert _close(100 * d["schlick"]["epicentre_rel"], s_rel)
+
+
+def test_summary_variant2_n45():
+    d = compare(fit(45, "minzero"))
+    assert _close(d["errors"]["epicentre_abs"], "0.0198")
+    assert _close(100 * d["errors"]["epicentre_rel"], "2.77")
+    assert _close(d["errors"]["blooming_abs"], "0.1035")
+
+
+# ---------------------------------------------------------------- compare
+
+def test_compare_keys_and_consistency():
+    c = fit(45)
+    d = compare(c)
+    for key in ("n", "variant", "q", "g", "a", "b", "c", "r", "l", "cutoff", "errors", "schlick"):
+        assert key in d
+    for part in ("errors", "schlick"):
+        for key in ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs", "mean_abs"):
+            assert isinstance(d[part][key], float)
+    x = dense_grid(45, c.l, c.cutoff)
+    s = zone_errors(x, np.clip(schlick(x, 45), 0, 1), 45, c.r, c.l)
+    assert d["schlick"]["epicentre_rel"] == s.epicentre_rel
+    assert d["artifacts"] == ["non-monotone"]
+    assert d["variant"] == "interp" and d["q"] == 0.5
+
+
+def test_baselines():
+    x = np.array([0.0, 0.5, 1.0])
+    assert np.array_equal(exact(x, 3), [0.0, 0.125, 1.0])
+    # Schlick at x = 1/2, n = 4: (1/2) / (4 - 2 + 1/2) = 1/5
+    assert schlick(x, 4)[1] == pytest.approx(0.2, rel=1e-15)
+    assert schlick(x, 4)[0] == 0.0 and schlick(x, 4)[2] == 1.0
+
+
+# ---------------------------------------------------------------- artifacts
+
+def _cubic(a, b, c, cutoff):
+    return Cubic(45.0, "interp", a, b, c, cutoff, None, None, 0.98, 0.94)
+
+
+def test_artifacts_cases():
+    # x (x - 0.6)(x - 0.9) / 0.04: negative on (0.6, 0.9), decreasing around 0.75
+    assert artifacts(_cubic(25.0, -37.5, 13.5, 0.5)) == ["negative", "non-monotone"]
+    # 2 x (x - 0.5): increasing for x > 1/4, but f(0.3) = -0.12
+    assert artifacts(_cubic(0.0, 2.0, -1.0, 0.3)) == ["negative"]
+    # cutoff above the root: clean
+    assert artifacts(_cubic(0.0, 2.0, -1.0, 0.5)) == []
+    # x^3 from 0: clean even though f'(0) = 0
+    assert artifacts(_cubic(1.0, 0.0, 0.0, 0.0)) == []
+    # the paper's variant 1 at n = 45 dips inside the blooming zone
+    assert artifacts(fit(45)) == ["non-monotone"]
+    # below 8 it does not (SUMMARY: not monotone on [l, 1] for n >= 8)
+    assert artifacts(fit(7)) == [] and artifacts(fit(8)) == ["non-monotone"]
+
+
+def test_artifacts_double_root_at_cutoff_is_clean():
+    # a x (x - m)^2 with the cutoff exactly at the double root
+    for n in (5, 45, 1e4, 1e5):
+        assert artifacts(fit(n, "minzero")) == []
