@@ -76,8 +76,19 @@ def _json_default(o):
     raise TypeError(f"not JSON: {o!r}")
 
 
+def _finite(obj):
+    # A zone with no sample point has NaN errors; JSON has no NaN, so null.
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, (float, np.floating)) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def _print_json(obj):
-    print(json.dumps(obj, indent=2, default=_json_default))
+    print(json.dumps(_finite(obj), indent=2, default=_json_default, allow_nan=False))
 
 
 def _plan(path):

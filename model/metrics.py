@@ -22,7 +22,7 @@ import numpy as np
 from .baselines import exact, schlick
 from .errors import ConfigError
 
-__all__ = ["ZoneErrors", "zone_errors", "dense_grid", "artifacts", "compare"]
+__all__ = ["interval_weights", "ZoneErrors", "zone_errors", "dense_grid", "artifacts", "compare"]
 
 _COARSE_POINTS = 1 << 14     # uniform points on [0, zone start)
 _ZONE_POINTS = 1 << 16       # uniform points on [zone start, 1]
@@ -40,9 +40,10 @@ class ZoneErrors:
     blooming_abs : float
         Max ``|y - x**n|`` over ``l <= x < r`` (NaN if there are none).
     total_abs, mean_abs, rms : float
-        Max, mean and root-mean-square of ``|y - x**n|`` over all points
-        (each point weighs the same: on a non-uniform grid the mean and RMS
-        are over the points, not over ``[0, 1]``).
+        Max, mean and root-mean-square of ``|y - x**n|`` over all points,
+        each point weighing the same unless ``weights`` are given (use
+        :func:`interval_weights` to get means over ``x`` from a grid that is
+        denser near 1, as :func:`compare` does).
     monotone : bool
         ``y`` is non-decreasing in ``x`` (``numpy.diff(y) >= 0`` exactly).
     nonnegative : bool
@@ -81,7 +82,20 @@ def _max(values):
     return float(np.max(values)) if values.size else math.nan
 
 
-def zone_errors(x, y, n, r, l):
+def interval_weights(x):
+    """Weights that make a mean over sorted points ``x`` a mean over the range
+    they cover: each point weighs half the distance to each neighbour."""
+    x = np.asarray(x, dtype=float)
+    if x.size == 1 or x[-1] == x[0]:
+        return np.full(x.shape, 1.0 / x.size)
+    gaps = np.diff(x)
+    w = np.zeros_like(x)
+    w[:-1] += gaps / 2
+    w[1:] += gaps / 2
+    return w / (x[-1] - x[0])
+
+
+def zone_errors(x, y, n, r, l, weights=None):
     """Zone errors of outputs ``y`` at sample points ``x`` against ``x**n``.
 
     Parameters
@@ -128,13 +142,20 @@ def zone_errors(x, y, n, r, l):
     err = np.abs(y - ref)
     epi = x >= r
     bloom = (x >= l) & ~epi
+    if weights is None:
+        w = np.full(x.shape, 1.0 / x.size)
+    else:
+        w = np.asarray(weights, dtype=float)
+        if w.shape != x.shape or not np.all(w >= 0) or not w.sum() > 0:
+            raise ConfigError(f"weights must be non-negative with the shape of x {x.shape}")
+        w = w / w.sum()
     return ZoneErrors(
         epicentre_abs=_max(err[epi]),
         epicentre_rel=_max(err[epi] / ref[epi]),
         blooming_abs=_max(err[bloom]),
         total_abs=float(np.max(err)),
-        mean_abs=float(np.mean(err)),
-        rms=float(np.sqrt(np.mean(err * err))),
+        mean_abs=float(np.sum(w * err)),
+        rms=float(np.sqrt(np.sum(w * err * err))),
         monotone=bool(np.all(np.diff(y) >= 0)),
         nonnegative=bool(np.all(y >= 0)),
     )
@@ -273,8 +294,9 @@ def compare(cubic):
         Schlick has no cutoff and is clamped to ``[0, 1]``.
     """
     x = dense_grid(cubic.n, cubic.l, cubic.cutoff)
-    mine = zone_errors(x, cubic.unit(x), cubic.n, cubic.r, cubic.l)
-    theirs = zone_errors(x, np.clip(schlick(x, cubic.n), 0.0, 1.0), cubic.n, cubic.r, cubic.l)
+    w = interval_weights(x)  # means over [0, 1], not over the grid's points
+    mine = zone_errors(x, cubic.unit(x), cubic.n, cubic.r, cubic.l, weights=w)
+    theirs = zone_errors(x, np.clip(schlick(x, cubic.n), 0.0, 1.0), cubic.n, cubic.r, cubic.l, weights=w)
     out = {
         "n": float(cubic.n),
         "variant": cubic.variant,

@@ -189,3 +189,16 @@ def test_artifacts_double_root_at_cutoff_is_clean():
     # a x (x - m)^2 with the cutoff exactly at the double root
     for n in (5, 45, 1e4, 1e5):
         assert artifacts(fit(n, "minzero")) == []
+
+
+def test_compare_means_are_over_x_not_over_grid_points():
+    # dense_grid crowds points near 1; compare() must still report means over
+    # [0, 1]. Reference: a plain mean on a fine uniform grid.
+    from cubispec.model.fit import fit
+    from cubispec.model.metrics import compare
+    cubic = fit(45)
+    d = compare(cubic)
+    x = np.linspace(0.0, 1.0, 2**21 + 1)
+    err = np.abs(cubic.unit(x) - x**45)
+    assert d["errors"]["mean_abs"] == pytest.approx(err.mean(), rel=2e-3)
+    assert d["errors"]["rms"] == pytest.approx(np.sqrt((err**2).mean()), rel=2e-3)
