@@ -56,6 +56,16 @@ class Overflow(enum.Enum):
     SATURATE = "saturate"
     ERROR = "error"
 
+    @classmethod
+    def parse(cls, value):
+        if isinstance(value, cls):
+            return value
+        try:
+            return cls(value)
+        except ValueError:
+            choices = ", ".join(repr(m.value) for m in cls)
+            raise ConfigError(f"overflow must be one of {choices}, not {value!r}") from None
+
 
 _FORMAT_RE = re.compile(r"^(U|S)Q(\d+)\.(\d+)$")
 
@@ -69,8 +79,7 @@ class Format:
     signed : bool
         Two's complement when true.
     int_bits : int
-        Integer bits, *including* the sign bit when signed. May be 0 (or
-        negative for formats whose values are all far below 1, not used here).
+        Integer bits (>= 0), *including* the sign bit when signed.
     frac_bits : int
         Fractional bits (>= 0).
 
@@ -82,6 +91,8 @@ class Format:
     frac_bits: int
 
     def __post_init__(self):
+        if not isinstance(self.signed, bool):
+            raise ConfigError(f"signed must be True or False, not {self.signed!r}")
         if not isinstance(self.int_bits, int) or isinstance(self.int_bits, bool) or self.int_bits < 0:
             raise ConfigError(f"int_bits must be an integer >= 0, not {self.int_bits!r}")
         if not isinstance(self.frac_bits, int) or isinstance(self.frac_bits, bool) or self.frac_bits < 0:
@@ -128,7 +139,12 @@ class Format:
 
     def quantize(self, value, rounding=Rounding.HALF_EVEN, overflow=Overflow.ERROR, what="value"):
         """The code of ``value`` (a number or Fraction) in this format."""
-        code = round_fraction(Fraction(value) * self.one, rounding)
+        overflow = Overflow.parse(overflow)
+        try:
+            exact = Fraction(value)
+        except (ValueError, OverflowError, TypeError):
+            raise ConfigError(f"{what} must be a finite number, not {value!r}") from None
+        code = round_fraction(exact * self.one, rounding)
         if self.fits(code):
             return code
         if overflow is Overflow.SATURATE:
