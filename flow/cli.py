@@ -34,6 +34,19 @@ def _progress(msg):
     print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
+class _Counter:
+    """A ``progress(done, total)`` callback that prints at most every 10 %."""
+
+    def __init__(self, what):
+        self.what, self.shown = what, -1
+
+    def __call__(self, done, total):
+        tenth = 10 * done // max(total, 1)
+        if tenth != self.shown:
+            self.shown = tenth
+            _progress(f"{self.what}: {done:,} / {total:,} ({10 * tenth} %)")
+
+
 def _real(name, lo=None, open_lo=False, hi=None, open_hi=False):
     def parse(text):
         try:
@@ -198,22 +211,28 @@ def cmd_verilog(args):
 # -- sim -----------------------------------------------------------------
 def _run_sim(p, engine, exhaustive, vectors, seed, vcd):
     from cubispec.sim.engines import simulate
-    return simulate(p.cfg, p.rom, engine=engine, exhaustive=exhaustive, vectors=vectors, seed=seed,
-                    multiplier_stages=p.multiplier_stages, vcd=vcd, progress=_progress)
+    return simulate(p.cfg, p.rom, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
+                    multiplier_stages=p.multiplier_stages, vcd=vcd, progress=_Counter(f"{engine} vectors"))
+
+
+def _sim_dict(res):
+    fm = res.first_mismatch
+    return {"engine": res.engine, "exhaustive": res.exhaustive, "backpressure": res.backpressure,
+            "vectors": res.vectors, "expected_vectors": res.total, "mismatches": res.mismatches,
+            "first_mismatch": None if fm is None else {"vector": fm.index, "material": fm.material, "x": fm.x,
+                                                       "expected": fm.expected, "got": fm.got},
+            "protocol_errors": res.protocol_errors, "protocol_error": res.protocol_error,
+            "passed": res.passed, "latency": res.latency, "cycles": res.cycles,
+            "seconds": res.seconds, "vectors_per_second": res.vectors_per_second,
+            "build_seconds": res.build_seconds}
 
 
 def _report_sim(res, as_json=False):
-    d = {"engine": res.engine, "vectors": res.vectors, "mismatches": res.mismatches,
-         "first_mismatch": res.first_mismatch, "vectors_per_second": res.vectors_per_second,
-         "seconds": res.seconds, "build_seconds": res.build_seconds, "latency": res.latency}
+    d = _sim_dict(res)
     if as_json:
         _print_json(d)
     else:
-        print(f"{res.engine}: {res.vectors} vectors checked, {res.mismatches} mismatches, "
-              f"{res.vectors_per_second:,.0f} vectors/s (build {res.build_seconds:.1f} s, latency {res.latency} cycles)")
-        if res.first_mismatch:
-            fm = res.first_mismatch
-            print(f"first mismatch: material {fm['material']} x {fm['x']}: expected {fm['expected']}, got {fm['got']}")
+        print(res.describe() + f" (build {res.build_seconds:.1f} s)")
     return d
 
 
@@ -228,7 +247,7 @@ def cmd_sim(args):
             raise ConfigError(f"--vcd: directory {str(vcd_dir)!r} does not exist")
     res = _run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd)
     _report_sim(res, args.json)
-    return 1 if res.mismatches else 0
+    return 0 if res.passed else 1
 
 
 # -- demo ----------------------------------------------------------------
@@ -263,7 +282,7 @@ def cmd_demo(args):
     print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
     print(f"proof:   {out / 'proof.json'}")
     _progress(f"done in {time.perf_counter() - t0:.1f} s")
-    return 1 if res.mismatches else 0
+    return 0 if res.passed else 1
 
 
 def build_parser():

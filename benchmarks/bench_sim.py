@@ -1,0 +1,140 @@
+"""Simulation throughput: the bulk C++ Verilator harness against cocotb (and Amaranth).
+
+Measured in one run on the same three-material unit (n = 5, 45, 1000; the
+default datapath, 12 fractional coefficient bits), every engine checking every
+output against the golden model:
+
+* harness, ``o_ready`` held high;
+* harness, random back-pressure (``o_ready`` low a third of the time);
+* harness, back-pressure and random input gaps (``i_valid`` high 80 %), the
+  handshake the cocotb stream test uses;
+* cocotb + Verilator, its random-handshake stream test;
+* Amaranth's simulator, random handshake.
+
+Rates are vectors checked per second of simulation, build time excluded and
+reported apart; ratios are against cocotb. Run::
+
+    python benchmarks/bench_sim.py [--repeat 20] [--cocotb-vectors 3000] [--json]
+"""
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from fractions import Fraction
+from pathlib import Path
+
+from cubispec.hw.verilog import verilog_text
+from cubispec.model.cubic import Cubic
+from cubispec.model.datapath import DatapathConfig
+from cubispec.model.quantize import build_rom, coefficient_formats
+from cubispec.sim.cocotb_bench import run_cocotb
+from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
+from cubispec.sim.verilator import build_harness, run_harness
+
+
+def _cubic(n, q=0.5, g=1 / 18):
+    """The paper's three-point cubic (f(1) = 1, f(r) = Q, f(l) = G), solved in
+    exact rationals so that a + b + c = 1 to float precision even at n = 1000."""
+    r, l = q ** (1 / n), g ** (1 / n)
+    nodes = [(Fraction(1), Fraction(1)), (Fraction(r), Fraction(q) / Fraction(r)),
+             (Fraction(l), Fraction(g) / Fraction(l))]
+    p = [Fraction(0)] * 3  # f(x) = x * p(x); coefficients of x^2, x, 1 of p (Lagrange)
+    for i, (xi, vi) in enumerate(nodes):
+        u, v = (xj for j, (xj, _) in enumerate(nodes) if j != i)
+        w = vi / ((xi - u) * (xi - v))
+        p[0] += w
+        p[1] -= w * (u + v)
+        p[2] += w * u * v
+    return Cubic(n, "interp", float(p[0]), float(p[1]), float(p[2]), l, q, g, r, l)
+
+
+CUBICS = {"n5": _cubic(5), "n45": _cubic(45), "n1000": _cubic(1000)}
+
+
+def scene():
+    named = list(CUBICS.items())
+    cfg = DatapathConfig()
+    cfg = cfg.replace(**coefficient_formats([c for _, c in named], 12, cfg.coef_rounding))
+    return cfg, build_rom(cfg, named)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=20,
+                    help="passes over the exhaustive stimulus per harness measurement (default 20)")
+    ap.add_argument("--cocotb-vectors", type=int, default=3000, help="random vectors for cocotb (default 3000)")
+    ap.add_argument("--amaranth-vectors", type=int, default=2000, help="random vectors for Amaranth (default 2000)")
+    ap.add_argument("--cache-dir", default="build/bench", help="build cache (default build/bench)")
+    ap.add_argument("--json", action="store_true", help="print the results as JSON")
+    args = ap.parse_args(argv)
+    cache = Path(args.cache_dir).resolve()
+    say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
+
+    cfg, rom = scene()
+    say(f"unit: {len(rom)} materials (n = {', '.join(f'{m.n:g}' for m in rom.materials)}), "
+        f"x {cfg.x!r}, y {cfg.out!r}, coefficients {cfg.a!r} {cfg.b!r} {cfg.c!r}")
+
+    # -- build (timed apart) ---------------------------------------------------
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp) / "specular.v"
+        src.write_text(verilog_text(cfg, rom, 1))
+        binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, cache_dir=cache / "verilator")
+    harness_build = time.perf_counter() - t0
+    material, x = exhaustive_stimulus(cfg, rom, seed=0)
+    expected = expected_codes(cfg, rom, material, x)
+
+    rows = {}
+    for name, kw in (("harness, ready high", dict(ready_prob=1.0)),
+                     ("harness, back-pressure", dict(ready_prob=2 / 3)),
+                     ("harness, back-pressure + gaps", dict(ready_prob=2 / 3, valid_prob=0.8))):
+        r = run_harness(binary, material, x, expected, repeat=args.repeat, latency=5, seed=1, **kw)
+        if not r.passed:
+            raise SystemExit(f"{name}: the harness failed: {r.protocol_error or r.first_mismatch}")
+        rows[name] = {"vectors": r.vectors, "seconds": r.seconds, "vectors_per_second": r.vectors_per_second,
+                      "cycles": r.cycles, "latency": [r.min_latency, r.max_latency]}
+
+    t0 = time.perf_counter()
+    c = run_cocotb(cfg, rom, vectors=args.cocotb_vectors, seed=1, cache_dir=cache / "cocotb")
+    cocotb_wall = time.perf_counter() - t0
+    if not c.passed:
+        raise SystemExit(f"cocotb failed: {c.failures} (log {c.log})")
+    rows["cocotb + Verilator, back-pressure + gaps"] = {
+        "vectors": c.vectors, "seconds": c.seconds, "vectors_per_second": c.vectors_per_second,
+        "cycles": c.report["stream_random_handshake"]["cycles"]}
+
+    a = simulate(cfg, rom, engine="amaranth", exhaustive=False, vectors=args.amaranth_vectors, seed=1,
+                 valid_prob=0.8)
+    if not a.passed:
+        raise SystemExit(f"amaranth failed: {a.describe()}")
+    rows["amaranth.sim, back-pressure + gaps"] = {"vectors": a.vectors, "seconds": a.seconds,
+                                                  "vectors_per_second": a.vectors_per_second, "cycles": a.cycles}
+
+    base = rows["cocotb + Verilator, back-pressure + gaps"]["vectors_per_second"]
+    for row in rows.values():
+        row["x_cocotb"] = row["vectors_per_second"] / base if base else None
+    builds = {"harness_build_seconds": harness_build, "cocotb_build_seconds": c.build_seconds,
+              "cocotb_total_seconds": cocotb_wall}
+    stalled = rows["harness, back-pressure"]["vectors_per_second"]
+    free = rows["harness, ready high"]["vectors_per_second"]
+
+    if args.json:
+        print(json.dumps({"rows": rows, "builds": builds, "backpressure_cost": free / stalled}, indent=2))
+        return 0
+    print(f"\n{'engine':<42} {'vectors':>10} {'seconds':>9} {'vectors/s':>13} {'x cocotb':>10}")
+    for name, row in rows.items():
+        ratio = row["x_cocotb"]
+        ratio = f"{ratio:>10,.0f}" if ratio >= 10 else f"{ratio:>10.2f}"
+        print(f"{name:<42} {row['vectors']:>10,} {row['seconds']:>9.3f} {row['vectors_per_second']:>13,.0f} {ratio}")
+    print(f"\nback-pressure costs the harness {free / stalled:.2f}x "
+          f"({rows['harness, back-pressure']['cycles'] / rows['harness, back-pressure']['vectors']:.2f} cycles "
+          f"per vector); latency {rows['harness, ready high']['latency'][0]} cycles")
+    print(f"builds (not in the rates; about 1 s when cached): harness {harness_build:.1f} s, "
+          f"cocotb {c.build_seconds:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,323 @@
+"""One entry point to prove the RTL against the golden model: :func:`simulate`.
+
+Two engines run the same check (every output code equal to
+:func:`cubispec.model.golden.evaluate`, in order, under random input gaps and
+random output back-pressure, protocol and latency checked):
+
+``"verilator"``
+    The generated Verilog in the bulk C++ harness (:mod:`.verilator`);
+    millions of vectors per second, for exhaustive proofs.
+``"amaranth"``
+    The Amaranth component in ``amaranth.sim`` with the Python
+    :class:`~.stream.StreamChecker`; thousands of vectors per second, for
+    small runs and quick waveforms.
+"""
+
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model.errors import ConfigError
+from ..model.golden import check_int64, evaluate, evaluate_exact
+from .stream import Mismatch, StreamChecker, random_stimulus
+
+__all__ = ["ENGINES", "SimResult", "expected_codes", "exhaustive_stimulus", "simulate"]
+
+ENGINES = ("verilator", "amaranth")
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """The verdict of one :func:`simulate` run.
+
+    Attributes
+    ----------
+    engine : str
+    vectors : int
+        Vectors delivered and compared.
+    mismatches : int
+    first_mismatch : Mismatch or None
+    seconds : float
+        Simulation time (for Verilator the harness's own loop, build and
+        stimulus excluded).
+    vectors_per_second : float
+    build_seconds : float
+        Emitting and compiling (0 when the Verilator build was cached).
+    latency : int
+        The unit's latency in cycles (:attr:`SpecularUnit.latency`).
+    exhaustive, backpressure : bool
+    cycles : int
+    min_latency, max_latency : int or None
+        Observed cycles from acceptance to delivery; with back-pressure off
+        and no input gaps both equal ``latency`` or the run fails.
+    protocol_errors : int
+    protocol_error : str or None
+        The first protocol error (handshake, latency, stall).
+    """
+
+    engine: str
+    vectors: int
+    mismatches: int
+    first_mismatch: Mismatch | None
+    seconds: float
+    vectors_per_second: float
+    build_seconds: float
+    latency: int
+    exhaustive: bool = False
+    backpressure: bool = True
+    cycles: int = 0
+    min_latency: int | None = None
+    max_latency: int | None = None
+    protocol_errors: int = 0
+    protocol_error: str | None = None
+    total: int = 0
+
+    @property
+    def passed(self):
+        return self.mismatches == 0 and self.protocol_errors == 0 and self.vectors == self.total
+
+    def describe(self):
+        """A one-line human summary."""
+        verdict = "PASS" if self.passed else "FAIL"
+        text = (f"{verdict} {self.engine}: {self.vectors} vectors"
+                f"{' (exhaustive)' if self.exhaustive else ''}, {self.mismatches} mismatches, "
+                f"{self.vectors_per_second:,.0f} vectors/s, latency {self.latency}")
+        if self.first_mismatch:
+            m = self.first_mismatch
+            text += (f"; first mismatch: vector {m.index} material {m.material} x {m.x} "
+                     f"expected {m.expected} got {m.got}")
+        if self.protocol_error:
+            text += f"; {self.protocol_error}"
+        return text
+
+
+def expected_codes(cfg, rom, material, x):
+    """Golden output codes: the numpy path, or the exact path where int64 could overflow."""
+    try:
+        check_int64(cfg)
+    except ConfigError:
+        return np.array(evaluate_exact(cfg, rom, [int(m) for m in np.broadcast_to(material, np.shape(x))],
+                                       [int(v) for v in x]), dtype=object)
+    return evaluate(cfg, rom, material, x)
+
+
+def exhaustive_stimulus(cfg, rom, seed=0, shuffle=True):
+    """Every input code ``0 .. cfg.x.max_code`` of every material, as
+    ``(material, x)`` arrays; in a seeded random order when ``shuffle`` (so
+    that consecutive vectors differ in material and code), else x-major with
+    the material changing fastest."""
+    codes = np.arange(cfg.x.max_code + 1, dtype=np.int64)
+    n = len(rom)
+    material = np.tile(np.arange(n, dtype=np.int64), codes.size)
+    x = np.repeat(codes, n)
+    if shuffle:
+        order = np.random.default_rng(seed).permutation(x.size)
+        material, x = material[order], x[order]
+    return material, x
+
+
+def _check_args(engine, vectors, multiplier_stages):
+    if engine not in ENGINES:
+        raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
+    if not isinstance(vectors, (int, np.integer)) or isinstance(vectors, bool) or vectors < 1:
+        raise ConfigError(f"vectors must be an integer >= 1, not {vectors!r}")
+    if not isinstance(multiplier_stages, int) or isinstance(multiplier_stages, bool) or multiplier_stages < 0:
+        raise ConfigError(f"multiplier_stages must be an integer >= 0, not {multiplier_stages!r}")
+
+
+def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed=0, multiplier_stages=1,
+             vcd=None, backpressure=True, progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None,
+             expected=None):
+    """Stream vectors through the unit and compare every output with the golden model.
+
+    Parameters
+    ----------
+    cfg : DatapathConfig
+    rom : Rom
+    engine : {"verilator", "amaranth"}
+    exhaustive : bool
+        Every input code of every material (``vectors`` ignored); otherwise
+        the edge codes of every material and ``vectors`` random ones.
+    vectors : int
+        Random vectors when not exhaustive.
+    seed : int
+        Seeds the stimulus order and the random handshake.
+    multiplier_stages : int
+        Pipeline depth parameter of the unit.
+    vcd : path-like or None
+        Write a waveform of the run there (Verilator: a ``--trace`` build).
+    backpressure : bool
+        Drive ``o_ready`` low about a third of the time; otherwise hold it
+        high, and (with ``valid_prob == 1``) require every vector to come out
+        exactly ``latency`` cycles after it went in, one per cycle.
+    progress : callable or None
+        ``progress(done, total)`` as vectors are delivered.
+    valid_prob : float
+        Probability that ``i_valid`` is high in a cycle (random input gaps).
+    reset_at : sequence of int
+        Cycles at which to reset the unit in mid-stream (vectors in flight
+        are lost and sent again).
+    cache_dir : path-like or None
+        Where Verilator builds are cached (default ``build/verilator``).
+    expected : array or None
+        Expected codes to compare with instead of the golden model's (for
+        testing the checker itself); same order as the stimulus.
+
+    Returns
+    -------
+    SimResult
+    """
+    _check_args(engine, vectors, multiplier_stages)
+    from ..hw.unit import SpecularUnit
+
+    t_build = time.perf_counter()
+    unit = SpecularUnit(cfg, rom, multiplier_stages=multiplier_stages)
+    if engine != "amaranth":
+        unit._MustUse__silence = True  # only asked for its latency; not elaborated
+    latency = unit.latency
+    if exhaustive:
+        material, x = exhaustive_stimulus(cfg, rom, seed)
+    else:
+        material, x = random_stimulus(cfg, rom, vectors, seed)
+    if expected is None:
+        expected = expected_codes(cfg, rom, material, x)
+    elif np.shape(expected) != np.shape(x):
+        raise ValueError(f"expected has shape {np.shape(expected)}, the stimulus {np.shape(x)}")
+    ready_prob = 2.0 / 3.0 if backpressure else 1.0
+    exact_timing = not backpressure and valid_prob >= 1.0 and not len(reset_at)
+
+    if engine == "verilator":
+        res = _run_verilator(cfg, rom, unit, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
+                             valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, progress=progress,
+                             t_build=t_build)
+    else:
+        res = _run_amaranth(unit, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
+                            valid_prob=valid_prob, reset_at=reset_at, progress=progress, t_build=t_build)
+    protocol_errors, protocol_error = res["protocol_errors"], res["protocol_error"]
+    if exact_timing and protocol_errors == 0 and res["vectors"]:
+        # Ready held high and no gaps: one in and one out per cycle, each after exactly `latency`.
+        if (res["min_latency"], res["max_latency"]) != (latency, latency):
+            protocol_errors, protocol_error = 1, (f"with o_ready held high the latency was "
+                                                  f"{res['min_latency']}..{res['max_latency']} cycles, "
+                                                  f"not {latency}")
+        elif res["cycles"] != len(x) + latency:
+            protocol_errors, protocol_error = 1, (f"{len(x)} vectors took {res['cycles']} cycles with "
+                                                  f"o_ready held high, not {len(x) + latency}")
+    return SimResult(engine=engine, vectors=res["vectors"], mismatches=res["mismatches"],
+                     first_mismatch=res["first_mismatch"], seconds=res["seconds"],
+                     vectors_per_second=res["vectors"] / res["seconds"] if res["seconds"] > 0 else 0.0,
+                     build_seconds=res["build_seconds"], latency=latency, exhaustive=bool(exhaustive),
+                     backpressure=bool(backpressure), cycles=res["cycles"], min_latency=res["min_latency"],
+                     max_latency=res["max_latency"], protocol_errors=protocol_errors,
+                     protocol_error=protocol_error, total=len(x))
+
+
+def _run_verilator(cfg, rom, unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
+                   cache_dir, progress, t_build):
+    from ..hw.verilog import verilog_text
+    from .verilator import build_harness, run_harness
+
+    if any(int(v) < 0 or int(v) >= 1 << 64 for v in (np.min(expected), np.max(expected))):
+        raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
+    with tempfile.TemporaryDirectory(prefix="cubispec-v-") as tmp:
+        src = Path(tmp) / "specular.v"
+        src.write_text(verilog_text(cfg, rom, unit.multiplier_stages))
+        binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, trace=vcd is not None,
+                               cache_dir=cache_dir)
+    build_seconds = time.perf_counter() - t_build
+    r = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
+                    ready_prob=ready_prob, valid_prob=valid_prob, latency=unit.latency, reset_at=reset_at,
+                    vcd=vcd, progress=progress)
+    if r.returncode not in (0, 1):
+        raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")
+    return {"vectors": r.vectors, "mismatches": r.mismatches, "first_mismatch": r.first_mismatch,
+            "seconds": r.seconds, "build_seconds": build_seconds, "cycles": r.cycles,
+            "min_latency": r.min_latency, "max_latency": r.max_latency,
+            "protocol_errors": r.protocol_errors, "protocol_error": r.protocol_error}
+
+
+def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at, progress,
+                  t_build, reset_cycles=2, stall_limit=100_000):
+    from amaranth.hdl import ClockDomain, Elaboratable, Module
+    from amaranth.sim import Simulator
+
+    class Top(Elaboratable):
+        """The unit with its `sync` domain made explicit, so that the bench can drive reset."""
+
+        def __init__(self):
+            self.cd = ClockDomain("sync")
+
+        def elaborate(self, platform):
+            m = Module()
+            m.domains.sync = self.cd
+            m.submodules.unit = unit
+            return m
+
+    top = Top()
+
+    checker = StreamChecker(material, x, expected, latency=unit.latency)
+    rng = np.random.default_rng(seed)
+    has_material = unit.has_rom
+    resets = sorted(int(c) for c in reset_at)
+    step = max(1, checker.total // 100)
+
+    async def bench(ctx):
+        rst = top.cd.rst
+        # Power-on reset with both sides idle.
+        ctx.set(rst, 1)
+        for _ in range(reset_cycles):
+            await ctx.tick()
+        ctx.set(rst, 0)
+        reset_left, next_reset, last_done, idle = 0, 0, 0, 0
+        while not checker.done:
+            if reset_left == 0 and next_reset < len(resets) and checker.cycles >= resets[next_reset]:
+                reset_left = reset_cycles
+                # Resets scheduled inside this one merge with it.
+                while next_reset < len(resets) and resets[next_reset] < checker.cycles + reset_cycles:
+                    next_reset += 1
+            in_reset = reset_left > 0
+            vec = checker.current()
+            valid = (not in_reset) and vec is not None and rng.random() < valid_prob
+            ready = rng.random() < ready_prob
+            ctx.set(rst, in_reset)
+            if vec is not None:
+                ctx.set(unit.i_x, vec[1])
+                if has_material:
+                    ctx.set(unit.i_material, vec[0])
+            ctx.set(unit.i_valid, valid)
+            ctx.set(unit.o_ready, ready)
+            before = (checker.in_idx, checker.out_idx)
+            checker.cycle(rst=in_reset, i_valid=valid, i_ready=ctx.get(unit.i_ready),
+                          o_valid=ctx.get(unit.o_valid), o_ready=ready, o_y=ctx.get(unit.o_y))
+            if in_reset:
+                reset_left -= 1
+            idle = 0 if (in_reset or (checker.in_idx, checker.out_idx) != before) else idle + 1
+            if idle > stall_limit:
+                checker._protocol(f"no handshake for {stall_limit} cycles (stalled)")
+                break
+            if progress is not None and checker.out_idx - last_done >= step:
+                last_done = checker.out_idx
+                progress(checker.out_idx, checker.total)
+            await ctx.tick()
+        ctx.set(unit.i_valid, 0)
+
+    sim = Simulator(top)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    build_seconds = time.perf_counter() - t_build
+    t0 = time.perf_counter()
+    if vcd is not None:
+        with sim.write_vcd(str(vcd)):
+            sim.run()
+    else:
+        sim.run()
+    seconds = time.perf_counter() - t0
+    if progress is not None:
+        progress(checker.out_idx, checker.total)
+    return {"vectors": checker.out_idx, "mismatches": checker.mismatches,
+            "first_mismatch": checker.first_mismatch, "seconds": seconds, "build_seconds": build_seconds,
+            "cycles": checker.cycles, "min_latency": checker.min_latency, "max_latency": checker.max_latency,
+            "protocol_errors": checker.protocol_errors, "protocol_error": checker.protocol_error}

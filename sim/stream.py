@@ -1,0 +1,211 @@
+"""A cycle-by-cycle stream checker shared by the Python benches.
+
+:class:`StreamChecker` is the Python twin of the checker inside
+``harness.cpp``: the Amaranth engine (:mod:`cubispec.sim.engines`) and the
+cocotb bench (:mod:`cubispec.sim.cocotb_bench`) drive the unit, sample its
+handshake once per clock cycle (before the rising edge) and hand the samples
+to :meth:`StreamChecker.cycle`. The checker says which vector to present next,
+compares every delivered output with the expected code in order, and checks
+the protocol:
+
+* no output while no vector is in flight (so nothing from before a reset
+  comes out after it);
+* ``o_valid`` and ``o_y`` held while ``o_ready`` is low;
+* no vector delivered sooner than ``latency`` cycles after it was accepted.
+
+A reset loses the vectors in flight; from its first cycle on, :meth:`current`
+presents them again, so every vector is still checked. ``o_valid`` must be
+low in the first cycle after a reset. Latency counts cycles from the one in which a
+vector was accepted (``i_valid & i_ready``) to the one in which it was
+delivered (``o_valid & o_ready``).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Mismatch", "StreamChecker", "edge_codes", "random_stimulus"]
+
+
+@dataclass(frozen=True)
+class Mismatch:
+    """The first vector whose output differed from the expected code.
+
+    ``index`` counts delivered vectors from 0, ``position`` is the vector's
+    place in the stimulus arrays, ``cycle`` the cycle it was delivered in.
+    """
+
+    index: int
+    position: int
+    material: int
+    x: int
+    expected: int
+    got: int
+    cycle: int
+
+
+class StreamChecker:
+    """Scoreboard of one stream of vectors through the unit.
+
+    Parameters
+    ----------
+    material, x, expected : sequence of int
+        Per vector, in stream order: ROM index, input code, expected output.
+    latency : int or None
+        Minimum cycles from acceptance to delivery (``None``: not checked).
+    max_report : int
+        How many failures to keep as text in :attr:`messages`.
+    """
+
+    def __init__(self, material, x, expected, latency=None, max_report=10):
+        self.x = [int(v) for v in np.asarray(x).ravel()]
+        self.expected = [int(v) for v in np.asarray(expected).ravel()]
+        self.material = [int(v) for v in np.broadcast_to(np.asarray(material), (len(self.x),))]
+        if len(self.expected) != len(self.x):
+            raise ValueError(f"expected has {len(self.expected)} codes for {len(self.x)} inputs")
+        self.latency = latency
+        self.max_report = max_report
+        self.total = len(self.x)
+        self.in_idx = 0
+        self.out_idx = 0
+        self.cycles = 0
+        self.mismatches = 0
+        self.protocol_errors = 0
+        self.protocol_error = None
+        self.first_mismatch = None
+        self.min_latency = None
+        self.max_latency = None
+        self.resets = 0
+        self.resent_after_reset = 0
+        self.messages = []
+        self._accept = {}
+        self._held = None
+        self._in_reset = False
+
+    # -- driving -------------------------------------------------------------
+    @property
+    def done(self):
+        """Every vector has been delivered."""
+        return self.out_idx >= self.total
+
+    def current(self):
+        """``(material, x)`` of the vector to present next, or ``None`` when all were accepted."""
+        if self.in_idx >= self.total:
+            return None
+        return self.material[self.in_idx], self.x[self.in_idx]
+
+    # -- checking ------------------------------------------------------------
+    def _protocol(self, what):
+        text = f"cycle {self.cycles}: {what}"
+        if self.protocol_errors == 0:
+            self.protocol_error = text
+        if len(self.messages) < self.max_report:
+            self.messages.append("PROTOCOL " + text)
+        self.protocol_errors += 1
+
+    def cycle(self, *, rst, i_valid, i_ready, o_valid, o_ready, o_y):
+        """Record one clock cycle's handshake, sampled before the rising edge.
+
+        ``i_valid`` must be what the driver presented with :meth:`current`.
+        Returns ``True`` if the presented vector was accepted.
+        """
+        accepted = False
+        if rst:
+            if not self._in_reset:
+                # The vectors in flight are lost: present them again after the reset.
+                self._in_reset = True
+                self.resets += 1
+                self.resent_after_reset += self.in_idx - self.out_idx
+                self.in_idx = self.out_idx
+                self._accept.clear()
+            self._held = None
+        else:
+            if self._in_reset:
+                self._in_reset = False
+                if o_valid:
+                    self._protocol("o_valid high in the first cycle after reset")
+            y = int(o_y)
+            if self._held is not None and (not o_valid or y != self._held):
+                self._protocol("o_valid/o_y changed while o_ready was low")
+            if o_valid and o_ready:
+                if self.out_idx >= self.in_idx:
+                    self._protocol("o_valid high with no vector in flight")
+                else:
+                    self._deliver(y)
+            self._held = y if (o_valid and not o_ready) else None
+            if i_valid and i_ready:
+                if self.in_idx >= self.total:
+                    self._protocol("driver presented a vector past the end of the stream")
+                else:
+                    self._accept[self.in_idx] = self.cycles
+                    self.in_idx += 1
+                    accepted = True
+        self.cycles += 1
+        return accepted
+
+    def _deliver(self, y):
+        i = self.out_idx
+        lat = self.cycles - self._accept.pop(i)
+        self.min_latency = lat if self.min_latency is None else min(self.min_latency, lat)
+        self.max_latency = lat if self.max_latency is None else max(self.max_latency, lat)
+        if self.latency is not None and lat < self.latency:
+            self._protocol(f"vector {i} delivered after {lat} cycles, below the latency {self.latency}")
+        e = self.expected[i]
+        if y != e:
+            if self.first_mismatch is None:
+                self.first_mismatch = Mismatch(i, i, self.material[i], self.x[i], e, y, self.cycles)
+            if len(self.messages) < self.max_report:
+                self.messages.append(f"MISMATCH vector {i} (cycle {self.cycles}): material {self.material[i]} "
+                                     f"x {self.x[i]} expected {e} got {y}")
+            self.mismatches += 1
+        self.out_idx += 1
+
+    @property
+    def passed(self):
+        return self.mismatches == 0 and self.protocol_errors == 0 and self.done
+
+    def summary(self):
+        """One line for a log or an assertion message."""
+        head = (f"{self.out_idx}/{self.total} vectors, {self.mismatches} mismatches, "
+                f"{self.protocol_errors} protocol errors, {self.cycles} cycles, latency "
+                f"{self.min_latency}..{self.max_latency}, {self.resets} resets")
+        if self.first_mismatch:
+            m = self.first_mismatch
+            head += (f"; first mismatch: vector {m.index} material {m.material} x {m.x} "
+                     f"expected {m.expected} got {m.got}")
+        if self.protocol_error:
+            head += f"; first protocol error: {self.protocol_error}"
+        return head
+
+
+def edge_codes(cfg, rom):
+    """Per material, the input codes at the edges of the unit's behaviour.
+
+    0 and 1, the cutoff code and its neighbours, 1.0 and its neighbours, and
+    every code above 1.0 up to the largest (sampled to at most 64 codes
+    there, always including the largest). Returns ``(material, x)`` arrays.
+    """
+    one, top = cfg.x_sat.one, cfg.x.max_code
+    above = np.arange(one + 1, top + 1)
+    if above.size > 64:
+        above = np.unique(np.concatenate([above[:8], above[np.linspace(0, above.size - 1, 56).astype(int)],
+                                          above[-8:]]))
+    mats, xs = [], []
+    for i, m in enumerate(rom.materials):
+        codes = {0, 1, m.cutoff - 1, m.cutoff, m.cutoff + 1, one - 1, one, *map(int, above)}
+        codes = sorted(c for c in codes if 0 <= c <= top)
+        mats += [i] * len(codes)
+        xs += codes
+    return np.array(mats, dtype=np.int64), np.array(xs, dtype=np.int64)
+
+
+def random_stimulus(cfg, rom, vectors, seed=0, edges=True):
+    """``vectors`` random ``(material, x)`` pairs, preceded by :func:`edge_codes`
+    when ``edges`` (so there may be more than ``vectors`` in all)."""
+    rng = np.random.default_rng(seed)
+    mats = rng.integers(0, len(rom), size=int(vectors))
+    xs = rng.integers(0, cfg.x.max_code + 1, size=int(vectors))
+    if edges:
+        em, ex = edge_codes(cfg, rom)
+        mats, xs = np.concatenate([em, mats]), np.concatenate([ex, xs])
+    return mats.astype(np.int64), xs.astype(np.int64)

@@ -1,0 +1,407 @@
+"""The bulk C++ Verilator harness: build it, feed it, read its verdict.
+
+:func:`build_harness` compiles ``harness.cpp`` (beside this file) with a
+generated ``specular.v`` into one executable, cached under a directory named
+by a hash of everything that goes into it. :func:`run_harness` writes a
+stimulus file (material, x code, expected output code per vector), runs the
+executable, and returns a :class:`HarnessResult`. The executable streams every
+vector through the design with optional random input gaps and random output
+back-pressure, checks each output against the expected code in order, checks
+the valid/ready protocol (no output without an input in flight, output held
+while not taken, minimum latency), and exits non-zero on any failure.
+"""
+
+import hashlib
+import json
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .stream import Mismatch
+from .toolchain import verilator_bin, verilator_env, verilator_version
+
+__all__ = ["HARNESS_SOURCE", "HarnessError", "HarnessResult", "Mismatch", "build_harness",
+           "default_cache_dir", "write_stimulus", "run_harness"]
+
+HARNESS_SOURCE = Path(__file__).with_name("harness.cpp")
+BINARY_NAME = "harness"
+MAGIC = b"CUBISIM1"
+
+# Verilator options of every harness build. -O3 for Verilator's own
+# optimisations, fast X handling (the design has no X after reset), no timing
+# (a plain clocked design; Verilator 5 would otherwise want C++20 coroutines).
+VERILATOR_OPTIONS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--no-timing",
+                     "-Wno-fatal", "-Wno-lint", "-Wno-style")
+CXX_OPTIONS = ("-march=native",)
+# Verilator compiles its generated code -Os by default; the model and the
+# harness are the hot loop (-O3), its runtime library is not (-O1, quick to build).
+MAKE_OPTIONS = ("OPT_FAST=-O3", "OPT_SLOW=-O1", "OPT_GLOBAL=-O1")
+
+
+class HarnessError(RuntimeError):
+    """The harness could not be built or did not run to a verdict."""
+
+
+@dataclass(frozen=True)
+class HarnessResult:
+    """What one harness run reported.
+
+    ``seconds`` and ``vectors_per_second`` time the simulation loop alone
+    (inside the executable); ``wall_seconds`` includes writing the stimulus
+    and starting the process.
+    """
+
+    ok: bool
+    vectors: int
+    total: int
+    mismatches: int
+    cycles: int
+    seconds: float
+    vectors_per_second: float
+    min_latency: int | None
+    max_latency: int | None
+    resets: int
+    resent_after_reset: int
+    protocol_errors: int
+    protocol_error: str | None
+    first_mismatch: Mismatch | None
+    returncode: int
+    wall_seconds: float
+    stderr: str
+
+    @property
+    def passed(self):
+        return self.ok and self.returncode == 0
+
+
+def default_cache_dir():
+    """``build/verilator`` under the current directory."""
+    return Path.cwd() / "build" / "verilator"
+
+
+def _material_defines(n_materials, x_width, y_width, trace):
+    for name, value in (("n_materials", n_materials), ("x_width", x_width), ("y_width", y_width)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, not {value!r}")
+    if x_width > 64 or y_width > 64:
+        raise ValueError(f"the harness drives ports of at most 64 bits, not i_x {x_width} / o_y {y_width}")
+    return [f"-DHARNESS_N_MATERIALS={n_materials}", f"-DHARNESS_X_WIDTH={x_width}",
+            f"-DHARNESS_Y_WIDTH={y_width}", f"-DHARNESS_TRACE={int(bool(trace))}"]
+
+
+def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, cache_dir=None,
+                  jobs=None, extra_verilator_args=(), log=None):
+    """Compile the harness with a generated ``specular.v``; return the executable's path.
+
+    Parameters
+    ----------
+    verilog_path : path-like
+        The Verilog of top module ``specular`` (ports ``clk rst i_valid i_ready
+        i_x [i_material] o_valid o_ready o_y``; ``i_material`` exactly when
+        ``n_materials > 1``).
+    n_materials, x_width, y_width : int
+        Materials in the ROM, widths of ``i_x`` and ``o_y`` (each <= 64).
+    trace : bool
+        Build with ``--trace`` so that the executable accepts ``--vcd FILE``.
+    cache_dir : path-like or None
+        Where builds are kept; :func:`default_cache_dir` when ``None``. The
+        build lives in ``<cache_dir>/<hash>`` with the hash taken over the
+        Verilog text, the harness source, every option, the Verilator
+        version and the CPU (the build uses ``-march=native``), so an
+        unchanged design is not rebuilt. Verilator's runtime objects are
+        kept in ``<cache_dir>/runtime-<hash>`` and linked into later builds.
+    jobs : int or None
+        Parallel compile jobs (default: the CPU count).
+    extra_verilator_args : sequence of str
+        More Verilator options (part of the hash).
+    log : callable or None
+        Called with one line of text when a build starts and ends.
+
+    Returns
+    -------
+    pathlib.Path
+        The executable.
+
+    Raises
+    ------
+    HarnessError
+        If Verilator or the C++ compiler fails (with their output).
+    ToolchainError
+        If Verilator cannot be found.
+    """
+    verilog_path = Path(verilog_path)
+    if not verilog_path.is_file():
+        raise HarnessError(f"no Verilog file at {verilog_path}")
+    defines = _material_defines(n_materials, x_width, y_width, trace)
+    options = [*VERILATOR_OPTIONS, *(["--trace"] if trace else []), *map(str, extra_verilator_args)]
+    root = Path(default_cache_dir() if cache_dir is None else cache_dir)
+    verilog = verilog_path.read_bytes()
+    # The fast build calls Verilator's internal root evaluation directly; should
+    # a Verilator version not have it, fall back (once, remembered) to eval().
+    fast_key = _key(verilog, options, defines)
+    fallback = [*defines, "-DHARNESS_DIRECT_EVAL=0"]
+    if not trace and not (root / f"{fast_key}.no-direct-eval").exists():
+        try:
+            return _compile(root, fast_key, verilog_path, options, defines, jobs, log,
+                            dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace)))
+        except HarnessError as e:
+            if "Vspecular___024root" not in str(e):
+                raise
+            (root / f"{fast_key}.no-direct-eval").write_text(str(e))
+            if log:
+                log("the direct-evaluation harness does not build with this Verilator; using eval()")
+    elif trace:
+        fallback = defines
+    return _compile(root, _key(verilog, options, fallback), verilog_path, options, fallback, jobs, log,
+                    dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace)))
+
+
+def _host():
+    """The machine the build is for (builds use -march=native)."""
+    model = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "")
+    except OSError:
+        pass
+    return f"{platform.machine()} {model}"
+
+
+def _key(verilog, options, defines):
+    digest = hashlib.sha256()
+    for part in (verilog, HARNESS_SOURCE.read_bytes(), "\0".join(options).encode(),
+                 " ".join((*CXX_OPTIONS, *defines)).encode(), verilator_version().encode(), _host().encode()):
+        digest.update(len(part).to_bytes(8, "little"))
+        digest.update(part)
+    return digest.hexdigest()[:20]
+
+
+def _compile(root, key, verilog_path, options, defines, jobs, log, facts):
+    final = root / key
+    binary = final / BINARY_NAME
+    if binary.is_file():
+        return binary
+    root.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f"{key}.tmp-", dir=root))
+    try:
+        shutil.copyfile(verilog_path, work / "specular.v")
+        shutil.copyfile(HARNESS_SOURCE, work / "harness.cpp")
+        jobs = jobs or os.cpu_count() or 1
+        obj = work / "obj"
+        cmd = [verilator_bin(), "--cc", "--exe", "--top-module", "specular", "--prefix", "Vspecular",
+               "-Mdir", str(obj), "-o", str(work / BINARY_NAME), *options,
+               "-CFLAGS", " ".join((*CXX_OPTIONS, *defines)),
+               str(work / "harness.cpp"), str(work / "specular.v")]
+        make = ["make", "-C", str(obj), "-f", "Vspecular.mk", "-j", str(jobs), *MAKE_OPTIONS]
+        if log:
+            log(f"building Verilator harness {key}{' with tracing' if facts['trace'] else ''}")
+        t0 = time.perf_counter()
+        env = verilator_env()
+        proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True)
+        reused = []
+        runtime = root / _runtime_key()
+        if proc.returncode == 0:
+            reused = _reuse_runtime(runtime, obj)
+            proc = subprocess.run(make, cwd=work, env=env, capture_output=True, text=True)
+        if proc.returncode != 0 or not (work / BINARY_NAME).is_file():
+            tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-40:])
+            raise HarnessError(f"building the Verilator harness failed (exit {proc.returncode}):\n"
+                               f"$ {' '.join(proc.args)}\n{tail}")
+        _keep_runtime(runtime, obj, reused)
+        (work / "build.json").write_text(json.dumps({
+            "command": [cmd, make], "reused_runtime": reused, "seconds": time.perf_counter() - t0,
+            "verilator": verilator_version(), **facts,
+        }, indent=2) + "\n")
+        shutil.rmtree(work / "obj", ignore_errors=True)  # the executable is all that is needed
+        try:
+            os.rename(work, final)
+        except OSError:
+            # Another process finished the same build first; use theirs.
+            if not binary.is_file():
+                raise
+        if log:
+            log(f"built {key} in {time.perf_counter() - t0:.1f} s")
+    finally:
+        if work.exists():
+            shutil.rmtree(work, ignore_errors=True)
+    return binary
+
+
+def _runtime_key():
+    """Name of the cache of Verilator's runtime objects (``verilated.o`` ...).
+
+    They do not depend on the design (nor on tracing, but for the extra
+    ``verilated_vcd_c.o``), and compiling them is most of a harness build, so
+    every build keeps them for the next ones.
+    """
+    digest = hashlib.sha256(" ".join((verilator_version(), _host(), *CXX_OPTIONS, *MAKE_OPTIONS)).encode())
+    return f"runtime-{digest.hexdigest()[:16]}"
+
+
+def _reuse_runtime(runtime, obj):
+    """Copy the cached runtime objects into ``obj``, newer than the makefiles
+    so that make keeps them; return their names."""
+    files = sorted(runtime.glob("*.o")) if runtime.is_dir() else []
+    now = time.time() + 1
+    for f in files:
+        shutil.copyfile(f, obj / f.name)
+        os.utime(obj / f.name, (now, now))
+    return [f.name for f in files]
+
+
+def _keep_runtime(runtime, obj, reused):
+    runtime.mkdir(parents=True, exist_ok=True)
+    for f in sorted(obj.glob("verilated*.o")):
+        if f.name in reused or (runtime / f.name).exists():
+            continue
+        tmp = runtime / f"{f.name}.tmp-{os.getpid()}"
+        shutil.copyfile(f, tmp)
+        os.replace(tmp, runtime / f.name)
+
+
+def write_stimulus(path, material, x, expected):
+    """Write a stimulus file for the harness.
+
+    ``material``, ``x`` and ``expected`` are equal-length integer arrays
+    (``material`` may be a scalar): per vector the ROM index, the input code
+    and the expected output code.
+    """
+    x = np.ascontiguousarray(x, dtype=np.uint64).ravel()
+    expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
+    material = np.ascontiguousarray(np.broadcast_to(np.asarray(material), x.shape), dtype=np.uint32).ravel()
+    if expected.shape != x.shape:
+        raise ValueError(f"expected has {expected.size} codes for {x.size} inputs")
+    if x.size == 0:
+        raise ValueError("the stimulus needs at least one vector")
+    with open(path, "wb") as f:
+        f.write(MAGIC)
+        f.write(np.array([x.size, 0], dtype="<u8").tobytes())
+        f.write(x.astype("<u8").tobytes())
+        f.write(expected.astype("<u8").tobytes())
+        f.write(material.astype("<u4").tobytes())
+    return Path(path)
+
+
+def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
+                valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
+                progress=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
+                check=False):
+    """Run every vector through the harness and return its verdict.
+
+    Parameters
+    ----------
+    binary : path-like
+        From :func:`build_harness` (with ``trace=True`` if ``vcd`` is given).
+    material, x, expected : array-like of int
+        Per vector: ROM index (scalar allowed), input code, expected output
+        code, in the order they are streamed.
+    seed : int
+        Seeds the random valid gaps and back-pressure.
+    backpressure : bool
+        Drive ``o_ready`` low about a third of the time (``ready_prob = 2/3``)
+        instead of holding it high.
+    ready_prob, valid_prob : float or None
+        Probability that ``o_ready`` / ``i_valid`` is high in a cycle
+        (``ready_prob`` overrides ``backpressure``).
+    latency : int or None
+        When given, a vector delivered sooner than this many cycles after it
+        was accepted is a protocol error.
+    reset_at : sequence of int
+        Cycles (counted from the end of the power-on reset) at which ``rst``
+        is asserted for ``reset_cycles`` cycles in mid-stream. Vectors in
+        flight are lost and sent again after the reset; anything that comes
+        out of the unit before they could is an error. A reset scheduled
+        while one is under way merges with it.
+    repeat : int
+        Stream the stimulus this many times (for throughput measurements).
+    vcd : path-like or None
+        Write a waveform (needs a ``trace=True`` build).
+    progress : callable or None
+        ``progress(done, total)`` called as vectors are delivered.
+    check : bool
+        Raise :class:`HarnessError` unless the run passed.
+
+    Returns
+    -------
+    HarnessResult
+    """
+    binary = Path(binary)
+    if not binary.is_file():
+        raise HarnessError(f"no harness executable at {binary}")
+    if ready_prob is None:
+        ready_prob = 2.0 / 3.0 if backpressure else 1.0
+    t0 = time.perf_counter()
+    tmp = None
+    if work_dir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="cubispec-harness-")
+        work_dir = tmp.name
+    try:
+        stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected)
+        count = int(np.asarray(x).size)
+        cmd = [str(binary), "--stim", str(stim), "--seed", str(int(seed)),
+               "--ready-prob", repr(float(ready_prob)), "--valid-prob", repr(float(valid_prob)),
+               "--reset-cycles", str(int(reset_cycles)), "--repeat", str(int(repeat)),
+               "--stall-limit", str(int(stall_limit)), "--max-report", str(int(max_report))]
+        if latency is not None:
+            cmd += ["--latency", str(int(latency))]
+        if len(reset_at):
+            cmd += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
+        if vcd is not None:
+            cmd += ["--vcd", str(Path(vcd).resolve())]
+        if progress is not None:
+            step = max(1, count * repeat // 100)
+            cmd += ["--progress", str(step)]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        err_lines = []
+        try:
+            if progress is not None:
+                for line in proc.stderr:
+                    if line.startswith("progress "):
+                        _, done, total = line.split()
+                        progress(int(done), int(total))
+                    else:
+                        err_lines.append(line)
+                out = proc.stdout.read()
+                proc.wait(timeout=timeout)
+            else:
+                out, err = proc.communicate(timeout=timeout)
+                err_lines.append(err)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            raise HarnessError(f"the harness ran longer than {timeout} s") from None
+        stderr = "".join(err_lines)
+        summary = None
+        for line in reversed(out.strip().splitlines()):
+            if line.startswith("{"):
+                summary = json.loads(line)
+                break
+        if summary is None:
+            raise HarnessError(f"the harness exited {proc.returncode} without a summary:\n{stderr.strip()}")
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    first = summary.pop("first_mismatch")
+    result = HarnessResult(
+        first_mismatch=Mismatch(**first) if first else None,
+        returncode=proc.returncode, wall_seconds=time.perf_counter() - t0, stderr=stderr,
+        **summary)
+    if check and not result.passed:
+        raise HarnessError(_describe_failure(result))
+    return result
+
+
+def _describe_failure(r):
+    if r.first_mismatch:
+        m = r.first_mismatch
+        return (f"{r.mismatches} of {r.vectors} vectors mismatched; first: vector {m.index} material {m.material} "
+                f"x {m.x} expected {m.expected} got {m.got}")
+    return f"harness failed (exit {r.returncode}): {r.protocol_error}"
+

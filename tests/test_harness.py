@@ -1,0 +1,265 @@
+# amaranth: UnusedElaboratable=no
+"""The bulk C++ Verilator harness: exhaustive proofs of the generated Verilog
+against the golden model, and proofs that its checker can fail.
+
+Builds are cached for the module in a temporary directory; the first one
+compiles Verilator's runtime, the others reuse it. Verilator missing is a
+failure here, not a skip.
+"""
+
+import json
+import subprocess
+from dataclasses import replace
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from cubispec.hw.verilog import verilog_text
+from cubispec.model.cubic import Cubic
+from cubispec.model.datapath import DatapathConfig, Step
+from cubispec.model.fixedpoint import Format, Rounding
+from cubispec.model.golden import evaluate
+from cubispec.model.quantize import build_rom, coefficient_formats
+from cubispec.model.rom import Rom
+from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
+from cubispec.sim.verilator import HarnessError, build_harness, run_harness, write_stimulus
+
+
+def _cubic(n, q=0.5, g=1 / 18):
+    """The paper's three-point cubic (f(1) = 1, f(r) = Q, f(l) = G), solved in
+    exact rationals so that a + b + c = 1 to float precision even at n = 1000."""
+    r, l = q ** (1 / n), g ** (1 / n)
+    nodes = [(Fraction(1), Fraction(1)), (Fraction(r), Fraction(q) / Fraction(r)),
+             (Fraction(l), Fraction(g) / Fraction(l))]
+    p = [Fraction(0)] * 3  # f(x) = x * p(x); coefficients of x^2, x, 1 of p (Lagrange)
+    for i, (xi, vi) in enumerate(nodes):
+        u, v = (xj for j, (xj, _) in enumerate(nodes) if j != i)
+        w = vi / ((xi - u) * (xi - v))
+        p[0] += w
+        p[1] -= w * (u + v)
+        p[2] += w * u * v
+    return Cubic(n, "interp", float(p[0]), float(p[1]), float(p[2]), l, q, g, r, l)
+
+
+CUBICS = {"n5": _cubic(5), "n45": _cubic(45), "n1000": _cubic(1000)}
+
+# Two integer input bits (three quarters of the codes are above 1.0), a
+# 12-bit output, mixed roundings.
+MIXED = DatapathConfig(x=Format(False, 2, 10), x2=Step(24), x3=Step(16, Rounding.HALF_EVEN),
+                       pa=Step(14, Rounding.FLOOR), pb=Step(30), pc=Step(26), out=Format(False, 0, 12),
+                       out_rounding=Rounding.HALF_EVEN)
+
+
+def scene(names, base=None):
+    cfg = base or DatapathConfig()
+    cubics = [CUBICS[n] for n in names]
+    cfg = cfg.replace(**coefficient_formats(cubics, 12, cfg.coef_rounding))
+    return cfg, build_rom(cfg, [(n, CUBICS[n]) for n in names])
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("verilator-cache")
+
+
+@pytest.fixture(scope="module")
+def three():
+    return scene(["n5", "n45", "n1000"])
+
+
+@pytest.fixture(scope="module")
+def one():
+    return scene(["n45"])
+
+
+def _binary(cfg, rom, cache, tmp_path_factory, multiplier_stages=1, trace=False):
+    src = tmp_path_factory.mktemp("rtl") / "specular.v"
+    src.write_text(verilog_text(cfg, rom, multiplier_stages))
+    return build_harness(src, len(rom), cfg.x.width, cfg.out.width, cache_dir=cache, trace=trace)
+
+
+@pytest.fixture(scope="module")
+def three_binary(three, cache, tmp_path_factory):
+    return _binary(*three, cache, tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def three_vectors(three):
+    cfg, rom = three
+    material, x = exhaustive_stimulus(cfg, rom, seed=7)
+    return material, x, expected_codes(cfg, rom, material, x)
+
+
+# -- the proofs ---------------------------------------------------------------
+
+def test_exhaustive_three_materials(three, cache, three_binary):
+    cfg, rom = three
+    r = simulate(cfg, rom, engine="verilator", exhaustive=True, seed=1, cache_dir=cache)
+    assert r.passed, r.describe()
+    assert r.vectors == r.total == 3 * (cfg.x.max_code + 1)
+    assert r.mismatches == 0 and r.first_mismatch is None and r.protocol_errors == 0
+    assert r.min_latency == r.latency == 5
+    assert r.max_latency > r.latency  # the back-pressure did stall the pipeline
+    assert r.vectors_per_second > 0 and r.build_seconds >= 0
+
+
+def test_exhaustive_one_material_full_rate_and_backpressure(one, cache):
+    cfg, rom = one
+    full = simulate(cfg, rom, exhaustive=True, backpressure=False, cache_dir=cache)
+    assert full.passed, full.describe()
+    assert full.vectors == cfg.x.max_code + 1
+    # o_ready held high: one in and one out per cycle, each after exactly the latency.
+    assert full.min_latency == full.max_latency == full.latency
+    assert full.cycles == full.vectors + full.latency
+    stalled = simulate(cfg, rom, exhaustive=True, backpressure=True, valid_prob=0.7, seed=3,
+                       reset_at=[1000, 30000], cache_dir=cache)
+    assert stalled.passed, stalled.describe()
+    assert stalled.vectors == cfg.x.max_code + 1
+
+
+def test_exhaustive_other_widths_and_depth(cache):
+    """UQ2.10 in (codes up to 4.0), UQ0.12 out, mixed roundings, two ranks per multiplier."""
+    cfg, rom = scene(["n5", "n45", "n1000"], base=MIXED)
+    r = simulate(cfg, rom, exhaustive=True, multiplier_stages=2, seed=5, valid_prob=0.9, cache_dir=cache)
+    assert r.passed, r.describe()
+    assert r.vectors == 3 * (cfg.x.max_code + 1) == 3 * 4096
+    assert r.latency == 2 + 3 * 2 and r.min_latency == r.latency
+
+
+def test_reset_mid_stream_resends_and_checks_everything(three_binary, three_vectors):
+    material, x, expected = three_vectors
+    r = run_harness(three_binary, material, x, expected, seed=11, valid_prob=0.8, latency=5,
+                    reset_at=[50, 5000, 5001, 120000])
+    assert r.passed, r.stderr
+    assert r.vectors == x.size
+    assert r.resets == 3  # 5000 and 5001 fall into one reset
+    assert r.resent_after_reset > 0
+
+
+# -- the checker can fail -----------------------------------------------------
+
+def test_corrupted_rom_word_is_caught(three, three_binary, three_vectors):
+    """The golden side sees c of material 1 one ulp higher than the Verilog has it."""
+    cfg, rom = three
+    material, x, good = three_vectors
+    bad_rom = Rom(cfg, [replace(m, c=m.c + 1) if i == 1 else m for i, m in enumerate(rom.materials)])
+    bad = evaluate(cfg, bad_rom, material, x)
+    differ = np.flatnonzero(bad != good)
+    assert differ.size > 0
+    r = run_harness(three_binary, material, x, bad, seed=2)
+    assert not r.passed and not r.ok
+    assert r.returncode == 1
+    assert r.mismatches == differ.size  # the Verilog is the golden model of the true ROM
+    first = differ[0]
+    m = r.first_mismatch
+    assert (m.position, m.index) == (first, first)
+    assert (m.material, m.x, m.expected, m.got) == (1, x[first], bad[first], good[first])
+    assert f"MISMATCH vector {first}" in r.stderr
+    with pytest.raises(HarnessError, match="first: vector"):
+        run_harness(three_binary, material, x, bad, seed=2, check=True)
+
+
+def test_flipped_expected_bit_is_caught(three_binary, three_vectors, tmp_path):
+    material, x, good = three_vectors
+    k = x.size // 3
+    bad = good.copy()
+    bad[k] ^= 1
+    r = run_harness(three_binary, material, x, bad, seed=4)
+    assert r.mismatches == 1 and r.returncode == 1
+    m = r.first_mismatch
+    assert (m.position, m.material, m.x, m.expected, m.got) == (k, material[k], x[k], bad[k], good[k])
+    # The executable on its own: non-zero exit, a readable line, the JSON verdict.
+    stim = write_stimulus(tmp_path / "stim.bin", material, x, bad)
+    proc = subprocess.run([str(three_binary), "--stim", str(stim), "--ready-prob", "0.6"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 1
+    assert f"expected {bad[k]} got {good[k]}" in proc.stderr
+    verdict = json.loads(proc.stdout)
+    assert verdict["ok"] is False and verdict["first_mismatch"]["position"] == k
+
+
+def test_simulate_reports_a_mismatch(one, cache):
+    cfg, rom = one
+    material, x = exhaustive_stimulus(cfg, rom, seed=0)
+    wrong = expected_codes(cfg, rom, material, x).copy()
+    k = int(np.flatnonzero(x == rom.codes(0).cutoff)[0])  # the cutoff code itself
+    wrong[k] = 0 if wrong[k] else 1
+    r = simulate(cfg, rom, exhaustive=True, seed=0, cache_dir=cache, expected=wrong)
+    assert not r.passed
+    assert r.mismatches == 1
+    assert (r.first_mismatch.x, r.first_mismatch.expected) == (rom.codes(0).cutoff, wrong[k])
+
+
+BROKEN = """
+// Ignores o_ready: its register moves on whether or not the output was taken.
+module specular(input clk, input rst, input i_valid, output i_ready, input [15:0] i_x,
+                output o_valid, input o_ready, output [15:0] o_y);
+  reg v = 1'b0;
+  reg [15:0] y = 16'd0;
+  assign i_ready = ~rst;
+  assign o_valid = v;
+  assign o_y = y;
+  always @(posedge clk) begin
+    v <= rst ? 1'b0 : i_valid;
+    y <= i_x;
+  end
+endmodule
+"""
+
+
+def test_protocol_violation_is_caught(cache, tmp_path):
+    src = tmp_path / "specular.v"
+    src.write_text(BROKEN)
+    binary = build_harness(src, 1, 16, 16, cache_dir=cache)
+    x = np.arange(5000)
+    ok = run_harness(binary, 0, x, x, backpressure=False, latency=1)
+    assert ok.passed and ok.min_latency == ok.max_latency == 1  # fine while nothing stalls
+    r = run_harness(binary, 0, x, x, backpressure=True, latency=1)
+    assert not r.passed and r.returncode == 1
+    assert r.protocol_errors > 0
+    assert "o_ready was low" in r.protocol_error
+
+
+def test_vcd_waveform(one, cache, tmp_path):
+    cfg, rom = one
+    vcd = tmp_path / "run.vcd"
+    r = simulate(cfg, rom, exhaustive=False, vectors=200, vcd=vcd, cache_dir=cache, reset_at=[100])
+    assert r.passed, r.describe()
+    text = vcd.read_text()
+    assert "$enddefinitions" in text and "o_y" in text and "i_ready" in text
+
+
+def test_build_is_cached(one, cache, tmp_path_factory):
+    cfg, rom = one
+    first = _binary(cfg, rom, cache, tmp_path_factory)
+    again = _binary(cfg, rom, cache, tmp_path_factory)
+    assert first == again and first.is_file()
+    facts = json.loads((first.parent / "build.json").read_text())
+    assert facts["n_materials"] == 1 and facts["trace"] is False
+
+
+def test_amaranth_engine(three):
+    cfg, rom = three
+    r = simulate(cfg, rom, engine="amaranth", exhaustive=False, vectors=300, seed=2, valid_prob=0.8,
+                 reset_at=[150])
+    assert r.passed, r.describe()
+    assert r.vectors == r.total > 300  # the edge codes of every material come first
+    material, x = _amaranth_stimulus(cfg, rom, 300, 2)
+    wrong = expected_codes(cfg, rom, material, x) + 1
+    bad = simulate(cfg, rom, engine="amaranth", exhaustive=False, vectors=300, seed=2, expected=wrong)
+    assert not bad.passed and bad.mismatches == bad.vectors
+    assert bad.first_mismatch.index == 0
+
+
+def _amaranth_stimulus(cfg, rom, vectors, seed):
+    from cubispec.sim.stream import random_stimulus
+    return random_stimulus(cfg, rom, vectors, seed)
+
+
+def test_arguments_checked(three):
+    cfg, rom = three
+    with pytest.raises(ValueError, match="engine must be one of"):
+        simulate(cfg, rom, engine="iverilog")
+    with pytest.raises(ValueError, match="vectors must be"):
+        simulate(cfg, rom, exhaustive=False, vectors=0)
