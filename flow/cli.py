@@ -330,6 +330,9 @@ def build_parser():
     d.add_argument("-o", "--output", default="out")
     d.add_argument("--seed", type=int, default=1)
     d.set_defaults(func=cmd_demo)
+
+    from cubispec.flow import synth
+    synth.add_parser(sub)
     return ap
 
 
