@@ -20,6 +20,17 @@ from .errors import ConfigError
 __all__ = ["Rounding", "Overflow", "Format", "round_fraction", "shift_round", "div_round", "rescale"]
 
 
+def _parse_choice(cls, what, value):
+    """``value`` as a member of enum ``cls``, by member or by its string."""
+    if isinstance(value, cls):
+        return value
+    try:
+        return cls(value)
+    except ValueError:
+        choices = ", ".join(repr(m.value) for m in cls)
+        raise ConfigError(f"{what} must be one of {choices}, not {value!r}") from None
+
+
 class Rounding(enum.Enum):
     """How a value is brought to fewer fractional bits.
 
@@ -34,13 +45,7 @@ class Rounding(enum.Enum):
 
     @classmethod
     def parse(cls, value):
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(value)
-        except ValueError:
-            choices = ", ".join(repr(m.value) for m in cls)
-            raise ConfigError(f"rounding must be one of {choices}, not {value!r}") from None
+        return _parse_choice(cls, "rounding", value)
 
     def __repr__(self):
         return self.value
@@ -58,13 +63,7 @@ class Overflow(enum.Enum):
 
     @classmethod
     def parse(cls, value):
-        if isinstance(value, cls):
-            return value
-        try:
-            return cls(value)
-        except ValueError:
-            choices = ", ".join(repr(m.value) for m in cls)
-            raise ConfigError(f"overflow must be one of {choices}, not {value!r}") from None
+        return _parse_choice(cls, "overflow", value)
 
 
 _FORMAT_RE = re.compile(r"^(U|S)Q(\d+)\.(\d+)$")

@@ -7,13 +7,12 @@ reads the results XML. A failing cocotb test fails the pytest; so does a
 missing Verilator.
 """
 
-from fractions import Fraction
 from xml.etree import ElementTree
 
 import numpy as np
 import pytest
 
-from cubispec.model.cubic import Cubic
+from cubispec.model.fit import fit
 from cubispec.model.datapath import DatapathConfig
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.sim.cocotb_bench import cocotb_stimulus, run_cocotb
@@ -22,23 +21,7 @@ from cubispec.sim.engines import expected_codes
 BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline"}
 
 
-def _cubic(n, q=0.5, g=1 / 18):
-    """The paper's three-point cubic (f(1) = 1, f(r) = Q, f(l) = G), solved in
-    exact rationals so that a + b + c = 1 to float precision even at n = 1000."""
-    r, l = q ** (1 / n), g ** (1 / n)
-    nodes = [(Fraction(1), Fraction(1)), (Fraction(r), Fraction(q) / Fraction(r)),
-             (Fraction(l), Fraction(g) / Fraction(l))]
-    p = [Fraction(0)] * 3  # f(x) = x * p(x); coefficients of x^2, x, 1 of p (Lagrange)
-    for i, (xi, vi) in enumerate(nodes):
-        u, v = (xj for j, (xj, _) in enumerate(nodes) if j != i)
-        w = vi / ((xi - u) * (xi - v))
-        p[0] += w
-        p[1] -= w * (u + v)
-        p[2] += w * u * v
-    return Cubic(n, "interp", float(p[0]), float(p[1]), float(p[2]), l, q, g, r, l)
-
-
-CUBICS = {"n5": _cubic(5), "n45": _cubic(45), "n1000": _cubic(1000)}
+CUBICS = {"n5": fit(5), "n45": fit(45), "n1000": fit(1000)}
 
 
 def scene(names):
