@@ -7,9 +7,7 @@ a failed proof (a mismatch) with exit status 1.
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -105,8 +103,10 @@ def _print_json(obj):
 
 
 def _plan(path):
-    from cubispec.model.scene import load_scene, plan
-    return plan(load_scene(path))
+    # A scene with a [budget] gets the cheapest widths that meet it.
+    from cubispec.flow.widths import plan_with_budget
+    from cubispec.model.scene import load_scene
+    return plan_with_budget(load_scene(path), progress=_progress)
 
 
 # -- fit -----------------------------------------------------------------
@@ -202,7 +202,7 @@ def cmd_eval(args):
 def cmd_verilog(args):
     from cubispec.hw.verilog import emit
     p = _plan(args.scene)
-    manifest = emit(p.cfg, p.rom, args.output, multiplier_stages=p.multiplier_stages)
+    manifest = emit(p.cfg, p.rom, args.output, multiplier_stages=p.multiplier_stages, prune=p.prune)
     print(f"wrote {Path(args.output) / 'specular.v'} and {Path(args.output) / 'specular.json'} "
           f"(latency {manifest['latency']} cycles, {len(p.rom)} material(s))")
     return 0
@@ -212,7 +212,8 @@ def cmd_verilog(args):
 def _run_sim(p, engine, exhaustive, vectors, seed, vcd):
     from cubispec.sim.engines import simulate
     return simulate(p.cfg, p.rom, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
-                    multiplier_stages=p.multiplier_stages, vcd=vcd, progress=_Counter(f"{engine} vectors"))
+                    multiplier_stages=p.multiplier_stages, vcd=vcd, progress=_Counter(f"{engine} vectors"),
+                    prune=p.prune)
 
 
 def _sim_dict(res):
@@ -251,15 +252,9 @@ def cmd_sim(args):
 
 
 # -- demo ----------------------------------------------------------------
-def _write_atomic(path, text):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def cmd_demo(args):
+    from cubispec.flow.report import build_report
+    from cubispec.flow.standalone import write_atomic
     from cubispec.flow.summary import material_rows, summary_markdown
     from cubispec.hw.verilog import emit
     t0 = time.perf_counter()
@@ -267,20 +262,25 @@ def cmd_demo(args):
     _progress(f"fitted and quantized {len(p.rom)} material(s) of {args.scene}")
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    _progress("measuring the fixed-point unit on every input code")
-    rows = material_rows(p)
-    _write_atomic(out / "summary.md", summary_markdown(p, rows))
-    _write_atomic(out / "rom.txt", p.rom.dump() + "\n")
+    # The Verilog first: emit() refuses a directory it did not write, before
+    # anything else lands in out/.
     _progress("generating Verilog")
     vdir = out / "verilog"
-    manifest = emit(p.cfg, p.rom, vdir, multiplier_stages=p.multiplier_stages)
+    manifest = emit(p.cfg, p.rom, vdir, multiplier_stages=p.multiplier_stages, prune=p.prune)
+    _progress("measuring the fixed-point unit on every input code")
+    rows = material_rows(p)
+    write_atomic(out / "summary.md", summary_markdown(p, rows))
+    write_atomic(out / "rom.txt", p.rom.dump() + "\n")
     _progress("exhaustive proof in Verilator (every input code of every material)")
     res = _run_sim(p, "verilator", True, None, args.seed, None)
     proof = _report_sim(res)
-    _write_atomic(out / "proof.json", json.dumps(proof, indent=2, default=_json_default) + "\n")
+    write_atomic(out / "proof.json", json.dumps(proof, indent=2, default=_json_default) + "\n")
+    _progress("report: errors against run time, pictures, stability, the paper's claims")
+    build_report(p, out / "report", progress=_progress)
     print(f"summary: {out / 'summary.md'}")
     print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
-    print(f"proof:   {out / 'proof.json'}")
+    print(f"proof:   {out / 'proof.json'} ({res.vectors} vectors, {res.mismatches} mismatches)")
+    print(f"report:  {out / 'report' / 'index.html'}")
     _progress(f"done in {time.perf_counter() - t0:.1f} s")
     return 0 if res.passed else 1
 
@@ -331,8 +331,9 @@ def build_parser():
     d.add_argument("--seed", type=int, default=1)
     d.set_defaults(func=cmd_demo)
 
-    from cubispec.flow import synth
-    synth.add_parser(sub)
+    from cubispec.flow import report, stability, sweep, synth, widths
+    for module in (sweep, widths, report, stability, synth):
+        module.add_parser(sub)
     return ap
 
 

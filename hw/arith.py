@@ -142,7 +142,7 @@ def align(value, frac_bits, fmt):
     return fit(Value.cast(value).shift_left(fmt.frac_bits - frac_bits), fmt)
 
 
-def clamp(value, lo, hi, fmt):
+def clamp(value, lo, hi, fmt, *, low=True, high=True):
     """``min(max(value, lo), hi)`` for integer codes ``lo <= hi``, fitted to ``fmt``
     (which must hold ``lo`` and ``hi``).
 
@@ -150,6 +150,10 @@ def clamp(value, lo, hi, fmt):
     already fitted to ``fmt`` (exact whenever it is selected). A bound that
     the shape of ``value`` already guarantees (``lo <= 0`` for an unsigned
     value, ``hi`` at or above its largest code) builds no comparator.
+    ``low=False`` (``high=False``) builds no comparator for that side either:
+    for a side the configuration proves can never act
+    (:func:`~cubispec.model.golden.idle_steps`); the result is then ``value``
+    fitted to ``fmt`` on that side, exact only under that proof.
     """
     value = Value.cast(value)
     if not (isinstance(lo, int) and isinstance(hi, int) and lo <= hi):
@@ -161,8 +165,8 @@ def clamp(value, lo, hi, fmt):
     v_max = (1 << (shape.width - 1)) - 1 if shape.signed else (1 << shape.width) - 1
     const_shape = signed(fmt.width) if fmt.signed else unsigned(fmt.width)
     result = fit(value, fmt)
-    if hi < v_max:
+    if high and hi < v_max:
         result = Mux(value > hi, Const(hi, const_shape), result)
-    if lo > v_min:
+    if low and lo > v_min:
         result = Mux(value < lo, Const(lo, const_shape), result)
     return fit(result, fmt)

@@ -1,8 +1,9 @@
-"""The pipelined specular unit: the direct form as an Amaranth component.
+"""The pipelined specular unit as an Amaranth component, for every structure.
 
-``docs/pipeline.md`` describes the stages, the handshake and the reset; the
-arithmetic is ``docs/fixed-point.md`` step by step, every width and rounding
-taken from the :class:`~cubispec.model.datapath.DatapathConfig`.
+``docs/pipeline.md`` describes the stages, the handshake, the reset and the
+pruning; the arithmetic is ``docs/fixed-point.md`` step by step (the
+``direct``, ``horner``, ``shifted`` and ``exact`` structures), every width and
+rounding taken from the :class:`~cubispec.model.datapath.DatapathConfig`.
 """
 
 from dataclasses import dataclass
@@ -12,9 +13,10 @@ from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from ..model.datapath import DatapathConfig
+from ..model.datapath import HORNER_STRUCTURES, DatapathConfig
 from ..model.errors import ConfigError
 from ..model.fixedpoint import Format
+from ..model.golden import PRUNABLE, idle_steps
 from ..model.rom import Rom
 from .arith import align, clamp, fit, round_to, round_window
 
@@ -34,7 +36,9 @@ class Multiplier:
     ----------
     name : str
         The step it computes, as in :meth:`DatapathConfig.raw_bits`
-        (``"x*x"``, ``"x2*x"``, ``"a*x3"``, ``"b*x2"``, ``"c*x"``).
+        (``direct``: ``"x*x"``, ``"x2*x"``, ``"a*x3"``, ``"b*x2"``, ``"c*x"``;
+        ``horner``: ``"a*x"``, ``"ua*x"``, ``"ub*x"``; ``shifted``: ``"a*z"``,
+        ``"ua*z"``, ``"ub*z"``; ``exact``: ``"x*x"``).
     widths : tuple of int
         Operand widths (left, right).
     signed : tuple of bool
@@ -128,11 +132,12 @@ class _Builder:
             valid, values = self.register(f"{stage}{i + 1}", valid, values)
         return valid, values
 
-    def rom_read(self, rom, addr):
-        """The ROM word at ``addr``, read synchronously with enable ``ce``."""
+    def rom_read(self, width, words, addr):
+        """The ROM word (``width`` bits, ``words`` the image) at ``addr``, read
+        synchronously with enable ``ce``."""
         if self.m is None:
-            return Signal(rom.word_width)
-        self.m.submodules.rom = mem = Memory(shape=rom.word_width, depth=len(rom), init=rom.words())
+            return Signal(width)
+        self.m.submodules.rom = mem = Memory(shape=width, depth=len(words), init=words)
         rom_port = mem.read_port(domain="sync")
         self.m.d.comb += [rom_port.addr.eq(addr), rom_port.en.eq(self.ce)]
         return rom_port.data
@@ -147,11 +152,25 @@ class Structure:
     ----------
     multiplier_stages : int
     has_rom : bool
+        More than one material: an ``i_material`` port (and, unless every
+        field is a constant, a ROM).
     stages : tuple of RegisterStage
         The register ranks from input to output.
     multipliers : tuple of Multiplier
     rom_bits : int
         Bits of coefficient ROM (0 for one material).
+    structure : str
+        The evaluation structure (``cfg.structure``).
+    pruned : tuple of str
+        What this unit leaves out of the generic unit of its structure,
+        because the configuration and the ROM prove it can never change an
+        output (``docs/pipeline.md``, "Pruning"): ``"cutoff"`` (the
+        comparator and its ROM field), ``"clamp_z"``, ``"clamp_low"``,
+        ``"clamp_high"``, ``"x*x"`` (``exact``: no material squares), and
+        ``"rom.<field>"`` for a ROM field with the same code in every
+        material (a constant, not stored). Empty with ``prune=False``.
+    rom_fields : tuple of str
+        The ROM fields the memory stores (in word order; empty without ROM).
     """
 
     multiplier_stages: int
@@ -159,6 +178,9 @@ class Structure:
     stages: tuple
     multipliers: tuple
     rom_bits: int
+    structure: str = "direct"
+    pruned: tuple = ()
+    rom_fields: tuple = ()
 
     @property
     def latency(self):
@@ -174,6 +196,7 @@ class Structure:
     def as_dict(self):
         """A JSON-ready summary."""
         return {
+            "structure": self.structure,
             "latency": self.latency,
             "multiplier_stages": self.multiplier_stages,
             "multipliers": [{"name": mul.name, "widths": list(mul.widths), "signed": list(mul.signed),
@@ -181,15 +204,60 @@ class Structure:
                             for mul in self.multipliers],
             "register_bits": self.register_bits,
             "rom_bits": self.rom_bits,
+            "rom_fields": list(self.rom_fields),
+            "pruned": list(self.pruned),
             "stages": [{"name": s.name, "holds": dict(s.holds)} for s in self.stages],
         }
 
 
-def _check(cfg, rom, multiplier_stages):
+class _Plan:
+    """What the unit builds for ``cfg`` and ``rom``: the pruning decisions.
+
+    ``idle``: the steps of :data:`~cubispec.model.golden.PRUNABLE` left out;
+    ``constants``: ``{field: code}`` of the fields that are constants;
+    ``stored``: the fields the ROM stores (``()`` for one material);
+    ``pruned``: the record for :attr:`Structure.pruned`.
+    """
+
+    def __init__(self, cfg, rom, prune):
+        fields = tuple(rom.field_widths())
+        self.idle = idle_steps(cfg, rom) if prune else frozenset()
+        if cfg.structure != "shifted":
+            self.idle -= {"clamp_z"}
+        if cfg.structure == "exact":
+            self.idle -= {"clamp_low", "clamp_high"}          # the exact form has no clamp
+        unused = {"cutoff"} if "cutoff" in self.idle else set()
+        values = {f: {rom.field_value(m, f) for m in rom.materials} for f in fields}
+        if len(rom) == 1:
+            const = set(fields)
+        elif prune:
+            const = {f for f in fields if len(values[f]) == 1}
+        else:
+            const = set()
+        stored = tuple(f for f in fields if f not in const and f not in unused)
+        if len(rom) > 1 and not stored:
+            # Every field is a constant (materials with equal codes): keep one
+            # stored so that i_material still selects a word.
+            keep = next(f for f in fields if f not in unused)
+            stored, const = (keep,), const - {keep}
+        self.stored = stored
+        self.constants = {f: next(iter(values[f])) for f in const if f not in unused}
+        self.square = None
+        if cfg.structure == "exact":
+            squares = values["square"]
+            self.square = ("var" if "square" in stored or not prune else
+                           ("one" if squares == {1} else "zero"))
+        pruned = [s for s in PRUNABLE if s in self.idle]
+        if self.square == "zero":
+            pruned.append("x*x")
+        if len(rom) > 1:
+            pruned += [f"rom.{f}" for f in fields if f in const and f not in unused]
+        self.pruned = tuple(pruned)
+
+
+def _check(cfg, rom, multiplier_stages, prune=True):
     if not isinstance(cfg, DatapathConfig):
         raise ConfigError(f"cfg must be a DatapathConfig, not {cfg!r}")
-    if cfg.structure != "direct":
-        raise ConfigError(f"the unit builds the direct form, not structure {cfg.structure!r}")
     if not isinstance(rom, Rom):
         raise ConfigError(f"rom must be a Rom, not {rom!r}")
     if rom.cfg != cfg:
@@ -197,6 +265,8 @@ def _check(cfg, rom, multiplier_stages):
     if (not isinstance(multiplier_stages, int) or isinstance(multiplier_stages, bool)
             or multiplier_stages < 0):
         raise ConfigError(f"multiplier_stages must be an integer >= 0, not {multiplier_stages!r}")
+    if not isinstance(prune, bool):
+        raise ConfigError(f"prune must be True or False, not {prune!r}")
 
 
 class _Ports:
@@ -209,35 +279,42 @@ class _Ports:
         self.o_y = Signal(cfg.out.width)
 
 
-def structure(cfg, rom, multiplier_stages=1):
-    """The :class:`Structure` (latency, register ranks, multipliers) of the
-    unit for ``cfg`` and ``rom``, without making a component.
+def structure(cfg, rom, multiplier_stages=1, prune=True):
+    """The :class:`Structure` (latency, register ranks, multipliers, what was
+    pruned) of the unit for ``cfg`` and ``rom``, without making a component.
 
     Runs the same construction as :meth:`SpecularUnit.elaborate`, recording
     instead of building, so the numbers are those of the circuit.
     """
-    _check(cfg, rom, multiplier_stages)
+    _check(cfg, rom, multiplier_stages, prune)
+    plan = _Plan(cfg, rom, prune)
     dry = _Builder(None, Signal())
-    _build(dry, cfg, rom, multiplier_stages, _Ports(cfg, rom))
+    _build(dry, cfg, rom, multiplier_stages, _Ports(cfg, rom), plan)
+    width = sum(rom.field_widths()[f] for f in plan.stored)
     return Structure(multiplier_stages, len(rom) > 1, tuple(dry.stages), tuple(dry.multipliers),
-                     rom.bits)
+                     len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored)
 
 
 class SpecularUnit(wiring.Component):
-    """The specular unit ``y = clamp(a x^3 + b x^2 + c x)`` (0 below the
-    cutoff), fully pipelined, one result per clock.
+    """The specular unit: the configured structure's ``y`` (clamped to
+    [0, 1], 0 below the cutoff), fully pipelined, one result per clock.
 
     Parameters
     ----------
     cfg : DatapathConfig
-        Every width and rounding step.
+        Every width and rounding step, and the structure (``direct``,
+        ``horner``, ``shifted`` or ``exact``).
     rom : Rom
         The materials' codes, coded in ``cfg``. With one material there is no
         ROM and no ``i_material`` port: the codes are constants.
     multiplier_stages : int
-        Register ranks after each of the three multiplier levels (``x*x``;
-        ``x2*x``, ``b*x2``, ``c*x``; ``a*x3``), ``>= 0``. With 0 the whole
+        Register ranks after each multiplier level, ``>= 0``. With 0 the whole
         datapath is combinational between the input and output registers.
+    prune : bool
+        Leave out what the configuration and the ROM prove can never change
+        an output (:attr:`Structure.pruned`, ``docs/pipeline.md``); the
+        outputs are the same either way. ``False`` builds the generic unit of
+        the structure (for comparisons).
 
     Members
     -------
@@ -258,10 +335,11 @@ class SpecularUnit(wiring.Component):
     ``docs/pipeline.md`` describes the ranks, the handshake and the reset.
     """
 
-    def __init__(self, cfg, rom, multiplier_stages=1):
-        self._structure = structure(cfg, rom, multiplier_stages)
+    def __init__(self, cfg, rom, multiplier_stages=1, prune=True):
+        self._structure = structure(cfg, rom, multiplier_stages, prune)
         self._cfg = cfg
         self._rom = rom
+        self._prune = prune
         members = {"i_valid": In(1), "i_ready": Out(1), "i_x": In(cfg.x.width)}
         if self.has_rom:
             members["i_material"] = In(material_width(rom))
@@ -278,9 +356,18 @@ class SpecularUnit(wiring.Component):
         return self._rom
 
     @property
+    def prune(self):
+        return self._prune
+
+    @property
     def structure(self):
         """The :class:`Structure` of this unit."""
         return self._structure
+
+    @property
+    def pruned(self):
+        """What was left out (:attr:`Structure.pruned`)."""
+        return self._structure.pruned
 
     @property
     def multiplier_stages(self):
@@ -288,7 +375,7 @@ class SpecularUnit(wiring.Component):
 
     @property
     def has_rom(self):
-        """Whether the coefficients come from a ROM (more than one material)."""
+        """Whether the unit selects a material (more than one material)."""
         return self._structure.has_rom
 
     @property
@@ -300,7 +387,8 @@ class SpecularUnit(wiring.Component):
     def latency(self):
         """Enabled clock cycles from accepting an input to presenting its
         result: the number of register ranks on the path (``2 + 3 *
-        multiplier_stages``)."""
+        multiplier_stages`` for ``direct``, ``horner`` and ``shifted``;
+        ``2 + multiplier_stages`` for ``exact`` with a square, 2 without)."""
         return self._structure.latency
 
     @property
@@ -326,7 +414,8 @@ class SpecularUnit(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         ce = Signal()
-        out_valid = _build(_Builder(m, ce), self._cfg, self._rom, self.multiplier_stages, self)
+        plan = _Plan(self._cfg, self._rom, self._prune)
+        out_valid = _build(_Builder(m, ce), self._cfg, self._rom, self.multiplier_stages, self, plan)
         rst = ResetSignal("sync")
         m.d.comb += [
             self.o_valid.eq(out_valid & ~rst),
@@ -336,27 +425,25 @@ class SpecularUnit(wiring.Component):
         return m
 
 
-def _coefficients(b, rom, ports):
-    """``a, b, c, cutoff`` as values: fields of the synchronously read ROM
-    word, or constants (the same fields of the one word)."""
-    signs = {"a": True, "b": True, "c": True, "cutoff": False}
-    fields = rom.field_slices()
-    if len(rom) > 1:
-        word = b.rom_read(rom, ports.i_material)
-        return {name: (word[lsb:lsb + width].as_signed() if signs[name]
-                       else word[lsb:lsb + width])
-                for name, (lsb, width) in fields.items()}
-    word, = rom.words()
+def _coefficients(b, rom, ports, plan):
+    """The ROM fields as values: fields of the synchronously read (stored)
+    word, or constants. A field that is neither (the cutoff, when pruned)
+    is absent."""
+    signs = rom.field_signs()
+    widths = rom.field_widths()
     out = {}
-    for name, (lsb, width) in fields.items():
-        code = (word >> lsb) & ((1 << width) - 1)
-        if signs[name] and code >> (width - 1):
-            code -= 1 << width
-        out[name] = Const(code, signed(width) if signs[name] else width)
+    if plan.stored:
+        slices, words = rom.pack(plan.stored)
+        word = b.rom_read(sum(w for _, w in slices.values()), words, ports.i_material)
+        for name, (lsb, width) in slices.items():
+            bits = word[lsb:lsb + width]
+            out[name] = bits.as_signed() if signs[name] else bits
+    for name, code in plan.constants.items():
+        out[name] = Const(code, signed(widths[name]) if signs[name] else widths[name])
     return out
 
 
-def _build(b, cfg, rom, k, ports):
+def _build(b, cfg, rom, k, ports, plan):
     """The datapath, rank by rank, into the builder ``b``; returns the
     output rank's valid bit. ``ports`` has ``i_valid``, ``i_x``,
     ``i_material`` (used only with a ROM) and ``o_y``.
@@ -364,25 +451,65 @@ def _build(b, cfg, rom, k, ports):
     Each product is cut to the window of bits its rounding uses
     (:func:`round_window`) before it is registered.
     """
+    # Rank "in": the input code, and (in parallel) the ROM word.
+    width = sum(rom.field_widths()[f] for f in plan.stored)
+    extra = (("rom", width),) if plan.stored else ()
+    valid, v = b.register("in", ports.i_valid, {"x": ports.i_x}, extra=extra)
+    coef = _coefficients(b, rom, ports, plan)
+
+    # Level 1 starts with: saturate, decide the cutoff.
+    xs = b.wire("xs", clamp(v["x"], 0, cfg.x_sat.one, cfg.x_sat))
+    cutoff = coef.get("cutoff")
+    if cutoff is None or (isinstance(cutoff, Const) and cutoff.value == 0):
+        keep = Const(1, 1)
+    else:
+        keep = b.wire("keep", xs >= cutoff)
+
+    body = {"direct": _direct, "horner": _horner, "shifted": _horner, "exact": _exact}[cfg.structure]
+    valid, keep, y = body(b, cfg, k, valid, xs, keep, coef, plan)
+    y = Mux(keep, y, 0)
+    valid, _ = b.register("out", valid, {"y": y}, into={"y": ports.o_y})
+    return valid
+
+
+def _modular(plan):
+    """Whether both clamp sides are pruned: the sum is then known to be in
+    [0, 1] at every input that reaches the output, so only its low bits
+    (``cfg.clamped_format``) are computed and registered."""
+    return {"clamp_low", "clamp_high"} <= plan.idle
+
+
+def _wrap_format(fmt):
+    """The unsigned format with ``fmt``'s fractional bits and one integer bit:
+    where a term of a sum known to be in [0, 1] is kept modulo 2."""
+    return Format(False, 1, fmt.frac_bits)
+
+
+def _output(b, cfg, total, plan):
+    """Clamp the exact sum (format ``cfg.sum_format``, or ``cfg.clamped_format``
+    when modular) to [0, 1], round to the output, saturate to its largest code."""
+    sf = cfg.sum_format.frac_bits
+    w = b.wire
+    clamped = w("clamped", clamp(total, 0, 1 << sf, cfg.clamped_format,
+                                 low="clamp_low" not in plan.idle, high="clamp_high" not in plan.idle))
+    y = w("y_round", round_to(clamped, sf, Format(False, 1, cfg.out.frac_bits), cfg.out_rounding))
+    return w("y_sat", clamp(y, 0, cfg.out.max_code, cfg.out))
+
+
+def _direct(b, cfg, k, valid, xs, keep, coef, plan):
+    """``direct``: x*x; x2*x, b*x2, c*x; a*x3; the sum."""
     raw = cfg.raw_bits()
+    w = b.wire
     xf, x2f = cfg.x.frac_bits, cfg.x2.frac_bits
-    total_fmt = cfg.sum_format
-    sf = total_fmt.frac_bits
+    modular = _modular(plan)
+    total_fmt = cfg.clamped_format if modular else cfg.sum_format
     fmt_x2, fmt_x3 = cfg.x2_format, cfg.x3_format
     fmt_pa, fmt_pb, fmt_pc = (cfg.product_format(n) for n in "abc")
+    if modular:   # each product only modulo 2: the sum's low bits
+        fmt_pa, fmt_pb, fmt_pc = (_wrap_format(f) for f in (fmt_pa, fmt_pb, fmt_pc))
 
-    # Rank "in": the input code, and (in parallel) the ROM word.
-    extra = (("rom", rom.word_width),) if len(rom) > 1 else ()
-    valid, v = b.register("in", ports.i_valid, {"x": ports.i_x}, extra=extra)
-    coef = _coefficients(b, rom, ports)
-
-    # Level 1: saturate, decide the cutoff, square.
-    w = b.wire
-    xs = w("xs", clamp(v["x"], 0, cfg.x_sat.one, cfg.x_sat))
-    cutoff = coef["cutoff"]
-    keep = Const(1, 1) if isinstance(cutoff, Const) and cutoff.value == 0 else w("keep", xs >= cutoff)
-    p_xx, f_xx = round_window(b.multiply("x*x", xs, xs, raw["x*x"]), 2 * xf, fmt_x2,
-                              cfg.x2.rounding)
+    # Level 1: square.
+    p_xx, f_xx = round_window(b.multiply("x*x", xs, xs, raw["x*x"]), 2 * xf, fmt_x2, cfg.x2.rounding)
     valid, v = b.registers("sq", k, valid, {
         "xs": xs, "keep": keep, "p_xx": p_xx, "a": coef["a"], "b": coef["b"], "c": coef["c"]})
 
@@ -407,12 +534,82 @@ def _build(b, cfg, rom, k, ports):
                             + fmt_x3.frac_bits, fmt_pa, cfg.pa.rounding)
     valid, v = b.registers("cub", k, valid, {"keep": v["keep"], "p_a": p_a, "s_bc": s_bc})
 
-    # Output: round a*x3, the exact sum, clamp, output rounding, saturation, cutoff.
+    # Output: round a*x3, the exact sum, clamp, output rounding, saturation.
     pa = w("pa", round_to(v["p_a"], f_a, fmt_pa, cfg.pa.rounding))
     total = w("total", fit(align(pa, fmt_pa.frac_bits, total_fmt) + v["s_bc"], total_fmt))
-    clamped = w("clamped", clamp(total, 0, 1 << sf, cfg.clamped_format))   # in [0, 1]
-    y = w("y_round", round_to(clamped, sf, Format(False, 1, cfg.out.frac_bits), cfg.out_rounding))
-    y = w("y_sat", clamp(y, 0, cfg.out.max_code, cfg.out))
-    y = Mux(v["keep"], y, 0)
-    valid, _ = b.register("out", valid, {"y": y}, into={"y": ports.o_y})
-    return valid
+    return valid, v["keep"], _output(b, cfg, total, plan)
+
+
+def _horner(b, cfg, k, valid, xs, keep, coef, plan):
+    """``horner`` (t = x) and ``shifted`` (t = z): round(a t) + b, round(. t) + c,
+    round(. t) (+ 1 for ``shifted``)."""
+    raw = cfg.raw_bits()
+    w = b.wire
+    f = cfg.horner_formats()
+    tf = cfg.x.frac_bits
+    modular = _modular(plan)
+    if cfg.structure == "shifted":
+        tname = "z"
+        one = cfg.x_sat.one
+        d = w("d", fit(Const(one, cfg.x_sat.width) - xs, cfg.x_sat))       # 1 - x, in [0, 1]
+        shift = coef["shift"]
+        shifted = d.shift_left(shift.value) if isinstance(shift, Const) else d << shift
+        # z <= 1 at every input that reaches the output unless clamp_z is kept.
+        z = w("z", clamp(shifted, 0, one, cfg.z_format) if "clamp_z" not in plan.idle
+              else fit(shifted, cfg.z_format))
+        t = z
+    else:
+        tname, t = "x", xs
+
+    # Level 1: a * t.
+    p, fp = round_window(b.multiply(f"a*{tname}", coef["a"], t, raw[f"a*{tname}"]),
+                         cfg.a.frac_bits + tf, f["pa"], cfg.pa.rounding)
+    valid, v = b.registers("pa", k, valid, {"keep": keep, "t": t, "p": p, "b": coef["b"], "c": coef["c"]})
+
+    # Level 2: pa, ua = pa + b, ua * t.
+    pa = w("pa", round_to(v["p"], fp, f["pa"], cfg.pa.rounding))
+    ua = w("ua", fit(align(pa, f["pa"].frac_bits, f["ua"]) + align(v["b"], cfg.b.frac_bits, f["ua"]), f["ua"]))
+    p, fp = round_window(b.multiply(f"ua*{tname}", ua, v["t"], raw[f"ua*{tname}"]),
+                         f["ua"].frac_bits + tf, f["pb"], cfg.pb.rounding)
+    valid, v = b.registers("pb", k, valid, {"keep": v["keep"], "t": v["t"], "p": p, "c": v["c"]})
+
+    # Level 3: pb, ub = pb + c, ub * t.
+    pb = w("pb", round_to(v["p"], fp, f["pb"], cfg.pb.rounding))
+    ub = w("ub", fit(align(pb, f["pb"].frac_bits, f["ub"]) + align(v["c"], cfg.c.frac_bits, f["ub"]), f["ub"]))
+    fmt_pc = _wrap_format(f["pc"]) if modular else f["pc"]
+    p, fp = round_window(b.multiply(f"ub*{tname}", ub, v["t"], raw[f"ub*{tname}"]),
+                         f["ub"].frac_bits + tf, fmt_pc, cfg.pc.rounding)
+    valid, v = b.registers("pc", k, valid, {"keep": v["keep"], "p": p})
+
+    # Output: pc, the sum (pc, or 1 + pc), clamp, output rounding, saturation.
+    pc = w("pc", round_to(v["p"], fp, fmt_pc, cfg.pc.rounding))
+    total_fmt = cfg.clamped_format if modular else f["sum"]
+    if cfg.structure == "shifted":
+        total = w("total", fit(align(pc, fmt_pc.frac_bits, total_fmt)
+                               + Const(1 << fmt_pc.frac_bits, fmt_pc.frac_bits + 1), total_fmt))
+    else:
+        total = w("total", fit(pc, total_fmt))
+    return valid, v["keep"], _output(b, cfg, total, plan)
+
+
+def _exact(b, cfg, k, valid, xs, keep, coef, plan):
+    """``exact``: round(x*x) or round(x) to the output, by the material's square bit."""
+    xf, of = cfg.x.frac_bits, cfg.out.frac_bits
+    fmt_y = Format(False, 1, of)
+    values = {"keep": keep}
+    if plan.square != "zero":
+        p, fp = round_window(b.multiply("x*x", xs, xs, cfg.raw_bits()["x*x"]), 2 * xf, fmt_y,
+                             cfg.out_rounding)
+        values["p"] = p
+    if plan.square != "one":
+        values["y_lin"] = b.wire("y_lin", round_to(xs, xf, fmt_y, cfg.out_rounding))
+    if plan.square == "var":
+        values["square"] = coef["square"]
+    valid, v = b.registers("sq", k if plan.square != "zero" else 0, valid, values)
+    if plan.square != "zero":
+        y_sq = b.wire("y_sq", round_to(v["p"], fp, fmt_y, cfg.out_rounding))
+    if plan.square == "var":
+        y = Mux(v["square"], y_sq, v["y_lin"])
+    else:
+        y = y_sq if plan.square == "one" else v["y_lin"]
+    return valid, v["keep"], b.wire("y_sat", clamp(y, 0, cfg.out.max_code, cfg.out))

@@ -1,8 +1,16 @@
-"""The coefficient ROM: per material the codes ``a, b, c, cutoff``.
+"""The coefficient ROM: per material the codes ``a, b, c, cutoff`` (and ``shift``).
 
-Word layout (LSB first): ``a`` in ``cfg.a.width`` bits (two's complement),
-then ``b``, then ``c``, then the unsigned ``cutoff`` code in ``cfg.x.width``
-bits. The RTL unpacks the same fields from :meth:`Rom.field_slices`.
+Word layout (LSB first), by structure (``docs/fixed-point.md``, "ROM word"):
+
+* ``direct``, ``horner``: ``a`` in ``cfg.a.width`` bits (two's complement),
+  then ``b``, then ``c``, then the unsigned ``cutoff`` code in
+  ``cfg.x_sat.width`` bits.
+* ``shifted``: the same (``a, b, c`` hold ``q3, q2, q1``), then the unsigned
+  ``shift`` ``k`` in ``cfg.shift_width`` bits.
+* ``exact``: one ``square`` bit (1: ``y = x^2``, 0: ``y = x``), then ``cutoff``.
+
+The RTL unpacks the same fields from :meth:`Rom.field_slices` (or, when it
+stores only the fields that differ between materials, from :meth:`Rom.pack`).
 """
 
 from dataclasses import dataclass
@@ -19,7 +27,8 @@ class MaterialCodes:
     """One material's quantized codes.
 
     ``adjust`` is how many ulps of ``c`` were added so that ``x = 1.0`` gives
-    exactly the full-scale output (0 when rounding already did).
+    exactly the full-scale output (0 when rounding already did). ``shift`` is
+    the shifted structure's ``k`` (``z = (1 - x) 2^k``); 0 in the others.
     """
 
     name: str
@@ -29,6 +38,10 @@ class MaterialCodes:
     c: int
     cutoff: int
     adjust: int = 0
+    shift: int = 0
+
+
+_SIGNED = {"a": True, "b": True, "c": True, "cutoff": False, "shift": False, "square": False}
 
 
 @dataclass(frozen=True)
@@ -43,14 +56,38 @@ class Rom:
         object.__setattr__(self, "materials", tuple(self.materials))
         if not self.materials:
             raise ConfigError("a ROM needs at least one material")
+        cfg = self.cfg
         for m in self.materials:
             for name in "abc":
-                fmt = getattr(self.cfg, name)
+                fmt = getattr(cfg, name)
                 if not fmt.fits(getattr(m, name)):
                     raise ConfigError(f"material {m.name!r}: coefficient {name} code {getattr(m, name)} "
                                       f"does not fit {fmt!r}")
-            if not 0 <= m.cutoff <= self.cfg.x_sat.one:
+            one = cfg.x_sat.one
+            if not 0 <= m.cutoff <= one:
                 raise ConfigError(f"material {m.name!r}: cutoff code {m.cutoff} outside the input range")
+            if cfg.structure == "shifted":
+                if not (isinstance(m.shift, int) and 0 <= m.shift <= cfg.x.frac_bits):
+                    raise ConfigError(f"material {m.name!r}: shift must be an integer in 0 .. "
+                                      f"{cfg.x.frac_bits}, not {m.shift!r}")
+                if (one - m.cutoff) << m.shift > one:
+                    raise ConfigError(f"material {m.name!r}: shift {m.shift} makes z = (1 - x) 2^k exceed 1 "
+                                      f"at the cutoff code {m.cutoff}")
+            elif m.shift != 0:
+                raise ConfigError(f"material {m.name!r}: shift {m.shift!r} is only for the shifted structure")
+            if cfg.structure == "exact" and self.exact_power(m) is None:
+                raise ConfigError(f"material {m.name!r}: the exact structure holds only f = x "
+                                  f"(a, b, c = 0, 0, 1) and f = x^2 (0, 1, 0), not codes "
+                                  f"{m.a}, {m.b}, {m.c}")
+
+    def exact_power(self, m):
+        """1 or 2 when the codes of ``m`` are exactly ``x`` or ``x^2``, else ``None``."""
+        one_b, one_c = 1 << self.cfg.b.frac_bits, 1 << self.cfg.c.frac_bits
+        if (m.a, m.b, m.c) == (0, 0, one_c):
+            return 1
+        if (m.a, m.b, m.c) == (0, one_b, 0):
+            return 2
+        return None
 
     def __len__(self):
         return len(self.materials)
@@ -62,14 +99,56 @@ class Rom:
         """int64 array ``[material, (a, b, c, cutoff)]``."""
         return np.array([[m.a, m.b, m.c, m.cutoff] for m in self.materials], dtype=np.int64)
 
+    def field_value(self, m, name):
+        """The code of field ``name`` of material ``m`` (a :class:`MaterialCodes`)."""
+        if name == "square":
+            return int(self.exact_power(m) == 2)
+        return getattr(m, name)
+
+    def column(self, name):
+        """int64 array of field ``name`` (also ``shift``, ``square``) over the materials."""
+        return np.array([self.field_value(m, name) for m in self.materials], dtype=np.int64)
+
+    def field_widths(self):
+        """``{field: width}`` of a ROM word, in word order (LSB first)."""
+        cfg = self.cfg
+        if cfg.structure == "exact":
+            return {"square": 1, "cutoff": self.cutoff_width}
+        widths = {"a": cfg.a.width, "b": cfg.b.width, "c": cfg.c.width, "cutoff": self.cutoff_width}
+        if cfg.structure == "shifted":
+            widths["shift"] = cfg.shift_width
+        return widths
+
+    def field_signs(self):
+        """``{field: signed}`` of a ROM word (coefficients are two's complement)."""
+        return {name: _SIGNED[name] for name in self.field_widths()}
+
     def field_slices(self):
         """``{field: (lsb, width)}`` of a ROM word."""
-        out, lsb = {}, 0
-        for name, width in (("a", self.cfg.a.width), ("b", self.cfg.b.width),
-                            ("c", self.cfg.c.width), ("cutoff", self.cutoff_width)):
-            out[name] = (lsb, width)
-            lsb += width
-        return out
+        return self.pack(tuple(self.field_widths()))[0]
+
+    def pack(self, fields):
+        """The ROM words restricted to ``fields`` (a subset, kept in word order).
+
+        Returns ``(slices, words)``: ``{field: (lsb, width)}`` of the packed
+        word and the packed words (Python ints), one per material.
+        """
+        widths = self.field_widths()
+        unknown = set(fields) - set(widths)
+        if unknown:
+            raise ConfigError(f"no ROM field {sorted(unknown)[0]!r} (fields: {', '.join(widths)})")
+        slices, lsb = {}, 0
+        for name, width in widths.items():
+            if name in fields:
+                slices[name] = (lsb, width)
+                lsb += width
+        words = []
+        for m in self.materials:
+            word = 0
+            for name, (lsb, width) in slices.items():
+                word |= (self.field_value(m, name) & ((1 << width) - 1)) << lsb
+            words.append(word)
+        return slices, words
 
     @property
     def cutoff_width(self):
@@ -77,17 +156,11 @@ class Rom:
 
     @property
     def word_width(self):
-        return sum(w for _, w in self.field_slices().values())
+        return sum(self.field_widths().values())
 
     def words(self):
         """The packed ROM words, as Python ints."""
-        words = []
-        for m in self.materials:
-            word = 0
-            for name, (lsb, width) in self.field_slices().items():
-                word |= (getattr(m, name) & ((1 << width) - 1)) << lsb
-            words.append(word)
-        return words
+        return self.pack(tuple(self.field_widths()))[1]
 
     @property
     def bits(self):
@@ -99,7 +172,14 @@ class Rom:
         digits = (self.word_width + 3) // 4
         lines = [f"# ROM {len(self)} x {self.word_width} bits; fields (lsb, width): "
                  + ", ".join(f"{k}{v}" for k, v in self.field_slices().items())]
+        structure = self.cfg.structure
         for i, (m, w) in enumerate(zip(self.materials, self.words())):
-            lines.append(f"{i:3d}  {w:0{digits}x}  {m.name:<12} n={m.n:<8g} a={m.a} b={m.b} "
-                         f"c={m.c} cutoff={m.cutoff}" + (f" (c adjusted {m.adjust:+d})" if m.adjust else ""))
+            if structure == "exact":
+                codes = f"y = x^{self.exact_power(m)} cutoff={m.cutoff}"
+            elif structure == "shifted":
+                codes = f"q3={m.a} q2={m.b} q1={m.c} cutoff={m.cutoff} shift={m.shift}"
+            else:
+                codes = f"a={m.a} b={m.b} c={m.c} cutoff={m.cutoff}"
+            lines.append(f"{i:3d}  {w:0{digits}x}  {m.name:<12} n={m.n:<8g} {codes}"
+                         + (f" (c adjusted {m.adjust:+d})" if m.adjust else ""))
         return "\n".join(lines)

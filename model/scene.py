@@ -16,7 +16,7 @@ from .datapath import STRUCTURES, DatapathConfig, Step
 from .errors import ConfigError
 from .fit import VARIANTS, fit
 from .fixedpoint import Format, Rounding
-from .quantize import build_rom, coefficient_formats
+from .quantize import build_rom, coefficient_formats, resolve_structure
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "DEFAULTS"]
 
@@ -38,13 +38,23 @@ DEFAULTS = {
         "product_frac": 20,
         "rounding": "half_up",   # every step not named in [datapath.step_rounding]
         "coef_rounding": "half_even",
-        "structure": "direct",
+        "structure": "direct",   # direct, horner, shifted or exact (docs/fixed-point.md)
+        "exact_forms": True,     # every material n = 1 or 2: structure "exact" (y = x, y = x*x)
         "step_rounding": {},     # x2, x3, pa, pb, pc, out -> rounding
     },
     "hardware": {
         "multiplier_stages": 1,  # register stages after each multiplier
+        "prune": True,           # leave out what the ROM proves idle (docs/pipeline.md)
         "clock_mhz": 100.0,
         "target": "ecp5-25k",
+    },
+    # An error budget per material (model/budget.py): "none", a number,
+    # "3.5 %", "4 ulp" or "fit + 4 ulp". Any bound given: the width search
+    # (model/widths.py) chooses the *_frac widths and the structure.
+    "budget": {
+        "epicentre_rel": "none",
+        "blooming_abs": "none",
+        "total_abs": "none",
     },
 }
 
@@ -68,6 +78,7 @@ class Scene:
     materials: tuple
     datapath: dict
     hardware: dict
+    budget: dict | None = None   # [budget] with defaults (None: as DEFAULTS, no bound)
 
 
 @dataclass(frozen=True)
@@ -82,6 +93,11 @@ class Plan:
     @property
     def multiplier_stages(self):
         return self.scene.hardware["multiplier_stages"]
+
+    @property
+    def prune(self):
+        """Whether the RTL leaves out what the ROM proves idle (``[hardware] prune``)."""
+        return self.scene.hardware["prune"]
 
 
 def load_scene(path):
@@ -105,9 +121,9 @@ def parse_scene(text, path="<scene>"):
     def bad(key, why):
         return SceneError(f"{path}: {key}: {why}")
 
-    unknown = set(data) - {"material", "datapath", "hardware"}
+    unknown = set(data) - {"material", "datapath", "hardware", "budget"}
     if unknown:
-        raise bad(sorted(unknown)[0], "unknown key (expected [[material]], [datapath] or [hardware])")
+        raise bad(sorted(unknown)[0], "unknown key (expected [[material]], [datapath], [hardware] or [budget])")
 
     tables = {}
     for section, defaults in DEFAULTS.items():
@@ -136,8 +152,9 @@ def parse_scene(text, path="<scene>"):
         integer("datapath", key, 0, MAX_BITS)
     if dp["coef_int"] != "auto":
         integer("datapath", "coef_int", 2, MAX_BITS)
-    if not isinstance(dp["output_one_bit"], bool):
-        raise bad("datapath.output_one_bit", f"must be true or false, not {dp['output_one_bit']!r}")
+    for section, key in (("datapath", "output_one_bit"), ("datapath", "exact_forms"), ("hardware", "prune")):
+        if not isinstance(tables[section][key], bool):
+            raise bad(f"{section}.{key}", f"must be true or false, not {tables[section][key]!r}")
     choice("datapath.rounding", dp["rounding"], roundings)
     choice("datapath.coef_rounding", dp["coef_rounding"], roundings)
     choice("datapath.structure", dp["structure"], STRUCTURES)
@@ -153,6 +170,7 @@ def parse_scene(text, path="<scene>"):
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
     if not isinstance(hw["target"], str):
         raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
+    _check_budget(tables["budget"], data.get("datapath", {}), bad)
 
     mats = data.get("material")
     if mats is None:
@@ -190,7 +208,23 @@ def parse_scene(text, path="<scene>"):
         if qq <= gg:
             raise bad(f"{where}.q", f"Q must be greater than G, not Q = {qq!r} <= G = {gg!r}")
         materials.append(MaterialSpec(name, float(n), variant, q, g))
-    return Scene(path, tuple(materials), dp, hw)
+    return Scene(path, tuple(materials), dp, hw, tables["budget"])
+
+
+def _check_budget(budget, given_datapath, bad):
+    """Each ``[budget]`` value parses; a budget and the widths it chooses
+    are not both given."""
+    from .budget import has_budget, parse_term, searched_keys
+    for key, value in budget.items():
+        try:
+            parse_term(key, value)
+        except ConfigError as e:
+            raise bad(f"budget.{key}", str(e)) from None
+    if has_budget(budget):
+        for key in searched_keys(DEFAULTS["datapath"]):
+            if key in given_datapath:
+                raise bad(f"datapath.{key}", "cannot be given with a [budget]: the width search chooses it "
+                          "(remove it, or remove the budget)")
 
 
 def datapath_config(scene, cubics):
@@ -200,15 +234,20 @@ def datapath_config(scene, cubics):
     out = (Format(False, 1, dp["output_bits"] - 1) if dp["output_one_bit"]
            else Format(False, 0, dp["output_bits"]))
     coef_int = None if dp["coef_int"] == "auto" else dp["coef_int"]
+    x = Format(False, 1, dp["input_bits"] - 1)
+    structure = dp["structure"]
+    if dp["exact_forms"]:
+        structure = resolve_structure(DatapathConfig(structure=structure), cubics).structure
     try:
-        formats = coefficient_formats(cubics, dp["coef_frac"], Rounding.parse(dp["coef_rounding"]), coef_int)
+        formats = coefficient_formats(cubics, dp["coef_frac"], Rounding.parse(dp["coef_rounding"]), coef_int,
+                                      structure=structure, x=x)
         return DatapathConfig(
-            x=Format(False, 1, dp["input_bits"] - 1),
+            x=x,
             x2=Step(dp["x2_frac"], rounding["x2"]), x3=Step(dp["x3_frac"], rounding["x3"]),
             pa=Step(dp["product_frac"], rounding["pa"]), pb=Step(dp["product_frac"], rounding["pb"]),
             pc=Step(dp["product_frac"], rounding["pc"]),
             out=out, out_rounding=rounding["out"], coef_rounding=dp["coef_rounding"],
-            structure=dp["structure"], **formats)
+            structure=structure, **formats)
     except ConfigError as e:
         raise SceneError(f"{scene.path}: datapath: {e}") from None
 

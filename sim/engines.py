@@ -130,7 +130,7 @@ def _check_args(engine, vectors, multiplier_stages):
 
 def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed=0, multiplier_stages=1,
              vcd=None, backpressure=True, progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None,
-             expected=None):
+             expected=None, prune=True):
     """Stream vectors through the unit and compare every output with the golden model.
 
     Parameters
@@ -165,6 +165,8 @@ def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed
     expected : array or None
         Expected codes to compare with instead of the golden model's (for
         testing the checker itself); same order as the stimulus.
+    prune : bool
+        Simulate the pruned unit (as ``emit`` writes it by default).
 
     Returns
     -------
@@ -174,7 +176,7 @@ def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed
     from ..hw.unit import SpecularUnit
 
     t_build = time.perf_counter()
-    unit = SpecularUnit(cfg, rom, multiplier_stages=multiplier_stages)
+    unit = SpecularUnit(cfg, rom, multiplier_stages=multiplier_stages, prune=prune)
     if engine != "amaranth":
         unit._MustUse__silence = True  # only asked for its latency; not elaborated
     latency = unit.latency
@@ -224,7 +226,7 @@ def _run_verilator(cfg, rom, unit, material, x, expected, *, seed, vcd, ready_pr
         raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
     with tempfile.TemporaryDirectory(prefix="cubispec-v-") as tmp:
         src = Path(tmp) / "specular.v"
-        src.write_text(verilog_text(cfg, rom, unit.multiplier_stages))
+        src.write_text(verilog_text(cfg, rom, unit.multiplier_stages, prune=unit.prune))
         binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, trace=vcd is not None,
                                cache_dir=cache_dir)
     build_seconds = time.perf_counter() - t_build

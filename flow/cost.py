@@ -1,0 +1,79 @@
+"""What a unit costs, from the structure the RTL builds (``hw/unit.py``).
+
+One function, :func:`unit_cost`, gives the cost facts that sweeps
+(``flow/sweep.py``) and the width search (``flow/widths.py``) compare:
+
+``multipliers``
+    how many multipliers the datapath has, and each one's operand widths;
+``dsp18``
+    18x18 DSP blocks needed, by the rule of :func:`dsp18_blocks`;
+``register_bits``
+    pipeline flip-flops (valid bits and the ROM read register included);
+``rom_bits``
+    coefficient ROM bits (0 for one material);
+``latency``
+    clock cycles from input to output.
+
+The DSP rule (documented in ``docs/sweeps.md``): the ECP5 ``MULT18X18D`` is
+an 18 x 18 *signed* multiplier, so an unsigned operand of ``w`` bits takes
+``w + 1`` bits (a zero sign bit) and a signed one ``w``; a multiplier with
+operands of ``wa`` and ``wb`` such bits is tiled with
+``ceil(wa / 18) * ceil(wb / 18)`` blocks. It is a simple, conservative count
+(a tool may do better with 17-bit unsigned lower limbs, or build a small
+constant multiplier in LUTs); it counts multipliers with a constant operand
+(one-material scenes) too, and reports how many those are.
+"""
+
+from math import ceil
+
+from cubispec.model.errors import ConfigError
+
+__all__ = ["DSP_WIDTH", "dsp18_blocks", "unit_cost", "cost_key", "COST_ORDER"]
+
+#: Operand width of one DSP block (ECP5 MULT18X18D, signed).
+DSP_WIDTH = 18
+#: The order costs are compared in by the width search: fewer DSP blocks
+#: first, then fewer register bits, then fewer ROM bits.
+COST_ORDER = ("dsp18", "register_bits", "rom_bits")
+
+
+def dsp18_blocks(widths, signed):
+    """18x18 signed blocks for one multiplier with operand ``widths`` and
+    signedness ``signed`` (pairs): ``ceil(wa'/18) * ceil(wb'/18)`` with
+    ``w' = w + 1`` for an unsigned operand and ``w`` for a signed one."""
+    wa, wb = (w + (0 if s else 1) for w, s in zip(widths, signed))
+    return ceil(wa / DSP_WIDTH) * ceil(wb / DSP_WIDTH)
+
+
+def unit_cost(cfg, rom, multiplier_stages=1):
+    """The cost facts of the unit for ``cfg`` and ``rom`` (a dictionary with
+    stable keys), from :func:`cubispec.hw.unit.structure`.
+
+    Raises :class:`ConfigError` when the RTL cannot build the configuration
+    (for example a structure it does not implement).
+    """
+    from cubispec.hw.unit import structure
+    try:
+        st = structure(cfg, rom, multiplier_stages)
+    except ConfigError:
+        raise
+    except (NotImplementedError, AssertionError) as e:
+        raise ConfigError(f"the RTL cannot build structure {cfg.structure!r}: {e}") from None
+    muls = st.multipliers
+    per = [dsp18_blocks(m.widths, m.signed) for m in muls]
+    return {
+        "structure": cfg.structure,
+        "multipliers": len(muls),
+        "const_multipliers": sum(1 for m in muls if m.constant),
+        "multiplier_widths": " ".join(f"{m.name}:{m.widths[0]}x{m.widths[1]}" for m in muls),
+        "max_operand_width": max((max(m.widths) for m in muls), default=0),
+        "dsp18": sum(per),
+        "register_bits": st.register_bits,
+        "rom_bits": st.rom_bits,
+        "latency": st.latency,
+    }
+
+
+def cost_key(facts):
+    """The tuple the width search minimises (:data:`COST_ORDER`)."""
+    return tuple(facts[k] for k in COST_ORDER)

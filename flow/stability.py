@@ -1,0 +1,911 @@
+"""Numerical stability of the fit and of the fixed-point direct form, case by case.
+
+``cubispec stability [SCENE] [--json] [--budget B]`` (:func:`add_parser`) and
+the stability section of ``cubispec report`` (:func:`stability`).
+
+The cases (:func:`default_cases`): ``n`` on a log grid from 1 to 1e5 (mostly
+non-integer), ``n = 1``, ``n = 2``, ``n = 1 + 1e-9``, the paper's ``n = 45``;
+``Q`` and ``G`` near their limits (``Q = 0.99``, ``G = 1e-6``, ``Q`` just above
+``G``) at ``n = 45`` and ``n = 1e4``; and every material of the scene. For each
+case :func:`analyse_case` measures
+
+* the float64 coefficients of each variant against a 50-digit mpmath solution
+  of the same conditions (mpmath is a *dev* dependency, imported lazily: when
+  it is missing the reference columns are empty and the output says so), and
+  the 2-norm condition number of the fit's 3x3 system;
+* the coefficient magnitudes in the direct form ``a x^3 + b x^2 + c x`` and in
+  the shifted basis ``1 + q1 z + q2 z^2 + q3 z^3``, ``z = (1 - x) 2^k``,
+  ``k = floor(log2(1 / (1 - l)))``, by an exact (rational) change of basis;
+* the input-quantization floor: one input code step ``h = 2^-w`` changes the
+  output by up to ``max over codes of x^n - (x - h)^n``, which is reached at
+  the top code, ``1 - (1 - h)^n`` (``x^n - (x-h)^n`` grows with ``x``); and the
+  input fraction bits needed to bring it under the budget;
+* the widths the direct form needs for the budget, estimated from
+  ``paper/SUMMARY.md``'s rules and checked with the golden model, and whether
+  the scene's own widths still meet it;
+* edge input codes (0, the cutoff code and its neighbours, 1.0, the largest
+  code): the numpy golden path against the exact path, output in range.
+
+The budget is a whole-range absolute error *on top of the float fit's error*:
+the fixed-point unit's outputs may differ from the float unit's by at most
+the budget on every input code, and the input floor must be under it too.
+Every case either meets it or is refused with the causes named.
+"""
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass, replace
+from fractions import Fraction
+
+import numpy as np
+
+from cubispec.model.errors import ConfigError
+from cubispec.model.fit import DEFAULT_G, DEFAULT_Q, fit, zone_bounds
+from cubispec.model.fixedpoint import Format
+from cubispec.model.golden import check_int64, evaluate, evaluate_exact
+from cubispec.model.metrics import dense_grid, zone_errors
+from cubispec.model.quantize import build_rom
+from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, load_scene
+
+__all__ = [
+    "DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_basis",
+    "input_floor", "input_floor_on_codes", "input_frac_needed", "direct_estimate", "check_unit",
+    "edge_codes", "analyse_case", "stability", "render_text", "add_parser", "main",
+]
+
+DEFAULT_BUDGET = 1e-3
+"""Whole-range absolute error allowed on top of the float fit's error."""
+
+MP_DIGITS = 50
+"""Decimal digits of the mpmath reference."""
+
+MAX_CODES = 4096
+"""Codes at or above the cutoff evaluated per check; more are subsampled evenly
+(ends, and the 16 codes next to each end, always included)."""
+
+STRUCTURE_CODES = 1024
+"""Codes per check in the comparison of structures (subsampled like :data:`MAX_CODES`)."""
+
+AGREE_CODES = 256
+"""Codes on which the numpy golden path is compared with the exact path."""
+
+_EXACT_N = {1: (0.0, 0.0, 1.0), 2: (0.0, 1.0, 0.0), 3: (1.0, 0.0, 0.0)}
+_FIT_TOL = 0.1   # the float fit's own coefficient error may use this share of the budget
+
+
+def _mp():
+    """The mpmath module, or ``None`` when it is not installed (a dev dependency)."""
+    try:
+        import mpmath
+    except ImportError:
+        return None
+    return mpmath
+
+
+# ---------------------------------------------------------------- cases
+
+@dataclass(frozen=True)
+class Case:
+    """One stability case: a fit of ``n`` with levels ``q``, ``g`` (``None``: defaults)."""
+
+    label: str
+    n: float
+    variant: str = "interp"
+    q: float | None = None
+    g: float | None = None
+    group: str = "n"
+
+
+def default_cases(scene=None):
+    """The stability cases (see the module docstring), the scene's materials last."""
+    cases = [Case(f"n = {n:.6g}", float(n)) for n in 10.0 ** np.linspace(0.0, 5.0, 11)]
+    cases += [Case("n = 2 (exact cubic)", 2.0), Case("n = 1 + 1e-9", 1.0 + 1e-9),
+              Case("n = 45 (the paper's)", 45.0)]
+    for n in (45.0, 1e4):
+        cases += [
+            Case(f"Q = 0.99, n = {n:g}", n, q=0.99, group="levels"),
+            Case(f"G = 1e-6, n = {n:g}", n, g=1e-6, group="levels"),
+            Case(f"Q just above G: G = Q (1 - 1e-6), n = {n:g}", n, q=0.5, g=0.5 * (1 - 1e-6),
+                 group="levels"),
+            Case(f"Q just above G: G = Q (1 - 1e-12), n = {n:g}", n, q=0.5, g=0.5 * (1 - 1e-12),
+                 group="levels"),
+        ]
+    if scene is not None:
+        for m in scene.materials:
+            cases.append(Case(f"material {m.name} (n = {m.n:g}, {m.variant})", m.n, m.variant, m.q, m.g,
+                              group="scene"))
+    return cases
+
+
+def _levels(q, g):
+    return (DEFAULT_Q if q is None else float(q)), (DEFAULT_G if g is None else float(g))
+
+
+# ---------------------------------------------------------------- mpmath reference
+
+def _cond2(mp, rows):
+    s = mp.svd_r(mp.matrix(rows), compute_uv=False)
+    return float(s[0] / s[len(s) - 1]) if s[len(s) - 1] != 0 else math.inf
+
+
+def reference_coefficients(n, variant, q=None, g=None, mp=None):
+    """The coefficients the float fit of ``variant`` should have, in ``MP_DIGITS`` digits.
+
+    ``interp`` (and ``tuned``, given its chosen ``q``, ``g``): the solution of
+    ``f(1) = 1, f(r) = Q, f(l) = G`` by LU in mpmath; ``minzero``: its closed
+    form ``a x (x - m)^2``; ``n`` in {1, 2, 3}: the exact cubic. ``minimax``
+    has no closed form (``None``).
+
+    Returns
+    -------
+    dict or None
+        ``a, b, c`` (mpf), ``cond`` (2-norm condition number of the variant's
+        3x3 system: ``[x^3, x^2, x]`` at the nodes 1, r, l for interp; at 1, m
+        and the slope at m for minzero), or ``None`` without mpmath or for
+        minimax.
+    """
+    mp = mp or _mp()
+    if mp is None or variant == "minimax":
+        return None
+    q, g = _levels(q, g)
+    with mp.workdps(MP_DIGITS):
+        N, Q, G = mp.mpf(n), mp.mpf(q), mp.mpf(g)
+        r, l = Q ** (1 / N), G ** (1 / N)
+        interp_rows = [[1, 1, 1], [r ** 3, r ** 2, r], [l ** 3, l ** 2, l]]
+        if n == int(n) and int(n) in _EXACT_N:
+            a, b, c = (mp.mpf(v) for v in _EXACT_N[int(n)])
+            return {"a": a, "b": b, "c": c, "cond": _cond2(mp, interp_rows), "exact": True}
+        if variant in ("interp", "tuned"):
+            sol = mp.lu_solve(mp.matrix(interp_rows), mp.matrix([1, Q, G]))
+            a, b, c = sol[0], sol[1], sol[2]
+            cond = _cond2(mp, interp_rows)
+        elif variant == "minzero":
+            m = (mp.sqrt(Q) - r ** mp.mpf(1.5)) / (mp.sqrt(Q) - mp.sqrt(r))
+            a = 1 / (1 - m) ** 2
+            b, c = -2 * a * m, a * m * m
+            cond = _cond2(mp, [[1, 1, 1], [m ** 3, m ** 2, m], [3 * m ** 2, 2 * m, 1]])
+        else:
+            raise ConfigError(f"variant must be interp, minzero, tuned or minimax, not {variant!r}")
+        return {"a": a, "b": b, "c": c, "cond": cond, "exact": False}
+
+
+def _mpf_fraction(v):
+    """The exact rational value of an mpmath ``mpf``."""
+    man, exp = v.man_exp          # the magnitude's mantissa: the sign is not in it
+    man = -abs(int(man)) if v < 0 else abs(int(man))
+    return Fraction(man * 2 ** int(exp)) if exp >= 0 else Fraction(man, 2 ** int(-exp))
+
+
+def _coefficient_errors(cubic, ref, mp):
+    """Normwise and componentwise relative errors of the float coefficients."""
+    with mp.workdps(MP_DIGITS):
+        got = [mp.mpf(cubic.a), mp.mpf(cubic.b), mp.mpf(cubic.c)]
+        want = [ref["a"], ref["b"], ref["c"]]
+        diff = [abs(x - y) for x, y in zip(got, want)]
+        scale = max(abs(y) for y in want)
+        comp = []
+        for d, y in zip(diff, want):
+            comp.append(0.0 if d == 0 else (math.inf if y == 0 else float(d / abs(y))))
+        return {
+            "reference": [float(y) for y in want],
+            "normwise_rel": float(max(diff) / scale),
+            "componentwise_rel": max(comp),
+            # max over [0, 1] of |da x^3 + db x^2 + dc x| <= |da| + |db| + |dc|
+            "function_bound": float(sum(diff)),
+        }
+
+
+# ---------------------------------------------------------------- bases
+
+def shifted_basis(a, b, c, one_minus_l):
+    """The exact change of basis of ``a x^3 + b x^2 + c x`` to ``z = (1 - x) 2^k``.
+
+    Parameters
+    ----------
+    a, b, c : float or Fraction or mpf-like
+        Direct-form coefficients (converted exactly with :class:`Fraction`).
+    one_minus_l : float
+        ``1 - l``; ``k = floor(log2(1 / (1 - l)))`` so that ``z <= 1`` on ``[l, 1]``.
+
+    Returns
+    -------
+    dict
+        ``k``, ``q0`` (``= a + b + c``, ``f(1)``), ``q1``, ``q2``, ``q3`` (floats of
+        the exact rationals) and ``q0_minus_1``. With ``s = 2^-k``:
+        ``q1 = -s (3a + 2b + c)``, ``q2 = s^2 (3a + b)``, ``q3 = -s^3 a``.
+    """
+    if not one_minus_l > 0:
+        raise ConfigError(f"1 - l must be > 0, not {one_minus_l!r}")
+    k = max(0, math.floor(math.log2(1.0 / one_minus_l)))
+    # guard the float log2 against an off-by-one at exact powers of two
+    while Fraction(1, 2 ** (k + 1)) >= Fraction(one_minus_l):
+        k += 1
+    while k > 0 and Fraction(1, 2 ** k) < Fraction(one_minus_l):
+        k -= 1
+    A, B, C = (Fraction(v) if not isinstance(v, Fraction) else v for v in (a, b, c))
+    s = Fraction(1, 2 ** k)
+    q0 = A + B + C
+    q1 = -s * (3 * A + 2 * B + C)
+    q2 = s * s * (3 * A + B)
+    q3 = -s * s * s * A
+    return {"k": k, "q0": float(q0), "q1": float(q1), "q2": float(q2), "q3": float(q3),
+            "q0_minus_1": float(q0 - 1)}
+
+
+def _int_bits(value, frac_bits=12):
+    """Integer bits (with sign) of the narrowest signed format holding ``value``."""
+    code = round(Fraction(value) * (1 << frac_bits))
+    return Format.for_range(code, code, frac_bits).int_bits
+
+
+# ---------------------------------------------------------------- input floor
+
+def input_floor(n, frac_bits, step=1.0, mp=None):
+    """``1 - (1 - step 2^-frac_bits)^n``: the largest change of ``x^n`` over one input step.
+
+    ``x^n - (x - h)^n`` increases with ``x`` for ``n >= 1``, so its maximum over
+    the codes is at the top code ``x = 1``. ``step = 0.5`` gives the floor of a
+    round-to-nearest input (half a step). Computed in mpmath when available,
+    else with ``expm1``/``log1p`` (both to full float64 accuracy).
+    """
+    h = step * 2.0 ** -int(frac_bits)
+    mp = mp if mp is not None else _mp()
+    if mp is not None:
+        with mp.workdps(MP_DIGITS):
+            return float(1 - (1 - mp.mpf(h)) ** mp.mpf(n))
+    return float(-math.expm1(float(n) * math.log1p(-h)))
+
+
+def input_floor_on_codes(n, frac_bits, step=1):
+    """``max over codes k >= step of x_k^n - x_(k - step)^n`` by numpy on every code (``frac_bits <= 22``).
+
+    The direct check of :func:`input_floor`'s closed form.
+    """
+    if frac_bits > 22:
+        raise ConfigError(f"input_floor_on_codes enumerates codes: frac_bits must be <= 22, not {frac_bits}")
+    x = np.arange(0, (1 << frac_bits) + 1, dtype=float) / (1 << frac_bits)
+    y = np.power(x, float(n))
+    d = y[step:] - y[:-step]
+    k = int(np.argmax(d))
+    return float(d[k]), float(x[k + step])
+
+
+def input_frac_needed(n, budget, step=1.0):
+    """The fewest input fraction bits whose :func:`input_floor` is ``<= budget``."""
+    # (1 - h)^n >= 1 - budget  <=>  h <= -expm1(log1p(-budget) / n)
+    hmax = -math.expm1(math.log1p(-budget) / float(n)) / step
+    w = max(0, math.ceil(-math.log2(hmax)))
+    while w > 0 and input_floor(n, w - 1, step) <= budget:
+        w -= 1
+    while input_floor(n, w, step) > budget:
+        w += 1
+    return w
+
+
+# ---------------------------------------------------------------- direct form widths
+
+def direct_estimate(n, budget):
+    """The direct form's widths for ``budget`` by ``paper/SUMMARY.md``'s rules (for 1e-3, scaled by log2).
+
+    ``x`` needs about ``log2(n) + 9`` fractional bits, ``x2``/``x3`` about
+    ``2 log2(n) + 8``, the coefficients about ``log2(0.18 n^2)`` integer bits.
+    """
+    extra = math.log2(1e-3 / budget)
+    ln = math.log2(float(n))
+    return {
+        "input_frac": max(1, math.ceil(ln + 9 + extra)),
+        "x23_frac": max(1, math.ceil(2 * ln + 8 + extra)),
+        "coef_int_rule": math.log2(0.18 * float(n) ** 2),
+    }
+
+
+def _codes_to_check(cutoff, one, max_codes=MAX_CODES):
+    """The codes checked: every code from the cutoff to 1.0, subsampled evenly above ``max_codes``."""
+    lo = int(cutoff)
+    total = one - lo + 1
+    if total <= max_codes:
+        return np.arange(lo, one + 1, dtype=np.int64), total
+    picked = np.unique(np.concatenate([
+        np.round(np.linspace(lo, one, max_codes - 32)).astype(np.int64),
+        np.arange(lo, lo + 16, dtype=np.int64), np.arange(one - 15, one + 1, dtype=np.int64)]))
+    return picked, total
+
+
+def _golden(cfg, rom, codes):
+    """Output codes by the numpy path (checked against the exact path on a subset) or the exact path.
+
+    Returns ``(y, info)``: ``info`` has ``path`` (numpy / exact), ``int64``
+    (None, or check_int64's refusal) and ``agree`` (numpy == exact on the
+    compared codes, or None when numpy refused).
+    """
+    try:
+        check_int64(cfg)
+        refused = None
+    except ConfigError as e:
+        refused = str(e)
+    if refused is None:
+        y = evaluate(cfg, rom, 0, codes)
+        sub = codes if codes.size <= AGREE_CODES else codes[np.unique(
+            np.round(np.linspace(0, codes.size - 1, AGREE_CODES)).astype(int))]
+        ex = np.array(evaluate_exact(cfg, rom, 0, sub.tolist()), dtype=object)
+        got = y[np.searchsorted(codes, sub)]
+        agree = bool(all(int(u) == int(v) for u, v in zip(got, ex)))
+        return y.astype(np.int64), {"path": "numpy", "int64": None, "agree": agree, "compared": int(sub.size)}
+    y = evaluate_exact(cfg, rom, 0, codes.tolist())
+    return np.array(y, dtype=np.int64), {"path": "exact", "int64": refused, "agree": None, "compared": 0}
+
+
+def edge_codes(cfg, rom, index=0):
+    """Edge input codes of material ``index``: 0, the cutoff code +-1, 1.0 - 1, 1.0, the largest code.
+
+    Returns
+    -------
+    dict
+        ``codes`` (list of dicts: ``code``, ``what``, ``exact`` output,
+        ``numpy`` output or ``None`` where numpy refuses, ``in_range``),
+        ``ok`` (every output in ``0 .. out.max_code``, numpy == exact where it
+        runs, 1.0 and above give full scale, 0 gives 0), ``int64`` (refusal or
+        None), ``problems`` (list of str).
+    """
+    one, top, cut = cfg.x_sat.one, cfg.x.max_code, rom.codes(index).cutoff
+    wanted = [(0, "0"), (cut - 1, "cutoff - 1"), (cut, "cutoff"), (cut + 1, "cutoff + 1"),
+              (one - 1, "1.0 - 1 code"), (one, "1.0"), (top, "largest code")]
+    seen, picks = set(), []
+    for code, what in wanted:
+        if 0 <= code <= top and code not in seen:
+            seen.add(code)
+            picks.append((code, what))
+    codes = [c for c, _ in picks]
+    exact = evaluate_exact(cfg, rom, index, codes)
+    try:
+        check_int64(cfg)
+        refused = None
+        fast = evaluate(cfg, rom, index, np.array(codes, dtype=np.int64)).tolist()
+    except ConfigError as e:
+        refused, fast = str(e), [None] * len(codes)
+    rows, problems = [], []
+    for (code, what), ye, yn in zip(picks, exact, fast):
+        in_range = 0 <= ye <= cfg.out.max_code
+        rows.append({"code": code, "what": what, "exact": ye, "numpy": yn, "in_range": in_range})
+        if not in_range:
+            problems.append(f"code {code} ({what}): output {ye} outside 0 .. {cfg.out.max_code}")
+        if yn is not None and yn != ye:
+            problems.append(f"code {code} ({what}): numpy {yn} != exact {ye}")
+        if code >= one and ye != cfg.full_scale:
+            problems.append(f"code {code} ({what}): {ye}, not full scale {cfg.full_scale}")
+        if code == 0 and ye != 0:
+            problems.append(f"code 0: output {ye}, not 0")
+    return {"codes": rows, "ok": not problems, "int64": refused, "problems": problems}
+
+
+def check_unit(cfg, cubic, budget, name="case", max_codes=MAX_CODES):
+    """Quantize ``cubic`` in ``cfg`` and measure its unit against the float unit and ``x^n``.
+
+    Returns
+    -------
+    dict
+        ``ok`` (False when the configuration is refused: ``error`` says why),
+        ``quant_err`` (max over the checked codes of |fixed - float unit|),
+        ``total_abs`` (max |fixed - x^n| on the checked codes), ``codes_checked``,
+        ``codes_total`` (codes from the cutoff to 1.0; below the cutoff both
+        units output 0), ``golden`` (:func:`_golden`'s info), ``edges``
+        (:func:`edge_codes`), ``meets`` (quant_err <= budget), ``widths``.
+    """
+    try:
+        rom = build_rom(cfg, [(name, cubic)])
+    except ConfigError as e:
+        return {"ok": False, "error": str(e), "meets": False}
+    one = cfg.x_sat.one
+    codes, total = _codes_to_check(rom.codes(0).cutoff, one, max_codes)
+    y, info = _golden(cfg, rom, codes)
+    x = codes / one
+    yv = y / cfg.out.one
+    quant = float(np.max(np.abs(yv - cubic.unit(x)))) if codes.size else 0.0
+    tot = float(np.max(np.abs(yv - np.power(x, cubic.n)))) if codes.size else 0.0
+    edges = edge_codes(cfg, rom)
+    return {"ok": True, "quant_err": quant, "total_abs": tot, "codes_checked": int(codes.size),
+            "codes_total": int(total), "golden": info, "edges": edges,
+            "meets": quant <= budget and info["agree"] is not False and edges["ok"],
+            "widths": {"structure": cfg.structure, "x": repr(cfg.x), "x2": repr(cfg.x2_format), "x3": repr(cfg.x3_format),
+                       "a": repr(cfg.a), "b": repr(cfg.b), "c": repr(cfg.c), "out": repr(cfg.out),
+                       "raw_bits": cfg.raw_bits()}}
+
+
+def _structures():
+    """The evaluation structures the datapath has (``model.datapath.STRUCTURES``)."""
+    from cubispec.model.datapath import STRUCTURES
+    return tuple(STRUCTURES)
+
+
+def _base_scene(scene):
+    if scene is not None:
+        return scene
+    return Scene("<defaults>", (), dict(DEFAULTS["datapath"]), dict(DEFAULTS["hardware"]))
+
+
+def planned_widths(plan):
+    """``plan``'s scene with ``[datapath]`` holding the widths ``plan`` actually has, and no budget.
+
+    For a scene that gives a ``[budget]`` the widths are the ones the width
+    search chose, not the scene's keys; variants of a scene (other widths,
+    other structures) start from these.
+    """
+    cfg = plan.cfg
+    dp = dict(plan.scene.datapath)
+    dp.update({"input_bits": cfg.x.width, "coef_frac": cfg.a.frac_bits, "x2_frac": cfg.x2.frac_bits,
+               "x3_frac": cfg.x3.frac_bits, "product_frac": cfg.pa.frac_bits})
+    if cfg.structure != "exact":
+        dp["structure"] = cfg.structure
+    sc = replace(plan.scene, datapath=dp)
+    if hasattr(sc, "budget"):
+        sc = replace(sc, budget=None)
+    return sc
+
+
+def scene_budget(scene):
+    """The scene's whole-range budget as an amount on top of the float fit, or ``None``.
+
+    From ``[budget] total_abs`` (``model/budget.py``): ``"fit + X"`` gives
+    ``X`` (output ulps converted); a plain bound ``T`` is used as the
+    allowance on top of the fit too (``note`` says so). ``None`` when the
+    scene gives no such bound (or the budget module is absent).
+
+    Returns
+    -------
+    (float, str) or None
+    """
+    table = getattr(scene, "budget", None) or {}
+    value = table.get("total_abs")
+    if value is None:
+        return None
+    try:
+        from cubispec.model.budget import parse_term
+        term = parse_term("total_abs", value)
+    except (ImportError, ConfigError):
+        return None
+    if term is None:
+        return None
+    dp = scene.datapath
+    out_frac = dp["output_bits"] - (1 if dp.get("output_one_bit") else 0)
+    amount = term.threshold(2.0 ** -out_frac, 0.0)
+    if not 0 < amount < 1:
+        return None
+    if term.relative_to_fit:
+        return amount, f"the scene's [budget] total_abs = {term.text!r}"
+    return amount, (f"the scene's [budget] total_abs = {term.text!r}, an absolute bound, used here as the "
+                    "allowance on top of the float fit")
+
+
+def _config(base, cubic, **overrides):
+    """The scene's datapath (with ``overrides`` of its ``[datapath]`` keys) sized for ``cubic``."""
+    sc = replace(base, datapath={**base.datapath, **overrides})
+    return datapath_config(sc, [cubic])
+
+
+def _search_x23(base, cubic, budget, input_bits, start):
+    """The fewest x2 = x3 fraction bits meeting ``budget`` at ``input_bits``, from ``start``.
+
+    Returns ``(bits or None, checks)`` with checks ``{bits: check_unit dict}``.
+    """
+    checks = {}
+
+    def meets(bits):
+        if bits not in checks:
+            try:
+                cfg = _config(base, cubic, input_bits=input_bits, x2_frac=bits, x3_frac=bits, structure="direct")
+                checks[bits] = check_unit(cfg, cubic, budget)
+            except ConfigError as e:
+                checks[bits] = {"ok": False, "error": str(e), "meets": False}
+        return checks[bits]["meets"]
+
+    bits = min(max(start, 1), MAX_BITS)
+    if meets(bits):
+        while bits > 1 and meets(bits - 1):
+            bits -= 1
+        return bits, checks
+    while bits < MAX_BITS:
+        bits += 1
+        if meets(bits):
+            return bits, checks
+    return None, checks
+
+
+# ---------------------------------------------------------------- one case
+
+def _f(v):
+    return None if v is None else float(v)
+
+
+def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "minzero", "tuned")):
+    """Everything :mod:`cubispec.flow.stability` measures for one :class:`Case` (module docstring).
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``label, group, n, q, g, variant``, ``fits`` (per variant:
+        coefficients, reference, errors, cond), ``direct``, ``shifted``,
+        ``input``, ``widths``, ``scene_config``, ``status`` (``"meets"`` or
+        ``"refused"``), ``causes`` (list of str), ``notes``, ``message``.
+    """
+    base = _base_scene(scene)
+    mp = _mp()
+    n = float(case.n)
+    q, g = _levels(case.q, case.g)
+    causes, notes = [], []
+    if mp is None:
+        notes.append("mpmath is not installed (a dev dependency: pip install mpmath): "
+                     "no 50-digit reference for the coefficients")
+    try:
+        main_cubic = fit(n, case.variant, q=None if case.variant == "tuned" else case.q,
+                         g=None if case.variant == "tuned" else case.g)
+    except ConfigError as e:
+        return {"label": case.label, "group": case.group, "n": n, "q": q, "g": g, "variant": case.variant,
+                "status": "refused", "causes": [f"fit: {e}"], "notes": notes, "message": f"refused: fit: {e}"}
+
+    # -- the float fits against mpmath
+    fits, refs = {}, {}
+    names = list(dict.fromkeys([case.variant, *variants]))
+    for v in names:
+        if v == "tuned" and case.group == "levels":
+            continue   # tuned picks its own Q and G: nothing to vary
+        cu = main_cubic if v == case.variant else fit(n, v, q=None if v == "tuned" else case.q,
+                                                      g=None if v == "tuned" else case.g)
+        entry = {"a": cu.a, "b": cu.b, "c": cu.c, "cutoff": cu.cutoff, "q": cu.q, "g": cu.g}
+        ref = reference_coefficients(n, v, cu.q if v == "tuned" else q, cu.g if v == "tuned" else g, mp)
+        if ref is not None:
+            refs[v] = ref
+            entry.update(_coefficient_errors(cu, ref, mp))
+            entry["cond"] = ref["cond"]
+        else:
+            entry["cond"] = None
+            if v == "minimax":
+                entry["note"] = "no closed-form reference (a Remez optimum)"
+        fits[v] = entry
+    mine = fits[case.variant]
+    if mine.get("function_bound") is not None and mine["function_bound"] > _FIT_TOL * budget:
+        causes.append(f"float64 fit inaccurate: the coefficients' error changes f by up to "
+                      f"{mine['function_bound']:.3g} (> {_FIT_TOL:g} x budget; condition number "
+                      f"{mine['cond']:.3g})")
+
+    # -- the float unit's own error, and float64 evaluation of the direct form
+    r, l, _, one_minus_l = zone_bounds(n, q, g)
+    xs = dense_grid(n, l, main_cubic.cutoff)
+    fe = zone_errors(xs, main_cubic.unit(xs), n, r, l)
+    zone = xs[xs >= main_cubic.cutoff]
+    ld = zone.astype(np.longdouble)
+    A, B, C = (np.longdouble(v) for v in (main_cubic.a, main_cubic.b, main_cubic.c))
+    eval_err = float(np.max(np.abs(main_cubic(zone) - ((A * ld + B) * ld + C) * ld))) if zone.size else 0.0
+
+    # -- magnitudes in the two bases
+    a, b, c = main_cubic.a, main_cubic.b, main_cubic.c
+    direct = {"max_abs_coef": max(abs(a), abs(b), abs(c)),
+              "int_bits": max(_int_bits(v, base.datapath["coef_frac"]) for v in (a, b, c)),
+              "coef_int_rule": math.log2(0.18 * n * n), "float64_eval_err": eval_err}
+    sh = shifted_basis(a, b, c, one_minus_l)
+    ref = refs.get(case.variant)
+    if ref is not None:
+        ref_sh = shifted_basis(*(_mpf_fraction(ref[k]) for k in "abc"), one_minus_l)
+        sh["reference"] = [ref_sh["q1"], ref_sh["q2"], ref_sh["q3"]]
+        sh["max_abs_diff"] = max(abs(sh[k] - ref_sh[k]) for k in ("q1", "q2", "q3"))
+    sh["max_abs_q"] = max(abs(sh["q1"]), abs(sh["q2"]), abs(sh["q3"]))
+    sh["int_bits"] = max(_int_bits(sh[k], 12) for k in ("q1", "q2", "q3"))
+
+    # -- the input floor
+    w_scene = base.datapath["input_bits"] - 1
+    need_full = input_frac_needed(n, budget, 1.0)
+    need_half = input_frac_needed(n, budget, 0.5)
+    inp = {"scene_frac": w_scene, "floor": input_floor(n, w_scene, 1.0, mp),
+           "floor_half_step": input_floor(n, w_scene, 0.5, mp),
+           "frac_needed": need_full, "frac_needed_round_to_nearest": need_half,
+           "rule_log2n_plus_9": math.log2(n) + 9 + math.log2(1e-3 / budget)}
+    if w_scene <= 16:
+        inp["floor_on_codes"], inp["floor_at_x"] = input_floor_on_codes(n, w_scene)
+    if inp["floor"] > budget:
+        causes.append(f"input quantization floor {inp['floor']:.3g} > budget {budget:g} at "
+                      f"{w_scene} input fraction bits (needs {need_full}; {need_half} with a "
+                      f"round-to-nearest input)")
+
+    # -- the scene's own widths for this cubic
+    try:
+        sc = check_unit(_config(base, main_cubic), main_cubic, budget, case.label)
+    except ConfigError as e:
+        sc = {"ok": False, "error": str(e), "meets": False}
+    if not sc["ok"]:
+        causes.append(f"the scene's widths cannot hold this fit: {sc['error']}")
+    else:
+        if sc["golden"]["int64"]:
+            notes.append(f"scene widths: {sc['golden']['int64']} (checked with the exact path)")
+        if sc["quant_err"] > budget:
+            causes.append(f"datapath quantization error {sc['quant_err']:.3g} > budget {budget:g} "
+                          f"with the scene's widths (x2 {sc['widths']['x2']}, x3 {sc['widths']['x3']})")
+        if sc["golden"]["agree"] is False:
+            causes.append("numpy golden path disagrees with the exact path (silent overflow)")
+        if not sc["edges"]["ok"]:
+            causes.append("edge codes: " + "; ".join(sc["edges"]["problems"]))
+
+    # -- every evaluation structure at the scene's widths, with the scene's input and with
+    #    an input wide enough for the floor
+    own = sc.get("widths", {}).get("structure") if sc.get("ok") else None
+    wide_bits = max(base.datapath["input_bits"], need_full + 1)
+    structures = {}
+    for name in _structures():
+        entry = {}
+        for key, over in (("scene_input", {}), ("wide_input", {"input_bits": wide_bits})):
+            if key == "scene_input" and name == own:
+                entry[key] = _summary_check(sc)
+                continue
+            try:
+                chk = check_unit(_config(base, main_cubic, structure=name, **over), main_cubic, budget,
+                                 case.label, max_codes=STRUCTURE_CODES)
+            except ConfigError as e:
+                chk = {"ok": False, "error": str(e), "meets": False}
+            entry[key] = _summary_check(chk)
+        entry["wide_input_bits"] = wide_bits
+        structures[name] = entry
+
+    # -- the widths the direct form needs, estimated and checked
+    est = direct_estimate(n, budget)
+    in_bits = max(need_full, 1) + 1
+    found, checks = _search_x23(base, main_cubic, budget, in_bits, est["x23_frac"])
+    widths = {"estimate": est, "input_frac": need_full, "x23_frac": found,
+              "checks": {str(k): _brief(v) for k, v in sorted(checks.items())}}
+    if found is not None:
+        chk = checks[found]
+        widths["config"] = chk["widths"]
+        widths["golden_path"] = chk["golden"]["path"]
+        widths["int64"] = chk["golden"]["int64"]
+        widths["quant_err"] = chk["quant_err"]
+        if chk["golden"]["int64"]:
+            notes.append(f"needed widths: numpy refuses ({chk['golden']['int64']}); checked with the exact path")
+    else:
+        widths["error"] = "no x2/x3 width up to 64 bits meets the budget"
+
+    status = "meets" if not causes else "refused"
+    message = ("meets the budget with the scene's widths" if status == "meets"
+               else "refused: " + "; ".join(causes))
+    return {
+        "label": case.label, "group": case.group, "n": n, "q": q, "g": g, "variant": case.variant,
+        "budget": budget, "fits": fits, "float_total_abs": fe.total_abs, "direct": direct,
+        "shifted": sh, "input": inp, "scene_config": _summary_check(sc), "structures": structures,
+        "widths": widths,
+        "status": status, "causes": causes, "notes": notes, "message": message,
+    }
+
+
+def _brief(chk):
+    if not chk.get("ok"):
+        return {"ok": False, "error": chk.get("error"), "meets": False}
+    return {"ok": True, "meets": chk["meets"], "quant_err": chk["quant_err"], "golden_path": chk["golden"]["path"]}
+
+
+def _summary_check(chk):
+    if not chk.get("ok"):
+        return {"ok": False, "error": chk.get("error"), "meets": False}
+    return {"ok": True, "meets": chk["meets"], "quant_err": chk["quant_err"], "total_abs": chk["total_abs"],
+            "codes_checked": chk["codes_checked"], "codes_total": chk["codes_total"],
+            "golden_path": chk["golden"]["path"], "int64": chk["golden"]["int64"],
+            "numpy_agrees_with_exact": chk["golden"]["agree"], "edges_ok": chk["edges"]["ok"],
+            "edge_problems": chk["edges"]["problems"], "widths": chk["widths"]}
+
+
+# ---------------------------------------------------------------- the whole run
+
+def stability(scene=None, plan=None, budget=None, cases=None, progress=None):
+    """Run every case and the edge-code checks of the scene's own unit.
+
+    Parameters
+    ----------
+    scene : Scene, optional
+        Its ``[datapath]`` widths are the ones judged (default: ``DEFAULTS``)
+        and its materials are cases too.
+    plan : Plan, optional
+        The scene's plan: its materials' edge codes are checked in its own
+        configuration and ROM.
+    budget : float, optional
+        Whole-range absolute error on top of the float fit's error, in (0, 1);
+        default the scene's (:func:`scene_budget`), else :data:`DEFAULT_BUDGET`.
+    cases : list of Case, optional
+        Default :func:`default_cases`.
+    progress : callable, optional
+        Called with one-line messages.
+
+    Returns
+    -------
+    dict
+        ``budget``, ``scene``, ``mpmath`` (version or None), ``cases`` (list of
+        :func:`analyse_case` dicts), ``edges`` (per material of ``plan``),
+        ``breaks`` (a short summary of where each structure stops working).
+    """
+    source = "given"
+    if budget is None:
+        found = scene_budget(scene) if scene is not None else None
+        budget, source = found if found is not None else (DEFAULT_BUDGET, "the default")
+    if (isinstance(budget, bool) or not isinstance(budget, (int, float)) or not math.isfinite(budget)
+            or not 0 < budget < 1):
+        raise ConfigError(f"budget must be a number in (0, 1), not {budget!r}")
+    progress = progress or (lambda msg: None)
+    cases = default_cases(scene) if cases is None else list(cases)
+    mp = _mp()
+    base = planned_widths(plan) if plan is not None else scene
+    out = []
+    for i, case in enumerate(cases, 1):
+        progress(f"stability {i}/{len(cases)}: {case.label}")
+        out.append(analyse_case(case, base, budget))
+    edges = []
+    if plan is not None:
+        for i, (name, _) in enumerate(plan.cubics):
+            e = edge_codes(plan.cfg, plan.rom, i)
+            edges.append({"material": name, **e})
+    return {"budget": budget, "budget_source": source, "scene": None if scene is None else scene.path,
+            "mpmath": None if mp is None else mp.__version__, "mp_digits": MP_DIGITS,
+            "cases": out, "edges": edges, "breaks": _breaks(out, budget)}
+
+
+def _breaks(cases, budget):
+    """Where each structure stops meeting the budget, from the n-grid cases."""
+    grid = sorted((c for c in cases if c["group"] == "n" and "input" in c), key=lambda c: c["n"])
+    lines = []
+
+    def first(pred):
+        for c in grid:
+            if pred(c):
+                return c["n"]
+        return None
+
+    n_floor = first(lambda c: c["input"]["floor"] > budget)
+    n_int64 = first(lambda c: c["scene_config"].get("ok") and c["scene_config"]["int64"])
+    n_int64_needed = first(lambda c: c["widths"].get("int64"))
+    worst_fit = max((c["fits"][c["variant"]].get("normwise_rel") or 0.0 for c in grid), default=0.0)
+    shifted = [c["shifted"]["int_bits"] for c in grid]
+    direct = [c["direct"]["int_bits"] for c in grid]
+    if grid:
+        w = grid[0]["input"]["scene_frac"]
+        lines.append(f"input floor: the scene's {w} input fraction bits exceed the budget from n = "
+                     f"{n_floor:.4g} on" if n_floor else "input floor: within the budget on the whole grid")
+        lines.append(f"numpy int64 golden path: refuses the scene's widths from n = {n_int64:.4g} on"
+                     if n_int64 else "numpy int64 golden path: holds the scene's widths on the whole grid")
+        lines.append(f"numpy int64 golden path: refuses the widths the budget needs from n = "
+                     f"{n_int64_needed:.4g} on" if n_int64_needed else
+                     "numpy int64 golden path: holds the widths the budget needs on the whole grid")
+        lines.append(f"float64 fit: worst normwise coefficient error {worst_fit:.2g} on the n grid")
+        lines.append(f"coefficient integer bits (with sign): direct form {min(direct)} .. {max(direct)}, "
+                     f"shifted basis {min(shifted)} .. {max(shifted)}")
+    for name in _structures():
+        def fails(c, key, name=name):
+            chk = c.get("structures", {}).get(name, {}).get(key, {})
+            return not chk.get("ok") or chk["quant_err"] > budget
+        n_scene = first(lambda c: fails(c, "scene_input"))
+        n_wide = first(lambda c: fails(c, "wide_input"))
+        n_np = first(lambda c, name=name: c.get("structures", {}).get(name, {}).get("wide_input", {}).get("int64"))
+        if grid:
+            lines.append(f"{name} structure, the scene's other widths: datapath error over the budget "
+                         + (f"from n = {n_scene:.4g} on" if n_scene else "nowhere on the grid")
+                         + " with the scene's input, "
+                         + (f"from n = {n_wide:.4g} on" if n_wide else "nowhere on the grid")
+                         + " with the input the floor needs"
+                         + (f"; numpy int64 refuses it from n = {n_np:.4g} on" if n_np else
+                            "; numpy int64 holds it everywhere"))
+    levels = [c for c in cases if c["group"] == "levels" and c["status"] == "refused"
+              and any(s.startswith("float64 fit") for s in c["causes"])]
+    for c in levels:
+        lines.append(f"{c['label']}: {c['causes'][0]}")
+    return lines
+
+
+# ---------------------------------------------------------------- text, CLI
+
+def _e(v, fmt=".2e"):
+    return "-" if v is None else format(v, fmt)
+
+
+def render_text(res):
+    """The human summary of :func:`stability`'s result."""
+    lines = [f"stability: budget {res['budget']:g} ({res.get('budget_source', 'given')}) whole-range abs on top "
+             "of the float fit's error; "
+             f"widths of {res['scene'] or 'the defaults'}; reference mpmath "
+             + (f"{res['mpmath']} ({res['mp_digits']} digits)" if res["mpmath"] else "NOT installed (dev dependency)")]
+    head = (f"{'case':44} {'coef rel':>9} {'cond':>9} {'max|abc|':>9} {'max|q|':>7} {'k':>3} "
+            f"{'floor':>9} {'x bits':>6} {'x2/x3':>7} {'scene err':>9}  verdict")
+    lines += [head, "-" * len(head)]
+    for c in res["cases"]:
+        if "fits" not in c:
+            lines.append(f"{c['label'][:44]:44} {c['message']}")
+            continue
+        f = c["fits"][c["variant"]]
+        sc = c["scene_config"]
+        x23 = c["widths"]["x23_frac"]
+        lines.append(
+            f"{c['label'][:44]:44} {_e(f.get('normwise_rel'))} {_e(f.get('cond'), '9.2e')} "
+            f"{c['direct']['max_abs_coef']:9.3g} {c['shifted']['max_abs_q']:7.3g} {c['shifted']['k']:3d} "
+            f"{c['input']['floor']:9.2e} {c['input']['frac_needed']:6d} "
+            f"{(str(x23) + '/' + str(c['widths']['estimate']['x23_frac'])) if x23 else '-':>7} "
+            f"{_e(sc.get('quant_err'), '9.2e') if sc.get('ok') else 'refused':>9}  "
+            f"{c['status']}")
+    lines.append("")
+    lines.append("x bits: input fraction bits the floor needs (one full step); x2/x3: fraction bits "
+                 "measured / estimated (2 log2 n + 8); scene err: max |fixed - float unit| with the scene's widths")
+    lines.append("")
+    for c in res["cases"]:
+        if c["status"] != "meets":
+            lines.append(f"- {c['label']}: {c['message']}")
+        for note in c.get("notes", []):
+            lines.append(f"  note: {note}")
+    if res["edges"]:
+        lines.append("")
+        for e in res["edges"]:
+            codes = ", ".join(f"{r['code']}->{r['exact']}" for r in e["codes"])
+            lines.append(f"edge codes {e['material']}: {'ok' if e['ok'] else 'PROBLEM'} ({codes})"
+                         + ("" if e["int64"] is None else "; numpy refuses, exact path only")
+                         + ("" if e["ok"] else ": " + "; ".join(e["problems"])))
+    lines.append("")
+    lines += [f"* {s}" for s in res["breaks"]]
+    return "\n".join(lines) + "\n"
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj
+
+
+def _budget_arg(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--budget must be a number in (0, 1), not {text!r}") from None
+    if not math.isfinite(v) or not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"--budget must be a number in (0, 1), not {text!r}")
+    return v
+
+
+def _progress(msg):
+    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
+
+
+def cmd_stability(args):
+    """``cubispec stability``: 0 when every case ran (refusals are findings, not failures)."""
+    scene = plan = None
+    if args.scene is not None:
+        from cubispec.flow.report import plan_scene
+        scene = load_scene(args.scene)
+        plan = plan_scene(scene, _progress)
+    res = stability(scene, plan, args.budget, progress=_progress)
+    if args.json:
+        print(json.dumps(_jsonable(res), indent=2, allow_nan=False))
+    else:
+        sys.stdout.write(render_text(res))
+    return 0
+
+
+def add_parser(subparsers):
+    """Add ``stability`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = subparsers.add_parser("stability", help="numerical stability of the fit and the direct form, "
+                                                "n from 1 to 1e5, Q and G near their limits")
+    p.add_argument("scene", nargs="?", default=None, help="scene whose widths are judged (default: the defaults)")
+    p.add_argument("--budget", type=_budget_arg, default=None,
+                   help="whole-range abs error allowed on top of the float fit's (default: the scene's "
+                        "[budget] total_abs, else 1e-3)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_stability)
+    return p
+
+
+def main(argv=None):
+    """``python -m cubispec.flow.stability [SCENE] [--json] [--budget B]``."""
+    from cubispec.flow.standalone import run
+    return run(add_parser, "stability", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

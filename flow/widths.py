@@ -1,0 +1,154 @@
+"""``cubispec widths SCENE``: the cheapest widths and structure for a scene's error budget.
+
+The search is :func:`cubispec.model.widths.search`; this module gives it the
+cost of the RTL's own structure (:func:`cubispec.flow.cost.unit_cost`:
+18x18 DSP blocks first, then register bits, then ROM bits), prints the
+choice, the cost of every structure, the certificate (every input code of
+every material, golden model) and the one-bit-drop table that shows it is
+minimal. :func:`plan_with_budget` is what the other commands use to plan a
+scene that gives a budget instead of widths.
+"""
+
+import json
+import math
+import re
+import sys
+
+from cubispec.flow.cost import COST_ORDER, cost_key, unit_cost
+from cubispec.model.budget import has_budget
+
+__all__ = ["search_cost", "choose", "plan_with_budget", "report_text", "formats_of", "add_parser", "cmd_widths", "main"]
+
+
+def search_cost(plan):
+    """``(key, facts)`` of ``plan``'s unit for the width search."""
+    facts = unit_cost(plan.cfg, plan.rom, plan.multiplier_stages)
+    return cost_key(facts), facts
+
+
+def _progress(msg):
+    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
+
+
+def choose(scene, progress=None):
+    """:func:`cubispec.model.widths.search` with the RTL's cost."""
+    from cubispec.model.widths import search
+    return search(scene, search_cost, progress=progress)
+
+
+def plan_with_budget(scene, progress=None):
+    """The :class:`~cubispec.model.scene.Plan` of ``scene``: its own widths,
+    or, when it gives a ``[budget]``, the widths and structure the search
+    chooses (:class:`~cubispec.model.errors.ConfigError` if infeasible)."""
+    from cubispec.model.scene import plan
+    if not has_budget(scene.budget):
+        return plan(scene)
+    return choose(scene, progress=progress).plan
+
+
+_FORMAT = re.compile(r"^[US]Q\d+\.\d+$")
+
+
+def formats_of(cfg):
+    """``{step: format}`` of every step ``cfg.describe()`` lists (those its
+    structure has), in its order."""
+    out = {}
+    for k, v in cfg.describe().items():
+        if isinstance(v, dict) and isinstance(v.get("format"), str):
+            v = v["format"]
+        if isinstance(v, str) and _FORMAT.match(v):
+            out[k] = v
+    return out
+
+
+def _num(v, rel=False):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    return f"{100 * v:.3f} %" if rel else f"{v:.5f}"
+
+
+def report_text(choice):
+    """The human summary of a :class:`~cubispec.model.widths.WidthChoice`."""
+    p = choice.plan
+    cfg = p.cfg
+    lines = [f"scene {p.scene.path}: {len(p.rom)} material(s), input {cfg.x!r}, output {cfg.out!r}, "
+             f"multiplier_stages {p.multiplier_stages}"]
+    lines.append("structures (cost = " + ", then ".join(COST_ORDER) + "; 18x18 DSP rule in docs/sweeps.md):")
+    for o in choice.structures:
+        if o.cost:
+            c = o.cost
+            what = (f"{c['dsp18']} DSP18, {c['register_bits']} register bits, {c['rom_bits']} ROM bits; "
+                    + ", ".join(f"{k} {v}" for k, v in o.widths.items()))
+        else:
+            what = o.note
+        mark = "  <- chosen (cheapest that meets the budget)" if o.status == "chosen" else ""
+        lines.append(f"  {o.structure:10} {o.status:11} {what}{mark}")
+    lines.append(f"chosen: structure {choice.structure}; [datapath] "
+                 + ", ".join(f"{k} = {v}" for k, v in choice.widths.items())
+                 + (f" (unused by {choice.structure}: " + ", ".join(choice.fixed) + ")" if choice.fixed else ""))
+    c = choice.cost
+    lines.append("formats: " + ", ".join(f"{k} {v}" for k, v in formats_of(cfg).items()))
+    lines.append(f"cost: {c['dsp18']} 18x18 DSP blocks ({c['multipliers']} multipliers: {c['multiplier_widths']}), "
+                 f"{c['register_bits']} register bits, {c['rom_bits']} ROM bits, latency {c['latency']} cycles")
+    lines.append(f"certified at every input code 0 .. {cfg.x_sat.one} of every material (golden model), "
+                 "error (budget):")
+    by_mat = {}
+    for r in choice.requirements:
+        by_mat.setdefault(r.material, {})[r.metric] = r
+    lines.append(f"  {'material':12} {'n':>8} {'epicentre rel':>24} {'blooming abs':>22} {'total abs':>22}")
+    for (name, cu), e in zip(p.cubics, choice.errors):
+        cells = []
+        for metric in ("epicentre_rel", "blooming_abs", "total_abs"):
+            rel = metric == "epicentre_rel"
+            req = by_mat.get(name, {}).get(metric)
+            cells.append(f"{_num(e[metric], rel)} ({_num(req.threshold, rel) if req else 'none'})")
+        lines.append(f"  {name:12} {cu.n:8g} {cells[0]:>24} {cells[1]:>22} {cells[2]:>22}")
+    lines.append("minimal: one bit less in any step breaks the budget:")
+    for d in choice.drops:
+        step = f"{d.key} {d.value} -> {d.value - 1}" if d.value > 0 else f"{d.key} 0"
+        lines.append(f"  {step:22} {d.why}")
+    lines.append(f"({choice.evaluations} configurations evaluated on every input code)")
+    return "\n".join(lines)
+
+
+def _finite(obj):
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def cmd_widths(args):
+    """``cubispec widths``: exit status 0, or ConfigError (exit 2) for a bad
+    or infeasible budget."""
+    from cubispec.model.scene import load_scene
+    scene = load_scene(args.scene)
+    choice = choose(scene, progress=None if args.quiet else _progress)
+    if args.json:
+        print(json.dumps(_finite(choice.as_dict()), indent=2, allow_nan=False))
+    else:
+        print(report_text(choice))
+    return 0
+
+
+def add_parser(subparsers):
+    """Add ``widths`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = subparsers.add_parser("widths", help="the cheapest widths and structure that meet the scene's [budget]")
+    p.add_argument("scene")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_widths)
+    return p
+
+
+def main(argv=None):
+    """``python -m cubispec.flow.widths SCENE [--json]``, as ``cubispec widths``."""
+    from cubispec.flow.standalone import run
+    return run(add_parser, "widths", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

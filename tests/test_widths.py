@@ -1,0 +1,219 @@
+"""Widths for an error budget: the choice meets it (checked here on every input code), every
+one-bit drop breaks it (checked here), infeasible budgets fail with one line, budget parsing."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cubispec.flow import widths as flow_widths
+from cubispec.flow.cost import unit_cost
+from cubispec.model.budget import parse_term
+from cubispec.model.errors import ConfigError
+from cubispec.model.golden import evaluate, evaluate_exact
+from cubispec.model.scene import SceneError, parse_scene, plan
+from cubispec.model.widths import input_floor
+
+HEAD = """
+[datapath]
+input_bits = 9
+output_bits = 8
+"""
+MATERIALS = """
+[[material]]
+name = "dull"
+n = 5
+
+[[material]]
+name = "shiny"
+n = 45
+"""
+BUDGET = """
+[budget]
+total_abs = "fit + 2 ulp"
+epicentre_rel = "9 %"
+"""
+
+
+def _scene(budget, head=HEAD, materials=MATERIALS, path="b.toml"):
+    return parse_scene(head + budget + materials, path)
+
+
+@pytest.fixture(scope="module")
+def choice():
+    return flow_widths.choose(_scene(BUDGET))
+
+
+def _errors(p):
+    """Per material {metric: error} at every input code, computed here from the golden model
+    (the exact path on a sample, the numpy path on all codes)."""
+    cfg, rom = p.cfg, p.rom
+    codes = np.arange(cfg.x_sat.one + 1)
+    x = codes / cfg.x_sat.one
+    out = {}
+    for i, (name, cu) in enumerate(p.cubics):
+        y = evaluate(cfg, rom, i, codes)
+        sample = codes[:: 37].tolist() + [cfg.x_sat.one]
+        assert evaluate_exact(cfg, rom, i, sample) == y[sample].tolist()
+        err = np.abs(y / cfg.out.one - x ** cu.n)
+        epi = x >= cu.r
+        out[name] = {"total_abs": err.max(), "epicentre_rel": (err[epi] / x[epi] ** cu.n).max(),
+                     "fit_total_abs": np.abs(cu.unit(x) - x ** cu.n).max()}
+    return out
+
+
+def _thresholds(p):
+    ulp = 1 / p.cfg.out.one
+    return {name: {"total_abs": e["fit_total_abs"] + 2 * ulp, "epicentre_rel": 0.09}
+            for name, e in _errors(p).items()}
+
+
+def _plan_of(widths, structure):
+    """The unit of the given widths, from a scene text written here (no budget)."""
+    lines = "".join(f"{k} = {v}\n" for k, v in widths.items())
+    return plan(parse_scene(HEAD + lines + f'structure = "{structure}"\n' + MATERIALS, "w.toml"))
+
+
+def _meets(p, thresholds):
+    errs = _errors(p)
+    return all(errs[m][k] <= t for m, ts in thresholds.items() for k, t in ts.items())
+
+
+def test_choice_meets_the_budget(choice):
+    p = _plan_of(choice.widths, choice.structure)
+    assert p.cfg == choice.plan.cfg and p.rom == choice.plan.rom
+    thresholds = _thresholds(p)
+    assert _meets(p, thresholds)
+    for req in choice.requirements:
+        assert req.threshold == pytest.approx(thresholds[req.material][req.metric], rel=1e-12)
+
+
+def test_every_one_bit_drop_breaks_the_budget(choice):
+    thresholds = _thresholds(choice.plan)
+    assert choice.widths, "the search must choose some widths"
+    for key, value in choice.widths.items():
+        if value == 0:
+            continue
+        try:
+            p = _plan_of({**choice.widths, key: value - 1}, choice.structure)
+        except ConfigError:
+            continue            # an impossible configuration: also not a cheaper unit
+        assert not _meets(p, thresholds), f"{key} = {value - 1} still meets the budget"
+    assert {d.key for d in choice.drops} == set(choice.widths)
+    assert all(d.breaks for d in choice.drops)
+
+
+def test_chosen_structure_is_the_cheapest_feasible(choice):
+    feasible = [o for o in choice.structures if o.status in ("chosen", "feasible")]
+    chosen = [o for o in feasible if o.status == "chosen"]
+    assert len(chosen) == 1 and chosen[0].structure == choice.structure
+
+    def key(o):
+        return (o.cost["dsp18"], o.cost["register_bits"], o.cost["rom_bits"])
+    assert key(chosen[0]) == min(key(o) for o in feasible)
+    # The reported cost is the RTL's own.
+    c = unit_cost(choice.plan.cfg, choice.plan.rom, choice.plan.multiplier_stages)
+    assert c == choice.cost
+    names = {o.structure for o in choice.structures}
+    from cubispec.model.datapath import STRUCTURES
+    assert names == set(STRUCTURES)
+
+
+def test_plan_with_budget(choice):
+    p = flow_widths.plan_with_budget(_scene(BUDGET))
+    assert p.cfg == choice.plan.cfg and p.rom == choice.plan.rom
+    plain = _scene("")
+    assert flow_widths.plan_with_budget(plain).cfg == plan(plain).cfg
+
+
+def test_cli_text_and_json(tmp_path, capsys):
+    f = tmp_path / "b.toml"
+    f.write_text(HEAD + BUDGET + MATERIALS)
+    assert flow_widths.main([str(f), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "chosen: structure" in text and "minimal:" in text and "certified" in text
+    assert flow_widths.main([str(f), "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert set(d) >= {"structure", "widths", "cost", "requirements", "materials", "minimal", "structures"}
+    assert all(m["breaks_budget"] for m in d["minimal"])
+
+
+def test_budget_below_the_fit_is_refused(tmp_path, capsys):
+    f = tmp_path / "tight.toml"
+    f.write_text(HEAD + "[budget]\ntotal_abs = 0.06\n" + MATERIALS)
+    assert flow_widths.main([str(f), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "'shiny'" in err and "float fit" in err and "fix:" in err and "budget.total_abs" in err
+
+
+def test_budget_below_the_input_floor_is_refused(tmp_path, capsys):
+    # n = 1000 with 8 fractional input bits: one code step at x = 1 changes x^n by ~0.98.
+    mats = '[[material]]\nname = "chrome"\nn = 1000\n'
+    f = tmp_path / "floor.toml"
+    f.write_text(HEAD + "[budget]\ntotal_abs = \"fit + 0.02\"\n" + mats)
+    assert flow_widths.main([str(f), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "'chrome'" in err and "floor" in err and "input_bits >=" in err
+    wanted = int(err.split("input_bits >= ")[1].split()[0])
+    fit_err = plan(parse_scene(HEAD + mats, "f.toml")).cubics[0][1]
+    x = np.arange(257) / 256
+    bound = np.abs(fit_err.unit(x) - x ** 1000).max() + 0.02
+
+    def floor(w):   # half the change of x^n over one code step at x = 1
+        return (1 - (1 - 2.0 ** -(w - 1)) ** 1000) / 2
+    assert floor(wanted) <= bound < floor(wanted - 1)
+
+
+def test_input_floor_formula():
+    f, x, step = input_floor(45, 0.5 ** (1 / 45), (1 / 18) ** (1 / 45), 15, "total_abs")
+    assert x == 1 and step == pytest.approx(1 - (1 - 2 ** -15) ** 45) and f == step / 2
+    f, x, step = input_floor(45, 0.5 ** (1 / 45), (1 / 18) ** (1 / 45), 15, "epicentre_rel")
+    assert x >= 0.5 ** (1 / 45) and x - 2 ** -15 < 0.5 ** (1 / 45)
+    assert step == pytest.approx(1 - ((x - 2 ** -15) / x) ** 45)
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("epicentre_rel", '"4 ulp"', "relative"),
+    ("total_abs", '"3 %"', "absolute"),
+    ("total_abs", "-1", "positive"),
+    ("total_abs", '"lots"', "must be"),
+    ("bogus", "1", "unknown key"),
+])
+def test_bad_budget_values(key, value, words):
+    with pytest.raises(SceneError) as e:
+        _scene(f"[budget]\n{key} = {value}\n")
+    assert f"budget.{key}" in str(e.value) and words in str(e.value)
+
+
+def test_budget_and_its_widths_are_not_both_given():
+    with pytest.raises(SceneError, match="datapath.coef_frac: cannot be given with a"):
+        _scene("[budget]\ntotal_abs = 0.2\n", head=HEAD + "coef_frac = 10\n")
+
+
+def test_budget_terms():
+    assert parse_term("total_abs", "none") is None
+    t = parse_term("total_abs", "fit + 4 ulp")
+    assert t.threshold(2 ** -8, 0.05) == pytest.approx(0.05 + 4 / 256)
+    assert parse_term("epicentre_rel", "3.5 %").threshold(1, 0) == pytest.approx(0.035)
+    assert parse_term("blooming_abs", 0.1).threshold(1, 0.09) == 0.1
+    assert parse_term("total_abs", "4 ulp").threshold(2 ** -16, 0.1) == 4 * 2 ** -16
+    assert math.isclose(parse_term("epicentre_rel", "fit + 0.5 %").threshold(1, 0.03), 0.035)
+
+
+def test_no_budget_is_refused():
+    from cubispec.model.widths import search
+    with pytest.raises(SceneError, match="no \\[budget\\]"):
+        search(_scene(""), flow_widths.search_cost)
+
+
+def test_budget_no_width_can_meet_is_refused(tmp_path, capsys):
+    # The output rounding alone costs up to half an ulp: no width meets the float fit exactly.
+    f = tmp_path / "exact.toml"
+    f.write_text(HEAD + '[budget]\nblooming_abs = "fit"\n[[material]]\nname = "dull"\nn = 5\n')
+    assert flow_widths.main([str(f), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "'dull'" in err and "even at generous widths" in err and "output_bits" in err
