@@ -38,7 +38,11 @@ PROOF_MAX_CODES = (1 << 23, 1 << 20)
 def check_int64(cfg):
     """Raise :class:`ConfigError` naming the first step whose exact
     intermediate could exceed int64."""
-    for step, bits in cfg.raw_bits().items():
+    bits_of = dict(cfg.raw_bits())
+    # The output step shifts the clamped value (<= 1.0) left when the output
+    # keeps more fractional bits than the sum: 1.0 then needs out.frac + 1 bits.
+    bits_of["out"] = cfg.out.frac_bits + 2
+    for step, bits in bits_of.items():
         if bits > INT64_BITS:
             raise ConfigError(f"the numpy golden model cannot hold step {step!r} of {cfg.structure} "
                               f"form in int64 ({bits} bits > {INT64_BITS}); use the exact path")
@@ -280,7 +284,6 @@ def idle_steps(cfg, rom):
 
 @lru_cache(maxsize=64)
 def _idle_steps(cfg, rom):
-    one = cfg.x_sat.one
     cutoffs = [m.cutoff for m in rom.materials]
     idle = set()
     scan = _scan(cfg, rom)   # None, or per material (sum, y) over xs = 0 .. one

@@ -157,17 +157,16 @@ def quantize(cubic, cfg, name):
     mat = MaterialCodes(name, cubic.n, codes["a"], codes["b"], codes["c"], cutoff)
     # Rounding three coefficients and three products can miss 1.0 by a few
     # ulps of the coarsest of them; more means the fit itself is not f(1) = 1.
-    steps = (cfg.pc.frac_bits, cfg.out.frac_bits)
-    if cfg.structure == "horner":
-        steps += (cfg.pa.frac_bits, cfg.pb.frac_bits)
+    steps = (cfg.pa.frac_bits, cfg.pb.frac_bits, cfg.pc.frac_bits, cfg.out.frac_bits)
     coarsest = cfg.c.frac_bits - min(cfg.c.frac_bits, *steps)
-    for adjust in range(MAX_ADJUST << coarsest):
+    limit = MAX_ADJUST << coarsest
+    for adjust in range(limit):
         trial = MaterialCodes(name, cubic.n, mat.a, mat.b, mat.c + adjust, cutoff, adjust)
         if not cfg.c.fits(trial.c):
             break
         if evaluate_exact(cfg, Rom(cfg, [trial]), 0, one) == cfg.full_scale:
             return trial
-    raise ConfigError(f"material {name!r}: x = 1.0 does not give full scale within {MAX_ADJUST} ulps of c "
+    raise ConfigError(f"material {name!r}: x = 1.0 does not give full scale within {limit} ulps of c "
                       f"(a + b + c = {cubic.a + cubic.b + cubic.c:.6g}, expected 1)")
 
 

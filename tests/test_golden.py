@@ -475,9 +475,6 @@ def test_numpy_at_the_int64_edge():
         evaluate(cfg.replace(a=Format(True, 21, 12)), rom, 0, x)
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: check_int64 ignores the output step; an output with more "
-                                       "fractional bits than the sum is a left shift that can wrap int64 "
-                                       "(UQ0.63: x = 1.0 gives -2**63)")
 def test_numpy_never_wraps_on_wide_output():
     cfg = DatapathConfig(out=UQ(0, 63))
     rom = Rom(cfg, [MaterialCodes("lin", 1, 0, 0, 1 << 12, 0)])
@@ -740,8 +737,6 @@ def test_quantize_refuses_a_cubic_far_from_f1_eq_1():
         build_rom(cfg, [("n1000", ORIGINAL_N1000)])
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: quantize() caps the adjust at 8 ulps of the coarsest of c, pc and "
-                                       "out, ignoring pa and pb: coarse pa/pb refuse a cubic with a + b + c = 1")
 def test_quantize_adjust_cap_counts_every_product():
     # n = 45 sums to exactly 1; with pa and pb at 6 floor bits the sum at x = 1.0
     # loses up to 2 * 2^-6, which the spec makes up by raising c (it fits).

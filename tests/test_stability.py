@@ -17,7 +17,6 @@ from cubispec.model.fixedpoint import Format
 from cubispec.model.quantize import build_rom
 from cubispec.model.scene import parse_scene, plan as make_plan
 
-pytest.importorskip("mpmath")
 
 SCENE = """
 [[material]]

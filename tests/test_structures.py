@@ -30,7 +30,6 @@ from hypothesis import strategies as st
 
 from cubispec.hw.unit import SpecularUnit, structure
 from cubispec.hw.verilog import VERILOG_NAME, emit, manifest, ports_of, verilog_text
-from cubispec.model.cubic import Cubic
 from cubispec.model.datapath import ALL_STRUCTURES, STRUCTURES, DatapathConfig, Step
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit
@@ -442,11 +441,14 @@ def test_doc_vs_golden_sampled(structure_name, config_name):
 @pytest.mark.parametrize("structure_name,config_name", STRUCT_CONFIGS)
 def test_numpy_equals_exact_random(structure_name, config_name):
     cfg, rom, _ = setup(structure_name, config_name)
-    if not numpy_ok(cfg):
-        pytest.skip("exact path only")
     rng = np.random.default_rng(3)
     x = rng.integers(0, cfg.x.max_code + 1, size=3000)
     mat = rng.integers(0, len(rom), size=3000)
+    if not numpy_ok(cfg):
+        # too wide for int64: the numpy path must refuse, never wrap
+        with pytest.raises(ConfigError, match="int64"):
+            evaluate(cfg, rom, mat, x)
+        return
     assert evaluate(cfg, rom, mat, x).tolist() == evaluate_exact(cfg, rom, mat.tolist(), x.tolist())
 
 

@@ -123,7 +123,7 @@ def test_process_pool_gives_the_same_csv(tiny, local_run):
 
 
 def test_dask_cluster_gives_the_same_csv(tiny, local_run):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     out = tiny / "dask"
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=":0") as cluster:
