@@ -1,0 +1,47 @@
+"""The README's commands exist, with the flags it shows."""
+
+import re
+
+import pytest
+
+from cubispec.flow.cli import build_parser
+
+
+def _readme_commands(root):
+    text = (root / "README.md").read_text()
+    blocks = re.findall(r"```sh\n(.*?)```", text, re.S)
+    return [ln.split("#")[0].strip() for b in blocks for ln in b.splitlines() if ln.startswith("cubispec ")]
+
+
+def _subparsers():
+    ap = build_parser()
+    action = next(a for a in ap._actions if getattr(a, "choices", None) and "fit" in a.choices)
+    return action.choices
+
+
+def test_readme_shows_both_make_commands(root):
+    text = (root / "README.md").read_text()
+    first_screen = "\n".join(text.splitlines()[:20])
+    assert "make demo" in first_screen and "make test" in first_screen
+
+
+def test_readme_commands_exist_with_their_flags(root):
+    commands = _readme_commands(root)
+    subs = _subparsers()
+    assert len(commands) >= 8
+    for cmd in commands:
+        name = cmd.split()[1]
+        assert name in subs, cmd
+        known = {opt for a in subs[name]._actions for opt in a.option_strings}
+        for flag in re.findall(r"(?<![\w-])--?[a-z][\w-]*", cmd):
+            assert flag in known, (cmd, flag)
+
+
+def test_every_subcommand_is_in_the_readme(root):
+    shown = {cmd.split()[1] for cmd in _readme_commands(root)}
+    assert set(_subparsers()) <= shown
+
+
+@pytest.mark.parametrize("target", ["setup", "demo", "test", "bench", "lint"])
+def test_makefile_targets(root, target):
+    assert re.search(rf"^{target}:", (root / "Makefile").read_text(), re.M)
