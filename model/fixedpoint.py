@@ -206,7 +206,9 @@ def shift_round(v, s, rounding):
     compares, as the hardware does; numpy callers must make sure ``v`` and
     ``v + 2**(s-1)`` fit int64.
     """
-    if s <= 0:
+    if s == 0:
+        return v
+    if s < 0:
         return v << -s
     if rounding is Rounding.FLOOR:
         return v >> s

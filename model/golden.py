@@ -128,13 +128,14 @@ def _numpy_direct(cfg, rom, material, xs):
     x3 = shift_round(x2 * xs, cfg.x2.frac_bits + xf - cfg.x3.frac_bits, cfg.x3.rounding)
 
     s = cfg.sum_format.frac_bits
-    total = np.zeros_like(xs)
+    total = None
     for coef, factor, name in ((a, x3, "a"), (b, x2, "b"), (c, xs, "c")):
         step = getattr(cfg, "p" + name)
         fmt, _ = cfg.factor(name)
         p = shift_round(coef * factor, getattr(cfg, name).frac_bits + fmt.frac_bits - step.frac_bits,
                         step.rounding)
-        total = total + (p << (s - step.frac_bits))
+        p = shift_round(p, step.frac_bits - s, step.rounding)  # align: an exact left shift (or none)
+        total = p if total is None else total + p
     return total
 
 
