@@ -138,8 +138,9 @@ def cmd_info(args):
         _print_json({"scene": args.scene, "datapath": cfg.describe(), "rom_bits": p.rom.bits,
                      "rom_word_bits": p.rom.word_width, "materials": rows})
         return 0
-    print(f"scene {args.scene}: {len(rows)} material(s), input {cfg.x!r}, output {cfg.out!r}, "
-          f"coefficients a {cfg.a!r} b {cfg.b!r} c {cfg.c!r}, x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}")
+    powers = f", x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}" if cfg.structure == "direct" else ""
+    print(f"scene {args.scene}: {len(rows)} material(s), {cfg.structure} form, input {cfg.x!r}, "
+          f"output {cfg.out!r}, coefficients a {cfg.a!r} b {cfg.b!r} c {cfg.c!r}{powers}")
     print(p.rom.dump())
     print(f"{'material':12} {'n':>8} {'epi abs':>9} {'epi rel':>9} {'bloom abs':>9} {'total abs':>9} {'mean abs':>9}")
     for r in rows:

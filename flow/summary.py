@@ -47,11 +47,13 @@ def material_rows(plan):
 def summary_markdown(plan, rows):
     """A short Markdown summary of a scene's unit."""
     cfg = plan.cfg
+    powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
     lines = [f"# cubispec summary: {plan.scene.path}", "",
-             f"Datapath: input {cfg.x!r}, x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, "
-             f"a {cfg.a!r}, b {cfg.b!r}, c {cfg.c!r}, products "
+             f"Datapath ({cfg.structure} form): input {cfg.x!r}, {powers}"
+             f"coefficients {cfg.a!r}/{cfg.b!r}/{cfg.c!r}, products "
              f"{cfg.product_format('a')!r}/{cfg.product_format('b')!r}/{cfg.product_format('c')!r}, "
-             f"sum {cfg.sum_format!r}, output {cfg.out!r} (full scale {cfg.full_scale}).", "",
+             f"sum {cfg.sum_format!r}, output {cfg.out!r} (full scale {cfg.full_scale}); "
+             f"docs/fixed-point.md gives every step.", "",
              "## Coefficients and codes", "",
              "| # | material | n | variant | a | b | c | cutoff | code a | code b | code c | cutoff code | c adjust |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
