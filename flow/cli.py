@@ -5,7 +5,6 @@ a failed proof (a mismatch) with exit status 1.
 """
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -77,29 +76,9 @@ def _count(name):
     return parse
 
 
-def _json_default(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    raise TypeError(f"not JSON: {o!r}")
-
-
-def _finite(obj):
-    # A zone with no sample point has NaN errors; JSON has no NaN, so null.
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, (float, np.floating)) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def _print_json(obj):
-    print(json.dumps(_finite(obj), indent=2, default=_json_default, allow_nan=False))
+    from cubispec.flow.output import dumps
+    print(dumps(obj))
 
 
 def _plan(path):
@@ -255,7 +234,7 @@ def cmd_sim(args):
 # -- demo ----------------------------------------------------------------
 def cmd_demo(args):
     from cubispec.flow.report import build_report
-    from cubispec.flow.standalone import write_atomic
+    from cubispec.flow.output import dumps, write_atomic
     from cubispec.flow.summary import material_rows, summary_markdown
     from cubispec.hw.verilog import emit
     t0 = time.perf_counter()
@@ -275,7 +254,7 @@ def cmd_demo(args):
     _progress("exhaustive proof in Verilator (every input code of every material)")
     res = _run_sim(p, "verilator", True, None, args.seed, None)
     proof = _report_sim(res)
-    write_atomic(out / "proof.json", json.dumps(proof, indent=2, default=_json_default) + "\n")
+    write_atomic(out / "proof.json", dumps(proof) + "\n")
     _progress("report: errors against run time, pictures, stability, the paper's claims")
     build_report(p, out / "report", progress=_progress)
     print(f"summary: {out / 'summary.md'}")

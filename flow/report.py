@@ -50,6 +50,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
+from cubispec.flow.output import jsonable
 
 __all__ = [
     "DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front",
@@ -511,21 +512,6 @@ def _plot_stability(stab, path):
 
 # ---------------------------------------------------------------- the report
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    return obj
-
-
 def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
                  claims=True, stability=True, render=True, fmax=None, progress=None, structures=None):
     """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
@@ -629,7 +615,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         report["claims"] = paper_claims()
     report["plots"] = plots
     report["seconds"] = time.perf_counter() - t_start
-    report = _jsonable(report)
+    report = jsonable(report)
     text = json.dumps(report, indent=1, allow_nan=False)
     (out / "report.json").write_text(text + "\n", encoding="utf-8")
     (out / "index.html").write_text(render_html(report), encoding="utf-8")

@@ -48,6 +48,7 @@ from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, zone_errors
 from cubispec.model.quantize import build_rom
 from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, load_scene
+from cubispec.flow.output import jsonable
 
 __all__ = [
     "DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_basis",
@@ -844,21 +845,6 @@ def render_text(res):
     return "\n".join(lines) + "\n"
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    return obj
-
-
 def _budget_arg(text):
     try:
         v = float(text)
@@ -882,7 +868,7 @@ def cmd_stability(args):
         plan = plan_scene(scene, _progress)
     res = stability(scene, plan, args.budget, progress=_progress)
     if args.json:
-        print(json.dumps(_jsonable(res), indent=2, allow_nan=False))
+        print(json.dumps(jsonable(res), indent=2, allow_nan=False))
     else:
         sys.stdout.write(render_text(res))
     return 0

@@ -9,7 +9,7 @@ parsers with each module's ``add_parser(subparsers)``.
 import sys
 
 
-__all__ = ["run", "write_atomic"]
+__all__ = ["run"]
 
 
 def run(add_parser, name, argv=None):
@@ -17,23 +17,3 @@ def run(add_parser, name, argv=None):
     the exit status. ``add_parser`` is the module's own, which the CLI also adds."""
     from cubispec.flow.cli import main
     return main([name, *(sys.argv[1:] if argv is None else argv)])
-
-
-def write_atomic(path, data):
-    """Write ``data`` (str or bytes) to ``path`` through a temporary file in
-    the same directory and a rename: readers see the old file or the new one."""
-    import os
-    import tempfile
-    from pathlib import Path
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

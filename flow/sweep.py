@@ -493,7 +493,7 @@ def _jobs(text):
 
 def cmd_sweep(args):
     """``cubispec sweep``: returns the exit status."""
-    from cubispec.flow.standalone import write_atomic
+    from cubispec.flow.output import write_atomic
     if args.scheduler and args.jobs != 1:
         raise ConfigError("sweep: give --jobs N or --scheduler ADDRESS, not both")
     out = Path(args.output)

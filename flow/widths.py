@@ -9,13 +9,13 @@ minimal. :func:`plan_with_budget` is what the other commands use to plan a
 scene that gives a budget instead of widths.
 """
 
-import json
 import math
 import re
 import sys
 
 from cubispec.flow.cost import COST_ORDER, cost_key, unit_cost
 from cubispec.model.budget import has_budget
+from cubispec.flow.output import dumps
 
 __all__ = ["search_cost", "choose", "plan_with_budget", "report_text", "formats_of", "add_parser", "cmd_widths", "main"]
 
@@ -111,16 +111,6 @@ def report_text(choice):
     return "\n".join(lines)
 
 
-def _finite(obj):
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def cmd_widths(args):
     """``cubispec widths``: exit status 0, or ConfigError (exit 2) for a bad
     or infeasible budget."""
@@ -128,7 +118,7 @@ def cmd_widths(args):
     scene = load_scene(args.scene)
     choice = choose(scene, progress=None if args.quiet else _progress)
     if args.json:
-        print(json.dumps(_finite(choice.as_dict()), indent=2, allow_nan=False))
+        print(dumps(choice.as_dict()))
     else:
         print(report_text(choice))
     return 0

@@ -7,6 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from cubispec.flow.output import jsonable
 from cubispec.flow import stability as st
 from cubispec.flow.stability import (Case, analyse_case, direct_estimate, edge_codes, input_floor,
                                      input_floor_on_codes, input_frac_needed, shifted_basis, stability)
@@ -237,7 +238,7 @@ def test_every_case_meets_or_names_its_cause(full):
     text = st.render_text(full)
     for c in full["cases"]:
         assert c["label"][:44] in text
-    json.dumps(st._jsonable(full), allow_nan=False)
+    json.dumps(jsonable(full), allow_nan=False)
 
 
 def test_cli(scene, tmp_path, capsys):
