@@ -5,13 +5,13 @@ a failed proof (a mismatch) with exit status 1.
 """
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from cubispec.flow.args import integer, number
 from cubispec.model.errors import ConfigError
 
 __all__ = ["main"]
@@ -42,38 +42,6 @@ class _Counter:
         if tenth != self.shown:
             self.shown = tenth
             _progress(f"{self.what}: {done:,} / {total:,} ({10 * tenth} %)")
-
-
-def _real(name, lo=None, open_lo=False, hi=None, open_hi=False):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, not {text!r}") from None
-        ok = math.isfinite(v)
-        if lo is not None:
-            ok = ok and (v > lo if open_lo else v >= lo)
-        if hi is not None:
-            ok = ok and (v < hi if open_hi else v <= hi)
-        if not ok:
-            rng = (f"{'(' if open_lo else '['}{lo}, {hi}{')' if open_hi else ']'}" if hi is not None
-                   else f">= {lo}")
-            raise argparse.ArgumentTypeError(f"{name} must be a finite number {'in ' if hi is not None else ''}{rng}, "
-                                             f"not {text!r}")
-        return v
-    return parse
-
-
-def _count(name):
-    def parse(text):
-        try:
-            v = int(text)
-        except ValueError:
-            v = -1
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer >= 1, not {text!r}")
-        return v
-    return parse
 
 
 def _print_json(obj):
@@ -271,11 +239,11 @@ def build_parser():
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     f = sub.add_parser("fit", help="fit the cubic for one n and compare it with x^n and Schlick")
-    f.add_argument("--n", required=True, type=_real("--n", lo=1), help="shininess exponent, real >= 1")
+    f.add_argument("--n", required=True, type=number("--n", lo=1), help="shininess exponent, real >= 1")
     f.add_argument("--variant", default="interp", choices=VARIANTS)
-    f.add_argument("--q", type=_real("--q", lo=0, open_lo=True, hi=1, open_hi=True), default=None,
+    f.add_argument("--q", type=number("--q", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="epicentre level Q (default 0.5)")
-    f.add_argument("--g", type=_real("--g", lo=0, open_lo=True, hi=1, open_hi=True), default=None,
+    f.add_argument("--g", type=number("--g", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="blooming level G (default 1/18)")
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=cmd_fit)
@@ -299,7 +267,7 @@ def build_parser():
     s.add_argument("scene")
     s.add_argument("--engine", default="verilator", choices=("verilator", "amaranth"))
     s.add_argument("--exhaustive", action="store_true", help="every input code of every material")
-    s.add_argument("--vectors", type=_count("--vectors"), default=None, help="random vectors (default 10000)")
+    s.add_argument("--vectors", type=integer("--vectors", 1), default=None, help="random vectors (default 10000)")
     s.add_argument("--seed", type=int, default=1)
     s.add_argument("--vcd", default=None, help="write a waveform")
     s.add_argument("--json", action="store_true")

@@ -50,6 +50,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
+from cubispec.flow.args import integer, number
 from cubispec.flow.output import jsonable
 
 __all__ = [
@@ -887,33 +888,6 @@ def _int_list(text):
     return vals
 
 
-def _int_in(name, lo, hi):
-    def parse(text):
-        try:
-            v = int(text)
-        except ValueError:
-            v = None
-        if v is None or not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer in {lo} .. {hi}, not {text!r}")
-        return v
-    return parse
-
-
-def _mhz(text):
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"--fmax must be a positive number of MHz, not {text!r}")
-    return v
-
-
-def _budget(text):
-    from cubispec.flow.stability import _budget_arg
-    return _budget_arg(text)
-
-
 def add_parser(subparsers):
     """Add ``report`` to the CLI's subparsers; returns the parser (``func`` set)."""
     p = subparsers.add_parser("report", help="HTML + JSON report: every method's error against run time, "
@@ -922,12 +896,12 @@ def add_parser(subparsers):
     p.add_argument("-o", "--output", required=True, help="output directory (index.html, report.json, PNGs)")
     p.add_argument("--deltas", type=_int_list, default=DEFAULT_DELTAS,
                    help="fraction-bit offsets of the extra golden-model rows (default -4,4)")
-    p.add_argument("--batch-log2", type=_int_in("--batch-log2", 4, 26), default=BATCH_LOG2,
+    p.add_argument("--batch-log2", type=integer("--batch-log2", 4, 26), default=BATCH_LOG2,
                    help="timing batch 2^K inputs (default 20)")
-    p.add_argument("--repeats", type=_int_in("--repeats", 1, 100), default=REPEATS,
+    p.add_argument("--repeats", type=integer("--repeats", 1, 100), default=REPEATS,
                    help="timed runs per row, the median is reported (default 5)")
-    p.add_argument("--budget", type=_budget, default=None, help="stability budget (default 1e-3)")
-    p.add_argument("--fmax", type=_mhz, default=None, help="the hardware row's clock in MHz (a measured Fmax)")
+    p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None, help="stability budget (default 1e-3)")
+    p.add_argument("--fmax", type=number("--fmax", lo=0, lo_open=True, unit="of MHz"), default=None, help="the hardware row's clock in MHz (a measured Fmax)")
     p.add_argument("--synth-json", default=None, help="read the Fmax from 'cubispec synth --json' output")
     p.add_argument("--no-claims", action="store_true", help="leave out the paper's claims (about 10 s)")
     p.add_argument("--no-stability", action="store_true", help="leave out the stability section")

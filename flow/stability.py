@@ -32,7 +32,6 @@ the budget on every input code, and the input floor must be under it too.
 Every case either meets it or is refused with the causes named.
 """
 
-import argparse
 import json
 import math
 import sys
@@ -48,6 +47,7 @@ from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, zone_errors
 from cubispec.model.quantize import build_rom
 from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, load_scene
+from cubispec.flow.args import number
 from cubispec.flow.output import jsonable
 
 __all__ = [
@@ -845,16 +845,6 @@ def render_text(res):
     return "\n".join(lines) + "\n"
 
 
-def _budget_arg(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--budget must be a number in (0, 1), not {text!r}") from None
-    if not math.isfinite(v) or not 0 < v < 1:
-        raise argparse.ArgumentTypeError(f"--budget must be a number in (0, 1), not {text!r}")
-    return v
-
-
 def _progress(msg):
     print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
@@ -879,7 +869,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser("stability", help="numerical stability of the fit and the direct form, "
                                                 "n from 1 to 1e5, Q and G near their limits")
     p.add_argument("scene", nargs="?", default=None, help="scene whose widths are judged (default: the defaults)")
-    p.add_argument("--budget", type=_budget_arg, default=None,
+    p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="whole-range abs error allowed on top of the float fit's (default: the scene's "
                         "[budget] total_abs, else 1e-3)")
     p.add_argument("--json", action="store_true")

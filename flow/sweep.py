@@ -18,7 +18,6 @@ written through temporary files and renames. ``docs/sweeps.md`` lists the
 parameters and the CSV columns.
 """
 
-import argparse
 import copy
 import csv
 import io
@@ -31,6 +30,7 @@ import tomllib
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
+from cubispec.flow.args import integer
 
 __all__ = ["PARAMETERS", "parse_vary", "grid", "sweep_point", "run_sweep", "csv_text", "COLUMNS",
            "plot_width", "plot_cost", "add_parser", "cmd_sweep", "main", "MAX_POINTS"]
@@ -481,16 +481,6 @@ def _progress(msg):
     print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
-def _jobs(text):
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if not 1 <= v <= 256:
-        raise argparse.ArgumentTypeError(f"--jobs must be an integer in 1 .. 256, not {text!r}")
-    return v
-
-
 def cmd_sweep(args):
     """``cubispec sweep``: returns the exit status."""
     from cubispec.flow.output import write_atomic
@@ -526,7 +516,7 @@ def add_parser(subparsers):
     p.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter and its values: a:b (inclusive), a:b:step or a,b,c; repeat for a grid; "
                         "NAME+NAME=VALUES ties parameters (x2_frac+x3_frac=20:30)")
-    p.add_argument("--jobs", type=_jobs, default=1, help="worker processes (default 1)")
+    p.add_argument("--jobs", type=integer("--jobs", 1, 256), default=1, help="worker processes (default 1)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the points on this Dask distributed scheduler instead")
     p.add_argument("-o", "--output", required=True, help="output directory")

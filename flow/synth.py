@@ -43,6 +43,7 @@ from importlib import metadata
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
+from cubispec.flow.args import integer, number
 
 __all__ = [
     "SynthError", "SynthResult", "DepthChoice", "synthesize", "synthesize_baseline", "synthesize_dsp_baseline", "dsp_registered_multiplier_verilog", "synth_scene",
@@ -811,28 +812,6 @@ def scene_report(out, scene_path):
     }
 
 
-def _positive(name):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number in MHz, not {text!r}") from None
-        if not math.isfinite(v) or v <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be a positive number of MHz, not {text!r}")
-        return v
-    return parse
-
-
-def _seed_count(text):
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if not 1 <= v <= 50:
-        raise argparse.ArgumentTypeError(f"--seeds must be an integer in 1 .. 50, not {text!r}")
-    return v
-
-
 def _choice_of(name, choices):
     def parse(text):
         if text not in choices:
@@ -848,9 +827,9 @@ def add_parser(subparsers):
     p.add_argument("--device", type=_choice_of("--device", DEVICES), default=None,
                    help="nextpnr-ecp5 device (default: the scene's hardware.target, ecp5-25k -> 25k)")
     p.add_argument("--package", type=_choice_of("--package", PACKAGES), default="CABGA256")
-    p.add_argument("--clock", type=_positive("--clock"), default=None,
+    p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
                    help="MHz to meet: tries multiplier_stages 0, 1, 2 and picks the cheapest that meets it")
-    p.add_argument("--seeds", type=_seed_count, default=3, help="placement seeds (default 3)")
+    p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3, help="placement seeds (default 3)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_synth)
     return p
