@@ -706,7 +706,7 @@ def device_from_target(target):
 
 
 def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1, 2, 3), cache_dir=...,
-                progress=None, max_stages=2, baseline=True, target_mhz=TARGET_MHZ):
+                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ):
     """Synthesise a scene's unit (and the baseline multiplier).
 
     Without ``clock_mhz``, the scene's own ``multiplier_stages`` is built and
@@ -828,7 +828,7 @@ def add_parser(subparsers):
                    help="nextpnr-ecp5 device (default: the scene's hardware.target, ecp5-25k -> 25k)")
     p.add_argument("--package", type=_choice_of("--package", PACKAGES), default="CABGA256")
     p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
-                   help="MHz to meet: tries multiplier_stages 0, 1, 2 and picks the cheapest that meets it")
+                   help="MHz to meet: tries multiplier_stages 0 .. 4 and picks the cheapest that meets it")
     p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3, help="placement seeds (default 3)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_synth)
@@ -911,7 +911,7 @@ def _variant_plan(base_plan, overrides):
 DOC_WIDTHS = (("scene", {}), ("narrow", {"x2_frac": 24, "x3_frac": 24, "coef_frac": 10, "product_frac": 17}))
 
 
-def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2), width_variants=None, device=None,
+def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variants=None, device=None,
                  package="CABGA256", cache_dir=..., progress=None):
     """``docs/synthesis.md``: the scene's unit for every structure, depth and
     width set, with the baseline multiplier, every number measured now."""

@@ -8,19 +8,25 @@ rounding taken from the :class:`~cubispec.model.datapath.DatapathConfig`.
 
 from dataclasses import dataclass
 
-from amaranth.hdl import Const, Module, Mux, ResetSignal, Signal, signed
+from amaranth.hdl import Cat, Const, Module, Mux, ResetSignal, Signal, Value, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from ..model.datapath import HORNER_STRUCTURES, DatapathConfig
+from ..model.datapath import DatapathConfig
 from ..model.errors import ConfigError
 from ..model.fixedpoint import Format
 from ..model.golden import PRUNABLE, idle_steps
 from ..model.rom import Rom
 from .arith import align, clamp, fit, round_to, round_window
 
-__all__ = ["Multiplier", "RegisterStage", "Structure", "SpecularUnit", "structure", "material_width"]
+__all__ = ["TIMED_STAGES", "Multiplier", "RegisterStage", "Structure", "SpecularUnit", "structure", "material_width"]
+
+
+TIMED_STAGES = 4
+"""``multiplier_stages`` from which the unit is the timing-driven pipeline
+(``docs/pipeline.md``, "The timing-driven pipeline"); 0 .. 3 keep
+``2 + 3 * multiplier_stages`` ranks."""
 
 
 def material_width(rom):
@@ -310,6 +316,9 @@ class SpecularUnit(wiring.Component):
     multiplier_stages : int
         Register ranks after each multiplier level, ``>= 0``. With 0 the whole
         datapath is combinational between the input and output registers.
+        From :data:`TIMED_STAGES` (4) on, the timing-driven pipeline instead:
+        every multiplier split into DSP-sized limb products registered at the
+        DSP, at most one carry chain per rank (``docs/pipeline.md``).
     prune : bool
         Leave out what the configuration and the ROM prove can never change
         an output (:attr:`Structure.pruned`, ``docs/pipeline.md``); the
@@ -388,7 +397,9 @@ class SpecularUnit(wiring.Component):
         """Enabled clock cycles from accepting an input to presenting its
         result: the number of register ranks on the path (``2 + 3 *
         multiplier_stages`` for ``direct``, ``horner`` and ``shifted``;
-        ``2 + multiplier_stages`` for ``exact`` with a square, 2 without)."""
+        ``2 + multiplier_stages`` for ``exact`` with a square, 2 without;
+        for the timing-driven pipeline, ``multiplier_stages >= 4``, the count
+        of ``docs/pipeline.md``, e.g. 19 for the default scene)."""
         return self._structure.latency
 
     @property
@@ -444,13 +455,16 @@ def _coefficients(b, rom, ports, plan):
 
 
 def _build(b, cfg, rom, k, ports, plan):
-    """The datapath, rank by rank, into the builder ``b``; returns the
+    """The datapath: the timing-driven pipeline for ``k >= TIMED_STAGES``
+    (:func:`_build_timed`), else the datapath, rank by rank, into the builder ``b``; returns the
     output rank's valid bit. ``ports`` has ``i_valid``, ``i_x``,
     ``i_material`` (used only with a ROM) and ``o_y``.
 
     Each product is cut to the window of bits its rounding uses
     (:func:`round_window`) before it is registered.
     """
+    if k >= TIMED_STAGES:
+        return _build_timed(b, cfg, rom, ports, plan)
     # Rank "in": the input code, and (in parallel) the ROM word.
     width = sum(rom.field_widths()[f] for f in plan.stored)
     extra = (("rom", width),) if plan.stored else ()
@@ -613,3 +627,354 @@ def _exact(b, cfg, k, valid, xs, keep, coef, plan):
     else:
         y = y_sq if plan.square == "one" else v["y_lin"]
     return valid, v["keep"], b.wire("y_sat", clamp(y, 0, cfg.out.max_code, cfg.out))
+
+
+# =============================================================================
+# The timing-driven pipeline (multiplier_stages >= TIMED_STAGES)
+# =============================================================================
+#
+# Every value carries the rank it is registered at; an operation on values of
+# different ranks reads the earlier ones through delay registers (made once
+# per value and rank), so the ranks line up by construction. Each rank holds
+# at most one carry chain (one adder, one rounding, or the comparators of a
+# clamp) or one level of DSP multipliers whose operands come straight from
+# registers and whose partial products are registered at the DSP output.
+
+LIMB = 17
+"""Bits of an unsigned limb of a multiplier operand (a signed top limb may be
+one more): every partial product fits one 18 x 18 signed DSP multiplier."""
+
+
+LATE_ROM = False
+"""Timing-driven pipeline: read each ROM field at the rank of its first use
+(``i_material`` delayed instead of the wide coefficients: 1601 instead of 1695
+flip-flops after synthesis for the default scene, but 131.2 instead of
+133.8 MHz median on ECP5-25k); ``False`` reads the whole word at rank ``in``."""
+
+
+class _Staged:
+    """A value and the rank it is valid at (``None``: a constant, valid everywhere)."""
+
+    __slots__ = ("value", "rank", "name")
+
+    def __init__(self, value, rank, name):
+        self.value, self.rank, self.name = value, rank, name
+
+
+class _Pipe:
+    """The ranks of the timing-driven pipeline, built into (or recorded by) a :class:`_Builder`."""
+
+    def __init__(self, b):
+        self.b = b
+        self.holds = {}     # rank -> [(name, width), ...]
+        self.delays = {}    # (id(value), rank) -> (staged source, delayed Value)
+        self.uses = None    # recording run: {ROM field: first rank it is read at}
+        self.watch = {}     # id(staged ROM field) -> field name
+
+    def reg(self, sv, name=None, into=None, keep=False):
+        """``sv`` registered: valid one rank later (a constant stays as it is);
+        ``keep``: synthesis must not merge it with an equal register."""
+        name = name or sv.name
+        if isinstance(sv.value, Const):
+            return _Staged(sv.value, None, name)
+        rank = sv.rank + 1
+        sig = into if into is not None else Signal(sv.value.shape(), name=f"t{rank}_{name}",
+                                                   reset_less=True, attrs={"keep": 1} if keep else {})
+        if self.b.m is not None:
+            with self.b.m.If(self.b.ce):
+                self.b.m.d.sync += sig.eq(sv.value)
+        names = {n for n, _ in self.holds.setdefault(rank, [])}
+        hold, i = name, 1
+        while hold in names:
+            i += 1
+            hold = f"{name}_{i}"
+        self.holds[rank].append((hold, len(sig)))
+        return _Staged(sig, rank, name)
+
+    def at(self, sv, rank, _inner=False):
+        """The value of ``sv`` as seen at ``rank`` (delayed as needed)."""
+        if self.uses is not None and id(sv) in self.watch and not _inner:
+            name = self.watch[id(sv)]
+            self.uses[name] = min(self.uses.get(name, rank), rank)
+        if sv.rank is None or sv.rank == rank:
+            return sv.value
+        if sv.rank > rank:
+            raise AssertionError(f"{sv.name} is valid at rank {sv.rank}, read at {rank}")
+        key = (id(sv), rank)
+        if key not in self.delays:
+            prev = _Staged(self.at(sv, rank - 1, True), rank - 1, sv.name)
+            self.delays[key] = (sv, self.reg(prev).value)
+        return self.delays[key][1]
+
+    def op(self, fn, *svs, name, register=True):
+        """``fn`` of the values at the latest of their ranks, registered one rank later
+        (``register=False``: wiring only, at that rank)."""
+        ranks = [v.rank for v in svs if v.rank is not None]
+        rank = max(ranks) if ranks else 0
+        out = _Staged(Value.cast(fn(*[self.at(v, rank) for v in svs])), rank, name)
+        return self.reg(out) if register else out
+
+
+def _mod(value, n):
+    """The low ``n`` bits of ``value`` (sign- or zero-extended when shorter), unsigned."""
+    value = Value.cast(value)
+    if len(value) >= n:
+        return value[:n]
+    ext = value[-1] if value.shape().signed else Const(0, 1)
+    return Cat(value, ext.replicate(n - len(value)))
+
+
+def _limbs(value):
+    """``(limb, shift)`` pairs with ``value == sum(limb << shift)``: unsigned
+    :data:`LIMB`-bit limbs and a top limb of the value's signedness (up to
+    ``LIMB + 1`` bits when signed). A constant is one limb."""
+    if isinstance(value, Const):
+        return [(value, 0)]
+    width, sgn = len(value), value.shape().signed
+    out, lo = [], 0
+    while width - lo > (LIMB + 1 if sgn else LIMB):
+        out.append((value[lo:lo + LIMB], lo))
+        lo += LIMB
+    top = value[lo:width]
+    out.append((top.as_signed() if sgn else top, lo))
+    return out
+
+
+def _window_bounds(width, signed_, frac_bits, fmt, rounding):
+    """``(lo, hi)``: the bits of a ``width``-bit product that :func:`round_window` keeps."""
+    probe = Signal(signed(width) if signed_ else width)
+    window, wf = round_window(probe, frac_bits, fmt, rounding)
+    lo = frac_bits - wf
+    return lo, lo + len(window)
+
+
+def _pmul(p, name, left, right, width, frac_bits, fmt, rounding):
+    """``round_to(left * right, frac_bits, fmt, rounding)`` in ranks: the limb
+    products (one DSP each) registered at the multiplier outputs, summed
+    pairwise (one adder per rank), then the rounding in its own rank. Sums
+    keep only the bits below the top of the rounding window (:func:`round_window`)."""
+    rank = max([v.rank for v in (left, right) if v.rank is not None], default=0)
+    lv, rv = p.at(left, rank), p.at(right, rank)
+    product = lv * rv
+    if len(product) != width:
+        raise AssertionError(f"{name}: product of {len(product)} bits, config says {width}")
+    sgn = product.shape().signed
+    p.b.multipliers.append(Multiplier(
+        name, (len(lv), len(rv)), (lv.shape().signed, rv.shape().signed), width,
+        isinstance(lv, Const) or isinstance(rv, Const)))
+    _, hi = _window_bounds(width, sgn, frac_bits, fmt, rounding)
+    tag = name.replace("*", "_")
+    terms = []
+    for la, sa in _limbs(lv):
+        for lb, sb in _limbs(rv):
+            shift = sa + sb
+            if shift >= hi:
+                continue
+            # Each DSP reads its own copy of its operand limbs, registered
+            # next to it (kept apart by synthesis): no operand register fans
+            # out across the DSP column.
+            ra, rb = (op if isinstance(op, Const) else
+                      p.reg(_Staged(op, rank, f"op_{tag}"), keep=True).value for op in (la, lb))
+            terms.append((p.reg(_Staged(_mod(ra * rb, hi - shift), rank + 1, f"pp_{tag}")), shift))
+    while len(terms) > 1:
+        terms.sort(key=lambda t: t[1])
+        nxt = []
+        for (v1, s1), (v2, s2) in zip(terms[0::2], terms[1::2]):
+            def add(x, y, s1=s1, s2=s2):
+                return _mod(x.shift_left(s1 - s2 if s1 > s2 else 0)
+                            + y.shift_left(s2 - s1 if s2 > s1 else 0), hi - min(s1, s2))
+            nxt.append((p.op(add, v1, v2, name=f"sum_{tag}"), min(s1, s2)))
+        if len(terms) % 2:
+            nxt.append(terms[-1])
+        terms = nxt
+    total, shift = terms[0]
+    assert shift == 0
+    return p.op(lambda v: round_to(v.as_signed() if sgn else v, frac_bits, fmt, rounding), total,
+                name=f"r_{tag}")
+
+
+def _clamp_ranks(p, sv, lo, hi, fmt, *, low=True, high=True, keep=None, into=None, name):
+    """:func:`clamp` in two ranks: the comparators, then the selection (and
+    0 unless ``keep``). Without comparator and ``keep`` it is wiring only."""
+    value = sv.value
+    shape = value.shape()
+    v_min = -(1 << (shape.width - 1)) if shape.signed else 0
+    v_max = (1 << (shape.width - 1)) - 1 if shape.signed else (1 << shape.width) - 1
+    gt = p.op(lambda v: v > hi, sv, name=f"{name}_gt") if high and hi < v_max else None
+    lt = p.op(lambda v: v < lo, sv, name=f"{name}_lt") if low and lo > v_min else None
+    if keep is not None and isinstance(keep.value, Const) and keep.value.value == 1:
+        keep = None
+    if gt is None and lt is None and keep is None and into is None:
+        return p.op(lambda v: fit(v, fmt), sv, name=name, register=False)
+    const_shape = signed(fmt.width) if fmt.signed else unsigned(fmt.width)
+    args = [sv] + [s for s in (gt, lt, keep) if s is not None]
+
+    def select(v, *flags):
+        flags = list(flags)
+        result = fit(v, fmt)
+        if gt is not None:
+            result = Mux(flags.pop(0), Const(hi, const_shape), result)
+        if lt is not None:
+            result = Mux(flags.pop(0), Const(lo, const_shape), result)
+        if keep is not None:
+            result = Mux(flags.pop(0), result, Const(0, const_shape))
+        return fit(result, fmt)
+    out = p.op(select, *args, name=name, register=False)
+    return p.reg(out, into=into)
+
+
+def _timed_coefficients(b, p, rom, ports, plan, first_use):
+    """The ROM fields as staged values. A stored field is read where it is
+    first used: one synchronous read port per rank of first use, addressed by
+    ``i_material`` delayed to the rank before (a few bits carried instead of
+    the wide coefficients). Returns the values and ``{rank: read bits}``."""
+    signs, widths = rom.field_signs(), rom.field_widths()
+    out, extra = {}, {}
+    for name, code in plan.constants.items():
+        out[name] = _Staged(Const(code, signed(widths[name]) if signs[name] else widths[name]), None, name)
+    if not plan.stored:
+        return out, extra
+    slices, words = rom.pack(plan.stored)
+    width = sum(w for _, w in slices.values())
+    mem = None
+    if b.m is not None:
+        b.m.submodules.rom = mem = Memory(shape=width, depth=len(words), init=words)
+    groups = {}
+    for name in plan.stored:
+        groups.setdefault(max(1, first_use.get(name, 1)), []).append(name)
+    material = _Staged(ports.i_material, 0, "material")
+    for rank, names in sorted(groups.items()):
+        addr = p.at(material, rank - 1)
+        if mem is None:
+            data = Signal(width)
+        else:
+            port = mem.read_port(domain="sync")
+            b.m.d.comb += [port.addr.eq(addr), port.en.eq(b.ce)]
+            data = port.data
+        for name in names:
+            lsb, w = slices[name]
+            bits = data[lsb:lsb + w]
+            out[name] = _Staged(bits.as_signed() if signs[name] else bits, rank, name)
+        extra[rank] = sum(slices[n][1] for n in names)
+    return out, extra
+
+
+def _build_timed(b, cfg, rom, ports, plan, record=None):
+    """The timing-driven datapath (``docs/pipeline.md``); returns the output
+    rank's valid bit. With :data:`LATE_ROM`, a first run only records (every
+    field read at rank ``in``, ``record`` filled with the rank where each ROM
+    field is first used) and the second reads each field there."""
+    first_use = {}
+    if LATE_ROM and record is None:
+        _build_timed(_Builder(None, Signal()), cfg, rom, ports, plan, record=first_use)
+    p = _Pipe(b)
+    # Rank "in": the saturated input code; the ROM word (or its fields where they are used).
+    xs = p.reg(_Staged(clamp(ports.i_x, 0, cfg.x_sat.one, cfg.x_sat), 0, "xs"))
+    coef, rom_bits = _timed_coefficients(b, p, rom, ports, plan, first_use)
+    if record is not None:
+        p.uses = record
+        p.watch = {id(v): n for n, v in coef.items()}
+    cutoff = coef.get("cutoff")
+    if cutoff is None or (isinstance(cutoff.value, Const) and cutoff.value.value == 0):
+        keep = _Staged(Const(1, 1), None, "keep")
+    else:
+        keep = p.op(lambda x, c: x >= c, xs, cutoff, name="keep")
+    body = {"direct": _direct_timed, "horner": _horner_timed, "shifted": _horner_timed,
+            "exact": _exact_timed}[cfg.structure]
+    y = body(p, cfg, xs, keep, coef, plan)
+    final = _clamp_ranks(p, y, 0, cfg.out.max_code, cfg.out, keep=keep, into=ports.o_y, name="y")
+    last = final.rank
+    valid = ports.i_valid
+    for r in range(1, last + 1):
+        stage = "in" if r == 1 else "out" if r == last else f"t{r}"
+        reg = Signal(name=f"{stage}_valid")
+        if b.m is not None:
+            with b.m.If(b.ce):
+                b.m.d.sync += reg.eq(valid)
+        valid = reg
+        extra = (("rom", rom_bits[r]),) if r in rom_bits else ()
+        b.stages.append(RegisterStage(stage, (("valid", 1),) + tuple(p.holds.get(r, ())) + extra))
+    return valid
+
+
+def _output_timed(p, cfg, total, plan):
+    """Clamp to [0, 1] (comparators, then selection), round to the output; the
+    saturation and the cutoff are the last two ranks (:func:`_build_timed`)."""
+    sf = cfg.sum_format.frac_bits
+    clamped = _clamp_ranks(p, total, 0, 1 << sf, cfg.clamped_format, low="clamp_low" not in plan.idle,
+                           high="clamp_high" not in plan.idle, name="clamped")
+    return p.op(lambda v: round_to(v, sf, Format(False, 1, cfg.out.frac_bits), cfg.out_rounding), clamped,
+                name="y_round")
+
+
+def _direct_timed(p, cfg, xs, keep, coef, plan):
+    raw = cfg.raw_bits()
+    xf, x2f = cfg.x.frac_bits, cfg.x2.frac_bits
+    modular = _modular(plan)
+    total_fmt = cfg.clamped_format if modular else cfg.sum_format
+    fmt_x2, fmt_x3 = cfg.x2_format, cfg.x3_format
+    fmt_pa, fmt_pb, fmt_pc = (cfg.product_format(n) for n in "abc")
+    if modular:
+        fmt_pa, fmt_pb, fmt_pc = (_wrap_format(f) for f in (fmt_pa, fmt_pb, fmt_pc))
+    x2 = _pmul(p, "x*x", xs, xs, raw["x*x"], 2 * xf, fmt_x2, cfg.x2.rounding)
+    x3 = _pmul(p, "x2*x", x2, xs, raw["x2*x"], x2f + xf, fmt_x3, cfg.x3.rounding)
+    pb = _pmul(p, "b*x2", coef["b"], x2, raw["b*x2"], cfg.b.frac_bits + x2f, fmt_pb, cfg.pb.rounding)
+    pc = _pmul(p, "c*x", coef["c"], xs, raw["c*x"], cfg.c.frac_bits + xf, fmt_pc, cfg.pc.rounding)
+    s_bc = p.op(lambda u, v: fit(align(u, fmt_pb.frac_bits, total_fmt) + align(v, fmt_pc.frac_bits, total_fmt),
+                                 total_fmt), pb, pc, name="s_bc")
+    pa = _pmul(p, "a*x3", coef["a"], x3, raw["a*x3"], cfg.a.frac_bits + fmt_x3.frac_bits, fmt_pa,
+               cfg.pa.rounding)
+    total = p.op(lambda u, v: fit(align(u, fmt_pa.frac_bits, total_fmt) + v, total_fmt), pa, s_bc, name="total")
+    return _output_timed(p, cfg, total, plan)
+
+
+def _horner_timed(p, cfg, xs, keep, coef, plan):
+    raw = cfg.raw_bits()
+    f = cfg.horner_formats()
+    tf = cfg.x.frac_bits
+    modular = _modular(plan)
+    if cfg.structure == "shifted":
+        tname = "z"
+        one = cfg.x_sat.one
+        d = p.op(lambda x: fit(Const(one, cfg.x_sat.width) - x, cfg.x_sat), xs, name="d")
+        shift = coef["shift"]
+        if isinstance(shift.value, Const):
+            shifted = p.op(lambda v: v.shift_left(shift.value.value), d, name="shifted", register=False)
+        else:
+            shifted = p.op(lambda v, s: v << s, d, shift, name="shifted")
+        if "clamp_z" not in plan.idle:
+            t = _clamp_ranks(p, shifted, 0, one, cfg.z_format, name="z")
+            if t.rank == shifted.rank:      # no comparator: wiring
+                t = p.reg(t)
+        else:
+            t = p.op(lambda v: fit(v, cfg.z_format), shifted, name="z", register=False)
+    else:
+        tname, t = "x", xs
+    pa = _pmul(p, f"a*{tname}", coef["a"], t, raw[f"a*{tname}"], cfg.a.frac_bits + tf, f["pa"], cfg.pa.rounding)
+    ua = p.op(lambda u, v: fit(align(u, f["pa"].frac_bits, f["ua"]) + align(v, cfg.b.frac_bits, f["ua"]), f["ua"]),
+              pa, coef["b"], name="ua")
+    pb = _pmul(p, f"ua*{tname}", ua, t, raw[f"ua*{tname}"], f["ua"].frac_bits + tf, f["pb"], cfg.pb.rounding)
+    ub = p.op(lambda u, v: fit(align(u, f["pb"].frac_bits, f["ub"]) + align(v, cfg.c.frac_bits, f["ub"]), f["ub"]),
+              pb, coef["c"], name="ub")
+    fmt_pc = _wrap_format(f["pc"]) if modular else f["pc"]
+    pc = _pmul(p, f"ub*{tname}", ub, t, raw[f"ub*{tname}"], f["ub"].frac_bits + tf, fmt_pc, cfg.pc.rounding)
+    total_fmt = cfg.clamped_format if modular else f["sum"]
+    if cfg.structure == "shifted":
+        total = p.op(lambda v: fit(align(v, fmt_pc.frac_bits, total_fmt)
+                                   + Const(1 << fmt_pc.frac_bits, fmt_pc.frac_bits + 1), total_fmt),
+                     pc, name="total")
+    else:
+        total = p.op(lambda v: fit(v, total_fmt), pc, name="total", register=False)
+    return _output_timed(p, cfg, total, plan)
+
+
+def _exact_timed(p, cfg, xs, keep, coef, plan):
+    xf, of = cfg.x.frac_bits, cfg.out.frac_bits
+    fmt_y = Format(False, 1, of)
+    if plan.square != "zero":
+        y_sq = _pmul(p, "x*x", xs, xs, cfg.raw_bits()["x*x"], 2 * xf, fmt_y, cfg.out_rounding)
+    if plan.square != "one":
+        y_lin = p.op(lambda x: round_to(x, xf, fmt_y, cfg.out_rounding), xs, name="y_lin")
+    if plan.square == "var":
+        return p.op(lambda s, u, v: Mux(s, u, v), coef["square"], y_sq, y_lin, name="y")
+    return y_sq if plan.square == "one" else y_lin
