@@ -101,6 +101,22 @@ def test_exhaustive_one_material_full_rate_and_backpressure(one, cache):
     assert stalled.vectors == cfg.x.max_code + 1
 
 
+@pytest.mark.parametrize("structure", ["direct", "shifted"])
+def test_exhaustive_timing_driven_pipeline(structure, cache):
+    """multiplier_stages = 4 (limb-split products, docs/pipeline.md): every code,
+    back-pressure and a reset, and with ready high one result per cycle."""
+    cfg, rom = scene(["n5", "n45", "n1000"], base=DatapathConfig(structure=structure))
+    r = simulate(cfg, rom, exhaustive=True, multiplier_stages=4, seed=9, valid_prob=0.9, reset_at=[5000],
+                 cache_dir=cache)
+    assert r.passed, r.describe()
+    assert r.vectors == 3 * (cfg.x.max_code + 1)
+    assert r.latency > 2 + 3 * 3  # deeper than the plain ranks
+    full = simulate(cfg, rom, exhaustive=True, multiplier_stages=4, backpressure=False, cache_dir=cache)
+    assert full.passed, full.describe()
+    assert full.min_latency == full.max_latency == full.latency
+    assert full.cycles == full.vectors + full.latency
+
+
 def test_exhaustive_other_widths_and_depth(cache):
     """UQ2.10 in (codes up to 4.0), UQ0.12 out, mixed roundings, two ranks per multiplier."""
     cfg, rom = scene(["n5", "n45", "n1000"], base=MIXED)

@@ -209,6 +209,8 @@ LINT_CASES = [
                                    pa=Step(14, "floor"), pb=Step(30), pc=Step(26),
                                    out=Format(False, 0, 12), out_rounding="half_even"), 1),
     (["n5", "n45"], DatapathConfig(out=Format(False, 1, 15), out_rounding="floor"), 2),
+    (["n45", "n1000", "n5"], None, 4),
+    (["n45"], DatapathConfig(structure="shifted"), 4),
 ]
 
 
@@ -223,7 +225,7 @@ def test_verilator_lint_clean(tmp_path, names, base, k):
     assert "%Warning" not in output and "%Error" not in output, output
 
 
-@pytest.mark.parametrize("names,k", [(["n45", "n1000", "n5"], 1), (["n45"], 0)])
+@pytest.mark.parametrize("names,k", [(["n45", "n1000", "n5"], 1), (["n45"], 0), (["n45", "n5"], 4)])
 def test_lint_waivers_hide_only_writer_artefacts(tmp_path, names, k):
     """Without the three waivers, the only warnings are of those three kinds,
     and no unused-signal warning names a register or a port."""
