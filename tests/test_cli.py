@@ -134,3 +134,40 @@ def test_eval_bad_input(cli, root, text, needle):
 def test_eval_missing_codes_file(cli, root):
     line = one_line_error(cli("eval", SCENE, "--codes", "/nonexistent/codes", cwd=root))
     assert "--codes" in line
+
+
+SMALL = '[datapath]\ninput_bits = 10\noutput_bits = 10\n[[material]]\nname = "a"\nn = 45\n' \
+        '[[material]]\nname = "b"\nn = 5\n'
+
+
+def test_verilog_and_sim_end_to_end(cli, tmp_path):
+    scene = tmp_path / "small.toml"
+    scene.write_text(SMALL)
+    out = tmp_path / "rtl"
+    res = cli("verilog", scene, "-o", out)
+    assert res.returncode == 0, res.stderr
+    manifest = json.loads((out / "specular.json").read_text())
+    p = plan(load_scene(scene))
+    assert [m["name"] for m in manifest["materials"]] == ["a", "b"]
+    assert "module specular" in (out / "specular.v").read_text()
+    # a second run may replace its own output ...
+    assert cli("verilog", scene, "-o", out).returncode == 0
+    # ... but not a directory it did not write
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    line = one_line_error(cli("verilog", scene, "-o", foreign))
+    assert str(foreign) in line or "foreign" in line
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+
+    res = cli("sim", scene, "--exhaustive", "--json", "--vcd", tmp_path / "w.vcd")
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["passed"] and d["mismatches"] == 0
+    assert d["vectors"] == d["expected_vectors"] == len(p.rom) * (p.cfg.x.max_code + 1)
+    assert (tmp_path / "w.vcd").stat().st_size > 0
+    assert "%" in res.stderr  # progress on stderr
+
+    res = cli("sim", scene, "--engine", "amaranth", "--vectors", "200")
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith("PASS amaranth")
