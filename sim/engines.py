@@ -86,9 +86,7 @@ class SimResult:
                 f"{' (exhaustive)' if self.exhaustive else ''}, {self.mismatches} mismatches, "
                 f"{self.vectors_per_second:,.0f} vectors/s, latency {self.latency}")
         if self.first_mismatch:
-            m = self.first_mismatch
-            text += (f"; first mismatch: vector {m.index} material {m.material} x {m.x} "
-                     f"expected {m.expected} got {m.got}")
+            text += f"; first mismatch: {self.first_mismatch}"
         if self.protocol_error:
             text += f"; {self.protocol_error}"
         return text

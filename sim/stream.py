@@ -43,6 +43,10 @@ class Mismatch:
     got: int
     cycle: int
 
+    def __str__(self):
+        return (f"vector {self.index} material {self.material} x {self.x} "
+                f"expected {self.expected} got {self.got}")
+
 
 class StreamChecker:
     """Scoreboard of one stream of vectors through the unit.
@@ -170,9 +174,7 @@ class StreamChecker:
                 f"{self.protocol_errors} protocol errors, {self.cycles} cycles, latency "
                 f"{self.min_latency}..{self.max_latency}, {self.resets} resets")
         if self.first_mismatch:
-            m = self.first_mismatch
-            head += (f"; first mismatch: vector {m.index} material {m.material} x {m.x} "
-                     f"expected {m.expected} got {m.got}")
+            head += f"; first mismatch: {self.first_mismatch}"
         if self.protocol_error:
             head += f"; first protocol error: {self.protocol_error}"
         return head
