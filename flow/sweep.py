@@ -32,7 +32,7 @@ from pathlib import Path
 from cubispec.model.errors import ConfigError
 from cubispec.flow.args import integer
 
-__all__ = ["PARAMETERS", "parse_vary", "grid", "sweep_point", "run_sweep", "csv_text", "COLUMNS",
+__all__ = ["SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "grid", "sweep_point", "run_sweep", "csv_text", "COLUMNS",
            "plot_width", "plot_cost", "add_parser", "cmd_sweep", "main", "MAX_POINTS"]
 
 #: No sweep has more points than this.
@@ -48,6 +48,10 @@ COST_COLUMNS = ("multipliers", "const_multipliers", "multiplier_widths", "max_op
 #: Every column after the varied parameters (``point`` comes first, then one
 #: column per ``--vary`` parameter, in the order given).
 COLUMNS = FORMAT_COLUMNS + ("material", "n", "variant") + ERROR_COLUMNS + FIT_COLUMNS + COST_COLUMNS
+#: With ``--synth``: the point's unit synthesised, placed and routed on ECP5
+#: (``flow/synth.py``; one result per point, repeated on its material rows).
+SYNTH_COLUMNS = ("synth_lut4", "synth_ccu2c", "synth_ff", "synth_mult18x18d", "synth_dp16kd",
+                 "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max")
 
 
 def _parameters():
@@ -285,9 +289,24 @@ def grid(scene_path, varies, progress=None):
 
 
 # -- one point ------------------------------------------------------------------
-def sweep_point(index, assignment, plan):
+def _synth_columns(plan, seeds):
+    from cubispec.flow.synth import synthesize
+    from cubispec.hw.unit import structure
+    from cubispec.hw.verilog import verilog_text
+    k = plan.multiplier_stages
+    res = synthesize(verilog_text(plan.cfg, plan.rom, k, prune=plan.prune), "specular", seeds=seeds,
+                     clock_mhz=plan.scene.hardware["clock_mhz"], progress=lambda msg: None,
+                     latency=structure(plan.cfg, plan.rom, k, plan.prune).latency)
+    cols = {f"synth_{key}": res.resources.get(key, 0) for key in ("lut4", "ccu2c", "ff", "mult18x18d", "dp16kd")}
+    cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max)
+    return cols
+
+
+def sweep_point(index, assignment, plan, synth_seeds=None):
     """The CSV rows (one per material, as dicts) of one grid point. Runs in
-    a worker process (or a Dask worker): it only needs the arguments."""
+    a worker process (or a Dask worker): it only needs the arguments. With
+    ``synth_seeds``, the point's unit is also synthesised (cached by
+    ``flow/synth.py``) and :data:`SYNTH_COLUMNS` are filled."""
     from cubispec.flow.cost import unit_cost
     from cubispec.flow.summary import material_rows
     cfg = plan.cfg
@@ -296,6 +315,7 @@ def sweep_point(index, assignment, plan):
     from cubispec.flow.widths import formats_of
     has = formats_of(cfg)       # the steps this structure has; the others stay empty
     formats = {"structure": cfg.structure, **{k: has.get(k, "") for k in FORMAT_COLUMNS[1:]}}
+    synth = _synth_columns(plan, synth_seeds) if synth_seeds else {}
     rows = []
     for r in material_rows(plan):
         row = {"point": index, **formats, "material": r["name"], "n": r["n"], "variant": r["variant"]}
@@ -303,29 +323,30 @@ def sweep_point(index, assignment, plan):
             row[c] = r["errors"][c]
             row["fit_" + c] = r["float_errors"][c]
         row.update({c: cost[c] for c in COST_COLUMNS})
+        row.update(synth)
         row.update(assignment)       # a varied parameter's column holds the value asked for
         rows.append(row)
     return rows
 
 
 # -- running --------------------------------------------------------------------
-def _run_local(points, jobs, progress):
+def _run_local(points, jobs, progress, synth_seeds=None):
     results = {}
     if jobs <= 1:
         for i, (assignment, plan) in enumerate(points):
-            results[i] = sweep_point(i, assignment, plan)
+            results[i] = sweep_point(i, assignment, plan, synth_seeds)
             progress(len(results))
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(sweep_point, i, a, p): i for i, (a, p) in enumerate(points)}
+        futures = {pool.submit(sweep_point, i, a, p, synth_seeds): i for i, (a, p) in enumerate(points)}
         for f in as_completed(futures):
             results[futures[f]] = f.result()
             progress(len(results))
     return results
 
 
-def _run_dask(points, address, progress):
+def _run_dask(points, address, progress, synth_seeds=None):
     try:
         from distributed import Client
     except ImportError:
@@ -335,7 +356,7 @@ def _run_dask(points, address, progress):
     except (OSError, TimeoutError, ValueError) as e:
         raise ConfigError(f"--scheduler {address}: cannot connect to the Dask scheduler ({e})") from None
     try:
-        futures = [client.submit(sweep_point, i, a, p, pure=False) for i, (a, p) in enumerate(points)]
+        futures = [client.submit(sweep_point, i, a, p, synth_seeds, pure=False) for i, (a, p) in enumerate(points)]
         results = {}
         for i, f in enumerate(futures):          # progress in grid order
             results[i] = f.result()
@@ -345,9 +366,10 @@ def _run_dask(points, address, progress):
         client.close()
 
 
-def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None):
+def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None, synth_seeds=None):
     """All rows of a sweep, in grid order (point, then ROM order), and the
-    names of the varied parameters."""
+    names of the varied parameters. ``synth_seeds``: also synthesise every
+    point with these nextpnr seeds (:data:`SYNTH_COLUMNS`)."""
     say = progress or (lambda msg: None)
     points = grid(scene_path, varies, progress=say)
     names = [n for n, _ in points[0][0]]
@@ -360,7 +382,8 @@ def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None):
         if done == n or done % step == 0:
             say(f"sweep: {done}/{n} points")
 
-    results = _run_dask(points, scheduler, tick) if scheduler else _run_local(points, jobs, tick)
+    results = (_run_dask(points, scheduler, tick, synth_seeds) if scheduler
+               else _run_local(points, jobs, tick, synth_seeds))
     return [row for i in range(n) for row in results[i]], names
 
 
@@ -379,6 +402,7 @@ def csv_text(rows, names):
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     header = ["point", *names, *(c for c in COLUMNS if c not in names)]
+    header += [c for c in SYNTH_COLUMNS if rows and c in rows[0]]
     w.writerow(header)
     for row in rows:
         w.writerow([_cell(row[c]) for c in header])
@@ -490,7 +514,8 @@ def cmd_sweep(args):
     if out.exists() and not out.is_dir():
         raise ConfigError(f"-o {args.output}: exists and is not a directory")
     rows, names = run_sweep(args.scene, args.vary, jobs=args.jobs, scheduler=args.scheduler,
-                            progress=None if args.quiet else _progress)
+                            progress=None if args.quiet else _progress,
+                            synth_seeds=tuple(range(1, args.synth + 1)) if args.synth else None)
     files = {"sweep.csv": csv_text(rows, names).encode(),
              "error_vs_width.png": plot_width(rows, names),
              "error_vs_cost.png": plot_cost(rows)}
@@ -519,6 +544,9 @@ def add_parser(subparsers):
     p.add_argument("--jobs", type=integer("--jobs", 1, 256), default=1, help="worker processes (default 1)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the points on this Dask distributed scheduler instead")
+    p.add_argument("--synth", type=integer("--synth", 1, 50), nargs="?", const=1, default=None, metavar="SEEDS",
+                   help="also synthesise every point on ECP5 (yosys + nextpnr, SEEDS placement seeds, "
+                        "default 1): real LUT, FF, DSP counts and Fmax columns, cached, run in parallel")
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_sweep)

@@ -203,3 +203,32 @@ def test_toml_round_trip():
                          "step_rounding": {"x2": "half_even"}},
             "hardware": {"clock_mhz": 125.5}, "material": [{"name": 'a "b"', "n": 5}, {"name": "c", "n": 4.5}]}
     assert tomllib.loads(sweep.toml_text(data)) == data
+
+
+def test_synth_columns_are_real_synthesis(tiny, tmp_path, monkeypatch):
+    """--synth: every point placed and routed (in parallel), its numbers agreeing
+    with a direct synthesize() call of the same unit, and cached."""
+    from cubispec.flow.synth import synthesize
+    from cubispec.hw.verilog import verilog_text
+    monkeypatch.setenv("CUBISPEC_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "synth"
+    rc = sweep.main([str(tiny / "tiny.toml"), "--vary", "multiplier_stages=0,1", "--synth", "--jobs", "2",
+                     "-o", str(out), "--quiet"])
+    assert rc == 0
+    rows = _rows(out)
+    assert {r["multiplier_stages"] for r in rows} == {"0", "1"}
+    by_k = {}
+    for r in rows:
+        for c in sweep.SYNTH_COLUMNS:
+            assert r[c] != "", c
+        by_k.setdefault(r["multiplier_stages"], r)
+    for k, r in by_k.items():
+        p = plan(parse_scene(TINY.replace("multiplier_stages = 1", f"multiplier_stages = {k}"), "t.toml"))
+        res = synthesize(verilog_text(p.cfg, p.rom, int(k), prune=p.prune), "specular", seeds=(1,),
+                         progress=lambda m: None)
+        assert res.cached                       # the sweep's own run filled the cache
+        assert int(r["synth_ff"]) == res.resources["ff"]
+        assert int(r["synth_mult18x18d"]) == res.resources["mult18x18d"] >= 1
+        assert float(r["synth_fmax_mhz"]) == pytest.approx(res.fmax_mhz)
+    # the registered pipeline is faster than the combinational one
+    assert float(by_k["1"]["synth_fmax_mhz"]) > float(by_k["0"]["synth_fmax_mhz"])
