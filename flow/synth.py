@@ -908,7 +908,10 @@ def _variant_plan(base_plan, overrides):
 
 #: The width sets of ``docs/synthesis.md``: the scene's own, and one with
 #: with x2_frac = x3_frac = 24, coef_frac = 10, product_frac = 17.
-DOC_WIDTHS = (("scene", {}), ("narrow", {"x2_frac": 24, "x3_frac": 24, "coef_frac": 10, "product_frac": 17}))
+#: The rows of docs/synthesis.md: (name, scene overrides[, depths]); without
+#: depths a variant is measured at every depth of ``doc_markdown(stages=...)``.
+DOC_WIDTHS = (("scene", {}), ("narrow", {"x2_frac": 24, "x3_frac": 24, "coef_frac": 10, "product_frac": 17}),
+              ("horner", {"structure": "horner"}, (1, 4)), ("shifted", {"structure": "shifted"}, (1, 4)))
 
 
 def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variants=None, device=None,
@@ -925,13 +928,13 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
     dsp = synthesize_dsp_baseline(**opts)
     clock = base_plan.scene.hardware["clock_mhz"]
     rows = []
-    for vname, overrides in variants:
+    for vname, overrides, *depths in variants:
         p = _variant_plan(base_plan, overrides) if overrides else base_plan
         err = whole_range_error(p)
         cfg = p.cfg
-        widths = (f"x {cfg.x!r}, x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, a {cfg.a!r}, b {cfg.b!r}, "
-                  f"c {cfg.c!r}, y {cfg.out!r}")
-        for k in stages:
+        powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
+        widths = f"x {cfg.x!r}, {powers}a {cfg.a!r}, b {cfg.b!r}, c {cfg.c!r}, y {cfg.out!r}"
+        for k in (depths[0] if depths else stages):
             text, latency = _unit_verilog(p, k)
             r = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                            label=f"{vname}, multiplier_stages = {k}", **opts)
