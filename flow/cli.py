@@ -13,6 +13,7 @@ import numpy as np
 
 from cubispec.flow.args import integer, number
 from cubispec.model.errors import ConfigError
+from cubispec.flow.output import progress as _progress
 
 __all__ = ["main"]
 
@@ -25,10 +26,6 @@ class _Parser(argparse.ArgumentParser):
     # argparse prints the whole usage block; the convention here is one line.
     def error(self, message):
         raise UsageError(f"{self.prog}: {message}")
-
-
-def _progress(msg):
-    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
 class _Counter:

@@ -1,14 +1,16 @@
-"""Writing results: JSON without numpy types or NaN, files that appear whole."""
+"""Writing results: JSON without numpy types or NaN, files that appear whole,
+progress lines on stderr."""
 
 import json
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["jsonable", "dumps", "write_atomic"]
+__all__ = ["jsonable", "dumps", "write_atomic", "progress"]
 
 
 def jsonable(obj):
@@ -48,3 +50,8 @@ def write_atomic(path, data):
         except OSError:
             pass
         raise
+
+
+def progress(msg):
+    """One progress line on stderr (stdout stays for results)."""
+    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)

@@ -51,7 +51,7 @@ from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
 from cubispec.flow.args import integer, number
-from cubispec.flow.output import jsonable
+from cubispec.flow.output import jsonable, progress as _progress
 
 __all__ = [
     "DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front",
@@ -74,10 +74,6 @@ _SEED = 20240501
 
 def _quiet(msg):
     pass
-
-
-def _stderr(msg):
-    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
 # ---------------------------------------------------------------- measurements
@@ -926,7 +922,7 @@ def cmd_report(args):
     from cubispec.model.scene import load_scene
     if args.fmax is not None and args.synth_json is not None:
         raise ConfigError("cubispec report: give --fmax or --synth-json, not both")
-    p = plan_scene(load_scene(args.scene), _stderr)   # a bad scene stops here, before any output
+    p = plan_scene(load_scene(args.scene), _progress)   # a bad scene stops here, before any output
     fmax = None
     if args.fmax is not None:
         fmax = {"fmax_mhz": args.fmax, "source": "--fmax"}
@@ -934,7 +930,7 @@ def cmd_report(args):
         fmax = _fmax_from_json(args.synth_json)
     rep = build_report(p, args.output, deltas=args.deltas, batch_log2=args.batch_log2, repeats=args.repeats,
                        budget=args.budget, claims=not args.no_claims, stability=not args.no_stability,
-                       render=not args.no_render, fmax=fmax, progress=_stderr)
+                       render=not args.no_render, fmax=fmax, progress=_progress)
     out = Path(args.output)
     print(f"report: {out / 'index.html'} (numbers in {out / 'report.json'}, {len(rep['plots'])} plots)")
     for sec in rep["materials"]:

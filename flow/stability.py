@@ -48,7 +48,7 @@ from cubispec.model.metrics import dense_grid, zone_errors
 from cubispec.model.quantize import build_rom
 from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, load_scene
 from cubispec.flow.args import number
-from cubispec.flow.output import jsonable
+from cubispec.flow.output import jsonable, progress as _progress
 
 __all__ = [
     "DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_basis",
@@ -843,10 +843,6 @@ def render_text(res):
     lines.append("")
     lines += [f"* {s}" for s in res["breaks"]]
     return "\n".join(lines) + "\n"
-
-
-def _progress(msg):
-    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
 def cmd_stability(args):

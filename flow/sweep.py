@@ -31,6 +31,7 @@ from pathlib import Path
 
 from cubispec.model.errors import ConfigError
 from cubispec.flow.args import integer
+from cubispec.flow.output import progress as _progress
 
 __all__ = ["SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "grid", "sweep_point", "run_sweep", "csv_text", "COLUMNS",
            "plot_width", "plot_cost", "add_parser", "cmd_sweep", "main", "MAX_POINTS"]
@@ -501,10 +502,6 @@ def plot_cost(rows):
 
 
 # -- command ------------------------------------------------------------------------
-def _progress(msg):
-    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
-
-
 def cmd_sweep(args):
     """``cubispec sweep``: returns the exit status."""
     from cubispec.flow.output import write_atomic

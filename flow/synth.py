@@ -44,6 +44,7 @@ from pathlib import Path
 
 from cubispec.model.errors import ConfigError
 from cubispec.flow.args import integer, number
+from cubispec.flow.output import progress as _progress
 
 __all__ = [
     "SynthError", "SynthResult", "DepthChoice", "synthesize", "synthesize_baseline", "synthesize_dsp_baseline", "dsp_registered_multiplier_verilog", "synth_scene",
@@ -538,7 +539,7 @@ def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=No
     t0 = time.perf_counter()
     seeds = _check_options(device, package, seeds, clock_mhz, target_mhz)
     if progress is None:
-        progress = _stderr_progress
+        progress = _progress
     if cache_dir is ...:
         cache_dir = default_cache_dir()
     label = label or top
@@ -723,7 +724,7 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
         ``None``), ``baseline`` (:class:`SynthResult` or ``None``) and
         ``ratio`` (unit median Fmax / baseline median Fmax).
     """
-    progress = progress or _stderr_progress
+    progress = progress or _progress
     device = device or device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
     opts = dict(device=device, package=package, seeds=seeds, cache_dir=cache_dir, progress=progress,
                 target_mhz=target_mhz)
@@ -757,10 +758,6 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
 
 
 # -- command line ------------------------------------------------------------
-def _stderr_progress(msg):
-    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
-
-
 def _fmt_res(r):
     return (f"LUT4 {r['lut4']}, CCU2C {r['ccu2c']}, FF {r['ff']}, MULT18X18D {r['mult18x18d']}, "
             f"DP16KD {r['dp16kd']}")
@@ -919,7 +916,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
     """``docs/synthesis.md``: the scene's unit for every structure, depth and
     width set, with the baseline multiplier, every number measured now."""
     from cubispec.model.scene import load_scene, plan
-    progress = progress or _stderr_progress
+    progress = progress or _progress
     base_plan = plan(load_scene(scene_path))
     device = device or device_from_target(base_plan.scene.hardware.get("target", "ecp5-25k"))
     opts = dict(device=device, package=package, seeds=tuple(seeds), cache_dir=cache_dir, progress=progress)

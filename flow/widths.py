@@ -15,7 +15,7 @@ import sys
 
 from cubispec.flow.cost import COST_ORDER, cost_key, unit_cost
 from cubispec.model.budget import has_budget
-from cubispec.flow.output import dumps
+from cubispec.flow.output import dumps, progress as _progress
 
 __all__ = ["search_cost", "choose", "plan_with_budget", "report_text", "formats_of", "add_parser", "cmd_widths", "main"]
 
@@ -24,10 +24,6 @@ def search_cost(plan):
     """``(key, facts)`` of ``plan``'s unit for the width search."""
     facts = unit_cost(plan.cfg, plan.rom, plan.multiplier_stages)
     return cost_key(facts), facts
-
-
-def _progress(msg):
-    print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
 def choose(scene, progress=None):
