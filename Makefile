@@ -1,22 +1,33 @@
 # cubispec: `make demo` runs the main job on scenes/default.toml, `make test` the tests.
 # Both run `setup` first, which is fast when nothing changed.
+#
+# `setup` installs exactly requirements.lock (every distribution, pinned with ==,
+# pip and setuptools included) into a new .venv, then cubispec itself without
+# touching the pins. `lock` re-resolves the lock to the newest releases that
+# pyproject.toml allows, regenerates every generated doc with them and shows
+# what moved. `docs` regenerates the generated docs with the installed tools.
 
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
+LOCK   := requirements.lock
 STAMP  := $(VENV)/.installed
 SCENE  ?= scenes/default.toml
 OUT    ?= out
 PYTEST_ARGS ?=
+LOCK_VENV := build/lock-venv
 
-.PHONY: setup demo test bench lint clean
+.PHONY: setup demo test bench lint docs lock clean
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
-	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+# A new lock means a new venv: nothing of the old resolution may stay behind.
+$(STAMP): pyproject.toml $(LOCK)
+	rm -rf $(VENV)
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --no-deps -r $(LOCK)
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(PY) -m pip check
 	@touch $(STAMP)
 
 demo: setup
@@ -30,7 +41,27 @@ bench: setup
 	$(PY) benchmarks/bench_sim.py
 
 lint: setup
-	$(PY) -m pyflakes model hw sim flow tests benchmarks
+	$(PY) -m pyflakes tools model hw sim flow tests benchmarks
+
+# Every generated doc, from its generator, with the installed tools (synthesis is cached).
+docs: setup
+	$(PY) -m cubispec.flow.docs --scene $(SCENE)
+
+# The newest releases pyproject.toml allows, resolved in a scratch venv; then
+# the docs regenerated with them, and the diff of the lock and of the docs.
+lock:
+	rm -rf $(LOCK_VENV)
+	$(PYTHON) -m venv $(LOCK_VENV)
+	$(LOCK_VENV)/bin/python -m pip install --quiet --upgrade pip setuptools
+	$(LOCK_VENV)/bin/python -m pip install --quiet '.[dev]'
+	{ echo "# The exact environment of 'make setup' (pip install --no-deps -r $(LOCK))."; \
+	  echo "# Written by 'make lock' on $$(date -u +%Y-%m-%d) with $$($(LOCK_VENV)/bin/python -V); do not edit by hand."; \
+	  $(LOCK_VENV)/bin/python -m pip freeze --all --exclude cubispec; } > $(LOCK).new
+	mv $(LOCK).new $(LOCK)
+	rm -rf $(LOCK_VENV)
+	$(MAKE) docs
+	git --no-pager diff --stat -- $(LOCK) docs
+	git --no-pager diff --word-diff=plain --unified=0 -- $(LOCK) docs
 
 clean:
 	rm -rf $(OUT) build .pytest_cache

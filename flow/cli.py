@@ -14,6 +14,7 @@ import numpy as np
 from cubispec.flow.args import integer, number
 from cubispec.model.errors import ConfigError
 from cubispec.flow.output import progress as _progress
+from cubispec.tools.versions import versions
 
 __all__ = ["main"]
 
@@ -170,7 +171,7 @@ def _sim_dict(res):
             "protocol_errors": res.protocol_errors, "protocol_error": res.protocol_error,
             "passed": res.passed, "latency": res.latency, "cycles": res.cycles,
             "seconds": res.seconds, "vectors_per_second": res.vectors_per_second,
-            "build_seconds": res.build_seconds}
+            "build_seconds": res.build_seconds, "tools": versions()}
 
 
 def _report_sim(res, as_json=False):

@@ -18,6 +18,7 @@ from pathlib import Path
 from amaranth.back import verilog as amaranth_verilog
 
 from ..model.errors import ConfigError
+from ..tools.versions import versions
 from .unit import SpecularUnit, material_width, structure
 
 __all__ = ["TOP", "VERILOG_NAME", "MANIFEST_NAME", "GENERATOR", "MANIFEST_VERSION", "PORTS",
@@ -66,11 +67,7 @@ def _wrap_lines(text, width=76, prefix="//   "):
 
 
 def _version():
-    try:
-        from importlib.metadata import version
-        return version("cubispec")
-    except Exception:  # not installed (running from a source tree)
-        return "unknown"
+    return versions(("cubispec",))["cubispec"]
 
 
 _FORMS = {
@@ -234,6 +231,7 @@ def _manifest(cfg, rom, st, materials_meta=None):
     return {
         "generator": GENERATOR,
         "generator_version": _version(),
+        "tools": versions(),
         "manifest_version": MANIFEST_VERSION,
         "top": TOP,
         "verilog": VERILOG_NAME,

@@ -1,14 +1,12 @@
 """The paper's claims: the committed document is the code's output, and the verdicts
 agree with the SUMMARY's independent re-derivation."""
 
-from pathlib import Path
-
 import pytest
 
 from cubispec.flow.claims import METRICS, paper_claims, render_markdown
 from cubispec.model.errors import ConfigError
+from util import check_generated
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "paper-claims.md"
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +20,7 @@ def _claim(claims, cid):
 
 
 def test_doc_is_generated(claims):
-    assert DOC.read_text(encoding="utf-8") == render_markdown(claims), (
-        "docs/paper-claims.md is stale: python -m cubispec.flow.claims > docs/paper-claims.md")
+    check_generated("docs/paper-claims.md", lambda: render_markdown(claims))
 
 
 def test_accuracy_claims_hold_at_45(claims):

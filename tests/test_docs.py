@@ -42,6 +42,15 @@ def test_every_subcommand_is_in_the_readme(root):
     assert set(_subparsers()) <= shown
 
 
-@pytest.mark.parametrize("target", ["setup", "demo", "test", "bench", "lint"])
+@pytest.mark.parametrize("target", ["setup", "demo", "test", "bench", "lint", "docs", "lock"])
 def test_makefile_targets(root, target):
     assert re.search(rf"^{target}:", (root / "Makefile").read_text(), re.M)
+    if target in ("docs", "lock"):
+        assert f"make {target}" in (root / "README.md").read_text()
+
+
+def test_setup_installs_exactly_the_lock_and_follows_it(root):
+    make = (root / "Makefile").read_text()
+    # the stamp depends on the lock, so a new lock means a new install
+    assert re.search(r"^\$\(STAMP\): .*\$\(LOCK\)", make, re.M)
+    assert "--no-deps -r $(LOCK)" in make and "LOCK   := requirements.lock" in make

@@ -4,6 +4,7 @@
 import pytest
 
 from cubispec.flow import pruning
+from util import check_generated
 
 
 
@@ -34,6 +35,5 @@ def test_exact_structure_for_n_1_and_2(res):
     assert res["exact-1"][1].cells < res["exact-1-2"][1].cells      # no square at all
 
 
-def test_doc_is_the_generators_output(res, root):
-    doc = (root / "docs" / "pruning.md").read_text()
-    assert doc == pruning.doc_markdown(res), "regenerate: python -m cubispec.flow.pruning > docs/pruning.md"
+def test_doc_is_the_generators_output(res):
+    check_generated("docs/pruning.md", lambda: pruning.doc_markdown(res))
