@@ -28,6 +28,7 @@ from cubispec.hw.verilog import verilog_text
 from cubispec.model.fit import fit
 from cubispec.model.datapath import DatapathConfig
 from cubispec.model.quantize import build_rom, coefficient_formats
+from cubispec.model.unit import UnitSpec
 from cubispec.sim.cocotb_bench import run_cocotb
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim.verilator import build_harness, run_harness
@@ -56,6 +57,7 @@ def main(argv=None):
     say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     cfg, rom = scene()
+    spec = UnitSpec(cfg, rom)
     say(f"unit: {len(rom)} materials (n = {', '.join(f'{m.n:g}' for m in rom.materials)}), "
         f"x {cfg.x!r}, y {cfg.out!r}, coefficients {cfg.a!r} {cfg.b!r} {cfg.c!r}")
 
@@ -63,7 +65,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         src = Path(tmp) / "specular.v"
-        src.write_text(verilog_text(cfg, rom, 1))
+        src.write_text(verilog_text(spec))
         binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, cache_dir=cache / "verilator")
     harness_build = time.perf_counter() - t0
     material, x = exhaustive_stimulus(cfg, rom, seed=0)
@@ -80,7 +82,7 @@ def main(argv=None):
                       "cycles": r.cycles, "latency": [r.min_latency, r.max_latency]}
 
     t0 = time.perf_counter()
-    c = run_cocotb(cfg, rom, vectors=args.cocotb_vectors, seed=1, cache_dir=cache / "cocotb")
+    c = run_cocotb(spec, vectors=args.cocotb_vectors, seed=1, cache_dir=cache / "cocotb")
     cocotb_wall = time.perf_counter() - t0
     if not c.passed:
         raise SystemExit(f"cocotb failed: {c.failures} (log {c.log})")
@@ -88,7 +90,7 @@ def main(argv=None):
         "vectors": c.vectors, "seconds": c.seconds, "vectors_per_second": c.vectors_per_second,
         "cycles": c.report["stream_random_handshake"]["cycles"]}
 
-    a = simulate(cfg, rom, engine="amaranth", exhaustive=False, vectors=args.amaranth_vectors, seed=1,
+    a = simulate(spec, engine="amaranth", exhaustive=False, vectors=args.amaranth_vectors, seed=1,
                  valid_prob=0.8)
     if not a.passed:
         raise SystemExit(f"amaranth failed: {a.describe()}")

@@ -148,7 +148,7 @@ def cmd_eval(args):
 def cmd_verilog(args):
     from cubispec.hw.verilog import emit
     p = _plan(args.scene)
-    manifest = emit(p.cfg, p.rom, args.output, multiplier_stages=p.multiplier_stages, prune=p.prune)
+    manifest = emit(p.unit, args.output)
     print(f"wrote {Path(args.output) / 'specular.v'} and {Path(args.output) / 'specular.json'} "
           f"(latency {manifest['latency']} cycles, {len(p.rom)} material(s))")
     return 0
@@ -157,9 +157,8 @@ def cmd_verilog(args):
 # -- sim -----------------------------------------------------------------
 def _run_sim(p, engine, exhaustive, vectors, seed, vcd):
     from cubispec.sim.engines import simulate
-    return simulate(p.cfg, p.rom, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
-                    multiplier_stages=p.multiplier_stages, vcd=vcd, progress=_Counter(f"{engine} vectors"),
-                    prune=p.prune)
+    return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
+                    vcd=vcd, progress=_Counter(f"{engine} vectors"))
 
 
 def _sim_dict(res):
@@ -171,7 +170,7 @@ def _sim_dict(res):
             "protocol_errors": res.protocol_errors, "protocol_error": res.protocol_error,
             "passed": res.passed, "latency": res.latency, "cycles": res.cycles,
             "seconds": res.seconds, "vectors_per_second": res.vectors_per_second,
-            "build_seconds": res.build_seconds, "tools": versions()}
+            "build_seconds": res.build_seconds, "unit": res.unit, "tools": versions()}
 
 
 def _report_sim(res, as_json=False):
@@ -212,7 +211,7 @@ def cmd_demo(args):
     # anything else lands in out/.
     _progress("generating Verilog")
     vdir = out / "verilog"
-    manifest = emit(p.cfg, p.rom, vdir, multiplier_stages=p.multiplier_stages, prune=p.prune)
+    manifest = emit(p.unit, vdir)
     _progress("measuring the fixed-point unit on every input code")
     rows = material_rows(p)
     write_atomic(out / "summary.md", summary_markdown(p, rows))

@@ -26,7 +26,6 @@ constant multiplier in LUTs); it counts multipliers with a constant operand
 
 from math import ceil
 
-from cubispec.model.errors import ConfigError
 
 __all__ = ["DSP_WIDTH", "dsp18_blocks", "unit_cost", "cost_key", "COST_ORDER"]
 
@@ -45,20 +44,13 @@ def dsp18_blocks(widths, signed):
     return ceil(wa / DSP_WIDTH) * ceil(wb / DSP_WIDTH)
 
 
-def unit_cost(cfg, rom, multiplier_stages=1):
-    """The cost facts of the unit for ``cfg`` and ``rom`` (a dictionary with
-    stable keys), from :func:`cubispec.hw.unit.structure`.
-
-    Raises :class:`ConfigError` when the RTL cannot build the configuration
-    (for example a structure it does not implement).
-    """
+def unit_cost(spec):
+    """The cost facts of the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`),
+    a dictionary with stable keys, from :func:`cubispec.hw.unit.structure`.
+    An assertion of the RTL is a bug of cubispec and surfaces as one."""
     from cubispec.hw.unit import structure
-    try:
-        st = structure(cfg, rom, multiplier_stages)
-    except ConfigError:
-        raise
-    except (NotImplementedError, AssertionError) as e:
-        raise ConfigError(f"the RTL cannot build structure {cfg.structure!r}: {e}") from None
+    st = structure(spec)
+    cfg = spec.cfg
     muls = st.multipliers
     per = [dsp18_blocks(m.widths, m.signed) for m in muls]
     return {

@@ -5,7 +5,7 @@ configuration and ROM prove can never change an output: the cutoff
 comparator, the clamp's sides, ROM fields that are the same for every
 material, the square of an ``exact`` unit whose materials are all ``n = 1``.
 For a few small scenes this module writes the Verilog of both units
-(``hw.verilog.verilog_text(..., prune=False / True)``), runs Yosys' generic
+(``hw.verilog.verilog_text`` of the unit with ``prune`` False and True), runs Yosys' generic
 ``synth -flatten`` and ``stat`` on each, and tabulates the cells:
 
 ``docs/pruning.md`` is its output (``make docs``, :mod:`cubispec.flow.docs`).
@@ -133,8 +133,9 @@ def run_case(case, progress=None):
     for prune in (False, True):
         if progress:
             progress(f"pruning: synthesising {case.name} ({'pruned' if prune else 'generic'})")
-        st = structure(p.cfg, p.rom, p.multiplier_stages, prune=prune)
-        cells, ffs, by_type = synth_stat(verilog_text(p.cfg, p.rom, p.multiplier_stages, prune=prune))
+        spec = p.unit.replace(prune=prune)
+        st = structure(spec)
+        cells, ffs, by_type = synth_stat(verilog_text(spec))
         out.append(Synth(case.name, prune, p.cfg.structure, tuple(st.pruned), cells, ffs, by_type))
     return tuple(out)
 

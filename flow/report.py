@@ -240,54 +240,28 @@ def _time_golden(cfg, rom, batch, repeats, rng):
 def _hardware(plan, fmax=None):
     """Latency, clock and throughput of the RTL unit."""
     from cubispec.hw.unit import structure
-    prune = getattr(plan, "prune", True)
-    try:
-        try:
-            st = structure(plan.cfg, plan.rom, plan.multiplier_stages, prune=prune)
-        except TypeError:      # a unit without the prune option
-            st = structure(plan.cfg, plan.rom, plan.multiplier_stages)
-        latency, reg_bits, rom_bits, why = st.latency, st.register_bits, st.rom_bits, None
-    except ConfigError as e:   # a structure the RTL does not build
-        latency, reg_bits, rom_bits, why = None, None, None, str(e)
+    st = structure(plan.unit)
     clock = float(plan.scene.hardware["clock_mhz"])
     source = "the scene's hardware.clock_mhz"
     if fmax is not None:
         clock, source = float(fmax["fmax_mhz"]), fmax["source"]
     period = 1.0 / (clock * 1e6)
-    return {"latency_cycles": latency, "clock_mhz": clock, "clock_source": source,
-            "multiplier_stages": plan.multiplier_stages, "register_bits": reg_bits, "rom_bits": rom_bits,
-            "results_per_s": clock * 1e6, "time_per_result_s": period,
-            "latency_s": None if latency is None else latency * period,
-            "scene_clock_mhz": float(plan.scene.hardware["clock_mhz"]), "unavailable": why}
+    return {"latency_cycles": st.latency, "clock_mhz": clock, "clock_source": source,
+            "multiplier_stages": plan.multiplier_stages, "register_bits": st.register_bits,
+            "rom_bits": st.rom_bits, "results_per_s": clock * 1e6, "time_per_result_s": period,
+            "latency_s": st.latency * period,
+            "scene_clock_mhz": float(plan.scene.hardware["clock_mhz"])}
 
 
 def cached_fmax(plan):
-    """The median Fmax of this exact unit from ``flow/synth.py``'s cache, or ``None``.
-
-    Never runs a tool: the synthesis call is aborted at the first sign that a
-    result is not cached (its progress message announcing a Yosys or nextpnr
-    run), and any failure (synthesis module or YoWASP tools missing, no cache)
-    gives ``None``.
-    """
-    try:
-        from cubispec.flow import synth
-        cache = Path(synth.default_cache_dir())
-        if not cache.is_dir() or not any(cache.glob("nextpnr-*.json")):
-            return None
-        from cubispec.hw.verilog import verilog_text
-
-        class _NotCached(Exception):
-            pass
-
-        def progress(msg):
-            if str(msg).startswith(("yosys", "nextpnr")):
-                raise _NotCached()
-
-        text = verilog_text(plan.cfg, plan.rom, plan.multiplier_stages)
-        device = synth.device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
-        res = synth.synthesize(text, "specular", device=device, clock_mhz=plan.scene.hardware["clock_mhz"],
-                               progress=progress)
-    except Exception:   # noqa: BLE001 - any failure means "no cached Fmax"
+    """The median Fmax of this exact unit from ``flow/synth.py``'s cache, or
+    ``None`` when it is not cached. Never runs a tool."""
+    from cubispec.flow import synth
+    from cubispec.hw.verilog import verilog_text
+    device = synth.device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
+    res = synth.synthesize(verilog_text(plan.unit), "specular", device=device,
+                           clock_mhz=plan.scene.hardware["clock_mhz"], cached_only=True)
+    if res is None:
         return None
     return {"fmax_mhz": res.fmax_mhz, "source": f"measured Fmax (cached {synth.__name__} result, ECP5-{device}, "
                                                 f"median of seeds {', '.join(map(str, res.seeds))})"}
@@ -835,9 +809,7 @@ def render_html(report):
             f"{hw['latency_cycles']} cycles, one result per clock; clock {hw['clock_mhz']:g} MHz "
             f"({_esc(hw['clock_source'])}): {hw['results_per_s'] / 1e6:.4g} M results/s, "
             f"{_time(hw['time_per_result_s'])} per result, latency {_time(hw['latency_s'])}; "
-            f"{hw['register_bits']} register bits, ROM {hw['rom_bits']} bits"
-            + (f" (the RTL's structure is unavailable: {_esc(hw['unavailable'])})" if hw.get("unavailable") else "")
-            + ".</p>",
+            f"{hw['register_bits']} register bits, ROM {hw['rom_bits']} bits.</p>",
             "<h2>How it is measured</h2>",
             "<p>Errors against x^n (float64 pow) with <code>model.metrics.zone_errors</code>, the zones from the "
             "material's Q and G: the float rows on <code>metrics.dense_grid</code> (2^16 + 1 points over the zone "

@@ -294,10 +294,9 @@ def _synth_columns(plan, seeds):
     from cubispec.flow.synth import synthesize
     from cubispec.hw.unit import structure
     from cubispec.hw.verilog import verilog_text
-    k = plan.multiplier_stages
-    res = synthesize(verilog_text(plan.cfg, plan.rom, k, prune=plan.prune), "specular", seeds=seeds,
+    res = synthesize(verilog_text(plan.unit), "specular", seeds=seeds,
                      clock_mhz=plan.scene.hardware["clock_mhz"], progress=lambda msg: None,
-                     latency=structure(plan.cfg, plan.rom, k, plan.prune).latency)
+                     latency=structure(plan.unit).latency)
     cols = {f"synth_{key}": res.resources.get(key, 0) for key in ("lut4", "ccu2c", "ff", "mult18x18d", "dp16kd")}
     cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max)
     return cols
@@ -311,7 +310,7 @@ def sweep_point(index, assignment, plan, synth_seeds=None):
     from cubispec.flow.cost import unit_cost
     from cubispec.flow.summary import material_rows
     cfg = plan.cfg
-    cost = unit_cost(cfg, plan.rom, plan.multiplier_stages)
+    cost = unit_cost(plan.unit)
     cost["multiplier_stages"] = plan.multiplier_stages
     from cubispec.flow.widths import formats_of
     has = formats_of(cfg)       # the steps this structure has; the others stay empty

@@ -499,7 +499,7 @@ def _quiet(msg):
 
 def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=None, seeds=(1, 2, 3),
                cache_dir=..., progress=None, latency=None, target_mhz=TARGET_MHZ, clock="clk",
-               label=None):
+               label=None, cached_only=False):
     """Synthesise, place and route module ``top`` in its timing wrapper.
 
     Parameters
@@ -525,10 +525,13 @@ def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=No
         nextpnr's timing target (``--freq``), kept above what the device reaches.
     label : str or None
         What progress messages call the design (default ``top``).
+    cached_only : bool
+        Run no tool: the cached result, or ``None`` when any part of it
+        (the Yosys run, any seed's nextpnr run) is not in the cache.
 
     Returns
     -------
-    SynthResult
+    SynthResult or None
 
     Raises
     ------
@@ -557,6 +560,8 @@ def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=No
     with tempfile.TemporaryDirectory(prefix="cubispec-synth-") as work:
         work = Path(work)
         if ydata is None or netlist_path is None or not netlist_path.is_file():
+            if cached_only:
+                return None
             all_cached = False
             progress(f"yosys synth_ecp5: {label}")
             (work / "unit.v").write_text(verilog_text)
@@ -591,6 +596,8 @@ def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=No
                          "device": device, "package": package, "freq": target_mhz, "seed": seed})
             run = _cache_get(cache_dir, "nextpnr", nkey)
             if run is None:
+                if cached_only:
+                    return None
                 all_cached = False
                 progress(f"nextpnr-ecp5 --{device} --package {package}: {label}, seed {seed} "
                          f"({i + 1}/{len(seeds)})")
@@ -690,12 +697,11 @@ def choose_depth(fmax_by_depth, register_bits_by_depth, clock_mhz):
 
 
 # -- scenes ------------------------------------------------------------------
-def _unit_verilog(plan, stages):
-    from cubispec.hw.unit import SpecularUnit
+def _unit_verilog(spec):
+    """The Verilog text and the latency of the unit ``spec``, whole."""
+    from cubispec.hw.unit import structure
     from cubispec.hw.verilog import verilog_text
-    unit = SpecularUnit(plan.cfg, plan.rom, multiplier_stages=stages)
-    unit._MustUse__silence = True   # built only to read its latency, never elaborated
-    return verilog_text(plan.cfg, plan.rom, stages), unit.latency
+    return verilog_text(spec), structure(spec).latency
 
 
 def device_from_target(target):
@@ -740,7 +746,7 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
         depths = list(range(max_stages + 1))
         clock = clock_mhz
     for k in depths:
-        text, latency = _unit_verilog(plan, k)
+        text, latency = _unit_verilog(plan.unit.replace(multiplier_stages=k))
         tried[k] = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                               label=f"unit, multiplier_stages = {k}", **opts)
         if clock_mhz is not None and tried[k].fmax_mhz >= clock_mhz:
@@ -937,7 +943,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
         widths = f"x {cfg.x!r}, {powers}a {cfg.a!r}, b {cfg.b!r}, c {cfg.c!r}, y {cfg.out!r}"
         for k in (depths[0] if depths else stages):
-            text, latency = _unit_verilog(p, k)
+            text, latency = _unit_verilog(p.unit.replace(multiplier_stages=k))
             r = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                            label=f"{vname}, multiplier_stages = {k}", **opts)
             rows.append((cfg.structure, k, vname, widths, r, err))

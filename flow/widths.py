@@ -22,7 +22,7 @@ __all__ = ["search_cost", "choose", "plan_with_budget", "report_text", "formats_
 
 def search_cost(plan):
     """``(key, facts)`` of ``plan``'s unit for the width search."""
-    facts = unit_cost(plan.cfg, plan.rom, plan.multiplier_stages)
+    facts = unit_cost(plan.unit)
     return cost_key(facts), facts
 
 

@@ -13,20 +13,13 @@ from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from ..model.datapath import DatapathConfig
 from ..model.errors import ConfigError
 from ..model.fixedpoint import Format
 from ..model.golden import PRUNABLE, idle_steps
-from ..model.rom import Rom
+from ..model.unit import TIMED_STAGES, UnitSpec
 from .arith import align, clamp, fit, round_to, round_window
 
-__all__ = ["TIMED_STAGES", "Multiplier", "RegisterStage", "Structure", "SpecularUnit", "structure", "material_width"]
-
-
-TIMED_STAGES = 4
-"""``multiplier_stages`` from which the unit is the timing-driven pipeline
-(``docs/pipeline.md``, "The timing-driven pipeline"); 0 .. 3 keep
-``2 + 3 * multiplier_stages`` ranks."""
+__all__ = ["Multiplier", "RegisterStage", "Structure", "SpecularUnit", "structure", "material_width"]
 
 
 def material_width(rom):
@@ -261,18 +254,9 @@ class _Plan:
         self.pruned = tuple(pruned)
 
 
-def _check(cfg, rom, multiplier_stages, prune=True):
-    if not isinstance(cfg, DatapathConfig):
-        raise ConfigError(f"cfg must be a DatapathConfig, not {cfg!r}")
-    if not isinstance(rom, Rom):
-        raise ConfigError(f"rom must be a Rom, not {rom!r}")
-    if rom.cfg != cfg:
-        raise ConfigError("rom must be coded in the same DatapathConfig as the unit")
-    if (not isinstance(multiplier_stages, int) or isinstance(multiplier_stages, bool)
-            or multiplier_stages < 0):
-        raise ConfigError(f"multiplier_stages must be an integer >= 0, not {multiplier_stages!r}")
-    if not isinstance(prune, bool):
-        raise ConfigError(f"prune must be True or False, not {prune!r}")
+def _check(spec):
+    if not isinstance(spec, UnitSpec):
+        raise ConfigError(f"a unit must be described by a UnitSpec, not {spec!r}")
 
 
 class _Ports:
@@ -285,19 +269,21 @@ class _Ports:
         self.o_y = Signal(cfg.out.width)
 
 
-def structure(cfg, rom, multiplier_stages=1, prune=True):
+def structure(spec):
     """The :class:`Structure` (latency, register ranks, multipliers, what was
-    pruned) of the unit for ``cfg`` and ``rom``, without making a component.
+    pruned) of the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`),
+    without making a component.
 
     Runs the same construction as :meth:`SpecularUnit.elaborate`, recording
     instead of building, so the numbers are those of the circuit.
     """
-    _check(cfg, rom, multiplier_stages, prune)
-    plan = _Plan(cfg, rom, prune)
+    _check(spec)
+    cfg, rom = spec.cfg, spec.rom
+    plan = _Plan(cfg, rom, spec.prune)
     dry = _Builder(None, Signal())
-    _build(dry, cfg, rom, multiplier_stages, _Ports(cfg, rom), plan)
+    _build(dry, cfg, rom, spec.multiplier_stages, _Ports(cfg, rom), plan)
     width = sum(rom.field_widths()[f] for f in plan.stored)
-    return Structure(multiplier_stages, len(rom) > 1, tuple(dry.stages), tuple(dry.multipliers),
+    return Structure(spec.multiplier_stages, len(rom) > 1, tuple(dry.stages), tuple(dry.multipliers),
                      len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored)
 
 
@@ -307,23 +293,24 @@ class SpecularUnit(wiring.Component):
 
     Parameters
     ----------
-    cfg : DatapathConfig
-        Every width and rounding step, and the structure (``direct``,
-        ``horner``, ``shifted`` or ``exact``).
-    rom : Rom
-        The materials' codes, coded in ``cfg``. With one material there is no
-        ROM and no ``i_material`` port: the codes are constants.
-    multiplier_stages : int
-        Register ranks after each multiplier level, ``>= 0``. With 0 the whole
-        datapath is combinational between the input and output registers.
-        From :data:`TIMED_STAGES` (4) on, the timing-driven pipeline instead:
-        every multiplier split into DSP-sized limb products registered at the
-        DSP, at most one carry chain per rank (``docs/pipeline.md``).
-    prune : bool
-        Leave out what the configuration and the ROM prove can never change
-        an output (:attr:`Structure.pruned`, ``docs/pipeline.md``); the
-        outputs are the same either way. ``False`` builds the generic unit of
-        the structure (for comparisons).
+    spec : UnitSpec
+        The unit, whole (:class:`~cubispec.model.unit.UnitSpec`):
+
+        * ``cfg``: every width and rounding step, and the structure
+          (``direct``, ``horner``, ``shifted`` or ``exact``);
+        * ``rom``: the materials' codes. With one material there is no ROM
+          and no ``i_material`` port: the codes are constants;
+        * ``multiplier_stages``: with the ``levels`` schedule (0 .. 3), the
+          register ranks after each multiplier level; 0 makes the whole
+          datapath combinational between the input and output registers.
+          At :data:`~cubispec.model.unit.TIMED_STAGES` (4), the ``timed``
+          schedule: every multiplier split into DSP-sized limb products
+          registered at the DSP, at most one carry chain per rank
+          (``docs/pipeline.md``);
+        * ``prune``: leave out what the configuration and the ROM prove can
+          never change an output (:attr:`Structure.pruned`); the outputs are
+          the same either way. ``False`` builds the generic unit of the
+          structure.
 
     Members
     -------
@@ -344,11 +331,10 @@ class SpecularUnit(wiring.Component):
     ``docs/pipeline.md`` describes the ranks, the handshake and the reset.
     """
 
-    def __init__(self, cfg, rom, multiplier_stages=1, prune=True):
-        self._structure = structure(cfg, rom, multiplier_stages, prune)
-        self._cfg = cfg
-        self._rom = rom
-        self._prune = prune
+    def __init__(self, spec):
+        self._structure = structure(spec)
+        self._spec = spec
+        cfg, rom = spec.cfg, spec.rom
         members = {"i_valid": In(1), "i_ready": Out(1), "i_x": In(cfg.x.width)}
         if self.has_rom:
             members["i_material"] = In(material_width(rom))
@@ -357,16 +343,21 @@ class SpecularUnit(wiring.Component):
 
     # -- facts ---------------------------------------------------------------
     @property
+    def spec(self):
+        """The :class:`~cubispec.model.unit.UnitSpec` this unit was built from."""
+        return self._spec
+
+    @property
     def cfg(self):
-        return self._cfg
+        return self._spec.cfg
 
     @property
     def rom(self):
-        return self._rom
+        return self._spec.rom
 
     @property
     def prune(self):
-        return self._prune
+        return self._spec.prune
 
     @property
     def structure(self):
@@ -425,8 +416,8 @@ class SpecularUnit(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         ce = Signal()
-        plan = _Plan(self._cfg, self._rom, self._prune)
-        out_valid = _build(_Builder(m, ce), self._cfg, self._rom, self.multiplier_stages, self, plan)
+        plan = _Plan(self.cfg, self.rom, self.prune)
+        out_valid = _build(_Builder(m, ce), self.cfg, self.rom, self.multiplier_stages, self, plan)
         rst = ResetSignal("sync")
         m.d.comb += [
             self.o_valid.eq(out_valid & ~rst),

@@ -119,10 +119,6 @@ def _expected_ports(unit):
     return [p for p in PORTS if p != "i_material" or unit.has_rom]
 
 
-def _unit(cfg, rom, multiplier_stages, prune=True):
-    return SpecularUnit(cfg, rom, multiplier_stages, prune)
-
-
 def _text(unit):
     body = amaranth_verilog.convert(unit, name=TOP, emit_src=False)
     found = ports_of(body)
@@ -136,23 +132,20 @@ def _text(unit):
     return _header(unit) + body + _footer()
 
 
-def verilog_text(cfg, rom, multiplier_stages=1, prune=True):
-    """The text of ``specular.v`` for ``cfg`` and ``rom``.
+def verilog_text(spec):
+    """The text of ``specular.v`` for the unit ``spec``.
 
     Parameters
     ----------
-    cfg : DatapathConfig
-    rom : Rom
-    multiplier_stages : int
-        Register ranks after each multiplier level (see :class:`SpecularUnit`).
-    prune : bool
-        Leave out what the ROM proves idle (see :class:`SpecularUnit`).
+    spec : UnitSpec
+        The unit, whole (:class:`~cubispec.model.unit.UnitSpec`; see
+        :class:`~cubispec.hw.unit.SpecularUnit`).
 
     Returns
     -------
     str
     """
-    return _text(_unit(cfg, rom, multiplier_stages, prune))
+    return _text(SpecularUnit(spec))
 
 
 def _port_table(cfg, rom, st):
@@ -220,7 +213,8 @@ def _materials(rom, materials_meta):
     return out
 
 
-def _manifest(cfg, rom, st, materials_meta=None):
+def _manifest(spec, st, materials_meta=None):
+    cfg, rom = spec.cfg, spec.rom
     fields = {}
     signs = rom.field_signs()
     for name, (lsb, width) in rom.field_slices().items():
@@ -240,6 +234,8 @@ def _manifest(cfg, rom, st, materials_meta=None):
         "latency": st.latency,
         "initiation_interval": 1,
         "multiplier_stages": st.multiplier_stages,
+        "schedule": spec.schedule,
+        "prune": spec.prune,
         "structure": st.structure,
         "pruned": list(st.pruned),
         "handshake": ("valid/ready; a transfer happens at a rising edge where valid and ready are "
@@ -268,9 +264,10 @@ def _manifest(cfg, rom, st, materials_meta=None):
     }
 
 
-def manifest(cfg, rom, multiplier_stages=1, materials_meta=None, prune=True):
-    """The manifest dictionary that :func:`emit` writes as ``specular.json``."""
-    return _manifest(cfg, rom, structure(cfg, rom, multiplier_stages, prune), materials_meta)
+def manifest(spec, materials_meta=None):
+    """The manifest dictionary that :func:`emit` writes as ``specular.json``
+    for the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`)."""
+    return _manifest(spec, structure(spec), materials_meta)
 
 
 def _is_previous_output(path):
@@ -285,7 +282,7 @@ def _is_previous_output(path):
     return isinstance(data, dict) and data.get("generator") == GENERATOR
 
 
-def emit(cfg, rom, out_dir, multiplier_stages=1, materials_meta=None, prune=True):
+def emit(spec, out_dir, materials_meta=None):
     """Write ``out_dir/specular.v`` and ``out_dir/specular.json``.
 
     Both files are written into a fresh directory beside ``out_dir`` and then
@@ -294,19 +291,16 @@ def emit(cfg, rom, out_dir, multiplier_stages=1, materials_meta=None, prune=True
 
     Parameters
     ----------
-    cfg : DatapathConfig
-    rom : Rom
+    spec : UnitSpec
+        The unit, whole (:class:`~cubispec.model.unit.UnitSpec`); the
+        manifest records its ``multiplier_stages``, ``prune`` and what was
+        pruned.
     out_dir : str or os.PathLike
         Created if missing. An existing directory must be empty or hold only
         a previous ``specular.v`` and ``specular.json`` written by cubispec.
-    multiplier_stages : int
-        Register ranks after each multiplier level.
     materials_meta : None, sequence or mapping
         Extra JSON data per material (for example its fit), one mapping per
         ROM entry or a mapping by material name; stored under ``"meta"``.
-    prune : bool
-        Leave out what the ROM proves idle (see :class:`SpecularUnit`); the
-        manifest's ``pruned`` lists it.
 
     Returns
     -------
@@ -326,8 +320,9 @@ def emit(cfg, rom, out_dir, multiplier_stages=1, materials_meta=None, prune=True
         raise ConfigError(f"output directory {str(out_dir)!r} is not empty and does not hold only a "
                           f"previous {VERILOG_NAME} and {MANIFEST_NAME} of {GENERATOR}; "
                           f"refusing to write into it")
-    data = _manifest(cfg, rom, structure(cfg, rom, multiplier_stages, prune), materials_meta)
-    text = verilog_text(cfg, rom, multiplier_stages, prune)
+    unit = SpecularUnit(spec)
+    data = _manifest(spec, unit.structure, materials_meta)
+    text = _text(unit)
     manifest_text = json.dumps(data, indent=2, allow_nan=False) + "\n"
 
     target = out_dir.resolve()

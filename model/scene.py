@@ -17,6 +17,7 @@ from .errors import ConfigError
 from .fit import VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .quantize import build_rom, coefficient_formats, resolve_structure
+from .unit import UnitSpec
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "DEFAULTS"]
 
@@ -98,6 +99,12 @@ class Plan:
     def prune(self):
         """Whether the RTL leaves out what the ROM proves idle (``[hardware] prune``)."""
         return self.scene.hardware["prune"]
+
+    @property
+    def unit(self):
+        """The :class:`~cubispec.model.unit.UnitSpec` of the scene: its
+        configuration, ROM, ``multiplier_stages`` and ``prune``, whole."""
+        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune)
 
 
 def load_scene(path):

@@ -367,7 +367,7 @@ def cocotb_stimulus(cfg, rom, vectors=2000, seed=0):
     return random_stimulus(cfg, rom, vectors, seed, edges=True)
 
 
-def run_cocotb(cfg, rom, *, multiplier_stages=1, vectors=2000, seed=0, work_dir=None, cache_dir=None,
+def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
                waves=False, throughput_vectors=512, valid_prob=0.8, ready_prob=2.0 / 3.0, expected=None,
                testcase=None):
     """Emit the unit's Verilog, build it with Verilator through
@@ -375,8 +375,8 @@ def run_cocotb(cfg, rom, *, multiplier_stages=1, vectors=2000, seed=0, work_dir=
 
     Parameters
     ----------
-    cfg, rom : DatapathConfig, Rom
-    multiplier_stages : int
+    spec : UnitSpec
+        The unit, whole (:class:`~cubispec.model.unit.UnitSpec`).
     vectors : int
         Random vectors after the edge codes.
     seed : int
@@ -404,7 +404,6 @@ def run_cocotb(cfg, rom, *, multiplier_stages=1, vectors=2000, seed=0, work_dir=
     from cocotb_tools.check_results import get_results
     from cocotb_tools.runner import get_runner
 
-    from ..hw.unit import SpecularUnit
     from ..hw.verilog import emit
     from .engines import expected_codes
     from .toolchain import verilator_env, verilator_version
@@ -417,13 +416,10 @@ def run_cocotb(cfg, rom, *, multiplier_stages=1, vectors=2000, seed=0, work_dir=
     work_dir.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
-    manifest = emit(cfg, rom, work_dir / "rtl", multiplier_stages=multiplier_stages)
+    cfg, rom = spec.cfg, spec.rom
+    manifest = emit(spec, work_dir / "rtl")
     verilog = work_dir / "rtl" / "specular.v"
-    unit = SpecularUnit(cfg, rom, multiplier_stages=multiplier_stages)
-    unit._MustUse__silence = True  # only asked for its latency; not elaborated
-    latency = unit.latency
-    if isinstance(manifest, dict) and "latency" in manifest and manifest["latency"] != latency:
-        raise RuntimeError(f"the manifest says latency {manifest['latency']}, the unit {latency}")
+    latency = manifest["latency"]
 
     material, x = cocotb_stimulus(cfg, rom, vectors, seed)
     if expected is None:

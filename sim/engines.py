@@ -22,6 +22,7 @@ import numpy as np
 
 from ..model.errors import ConfigError
 from ..model.golden import check_int64, evaluate, evaluate_exact
+from ..model.unit import UnitSpec
 from .stream import Mismatch, StreamChecker, random_stimulus
 
 __all__ = ["ENGINES", "SimResult", "expected_codes", "exhaustive_stimulus", "simulate"]
@@ -56,6 +57,9 @@ class SimResult:
     protocol_errors : int
     protocol_error : str or None
         The first protocol error (handshake, latency, stall).
+    unit : dict
+        Which unit ran: ``multiplier_stages``, ``schedule``, ``prune`` and
+        what was pruned (:attr:`Structure.pruned`).
     """
 
     engine: str
@@ -74,6 +78,7 @@ class SimResult:
     protocol_errors: int = 0
     protocol_error: str | None = None
     total: int = 0
+    unit: dict | None = None
 
     @property
     def passed(self):
@@ -117,24 +122,24 @@ def exhaustive_stimulus(cfg, rom, seed=0, shuffle=True):
     return material, x
 
 
-def _check_args(engine, vectors, multiplier_stages):
+def _check_args(spec, engine, vectors):
+    if not isinstance(spec, UnitSpec):
+        raise ConfigError(f"a unit must be described by a UnitSpec, not {spec!r}")
     if engine not in ENGINES:
         raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
     if not isinstance(vectors, (int, np.integer)) or isinstance(vectors, bool) or vectors < 1:
         raise ConfigError(f"vectors must be an integer >= 1, not {vectors!r}")
-    if not isinstance(multiplier_stages, int) or isinstance(multiplier_stages, bool) or multiplier_stages < 0:
-        raise ConfigError(f"multiplier_stages must be an integer >= 0, not {multiplier_stages!r}")
 
 
-def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed=0, multiplier_stages=1,
-             vcd=None, backpressure=True, progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None,
-             expected=None, prune=True):
+def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, vcd=None, backpressure=True,
+             progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None, expected=None):
     """Stream vectors through the unit and compare every output with the golden model.
 
     Parameters
     ----------
-    cfg : DatapathConfig
-    rom : Rom
+    spec : UnitSpec
+        The unit, whole (:class:`~cubispec.model.unit.UnitSpec`): the one
+        ``cubispec verilog`` writes for the same scene.
     engine : {"verilator", "amaranth"}
     exhaustive : bool
         Every input code of every material (``vectors`` ignored); otherwise
@@ -143,8 +148,6 @@ def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed
         Random vectors when not exhaustive.
     seed : int
         Seeds the stimulus order and the random handshake.
-    multiplier_stages : int
-        Pipeline depth parameter of the unit.
     vcd : path-like or None
         Write a waveform of the run there (Verilator: a ``--trace`` build).
     backpressure : bool
@@ -163,21 +166,18 @@ def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed
     expected : array or None
         Expected codes to compare with instead of the golden model's (for
         testing the checker itself); same order as the stimulus.
-    prune : bool
-        Simulate the pruned unit (as ``emit`` writes it by default).
 
     Returns
     -------
     SimResult
     """
-    _check_args(engine, vectors, multiplier_stages)
-    from ..hw.unit import SpecularUnit
+    _check_args(spec, engine, vectors)
+    from ..hw.unit import SpecularUnit, structure
 
+    cfg, rom = spec.cfg, spec.rom
     t_build = time.perf_counter()
-    unit = SpecularUnit(cfg, rom, multiplier_stages=multiplier_stages, prune=prune)
-    if engine != "amaranth":
-        unit._MustUse__silence = True  # only asked for its latency; not elaborated
-    latency = unit.latency
+    st = structure(spec)
+    latency = st.latency
     if exhaustive:
         material, x = exhaustive_stimulus(cfg, rom, seed)
     else:
@@ -190,11 +190,11 @@ def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed
     exact_timing = not backpressure and valid_prob >= 1.0 and not len(reset_at)
 
     if engine == "verilator":
-        res = _run_verilator(cfg, rom, unit, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
+        res = _run_verilator(spec, latency, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
                              valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, progress=progress,
                              t_build=t_build)
     else:
-        res = _run_amaranth(unit, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
+        res = _run_amaranth(SpecularUnit(spec), material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
                             valid_prob=valid_prob, reset_at=reset_at, progress=progress, t_build=t_build)
     protocol_errors, protocol_error = res["protocol_errors"], res["protocol_error"]
     if exact_timing and protocol_errors == 0 and res["vectors"]:
@@ -212,10 +212,12 @@ def simulate(cfg, rom, engine="verilator", exhaustive=True, vectors=10_000, seed
                      build_seconds=res["build_seconds"], latency=latency, exhaustive=bool(exhaustive),
                      backpressure=bool(backpressure), cycles=res["cycles"], min_latency=res["min_latency"],
                      max_latency=res["max_latency"], protocol_errors=protocol_errors,
-                     protocol_error=protocol_error, total=len(x))
+                     protocol_error=protocol_error, total=len(x),
+                     unit={"multiplier_stages": spec.multiplier_stages, "schedule": spec.schedule,
+                           "prune": spec.prune, "pruned": list(st.pruned)})
 
 
-def _run_verilator(cfg, rom, unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
+def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
                    cache_dir, progress, t_build):
     from ..hw.verilog import verilog_text
     from .verilator import build_harness, run_harness
@@ -224,12 +226,12 @@ def _run_verilator(cfg, rom, unit, material, x, expected, *, seed, vcd, ready_pr
         raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
     with tempfile.TemporaryDirectory(prefix="cubispec-v-") as tmp:
         src = Path(tmp) / "specular.v"
-        src.write_text(verilog_text(cfg, rom, unit.multiplier_stages, prune=unit.prune))
-        binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, trace=vcd is not None,
+        src.write_text(verilog_text(spec))
+        binary = build_harness(src, len(spec.rom), spec.cfg.x.width, spec.cfg.out.width, trace=vcd is not None,
                                cache_dir=cache_dir)
     build_seconds = time.perf_counter() - t_build
     r = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
-                    ready_prob=ready_prob, valid_prob=valid_prob, latency=unit.latency, reset_at=reset_at,
+                    ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
                     vcd=vcd, progress=progress)
     if r.returncode not in (0, 1):
         raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")

@@ -17,6 +17,7 @@ from cubispec.model.datapath import DatapathConfig
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.sim.cocotb_bench import cocotb_stimulus, run_cocotb
 from cubispec.sim.engines import expected_codes
+from cubispec.model.unit import UnitSpec
 
 BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline"}
 
@@ -55,7 +56,7 @@ def _assert_passed(res):
 @pytest.mark.parametrize("names", [["n45"], ["n5", "n45", "n1000"]], ids=["1-material", "3-materials"])
 def test_cocotb_bench_passes(names, cache, tmp_path):
     cfg, rom = scene(names)
-    res = run_cocotb(cfg, rom, vectors=1500, seed=3, cache_dir=cache, work_dir=tmp_path / "run")
+    res = run_cocotb(UnitSpec(cfg, rom), vectors=1500, seed=3, cache_dir=cache, work_dir=tmp_path / "run")
     _assert_passed(res)
     stream = res.report["stream_random_handshake"]
     assert stream["vectors"] == res.vectors > 1500  # edge codes of every material, then the random ones
@@ -73,8 +74,7 @@ def test_cocotb_bench_can_fail(cache, tmp_path):
     wrong = np.asarray(expected_codes(cfg, rom, material, x)).copy()
     k = 40
     wrong[k] ^= 4
-    res = run_cocotb(cfg, rom, vectors=300, seed=3, cache_dir=cache, work_dir=tmp_path / "run", expected=wrong,
-                     testcase="stream_random_handshake")
+    res = run_cocotb(UnitSpec(cfg, rom), vectors=300, seed=3, cache_dir=cache, work_dir=tmp_path / "run", expected=wrong, testcase="stream_random_handshake")
     assert not res.passed
     verdict = _xml_verdict(res.results_xml)
     assert verdict["stream_random_handshake"] is not None

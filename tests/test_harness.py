@@ -23,6 +23,7 @@ from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.rom import Rom
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim.verilator import HarnessError, build_harness, run_harness, write_stimulus
+from cubispec.model.unit import UnitSpec
 
 
 CUBICS = {"n5": fit(5), "n45": fit(45), "n1000": fit(1000)}
@@ -58,7 +59,7 @@ def one():
 
 def _binary(cfg, rom, cache, tmp_path_factory, multiplier_stages=1, trace=False):
     src = tmp_path_factory.mktemp("rtl") / "specular.v"
-    src.write_text(verilog_text(cfg, rom, multiplier_stages))
+    src.write_text(verilog_text(UnitSpec(cfg, rom, multiplier_stages)))
     return build_harness(src, len(rom), cfg.x.width, cfg.out.width, cache_dir=cache, trace=trace)
 
 
@@ -78,7 +79,7 @@ def three_vectors(three):
 
 def test_exhaustive_three_materials(three, cache, three_binary):
     cfg, rom = three
-    r = simulate(cfg, rom, engine="verilator", exhaustive=True, seed=1, cache_dir=cache)
+    r = simulate(UnitSpec(cfg, rom), engine="verilator", exhaustive=True, seed=1, cache_dir=cache)
     assert r.passed, r.describe()
     assert r.vectors == r.total == 3 * (cfg.x.max_code + 1)
     assert r.mismatches == 0 and r.first_mismatch is None and r.protocol_errors == 0
@@ -89,14 +90,13 @@ def test_exhaustive_three_materials(three, cache, three_binary):
 
 def test_exhaustive_one_material_full_rate_and_backpressure(one, cache):
     cfg, rom = one
-    full = simulate(cfg, rom, exhaustive=True, backpressure=False, cache_dir=cache)
+    full = simulate(UnitSpec(cfg, rom), exhaustive=True, backpressure=False, cache_dir=cache)
     assert full.passed, full.describe()
     assert full.vectors == cfg.x.max_code + 1
     # o_ready held high: one in and one out per cycle, each after exactly the latency.
     assert full.min_latency == full.max_latency == full.latency
     assert full.cycles == full.vectors + full.latency
-    stalled = simulate(cfg, rom, exhaustive=True, backpressure=True, valid_prob=0.7, seed=3,
-                       reset_at=[1000, 30000], cache_dir=cache)
+    stalled = simulate(UnitSpec(cfg, rom), exhaustive=True, backpressure=True, valid_prob=0.7, seed=3, reset_at=[1000, 30000], cache_dir=cache)
     assert stalled.passed, stalled.describe()
     assert stalled.vectors == cfg.x.max_code + 1
 
@@ -106,12 +106,11 @@ def test_exhaustive_timing_driven_pipeline(structure, cache):
     """multiplier_stages = 4 (limb-split products, docs/pipeline.md): every code,
     back-pressure and a reset, and with ready high one result per cycle."""
     cfg, rom = scene(["n5", "n45", "n1000"], base=DatapathConfig(structure=structure))
-    r = simulate(cfg, rom, exhaustive=True, multiplier_stages=4, seed=9, valid_prob=0.9, reset_at=[5000],
-                 cache_dir=cache)
+    r = simulate(UnitSpec(cfg, rom, multiplier_stages=4), exhaustive=True, seed=9, valid_prob=0.9, reset_at=[5000], cache_dir=cache)
     assert r.passed, r.describe()
     assert r.vectors == 3 * (cfg.x.max_code + 1)
     assert r.latency > 2 + 3 * 3  # deeper than the plain ranks
-    full = simulate(cfg, rom, exhaustive=True, multiplier_stages=4, backpressure=False, cache_dir=cache)
+    full = simulate(UnitSpec(cfg, rom, multiplier_stages=4), exhaustive=True, backpressure=False, cache_dir=cache)
     assert full.passed, full.describe()
     assert full.min_latency == full.max_latency == full.latency
     assert full.cycles == full.vectors + full.latency
@@ -120,7 +119,7 @@ def test_exhaustive_timing_driven_pipeline(structure, cache):
 def test_exhaustive_other_widths_and_depth(cache):
     """UQ2.10 in (codes up to 4.0), UQ0.12 out, mixed roundings, two ranks per multiplier."""
     cfg, rom = scene(["n5", "n45", "n1000"], base=MIXED)
-    r = simulate(cfg, rom, exhaustive=True, multiplier_stages=2, seed=5, valid_prob=0.9, cache_dir=cache)
+    r = simulate(UnitSpec(cfg, rom, multiplier_stages=2), exhaustive=True, seed=5, valid_prob=0.9, cache_dir=cache)
     assert r.passed, r.describe()
     assert r.vectors == 3 * (cfg.x.max_code + 1) == 3 * 4096
     assert r.latency == 2 + 3 * 2 and r.min_latency == r.latency
@@ -184,7 +183,7 @@ def test_simulate_reports_a_mismatch(one, cache):
     wrong = expected_codes(cfg, rom, material, x).copy()
     k = int(np.flatnonzero(x == rom.codes(0).cutoff)[0])  # the cutoff code itself
     wrong[k] = 0 if wrong[k] else 1
-    r = simulate(cfg, rom, exhaustive=True, seed=0, cache_dir=cache, expected=wrong)
+    r = simulate(UnitSpec(cfg, rom), exhaustive=True, seed=0, cache_dir=cache, expected=wrong)
     assert not r.passed
     assert r.mismatches == 1
     assert (r.first_mismatch.x, r.first_mismatch.expected) == (rom.codes(0).cutoff, wrong[k])
@@ -223,7 +222,7 @@ def test_protocol_violation_is_caught(cache, tmp_path):
 def test_vcd_waveform(one, cache, tmp_path):
     cfg, rom = one
     vcd = tmp_path / "run.vcd"
-    r = simulate(cfg, rom, exhaustive=False, vectors=200, vcd=vcd, cache_dir=cache, reset_at=[100])
+    r = simulate(UnitSpec(cfg, rom), exhaustive=False, vectors=200, vcd=vcd, cache_dir=cache, reset_at=[100])
     assert r.passed, r.describe()
     text = vcd.read_text()
     assert "$enddefinitions" in text and "o_y" in text and "i_ready" in text
@@ -240,13 +239,12 @@ def test_build_is_cached(one, cache, tmp_path_factory):
 
 def test_amaranth_engine(three):
     cfg, rom = three
-    r = simulate(cfg, rom, engine="amaranth", exhaustive=False, vectors=300, seed=2, valid_prob=0.8,
-                 reset_at=[150])
+    r = simulate(UnitSpec(cfg, rom), engine="amaranth", exhaustive=False, vectors=300, seed=2, valid_prob=0.8, reset_at=[150])
     assert r.passed, r.describe()
     assert r.vectors == r.total > 300  # the edge codes of every material come first
     material, x = _amaranth_stimulus(cfg, rom, 300, 2)
     wrong = expected_codes(cfg, rom, material, x) + 1
-    bad = simulate(cfg, rom, engine="amaranth", exhaustive=False, vectors=300, seed=2, expected=wrong)
+    bad = simulate(UnitSpec(cfg, rom), engine="amaranth", exhaustive=False, vectors=300, seed=2, expected=wrong)
     assert not bad.passed and bad.mismatches == bad.vectors
     assert bad.first_mismatch.index == 0
 
@@ -259,6 +257,6 @@ def _amaranth_stimulus(cfg, rom, vectors, seed):
 def test_arguments_checked(three):
     cfg, rom = three
     with pytest.raises(ValueError, match="engine must be one of"):
-        simulate(cfg, rom, engine="iverilog")
+        simulate(UnitSpec(cfg, rom), engine="iverilog")
     with pytest.raises(ValueError, match="vectors must be"):
-        simulate(cfg, rom, exhaustive=False, vectors=0)
+        simulate(UnitSpec(cfg, rom), exhaustive=False, vectors=0)

@@ -16,6 +16,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit, zone_bounds
 from cubispec.model.metrics import compare, dense_grid, zone_errors
 from cubispec.model.scene import load_scene, plan as make_plan
+from cubispec.model.unit import UnitSpec
 
 SMALL = """
 [datapath]
@@ -151,7 +152,7 @@ def test_json_agrees_with_the_model(run, small_plan):
         assert hw["errors"] == fixed["errors"]
         assert hw["time_per_eval_s"] == pytest.approx(1 / 125e6)
         from cubispec.hw.unit import structure
-        assert hw["latency_cycles"] == structure(small_plan.cfg, small_plan.rom, 1).latency
+        assert hw["latency_cycles"] == structure(UnitSpec(small_plan.cfg, small_plan.rom, 1)).latency
         # the exact row is the reference: zero error
         assert _row(sec, "exact")["errors"]["total_abs"] == 0.0
         # software rows were timed

@@ -25,6 +25,7 @@ from cubispec.model.fixedpoint import Format, Rounding
 from cubispec.model.fixedpoint import shift_round as model_shift_round
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.quantize import build_rom, coefficient_formats
+from cubispec.model.unit import UnitSpec
 
 # Hand-made cubics (the fitting module is tested elsewhere).
 CUBICS = {
@@ -278,7 +279,7 @@ def test_arith_argument_checks():
 
 def test_signature_and_structure():
     cfg, rom = scene(["n45", "n1000", "n5"])
-    unit = SpecularUnit(cfg, rom, 1)
+    unit = SpecularUnit(UnitSpec(cfg, rom, 1))
     members = dict(unit.signature.members.items())
     assert list(members) == ["i_valid", "i_ready", "i_x", "i_material", "o_valid", "o_ready", "o_y"]
     flows = {name: (m.flow, m.shape) for name, m in members.items()}
@@ -289,7 +290,7 @@ def test_signature_and_structure():
     assert material_width(rom) == 2
 
     cfg1, rom1 = scene(["n45"])
-    single = SpecularUnit(cfg1, rom1)
+    single = SpecularUnit(UnitSpec(cfg1, rom1))
     assert "i_material" not in dict(single.signature.members.items())
     assert not single.has_rom and single.rom_bits == 0
 
@@ -300,29 +301,41 @@ def test_signature_and_structure():
         assert not mul.constant
     assert all(m.constant for m in single.multipliers if m.name in ("a*x3", "b*x2", "c*x"))
     for k in (0, 1, 2, 3):
-        u = SpecularUnit(cfg, rom, k)
+        u = SpecularUnit(UnitSpec(cfg, rom, k))
         assert u.latency == 2 + 3 * k == len(u.stages)
         assert u.stages[0].name == "in" and u.stages[-1].name == "out"
         assert u.register_bits == sum(s.bits for s in u.stages)
-    assert SpecularUnit(cfg, rom, 2).register_bits > SpecularUnit(cfg, rom, 1).register_bits
+    assert SpecularUnit(UnitSpec(cfg, rom, 2)).register_bits > SpecularUnit(UnitSpec(cfg, rom, 1)).register_bits
 
 
-@pytest.mark.parametrize("bad", [-1, 1.5, True, "1", None])
+@pytest.mark.parametrize("bad", [-1, 5, 1.5, True, "1", None])
 def test_multiplier_stages_checked(bad):
     cfg, rom = scene(["n45"])
-    with pytest.raises(ConfigError, match="multiplier_stages must be an integer >= 0"):
-        SpecularUnit(cfg, rom, bad)
+    with pytest.raises(ConfigError, match=r"multiplier_stages must be an integer in 0 \.\. 4, not"):
+        UnitSpec(cfg, rom, bad)
 
 
 def test_arguments_checked():
     cfg, rom = scene(["n45"])
     with pytest.raises(ConfigError, match="cfg must be a DatapathConfig"):
-        SpecularUnit("cfg", rom)
+        UnitSpec("cfg", rom)
     with pytest.raises(ConfigError, match="rom must be a Rom"):
-        SpecularUnit(cfg, [1, 2])
+        UnitSpec(cfg, [1, 2])
     other, _ = scene(["n45"], frac=10)
     with pytest.raises(ConfigError, match="same DatapathConfig"):
-        SpecularUnit(other, rom)
+        UnitSpec(other, rom)
+    with pytest.raises(ConfigError, match="a unit must be described by a UnitSpec, not"):
+        SpecularUnit(cfg)
+
+
+def test_unit_spec_is_one_comparable_value():
+    cfg, rom = scene(["n45", "n5"])
+    spec = UnitSpec(cfg, rom, 4, prune=False)
+    assert spec == UnitSpec(cfg, rom, 4, prune=False) and hash(spec) == hash(UnitSpec(cfg, rom, 4, prune=False))
+    assert spec != spec.replace(prune=True) and spec.replace(prune=True).prune
+    assert spec.schedule == "timed" and spec.replace(multiplier_stages=3).schedule == "levels"
+    unit = SpecularUnit(spec)
+    assert unit.spec is spec and unit.prune is False and unit.pruned == ()
 
 
 @pytest.mark.parametrize("k", [0, 1, 2])
@@ -332,7 +345,7 @@ def test_edge_codes_back_to_back(names, k):
     """Edge codes streamed with valid and ready always high: one result per
     cycle, each exactly ``latency`` cycles after its input, all golden."""
     cfg, rom = scene(names)
-    unit = SpecularUnit(cfg, rom, k)
+    unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = edge_codes(cfg, rom)
     trace = simulate(unit, items)
     check_protocol(unit, trace)
@@ -350,7 +363,7 @@ def test_configurations_random_stalls(name, k):
     """Each configuration, random valid and random back-pressure."""
     frac = 10 if name == "mixed" else 12
     cfg, rom = scene(["n5", "n45", "n1000"], CONFIGS[name], frac=frac)
-    unit = SpecularUnit(cfg, rom, k)
+    unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = edge_codes(cfg, rom) + random_items(cfg, rom, 250, seed=k)
     trace = simulate(unit, items, p_valid=0.75, p_ready=0.6, seed=17 + k)
     check_protocol(unit, trace)
@@ -362,7 +375,7 @@ def test_configurations_random_stalls(name, k):
 def test_random_valid_ready_high(k):
     """Bubbles in the input and o_ready high: the latency holds exactly."""
     cfg, rom = scene(["n45", "n5"], CONFIGS["half_even"])
-    unit = SpecularUnit(cfg, rom, k)
+    unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = random_items(cfg, rom, 200, seed=100 + k)
     trace = simulate(unit, items, p_valid=0.5, seed=k)
     check_protocol(unit, trace)
@@ -376,7 +389,7 @@ def test_reset_mid_stream(k):
     before a reset comes out after it, nothing transfers during it, and the
     stream afterwards is golden."""
     cfg, rom = scene(["n45", "n1000"])
-    unit = SpecularUnit(cfg, rom, k)
+    unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = random_items(cfg, rom, 300, seed=7 + k)
     resets = [(40, 1), (95, 3), (180, 2)]
     trace = simulate(unit, items, p_valid=0.8, p_ready=0.7, resets=resets, seed=3 + k)
@@ -394,7 +407,7 @@ def test_stall_holds_every_stage():
     """A long stall with a full pipeline, then release: every result comes
     out once, in order."""
     cfg, rom = scene(["n45", "n5"])
-    unit = SpecularUnit(cfg, rom, 2)
+    unit = SpecularUnit(UnitSpec(cfg, rom, 2))
     items = random_items(cfg, rom, 40, seed=5)
     rnd_ready = iter([1] * 5 + [0] * 60 + [1] * 10 + [0, 1] * 200)
 

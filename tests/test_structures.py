@@ -39,6 +39,7 @@ from cubispec.model.quantize import build_rom, coefficient_formats, resolve_stru
 from cubispec.model.rom import MaterialCodes, Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.toolchain import verilator_bin, verilator_env
+from cubispec.model.unit import UnitSpec
 
 HALF = Fraction(1, 2)
 UQ = lambda i, f: Format(False, i, f)  # noqa: E731
@@ -699,7 +700,7 @@ def stimulus(cfg, rom, count, seed):
 
 
 def check_rtl(cfg, rom, k, prune, count=200, seed=0):
-    unit = SpecularUnit(cfg, rom, k, prune)
+    unit = SpecularUnit(UnitSpec(cfg, rom, k, prune=prune))
     items = stimulus(cfg, rom, count, seed)
     got = stream(unit, items, seed=seed + k)
     want = evaluate_exact(cfg, rom, [m for m, _ in items], [x for _, x in items])
@@ -781,7 +782,7 @@ def test_latency_formula(structure_name):
         formula = lambda k: 2 + 3 * k  # noqa: E731
     for k in range(4):
         for prune in (True, False):
-            st_ = structure(cfg, rom, k, prune)
+            st_ = structure(UnitSpec(cfg, rom, k, prune=prune))
             assert st_.latency == formula(k) == len(st_.stages), (k, prune)
             assert st_.stages[0].name == "in" and st_.stages[-1].name == "out"
             assert st_.structure == structure_name
@@ -881,10 +882,10 @@ def test_pruned_direct_modular_sum():
 def test_prune_argument_and_manifest(tmp_path):
     cfg, rom, _ = setup("shifted", "default", ((1, "interp"), (2, "interp")))
     with pytest.raises(ConfigError, match="prune must be True or False"):
-        SpecularUnit(cfg, rom, 1, prune="yes")
-    data = emit(cfg, rom, tmp_path / "p", 1)
-    assert data == manifest(cfg, rom, 1)
-    assert data["pruned"] == list(structure(cfg, rom, 1).pruned) == data["cost"]["pruned"]
+        SpecularUnit(UnitSpec(cfg, rom, 1, prune="yes"))
+    data = emit(UnitSpec(cfg, rom, 1), tmp_path / "p")
+    assert data == manifest(UnitSpec(cfg, rom, 1))
+    assert data["pruned"] == list(structure(UnitSpec(cfg, rom, 1)).pruned) == data["cost"]["pruned"]
     assert data["structure"] == "shifted" and "rom.a" in data["pruned"]
     assert [m["shift"] for m in data["materials"]] == [0, 0]
     stored = data["rom"]["stored"]
@@ -892,10 +893,10 @@ def test_prune_argument_and_manifest(tmp_path):
     assert stored["word_width"] == cfg.b.width + cfg.c.width
     text = (tmp_path / "p" / VERILOG_NAME).read_text()
     assert "pruned: " in text and "shifted basis" in text
-    generic = emit(cfg, rom, tmp_path / "g", 1, prune=False)
+    generic = emit(UnitSpec(cfg, rom, 1, prune=False), tmp_path / "g")
     assert generic["pruned"] == [] and list(generic["rom"]["stored"]["fields"]) == list(rom.field_slices())
-    assert (tmp_path / "g" / VERILOG_NAME).read_text() == verilog_text(cfg, rom, 1, prune=False)
-    assert verilog_text(cfg, rom, 1, prune=False) != verilog_text(cfg, rom, 1)
+    assert (tmp_path / "g" / VERILOG_NAME).read_text() == verilog_text(UnitSpec(cfg, rom, 1, prune=False))
+    assert verilog_text(UnitSpec(cfg, rom, 1, prune=False)) != verilog_text(UnitSpec(cfg, rom, 1))
 
 
 # =============================================================================
@@ -927,7 +928,7 @@ LINT_CASES = [("horner", None), ("shifted", None), ("horner", ((45, "interp"),))
                          f"{c[0]}-{'all' if c[1] is None else len(c[1])}")
 def test_verilator_lint_clean(tmp_path, case, k, prune):
     cfg, rom = _lint_case(case)
-    emit(cfg, rom, tmp_path / "rtl", k, prune=prune)
+    emit(UnitSpec(cfg, rom, k, prune=prune), tmp_path / "rtl")
     code, output = lint(tmp_path / "rtl" / VERILOG_NAME)
     assert code == 0, output
     assert "%Warning" not in output and "%Error" not in output, output
@@ -943,7 +944,7 @@ def test_lint_waivers_hide_only_writer_artefacts(tmp_path, case):
     """Without the waivers, only the three waived kinds appear, and no
     unused-signal warning names a register or a port (pruned units included)."""
     cfg, rom = _lint_case(case)
-    text = verilog_text(cfg, rom, 1)
+    text = verilog_text(UnitSpec(cfg, rom, 1))
     bare = re.sub(r"/\* verilator lint_o(?:ff|n) \w+ \*/\n", "", text)
     path = tmp_path / VERILOG_NAME
     path.write_text(bare)
@@ -998,6 +999,6 @@ def test_identical_materials_keep_one_stored_field(tmp_path):
     unit = check_rtl(cfg, rom, 1, True, count=60, seed=1)
     assert unit.has_rom and unit.structure.rom_fields == ("a",)
     assert {"rom.b", "rom.c", "rom.cutoff"} <= set(unit.pruned)
-    emit(cfg, rom, tmp_path / "rtl", 1)
+    emit(UnitSpec(cfg, rom, 1), tmp_path / "rtl")
     code, output = lint(tmp_path / "rtl" / VERILOG_NAME)
     assert code == 0 and "%Warning" not in output, output

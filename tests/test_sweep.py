@@ -12,6 +12,7 @@ from cubispec.hw.unit import structure
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate
 from cubispec.model.scene import parse_scene, plan
+from cubispec.model.unit import UnitSpec
 
 TINY = """
 [datapath]
@@ -91,7 +92,7 @@ def test_numbers_agree_with_direct_golden_evaluation(local_run):
         fit_err = np.abs(cubic.unit(x) - x ** cubic.n).max()
         assert float(r["fit_total_abs"]) == pytest.approx(fit_err, rel=1e-12)
         assert r["a"] == repr(p.cfg.a) and r["x2"] == repr(p.cfg.x2_format)
-        st = structure(p.cfg, p.rom, 1)
+        st = structure(UnitSpec(p.cfg, p.rom, 1))
         assert int(r["register_bits"]) == st.register_bits
         assert int(r["rom_bits"]) == st.rom_bits
         assert int(r["latency"]) == st.latency
@@ -224,7 +225,7 @@ def test_synth_columns_are_real_synthesis(tiny, tmp_path, monkeypatch):
         by_k.setdefault(r["multiplier_stages"], r)
     for k, r in by_k.items():
         p = plan(parse_scene(TINY.replace("multiplier_stages = 1", f"multiplier_stages = {k}"), "t.toml"))
-        res = synthesize(verilog_text(p.cfg, p.rom, int(k), prune=p.prune), "specular", seeds=(1,),
+        res = synthesize(verilog_text(UnitSpec(p.cfg, p.rom, int(k), prune=p.prune)), "specular", seeds=(1,),
                          progress=lambda m: None)
         assert res.cached                       # the sweep's own run filled the cache
         assert int(r["synth_ff"]) == res.resources["ff"]

@@ -42,11 +42,10 @@ def tiny_run(tmp_path_factory):
 
 
 def test_tiny_scene_end_to_end(tiny_run):
-    from cubispec.hw.unit import SpecularUnit
+    from cubispec.hw.unit import structure
     p, _, out, messages = tiny_run
     u, b = out["unit"], out["baseline"]
-    unit = SpecularUnit(p.cfg, p.rom, 1)
-    unit._MustUse__silence = True
+    unit = structure(p.unit)
     assert out["stages"] == 1 and out["choice"] is None
     r = u.resources
     # One material: constant coefficients; x*x, x2*x are real multipliers.

@@ -16,6 +16,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.fixedpoint import Format
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.sim.toolchain import verilator_bin, verilator_env
+from cubispec.model.unit import UnitSpec
 
 CUBICS = {
     "n1": Cubic(1, "exact", 0.0, 0.0, 1.0, 0.0, None, None, 0.0, 0.0),
@@ -51,25 +52,25 @@ def lint(path):
 def test_emit_writes_both_files(tmp_path):
     cfg, rom = scene(["n45", "n1000"])
     out = tmp_path / "deep" / "rtl"
-    data = emit(cfg, rom, out, multiplier_stages=1)
+    data = emit(UnitSpec(cfg, rom, multiplier_stages=1), out)
     assert sorted(p.name for p in out.iterdir()) == [MANIFEST_NAME, VERILOG_NAME]
     assert json.loads((out / MANIFEST_NAME).read_text()) == data
-    assert (out / VERILOG_NAME).read_text() == verilog_text(cfg, rom, 1)
-    assert data == manifest(cfg, rom, 1)
+    assert (out / VERILOG_NAME).read_text() == verilog_text(UnitSpec(cfg, rom, 1))
+    assert data == manifest(UnitSpec(cfg, rom, 1))
     # No temporary directory left beside it.
     assert [p.name for p in out.parent.iterdir()] == ["rtl"]
 
 
 def test_verilog_text_is_deterministic():
     cfg, rom = scene(["n45", "n5"])
-    assert verilog_text(cfg, rom, 2) == verilog_text(cfg, rom, 2)
-    assert verilog_text(cfg, rom, 2) != verilog_text(cfg, rom, 1)
+    assert verilog_text(UnitSpec(cfg, rom, 2)) == verilog_text(UnitSpec(cfg, rom, 2))
+    assert verilog_text(UnitSpec(cfg, rom, 2)) != verilog_text(UnitSpec(cfg, rom, 1))
 
 
 @pytest.mark.parametrize("names", [["n45"], ["n45", "n1000", "n5"]], ids=["one", "three"])
 def test_ports_exactly(names):
     cfg, rom = scene(names)
-    text = verilog_text(cfg, rom, 1)
+    text = verilog_text(UnitSpec(cfg, rom, 1))
     assert len(re.findall(r"^module\s", text, re.MULTILINE)) == 1
     expected = [p for p in PORTS if p != "i_material" or len(rom) > 1]
     assert ports_of(text, TOP) == expected
@@ -78,7 +79,7 @@ def test_ports_exactly(names):
     outputs = {"i_ready", "o_valid", "o_y"}
     decls = port_decls(text)
     assert decls == {p: ("output" if p in outputs else "input", widths[p]) for p in expected}
-    data = manifest(cfg, rom, 1)
+    data = manifest(UnitSpec(cfg, rom, 1))
     assert list(data["ports"]) == expected == data["port_order"]
     assert {p: (v["direction"], v["width"]) for p, v in data["ports"].items()} == decls
 
@@ -86,9 +87,9 @@ def test_ports_exactly(names):
 def test_manifest_consistent_with_rom_and_config():
     cfg, rom = scene(["n5", "n45", "n1000"], DatapathConfig(out=Format(False, 1, 15)))
     meta = {"n45": {"variant": "interp", "q": 0.5}}
-    data = manifest(cfg, rom, 2, materials_meta=meta)
+    data = manifest(UnitSpec(cfg, rom, 2), materials_meta=meta)
     assert data["generator"] == GENERATOR and data["top"] == TOP and data["verilog"] == VERILOG_NAME
-    st = structure(cfg, rom, 2)
+    st = structure(UnitSpec(cfg, rom, 2))
     assert data["latency"] == st.latency == 8
     assert data["multiplier_stages"] == 2 and data["initiation_interval"] == 1
     assert data["datapath"] == json.loads(json.dumps(cfg.describe()))
@@ -120,7 +121,7 @@ def test_manifest_consistent_with_rom_and_config():
 
 def test_manifest_one_material():
     cfg, rom = scene(["n45"])
-    data = manifest(cfg, rom, 0, materials_meta=[{"variant": "interp"}])
+    data = manifest(UnitSpec(cfg, rom, 0), materials_meta=[{"variant": "interp"}])
     assert "i_material" not in data["ports"]
     assert data["rom"]["in_circuit"] is False and data["rom"]["depth"] == 1
     assert data["latency"] == 2
@@ -130,24 +131,24 @@ def test_manifest_one_material():
 def test_materials_meta_checked():
     cfg, rom = scene(["n45", "n5"])
     with pytest.raises(ConfigError, match="not in the ROM"):
-        manifest(cfg, rom, 1, materials_meta={"n7": {}})
+        manifest(UnitSpec(cfg, rom, 1), materials_meta={"n7": {}})
     with pytest.raises(ConfigError, match="one entry per material"):
-        manifest(cfg, rom, 1, materials_meta=[{}])
+        manifest(UnitSpec(cfg, rom, 1), materials_meta=[{}])
     with pytest.raises(ConfigError, match="not JSON data"):
-        manifest(cfg, rom, 1, materials_meta={"n45": {"x": object()}})
+        manifest(UnitSpec(cfg, rom, 1), materials_meta={"n45": {"x": object()}})
     with pytest.raises(ConfigError, match="not JSON data"):
-        manifest(cfg, rom, 1, materials_meta={"n45": {"x": float("nan")}})
+        manifest(UnitSpec(cfg, rom, 1), materials_meta={"n45": {"x": float("nan")}})
 
 
 def test_overwrites_its_own_output(tmp_path):
     cfg, rom = scene(["n45", "n5"])
-    emit(cfg, rom, tmp_path / "out", 1)
-    data = emit(cfg, rom, tmp_path / "out", 2)
+    emit(UnitSpec(cfg, rom, 1), tmp_path / "out")
+    data = emit(UnitSpec(cfg, rom, 2), tmp_path / "out")
     assert json.loads((tmp_path / "out" / MANIFEST_NAME).read_text())["latency"] == 8 == data["latency"]
-    assert (tmp_path / "out" / VERILOG_NAME).read_text() == verilog_text(cfg, rom, 2)
+    assert (tmp_path / "out" / VERILOG_NAME).read_text() == verilog_text(UnitSpec(cfg, rom, 2))
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
     (tmp_path / "empty").mkdir()
-    emit(cfg, rom, tmp_path / "empty")
+    emit(UnitSpec(cfg, rom), tmp_path / "empty")
     assert sorted(p.name for p in (tmp_path / "empty").iterdir()) == [MANIFEST_NAME, VERILOG_NAME]
 
 
@@ -164,7 +165,7 @@ def test_refuses_foreign_directory(tmp_path, setup):
         out.mkdir()
         (out / "notes.txt").write_text("mine")
     elif setup == "pair-plus-file":
-        emit(cfg, rom, out)
+        emit(UnitSpec(cfg, rom), out)
         (out / "tb.sv").write_text("module tb; endmodule\n")
     elif setup == "foreign-json":
         out.mkdir()
@@ -179,7 +180,7 @@ def test_refuses_foreign_directory(tmp_path, setup):
         (out / MANIFEST_NAME).write_text("{not json")
     before = _snapshot(tmp_path)
     with pytest.raises(ConfigError, match="refusing to write"):
-        emit(cfg, rom, out)
+        emit(UnitSpec(cfg, rom), out)
     assert _snapshot(tmp_path) == before
 
 
@@ -187,15 +188,15 @@ def test_refuses_a_file(tmp_path):
     cfg, rom = scene(["n45"])
     (tmp_path / "out").write_text("x")
     with pytest.raises(ConfigError, match="not a directory"):
-        emit(cfg, rom, tmp_path / "out")
+        emit(UnitSpec(cfg, rom), tmp_path / "out")
 
 
 def test_bad_arguments_write_nothing(tmp_path):
     cfg, rom = scene(["n45"])
     with pytest.raises(ConfigError, match="multiplier_stages"):
-        emit(cfg, rom, tmp_path / "out", multiplier_stages=-1)
+        emit(UnitSpec(cfg, rom, multiplier_stages=-1), tmp_path / "out")
     with pytest.raises(ConfigError, match="materials_meta"):
-        emit(cfg, rom, tmp_path / "out", materials_meta=[{}, {}])
+        emit(UnitSpec(cfg, rom), tmp_path / "out", materials_meta=[{}, {}])
     assert list(tmp_path.iterdir()) == []
 
 
@@ -219,7 +220,7 @@ def test_verilator_lint_clean(tmp_path, names, base, k):
     """``verilator --lint-only -Wall specular.v`` passes (the wheel's
     Verilator; a missing Verilator fails the test)."""
     cfg, rom = scene(names, base, frac=10 if base is not None and base.x.int_bits == 2 else 12)
-    emit(cfg, rom, tmp_path / "rtl", k)
+    emit(UnitSpec(cfg, rom, k), tmp_path / "rtl")
     code, output = lint(tmp_path / "rtl" / VERILOG_NAME)
     assert code == 0, output
     assert "%Warning" not in output and "%Error" not in output, output
@@ -230,7 +231,7 @@ def test_lint_waivers_hide_only_writer_artefacts(tmp_path, names, k):
     """Without the three waivers, the only warnings are of those three kinds,
     and no unused-signal warning names a register or a port."""
     cfg, rom = scene(names)
-    text = verilog_text(cfg, rom, k)
+    text = verilog_text(UnitSpec(cfg, rom, k))
     bare = re.sub(r"/\* verilator lint_o(?:ff|n) \w+ \*/\n", "", text)
     assert bare != text
     path = tmp_path / VERILOG_NAME

@@ -113,7 +113,7 @@ def test_chosen_structure_is_the_cheapest_feasible(choice):
         return (o.cost["dsp18"], o.cost["register_bits"], o.cost["rom_bits"])
     assert key(chosen[0]) == min(key(o) for o in feasible)
     # The reported cost is the RTL's own.
-    c = unit_cost(choice.plan.cfg, choice.plan.rom, choice.plan.multiplier_stages)
+    c = unit_cost(choice.plan.unit)
     assert c == choice.cost
     names = {o.structure for o in choice.structures}
     from cubispec.model.datapath import STRUCTURES

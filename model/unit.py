@@ -1,0 +1,79 @@
+"""The identity of one unit: everything that decides its circuit, in one value.
+
+A :class:`UnitSpec` is what a scene's plan gives (:attr:`cubispec.model.scene.Plan.unit`)
+and what every consumer takes whole: the component and its Verilog
+(``hw/``), the simulations (``sim/``), synthesis, cost and the report. No
+command passes the configuration, the ROM, the depth or the pruning switch
+separately, so none of them can be lost on the way (a unit synthesised with
+``prune = True`` although its scene said ``prune = false`` was such a loss).
+"""
+
+from dataclasses import dataclass, replace
+
+from .datapath import DatapathConfig
+from .errors import ConfigError
+from .rom import Rom
+
+__all__ = ["TIMED_STAGES", "SCHEDULES", "UnitSpec"]
+
+#: ``multiplier_stages`` from which the unit is scheduled by timing
+#: (``docs/pipeline.md``, "The timing-driven pipeline") instead of by levels.
+TIMED_STAGES = 4
+
+#: The two schedules of the datapath: ``"levels"`` registers
+#: ``multiplier_stages`` ranks after each level of multipliers (0 .. 3);
+#: ``"timed"`` splits every multiplier into DSP-sized limb products and keeps
+#: at most one carry chain per rank (``multiplier_stages`` = 4).
+SCHEDULES = ("levels", "timed")
+
+
+@dataclass(frozen=True)
+class UnitSpec:
+    """One specular unit, as built: frozen, hashable and comparable.
+
+    Parameters
+    ----------
+    cfg : DatapathConfig
+        Every width and rounding step, and the structure.
+    rom : Rom
+        The materials' codes, coded in ``cfg``.
+    multiplier_stages : int
+        The pipeline depth, 0 .. :data:`TIMED_STAGES`; it also selects the
+        :attr:`schedule`.
+    prune : bool
+        Leave out what the configuration and the ROM prove can never change
+        an output (``docs/pipeline.md``, "Pruning"); ``False`` is the generic
+        unit of the structure. The outputs are the same either way.
+    """
+
+    cfg: DatapathConfig
+    rom: Rom
+    multiplier_stages: int = 1
+    prune: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.cfg, DatapathConfig):
+            raise ConfigError(f"cfg must be a DatapathConfig, not {self.cfg!r}")
+        if not isinstance(self.rom, Rom):
+            raise ConfigError(f"rom must be a Rom, not {self.rom!r}")
+        if self.rom.cfg != self.cfg:
+            raise ConfigError("rom must be coded in the same DatapathConfig as the unit")
+        k = self.multiplier_stages
+        if not isinstance(k, int) or isinstance(k, bool) or not 0 <= k <= TIMED_STAGES:
+            raise ConfigError(f"multiplier_stages must be an integer in 0 .. {TIMED_STAGES}, not {k!r}")
+        if not isinstance(self.prune, bool):
+            raise ConfigError(f"prune must be True or False, not {self.prune!r}")
+
+    @property
+    def schedule(self):
+        """``"timed"`` at :data:`TIMED_STAGES`, else ``"levels"`` (:data:`SCHEDULES`)."""
+        return "timed" if self.multiplier_stages >= TIMED_STAGES else "levels"
+
+    @property
+    def materials(self):
+        """How many materials the unit selects between."""
+        return len(self.rom)
+
+    def replace(self, **changes):
+        """A copy with ``changes`` (field names of this class), checked again."""
+        return replace(self, **changes)
