@@ -45,15 +45,16 @@ from cubispec.model.fit import DEFAULT_G, DEFAULT_Q, fit, zone_bounds
 from cubispec.model.fixedpoint import Format
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, zone_errors
-from cubispec.model.quantize import build_rom
+from cubispec.model.quantize import build_rom, cutoff_code, shift_for_cutoff, shifted_coefficients
+from cubispec.model.codes import edge_codes
 from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, load_scene
 from cubispec.flow.args import number
 from cubispec.flow.output import jsonable, progress as _progress
 
 __all__ = [
-    "DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_basis",
-    "input_floor", "input_floor_on_codes", "input_frac_needed", "direct_estimate", "check_unit",
-    "edge_codes", "analyse_case", "stability", "render_text", "add_parser", "main",
+    "DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_magnitudes",
+    "power_step", "power_step_on_codes", "input_frac_needed", "direct_estimate", "check_unit",
+    "check_edge_codes", "analyse_case", "stability", "render_text", "add_parser", "main",
 ]
 
 DEFAULT_BUDGET = 1e-3
@@ -200,37 +201,19 @@ def _coefficient_errors(cubic, ref, mp):
 
 # ---------------------------------------------------------------- bases
 
-def shifted_basis(a, b, c, one_minus_l):
-    """The exact change of basis of ``a x^3 + b x^2 + c x`` to ``z = (1 - x) 2^k``.
-
-    Parameters
-    ----------
-    a, b, c : float or Fraction or mpf-like
-        Direct-form coefficients (converted exactly with :class:`Fraction`).
-    one_minus_l : float
-        ``1 - l``; ``k = floor(log2(1 / (1 - l)))`` so that ``z <= 1`` on ``[l, 1]``.
+def shifted_magnitudes(a, b, c, k):
+    """Magnitudes of ``a x^3 + b x^2 + c x`` in the unit's shifted basis
+    ``z = (1 - x) 2^k`` (:func:`cubispec.model.quantize.shifted_coefficients`).
 
     Returns
     -------
     dict
         ``k``, ``q0`` (``= a + b + c``, ``f(1)``), ``q1``, ``q2``, ``q3`` (floats of
-        the exact rationals) and ``q0_minus_1``. With ``s = 2^-k``:
-        ``q1 = -s (3a + 2b + c)``, ``q2 = s^2 (3a + b)``, ``q3 = -s^3 a``.
+        the exact rationals) and ``q0_minus_1``.
     """
-    if not one_minus_l > 0:
-        raise ConfigError(f"1 - l must be > 0, not {one_minus_l!r}")
-    k = max(0, math.floor(math.log2(1.0 / one_minus_l)))
-    # guard the float log2 against an off-by-one at exact powers of two
-    while Fraction(1, 2 ** (k + 1)) >= Fraction(one_minus_l):
-        k += 1
-    while k > 0 and Fraction(1, 2 ** k) < Fraction(one_minus_l):
-        k -= 1
-    A, B, C = (Fraction(v) if not isinstance(v, Fraction) else v for v in (a, b, c))
-    s = Fraction(1, 2 ** k)
+    A, B, C = (v if isinstance(v, Fraction) else Fraction(v) for v in (a, b, c))
+    q1, q2, q3 = shifted_coefficients(A, B, C, k)
     q0 = A + B + C
-    q1 = -s * (3 * A + 2 * B + C)
-    q2 = s * s * (3 * A + B)
-    q3 = -s * s * s * A
     return {"k": k, "q0": float(q0), "q1": float(q1), "q2": float(q2), "q3": float(q3),
             "q0_minus_1": float(q0 - 1)}
 
@@ -243,8 +226,10 @@ def _int_bits(value, frac_bits=12):
 
 # ---------------------------------------------------------------- input floor
 
-def input_floor(n, frac_bits, step=1.0, mp=None):
-    """``1 - (1 - step 2^-frac_bits)^n``: the largest change of ``x^n`` over one input step.
+def power_step(n, frac_bits, step=1.0, mp=None):
+    """``1 - (1 - step 2^-frac_bits)^n``: the largest change of ``x^n`` over
+    ``step`` input codes (not :func:`cubispec.model.widths.input_floor`, the
+    least error any unit can have, which is half a step's change per zone).
 
     ``x^n - (x - h)^n`` increases with ``x`` for ``n >= 1``, so its maximum over
     the codes is at the top code ``x = 1``. ``step = 0.5`` gives the floor of a
@@ -259,13 +244,13 @@ def input_floor(n, frac_bits, step=1.0, mp=None):
     return float(-math.expm1(float(n) * math.log1p(-h)))
 
 
-def input_floor_on_codes(n, frac_bits, step=1):
+def power_step_on_codes(n, frac_bits, step=1):
     """``max over codes k >= step of x_k^n - x_(k - step)^n`` by numpy on every code (``frac_bits <= 22``).
 
-    The direct check of :func:`input_floor`'s closed form.
+    The direct check of :func:`power_step`'s closed form.
     """
     if frac_bits > 22:
-        raise ConfigError(f"input_floor_on_codes enumerates codes: frac_bits must be <= 22, not {frac_bits}")
+        raise ConfigError(f"power_step_on_codes enumerates codes: frac_bits must be <= 22, not {frac_bits}")
     x = np.arange(0, (1 << frac_bits) + 1, dtype=float) / (1 << frac_bits)
     y = np.power(x, float(n))
     d = y[step:] - y[:-step]
@@ -274,13 +259,13 @@ def input_floor_on_codes(n, frac_bits, step=1):
 
 
 def input_frac_needed(n, budget, step=1.0):
-    """The fewest input fraction bits whose :func:`input_floor` is ``<= budget``."""
+    """The fewest input fraction bits whose :func:`power_step` is ``<= budget``."""
     # (1 - h)^n >= 1 - budget  <=>  h <= -expm1(log1p(-budget) / n)
     hmax = -math.expm1(math.log1p(-budget) / float(n)) / step
     w = max(0, math.ceil(-math.log2(hmax)))
-    while w > 0 and input_floor(n, w - 1, step) <= budget:
+    while w > 0 and power_step(n, w - 1, step) <= budget:
         w -= 1
-    while input_floor(n, w, step) > budget:
+    while power_step(n, w, step) > budget:
         w += 1
     return w
 
@@ -338,8 +323,9 @@ def _golden(cfg, rom, codes):
     return np.array(y, dtype=np.int64), {"path": "exact", "int64": refused, "agree": None, "compared": 0}
 
 
-def edge_codes(cfg, rom, index=0):
-    """Edge input codes of material ``index``: 0, the cutoff code +-1, 1.0 - 1, 1.0, the largest code.
+def check_edge_codes(cfg, rom, index=0):
+    """Check the outputs of material ``index`` at its edge input codes
+    (:func:`cubispec.model.codes.edge_codes`).
 
     Returns
     -------
@@ -350,14 +336,8 @@ def edge_codes(cfg, rom, index=0):
         runs, 1.0 and above give full scale, 0 gives 0), ``int64`` (refusal or
         None), ``problems`` (list of str).
     """
-    one, top, cut = cfg.x_sat.one, cfg.x.max_code, rom.codes(index).cutoff
-    wanted = [(0, "0"), (cut - 1, "cutoff - 1"), (cut, "cutoff"), (cut + 1, "cutoff + 1"),
-              (one - 1, "1.0 - 1 code"), (one, "1.0"), (top, "largest code")]
-    seen, picks = set(), []
-    for code, what in wanted:
-        if 0 <= code <= top and code not in seen:
-            seen.add(code)
-            picks.append((code, what))
+    one = cfg.x_sat.one
+    picks = edge_codes(cfg, rom, index)
     codes = [c for c, _ in picks]
     exact = evaluate_exact(cfg, rom, index, codes)
     try:
@@ -392,7 +372,7 @@ def check_unit(cfg, cubic, budget, name="case", max_codes=MAX_CODES):
         ``total_abs`` (max |fixed - x^n| on the checked codes), ``codes_checked``,
         ``codes_total`` (codes from the cutoff to 1.0; below the cutoff both
         units output 0), ``golden`` (:func:`_golden`'s info), ``edges``
-        (:func:`edge_codes`), ``meets`` (quant_err <= budget), ``widths``.
+        (:func:`check_edge_codes`), ``meets`` (quant_err <= budget), ``widths``.
     """
     try:
         rom = build_rom(cfg, [(name, cubic)])
@@ -405,7 +385,7 @@ def check_unit(cfg, cubic, budget, name="case", max_codes=MAX_CODES):
     yv = y / cfg.out.one
     quant = float(np.max(np.abs(yv - cubic.unit(x)))) if codes.size else 0.0
     tot = float(np.max(np.abs(yv - np.power(x, cubic.n)))) if codes.size else 0.0
-    edges = edge_codes(cfg, rom)
+    edges = check_edge_codes(cfg, rom)
     return {"ok": True, "quant_err": quant, "total_abs": tot, "codes_checked": int(codes.size),
             "codes_total": int(total), "golden": info, "edges": edges,
             "meets": quant <= budget and info["agree"] is not False and edges["ok"],
@@ -571,7 +551,7 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
                       f"{mine['cond']:.3g})")
 
     # -- the float unit's own error, and float64 evaluation of the direct form
-    r, l, _, one_minus_l = zone_bounds(n, q, g)
+    r, l, _, _ = zone_bounds(n, q, g)
     xs = dense_grid(n, l, main_cubic.cutoff)
     fe = zone_errors(xs, main_cubic.unit(xs), n, r, l)
     zone = xs[xs >= main_cubic.cutoff]
@@ -584,10 +564,12 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
     direct = {"max_abs_coef": max(abs(a), abs(b), abs(c)),
               "int_bits": max(_int_bits(v, base.datapath["coef_frac"]) for v in (a, b, c)),
               "coef_int_rule": math.log2(0.18 * n * n), "float64_eval_err": eval_err}
-    sh = shifted_basis(a, b, c, one_minus_l)
+    x_fmt = Format(False, 1, base.datapath["input_bits"] - 1)
+    shift = shift_for_cutoff(cutoff_code(main_cubic, x_fmt), x_fmt.frac_bits)   # the unit's own k
+    sh = shifted_magnitudes(a, b, c, shift)
     ref = refs.get(case.variant)
     if ref is not None:
-        ref_sh = shifted_basis(*(_mpf_fraction(ref[k]) for k in "abc"), one_minus_l)
+        ref_sh = shifted_magnitudes(*(_mpf_fraction(ref[k]) for k in "abc"), shift)
         sh["reference"] = [ref_sh["q1"], ref_sh["q2"], ref_sh["q3"]]
         sh["max_abs_diff"] = max(abs(sh[k] - ref_sh[k]) for k in ("q1", "q2", "q3"))
     sh["max_abs_q"] = max(abs(sh["q1"]), abs(sh["q2"]), abs(sh["q3"]))
@@ -597,12 +579,12 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
     w_scene = base.datapath["input_bits"] - 1
     need_full = input_frac_needed(n, budget, 1.0)
     need_half = input_frac_needed(n, budget, 0.5)
-    inp = {"scene_frac": w_scene, "floor": input_floor(n, w_scene, 1.0, mp),
-           "floor_half_step": input_floor(n, w_scene, 0.5, mp),
+    inp = {"scene_frac": w_scene, "floor": power_step(n, w_scene, 1.0, mp),
+           "floor_half_step": power_step(n, w_scene, 0.5, mp),
            "frac_needed": need_full, "frac_needed_round_to_nearest": need_half,
            "rule_log2n_plus_9": math.log2(n) + 9 + math.log2(1e-3 / budget)}
     if w_scene <= 16:
-        inp["floor_on_codes"], inp["floor_at_x"] = input_floor_on_codes(n, w_scene)
+        inp["floor_on_codes"], inp["floor_at_x"] = power_step_on_codes(n, w_scene)
     if inp["floor"] > budget:
         causes.append(f"input quantization floor {inp['floor']:.3g} > budget {budget:g} at "
                       f"{w_scene} input fraction bits (needs {need_full}; {need_half} with a "
@@ -737,7 +719,7 @@ def stability(scene=None, plan=None, budget=None, cases=None, progress=None):
     edges = []
     if plan is not None:
         for i, (name, _) in enumerate(plan.cubics):
-            e = edge_codes(plan.cfg, plan.rom, i)
+            e = check_edge_codes(plan.cfg, plan.rom, i)
             edges.append({"material": name, **e})
     return {"budget": budget, "budget_source": source, "scene": None if scene is None else scene.path,
             "mpmath": None if mp is None else mp.__version__, "mp_digits": MP_DIGITS,

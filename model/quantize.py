@@ -16,7 +16,7 @@ from .golden import evaluate_exact
 from .rom import MaterialCodes, Rom
 
 __all__ = ["coefficient_formats", "quantize", "build_rom", "cutoff_code", "shift_for_cutoff",
-           "shifted_basis", "exact_power", "resolve_structure"]
+           "shifted_basis", "shifted_coefficients", "exact_power", "resolve_structure"]
 
 MAX_ADJUST = 8
 
@@ -55,12 +55,19 @@ def shifted_basis(cubic, x_format):
         ``q1, q2, q3`` (Fractions), ``shift`` (``k``, from the cutoff code by
         :func:`shift_for_cutoff`) and ``cutoff`` (the code).
     """
-    a, b, c = (Fraction(getattr(cubic, n)) for n in "abc")
     cutoff = cutoff_code(cubic, x_format)
     k = shift_for_cutoff(cutoff, x_format.frac_bits)
-    p1, p2, p3 = -(3 * a + 2 * b + c), 3 * a + b, -a
-    return {"q1": p1 / (1 << k), "q2": p2 / (1 << (2 * k)), "q3": p3 / (1 << (3 * k)),
-            "shift": k, "cutoff": cutoff}
+    q1, q2, q3 = shifted_coefficients(cubic.a, cubic.b, cubic.c, k)
+    return {"q1": q1, "q2": q2, "q3": q3, "shift": k, "cutoff": cutoff}
+
+
+def shifted_coefficients(a, b, c, k):
+    """``(q1, q2, q3)``, exact Fractions: ``a x^3 + b x^2 + c x = (a + b + c)
+    + q1 z + q2 z^2 + q3 z^3`` with ``z = (1 - x) 2^k``, i.e. ``q1 = -(3a + 2b
+    + c) / 2^k``, ``q2 = (3a + b) / 2^2k``, ``q3 = -a / 2^3k`` (``a, b, c``
+    converted exactly: floats, ints or Fractions)."""
+    a, b, c = (v if isinstance(v, Fraction) else Fraction(v) for v in (a, b, c))
+    return (-(3 * a + 2 * b + c) / (1 << k), (3 * a + b) / (1 << (2 * k)), -a / (1 << (3 * k)))
 
 
 def exact_power(cubic):

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.codes import edge_codes as model_edge_codes
+
 __all__ = ["Mismatch", "StreamChecker", "edge_codes", "random_stimulus"]
 
 
@@ -181,24 +183,10 @@ class StreamChecker:
 
 
 def edge_codes(cfg, rom):
-    """Per material, the input codes at the edges of the unit's behaviour.
-
-    0 and 1, the cutoff code and its neighbours, 1.0 and its neighbours, and
-    every code above 1.0 up to the largest (sampled to at most 64 codes
-    there, always including the largest). Returns ``(material, x)`` arrays.
-    """
-    one, top = cfg.x_sat.one, cfg.x.max_code
-    above = np.arange(one + 1, top + 1)
-    if above.size > 64:
-        above = np.unique(np.concatenate([above[:8], above[np.linspace(0, above.size - 1, 56).astype(int)],
-                                          above[-8:]]))
-    mats, xs = [], []
-    for i, m in enumerate(rom.materials):
-        codes = {0, 1, m.cutoff - 1, m.cutoff, m.cutoff + 1, one - 1, one, *map(int, above)}
-        codes = sorted(c for c in codes if 0 <= c <= top)
-        mats += [i] * len(codes)
-        xs += codes
-    return np.array(mats, dtype=np.int64), np.array(xs, dtype=np.int64)
+    """Every material's edge codes (:func:`cubispec.model.codes.edge_codes`),
+    as ``(material, x)`` arrays."""
+    pairs = [(i, code) for i in range(len(rom)) for code, _ in model_edge_codes(cfg, rom, i)]
+    return (np.array([m for m, _ in pairs], dtype=np.int64), np.array([x for _, x in pairs], dtype=np.int64))
 
 
 def random_stimulus(cfg, rom, vectors, seed=0, edges=True):

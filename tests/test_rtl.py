@@ -26,6 +26,7 @@ from cubispec.model.fixedpoint import shift_round as model_shift_round
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.unit import UnitSpec
+from cubispec.model.codes import edge_codes as model_edge_codes
 
 # Hand-made cubics (the fitting module is tested elsewhere).
 CUBICS = {
@@ -81,16 +82,8 @@ def golden(cfg, rom, items):
 
 
 def edge_codes(cfg, rom):
-    """For every material: 0, 1, around the cutoff, around 1.0, the largest code."""
-    one, top = cfg.x_sat.one, cfg.x.max_code
-    items = []
-    for m, codes in enumerate(rom.materials):
-        t = codes.cutoff
-        for x in (0, 1, t - 2, t - 1, t, t + 1, t + 2, (t + one) // 2, one - 2, one - 1, one, one + 1,
-                  (one + top) // 2, top - 1, top):
-            if 0 <= x <= top:
-                items.append((m, x))
-    return items
+    """Every material's edge codes (the model's one definition), as ``(material, x)`` items."""
+    return [(m, x) for m in range(len(rom)) for x, _ in model_edge_codes(cfg, rom, m)]
 
 
 def random_items(cfg, rom, count, seed):

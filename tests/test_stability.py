@@ -9,8 +9,8 @@ import pytest
 
 from cubispec.flow.output import jsonable
 from cubispec.flow import stability as st
-from cubispec.flow.stability import (Case, analyse_case, direct_estimate, edge_codes, input_floor,
-                                     input_floor_on_codes, input_frac_needed, shifted_basis, stability)
+from cubispec.flow.stability import (Case, analyse_case, direct_estimate, check_edge_codes, power_step,
+                                     power_step_on_codes, input_frac_needed, shifted_magnitudes, stability)
 from cubispec.model.datapath import DatapathConfig, Step
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit
@@ -122,39 +122,38 @@ def test_large_n_is_refused_with_named_causes(scene):
 
 
 def test_input_floor_at_1e4_with_16_bit_input():
-    floor = input_floor(1e4, 15)                                     # UQ1.15: a 16-bit input
+    floor = power_step(1e4, 15)                                     # UQ1.15: a 16-bit input
     assert floor > 1e-3
     assert floor == pytest.approx(-math.expm1(1e4 * math.log1p(-2.0 ** -15)), rel=1e-12)
-    on_codes, at = input_floor_on_codes(1e4, 15)
+    on_codes, at = power_step_on_codes(1e4, 15)
     assert on_codes == pytest.approx(floor, rel=1e-9) and at == 1.0
     # SUMMARY: x needs about log2(n) + 9 fraction bits (a round-to-nearest input: half a step)
     w_half = input_frac_needed(1e4, 1e-3, step=0.5)
     assert w_half == math.ceil(math.log2(1e4) + 9)
-    assert input_floor(1e4, w_half, 0.5) <= 1e-3 < input_floor(1e4, w_half - 1, 0.5)
+    assert power_step(1e4, w_half, 0.5) <= 1e-3 < power_step(1e4, w_half - 1, 0.5)
     w_full = input_frac_needed(1e4, 1e-3)
     assert w_full == w_half + 1 and w_full > 15
 
 
 def test_input_floor_is_at_the_top_code():
     for n in (3.5, 45.0, 700.0):
-        v, at = input_floor_on_codes(n, 12)
-        assert at == 1.0 and v == pytest.approx(input_floor(n, 12), rel=1e-9)
+        v, at = power_step_on_codes(n, 12)
+        assert at == 1.0 and v == pytest.approx(power_step(n, 12), rel=1e-9)
 
 
-def test_shifted_basis_is_exact():
+def test_shifted_magnitudes_are_exact():
     a, b, c = 364.00971731351086, -690.2519371994603, 327.2422198859494
-    sh = shifted_basis(a, b, c, 0.06221117024)
-    k = sh["k"]
-    A, B, C = map(Fraction, (a, b, c))
-    q = [Fraction(sh[f"q{i}"]) for i in range(4)]
-    for xs in ("0.95", "0.987", "1"):
-        x = Fraction(xs)
-        z = (1 - x) * 2 ** k
-        direct = A * x ** 3 + B * x ** 2 + C * x
-        shifted = q[0] + q[1] * z + q[2] * z ** 2 + q[3] * z ** 3
-        assert float(direct - shifted) == pytest.approx(0.0, abs=1e-12)
-    with pytest.raises(ConfigError):
-        shifted_basis(a, b, c, 0.0)
+    for k in (0, 4):
+        sh = shifted_magnitudes(a, b, c, k)
+        assert sh["k"] == k
+        A, B, C = map(Fraction, (a, b, c))
+        q = [Fraction(sh[f"q{i}"]) for i in range(4)]
+        for xs in ("0.95", "0.987", "1"):
+            x = Fraction(xs)
+            z = (1 - x) * 2 ** k
+            direct = A * x ** 3 + B * x ** 2 + C * x
+            shifted = q[0] + q[1] * z + q[2] * z ** 2 + q[3] * z ** 3
+            assert float(direct - shifted) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_direct_estimate_scales_with_the_budget():
@@ -166,7 +165,7 @@ def test_direct_estimate_scales_with_the_budget():
 def test_edge_codes_numpy_and_exact(scene):
     p = make_plan(scene)
     for i in range(2):
-        e = edge_codes(p.cfg, p.rom, i)
+        e = check_edge_codes(p.cfg, p.rom, i)
         assert e["ok"], e["problems"]
         assert e["int64"] is None
         rows = {r["what"]: r for r in e["codes"]}
@@ -178,7 +177,7 @@ def test_edge_codes_numpy_and_exact(scene):
     wide = DatapathConfig(x=Format(False, 1, 24), x2=Step(36), x3=Step(36), a=Format(True, 27, 14),
                           b=Format(True, 28, 14), c=Format(True, 27, 14), pa=Step(20), pb=Step(20), pc=Step(20))
     rom = build_rom(wide, [("big", cu)])
-    e = edge_codes(wide, rom)
+    e = check_edge_codes(wide, rom)
     assert e["int64"] and "int64" in e["int64"]
     assert e["ok"], e["problems"]
     assert all(r["numpy"] is None for r in e["codes"])
@@ -195,7 +194,7 @@ def test_without_mpmath(monkeypatch, scene):
     c = analyse_case(Case("n = 45", 45.0), scene)
     assert any("mpmath is not installed" in s for s in c["notes"])
     assert "normwise_rel" not in c["fits"]["interp"] and c["fits"]["interp"]["cond"] is None
-    assert c["input"]["floor"] == pytest.approx(input_floor(45.0, 15), rel=1e-12)
+    assert c["input"]["floor"] == pytest.approx(power_step(45.0, 15), rel=1e-12)
 
 
 def test_default_cases(scene):

@@ -40,6 +40,7 @@ from cubispec.model.rom import MaterialCodes, Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.toolchain import verilator_bin, verilator_env
 from cubispec.model.unit import UnitSpec
+from cubispec.model.codes import edge_codes
 
 HALF = Fraction(1, 2)
 UQ = lambda i, f: Format(False, i, f)  # noqa: E731
@@ -684,12 +685,7 @@ def stimulus(cfg, rom, count, seed):
     """Edge codes of every material, then ``count`` random ones."""
     rnd = random.Random(seed)
     one, top = cfg.x_sat.one, cfg.x.max_code
-    items = []
-    for m in range(len(rom)):
-        t = rom.codes(m).cutoff
-        for x in (0, 1, t - 1, t, t + 1, one - 1, one, top):
-            if 0 <= x <= top:
-                items.append((m, x))
+    items = [(m, x) for m in range(len(rom)) for x, _ in edge_codes(cfg, rom, m)]
     for _ in range(count):
         m = rnd.randrange(len(rom))
         t = rom.codes(m).cutoff
