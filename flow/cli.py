@@ -124,7 +124,7 @@ def _read_codes(text, source, n_materials, x_max):
 
 
 def cmd_eval(args):
-    from cubispec.model.golden import check_int64, evaluate, evaluate_exact
+    from cubispec.model.golden import output_codes
     p = _plan(args.scene)
     if args.codes is None or args.codes == "-":
         text, source = sys.stdin.read(), "<stdin>"
@@ -134,11 +134,7 @@ def cmd_eval(args):
         except OSError as e:
             raise ConfigError(f"--codes: cannot read {args.codes!r} ({e.strerror})") from None
     material, x = _read_codes(text, source, len(p.rom), p.cfg.x.max_code)
-    try:
-        check_int64(p.cfg)
-        y = evaluate(p.cfg, p.rom, material, x).tolist()
-    except ConfigError:
-        y = evaluate_exact(p.cfg, p.rom, material.tolist(), x.tolist())
+    y = output_codes(p.cfg, p.rom, material, x).tolist()
     if y:
         sys.stdout.write("\n".join(map(str, y)) + "\n")
     return 0

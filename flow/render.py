@@ -20,7 +20,7 @@ import numpy as np
 
 from cubispec.model.baselines import exact, schlick
 from cubispec.model.errors import ConfigError
-from cubispec.model.golden import check_int64, evaluate, evaluate_exact
+from cubispec.model.golden import output_codes
 
 __all__ = ["SIZE", "LIGHT", "VIEW", "sphere", "specular_images", "render_scene", "png_metadata"]
 
@@ -73,11 +73,7 @@ def sphere(size=SIZE, light=LIGHT, view=VIEW):
 def _golden_values(cfg, rom, index, codes):
     """Golden outputs (values) for an array of input codes, evaluating each distinct code once."""
     uniq, inv = np.unique(codes.ravel(), return_inverse=True)
-    try:
-        check_int64(cfg)
-        y = evaluate(cfg, rom, index, uniq)
-    except ConfigError:
-        y = np.array(evaluate_exact(cfg, rom, index, uniq.tolist()), dtype=np.int64)
+    y = output_codes(cfg, rom, index, uniq)
     return (y[inv] / cfg.out.one).reshape(codes.shape)
 
 

@@ -49,7 +49,7 @@ from cubispec.model.baselines import exact, schlick
 from cubispec.model.errors import ConfigError
 from cubispec.tools.versions import versions
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
-from cubispec.model.golden import check_int64, evaluate, evaluate_exact
+from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
 from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
 from cubispec.flow.args import integer, number
 from cubispec.flow.output import jsonable, progress as _progress
@@ -90,19 +90,9 @@ def fixed_outputs(cfg, rom, index):
     """
     one = cfg.x_sat.one
     codes = np.arange(one + 1, dtype=np.int64)
-    try:
-        check_int64(cfg)
-        y = evaluate(cfg, rom, index, codes)
-        path = "numpy"
-    except ConfigError as e:
-        cut = min(rom.codes(index).cutoff, one)
-        y = np.zeros(one + 1, dtype=np.int64)
-        y[cut:] = evaluate_exact(cfg, rom, index, codes[cut:].tolist())
-        below = codes[:cut][:: max(1, cut // 64)].tolist()
-        if any(v != 0 for v in evaluate_exact(cfg, rom, index, below)):   # pragma: no cover - datapath rule
-            raise RuntimeError("the exact golden path gave a nonzero output below the cutoff")
-        path = f"exact: {e}"
-    return codes / one, y / cfg.out.one, path
+    refused = numpy_refusal(cfg)
+    y = output_codes(cfg, rom, index, codes)
+    return codes / one, y / cfg.out.one, "numpy" if refused is None else f"exact: {refused}"
 
 
 def time_per_eval(fn, batch, repeats):
@@ -222,13 +212,12 @@ def _widths_text(cfg):
 
 def _time_golden(cfg, rom, batch, repeats, rng):
     one = cfg.x_sat.one
-    try:
-        check_int64(cfg)
+    if numpy_refusal(cfg) is None:
         codes = rng.integers(0, one + 1, batch)
         mats = rng.integers(0, len(rom), batch)
         t = time_per_eval(lambda: evaluate(cfg, rom, mats, codes), batch, repeats)
         return t, f"numpy int64 path, batch {batch}, median of {repeats}"
-    except ConfigError:
+    else:
         b = min(batch, EXACT_PATH_BATCH)
         codes = rng.integers(0, one + 1, b).tolist()
         mats = rng.integers(0, len(rom), b).tolist()
@@ -882,12 +871,8 @@ def add_parser(subparsers):
 
 def plan_scene(scene, progress=None):
     """The scene's plan: its own widths, or those its ``[budget]``'s width search chooses
-    (``flow.widths.plan_with_budget``, where that module exists)."""
-    try:
-        from cubispec.flow.widths import plan_with_budget
-    except ImportError:
-        from cubispec.model.scene import plan as make_plan
-        return make_plan(scene)
+    (:func:`cubispec.flow.widths.plan_with_budget`)."""
+    from cubispec.flow.widths import plan_with_budget
     return plan_with_budget(scene, progress=progress)
 
 

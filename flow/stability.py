@@ -419,10 +419,7 @@ def planned_widths(plan):
                "x3_frac": cfg.x3.frac_bits, "product_frac": cfg.pa.frac_bits})
     if cfg.structure != "exact":
         dp["structure"] = cfg.structure
-    sc = replace(plan.scene, datapath=dp)
-    if hasattr(sc, "budget"):
-        sc = replace(sc, budget=None)
-    return sc
+    return replace(plan.scene, datapath=dp, budget=None)
 
 
 def scene_budget(scene):
@@ -431,20 +428,20 @@ def scene_budget(scene):
     From ``[budget] total_abs`` (``model/budget.py``): ``"fit + X"`` gives
     ``X`` (output ulps converted); a plain bound ``T`` is used as the
     allowance on top of the fit too (``note`` says so). ``None`` when the
-    scene gives no such bound (or the budget module is absent).
+    scene gives no such bound.
 
     Returns
     -------
     (float, str) or None
     """
-    table = getattr(scene, "budget", None) or {}
+    table = scene.budget or {}
     value = table.get("total_abs")
     if value is None:
         return None
+    from cubispec.model.budget import parse_term
     try:
-        from cubispec.model.budget import parse_term
         term = parse_term("total_abs", value)
-    except (ImportError, ConfigError):
+    except ConfigError:
         return None
     if term is None:
         return None

@@ -2,8 +2,7 @@
 
 import numpy as np
 
-from cubispec.model.golden import evaluate, evaluate_exact, check_int64
-from cubispec.model.errors import ConfigError
+from cubispec.model.golden import output_codes
 from cubispec.model.metrics import zone_errors
 
 __all__ = ["unit_outputs", "material_rows", "summary_markdown"]
@@ -16,11 +15,7 @@ def unit_outputs(cfg, rom, index):
     the configuration fits int64, the exact path otherwise.
     """
     codes = np.arange(cfg.x_sat.one + 1, dtype=np.int64)
-    try:
-        check_int64(cfg)
-        y = evaluate(cfg, rom, index, codes)
-    except ConfigError:
-        y = np.array(evaluate_exact(cfg, rom, index, codes.tolist()), dtype=np.int64)
+    y = output_codes(cfg, rom, index, codes)
     return codes / cfg.x_sat.one, y / cfg.out.one
 
 

@@ -875,32 +875,10 @@ def cmd_synth(args):
 # -- docs/synthesis.md -------------------------------------------------------
 def whole_range_error(plan):
     """The worst material's whole-range maximum absolute error against x^n,
-    over every input code 0 .. 1.0, from the golden model.
-
-    Uses :func:`cubispec.flow.summary.material_rows` when it is available,
-    else evaluates the golden model directly (the same definition: output
-    code / ``cfg.out.one`` against ``x^n``).
-    """
-    try:
-        from cubispec.flow.summary import material_rows
-    except ImportError:
-        material_rows = None
-    if material_rows is not None:
-        return max(r["errors"]["total_abs"] for r in material_rows(plan))
-    import numpy as np
-    from cubispec.model.golden import check_int64, evaluate, evaluate_exact
-    cfg, rom = plan.cfg, plan.rom
-    codes = np.arange(cfg.x_sat.one + 1, dtype=np.int64)
-    x = codes / cfg.x_sat.one
-    worst = 0.0
-    for i, (_, cubic) in enumerate(plan.cubics):
-        try:
-            check_int64(cfg)
-            y = evaluate(cfg, rom, i, codes)
-        except ConfigError:
-            y = np.array(evaluate_exact(cfg, rom, i, codes.tolist()), dtype=np.int64)
-        worst = max(worst, float(np.max(np.abs(y / cfg.out.one - x ** cubic.n))))
-    return worst
+    over every input code 0 .. 1.0, from the golden model
+    (:func:`cubispec.flow.summary.material_rows`)."""
+    from cubispec.flow.summary import material_rows
+    return max(r["errors"]["total_abs"] for r in material_rows(plan))
 
 
 def _variant_plan(base_plan, overrides):

@@ -9,6 +9,9 @@ Two paths compute the same output codes from (material index, x code):
   shift-and-mask code of the numpy path. The tests prove both against exact
   rationals; this path is the oracle for the numpy path and the RTL.
 
+:func:`output_codes` is the one choice between them that every consumer
+uses: numpy where int64 holds the configuration, else the exact path.
+
 Both follow ``docs/fixed-point.md`` step by step, for every structure of
 :data:`~cubispec.model.datapath.ALL_STRUCTURES`. :func:`idle_steps` proves, by an
 exhaustive scan with these models, which saturating steps can never change an
@@ -22,7 +25,8 @@ import numpy as np
 from .errors import ConfigError
 from .fixedpoint import rescale, shift_round
 
-__all__ = ["evaluate", "evaluate_exact", "check_int64", "idle_steps", "PRUNABLE", "PROOF_MAX_CODES"]
+__all__ = ["evaluate", "evaluate_exact", "output_codes", "numpy_refusal", "check_int64", "idle_steps", "PRUNABLE",
+           "PROOF_MAX_CODES"]
 
 INT64_BITS = 63  # magnitude bits available in int64, one kept for rounding carries
 
@@ -189,6 +193,48 @@ def evaluate_exact(cfg, rom, material, x):
     if isinstance(material, (int, np.integer)):
         material = [int(material)] * len(x)
     return [_exact_one(cfg, rom, rom.codes(int(m)), v) for m, v in zip(material, x)]
+
+
+def numpy_refusal(cfg):
+    """Why the numpy path refuses ``cfg`` (:func:`check_int64`'s message), or
+    ``None`` when it holds it."""
+    try:
+        check_int64(cfg)
+    except ConfigError as e:
+        return str(e)
+    return None
+
+
+def output_codes(cfg, rom, material, x):
+    """The unit's output codes for input codes ``x`` of ``material``: the
+    numpy path where int64 holds ``cfg``, else the exact path.
+
+    Parameters
+    ----------
+    cfg : DatapathConfig
+    rom : Rom
+    material : int or array of int
+        ROM index per input (broadcast against ``x``).
+    x : array of int
+        Input codes in ``cfg.x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The shape of ``x``: int64, or Python ints (``dtype=object``) for an
+        output wider than 63 bits. On the exact path only the codes at or
+        above their material's cutoff are evaluated: below it the output is
+        0 by the datapath's definition (``docs/fixed-point.md``).
+    """
+    x = np.asarray(x, dtype=np.int64)
+    if numpy_refusal(cfg) is None:
+        return evaluate(cfg, rom, material, x)
+    mats = np.broadcast_to(np.asarray(material, dtype=np.int64), x.shape)
+    cutoffs = np.array([m.cutoff for m in rom.materials], dtype=np.int64)
+    live = np.minimum(x, cfg.x_sat.one) >= cutoffs[mats]
+    y = np.zeros(x.shape, dtype=np.int64 if cfg.out.width <= INT64_BITS else object)
+    y[live] = evaluate_exact(cfg, rom, mats[live].tolist(), x[live].tolist())
+    return y
 
 
 def _exact_one(cfg, rom, codes, x):

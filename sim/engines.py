@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.errors import ConfigError
-from ..model.golden import check_int64, evaluate, evaluate_exact
+from ..model.golden import output_codes
 from ..model.unit import UnitSpec
 from .stream import Mismatch, StreamChecker, random_stimulus
 
@@ -98,13 +98,8 @@ class SimResult:
 
 
 def expected_codes(cfg, rom, material, x):
-    """Golden output codes: the numpy path, or the exact path where int64 could overflow."""
-    try:
-        check_int64(cfg)
-    except ConfigError:
-        return np.array(evaluate_exact(cfg, rom, [int(m) for m in np.broadcast_to(material, np.shape(x))],
-                                       [int(v) for v in x]), dtype=object)
-    return evaluate(cfg, rom, material, x)
+    """Golden output codes (:func:`cubispec.model.golden.output_codes`)."""
+    return output_codes(cfg, rom, material, x)
 
 
 def exhaustive_stimulus(cfg, rom, seed=0, shuffle=True):

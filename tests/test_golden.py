@@ -746,3 +746,27 @@ def test_quantize_adjust_cap_counts_every_product():
     want = Spec(cfg).codes(cu)
     m = build_rom(cfg, [("n45", cu)]).codes(0)
     assert (m.a, m.b, m.c, m.cutoff, m.adjust) == want
+
+
+# ---------------------------------------------------------------- output_codes: the one dispatch
+def _two_material_unit(x2_frac, out_bits=16, input_bits=12):
+    from cubispec.model.fit import fit
+    cubics = [("a", fit(45)), ("b", fit(1000))]
+    base = DatapathConfig(x=Format(False, 1, input_bits - 1), x2=Step(x2_frac), x3=Step(x2_frac),
+                          out=Format(False, 0, out_bits))
+    cfg = base.replace(**coefficient_formats([c for _, c in cubics], 14, base.coef_rounding))
+    return cfg, build_rom(cfg, cubics)
+
+
+@pytest.mark.parametrize("x2_frac, out_bits", [(24, 16), (40, 16), (40, 70)])
+def test_output_codes_is_the_exact_path_everywhere(x2_frac, out_bits):
+    from cubispec.model.golden import numpy_refusal, output_codes
+    cfg, rom = _two_material_unit(x2_frac, out_bits)
+    codes = np.arange(cfg.x.max_code + 1, dtype=np.int64)
+    mats = np.arange(codes.size) % 2
+    got = output_codes(cfg, rom, mats, codes)
+    want = evaluate_exact(cfg, rom, mats.tolist(), codes.tolist())
+    assert [int(v) for v in got] == want                     # below the cutoff too
+    assert (numpy_refusal(cfg) is None) == (x2_frac == 24)
+    assert got.dtype == (object if out_bits > 63 else np.int64)
+    assert any(want) and not all(want)
