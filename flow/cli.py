@@ -195,7 +195,8 @@ def cmd_sim(args):
 # -- demo ----------------------------------------------------------------
 def cmd_demo(args):
     from cubispec.flow.report import build_report
-    from cubispec.flow.output import dumps, write_atomic
+    from cubispec.flow.output import dumps
+    from cubispec.tools.files import write_atomic
     from cubispec.flow.summary import material_rows, summary_markdown
     from cubispec.hw.verilog import emit
     t0 = time.perf_counter()

@@ -11,7 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from cubispec.flow.output import progress, write_atomic
+from cubispec.flow.output import progress
+from cubispec.tools.files import write_atomic
 
 __all__ = ["GENERATED", "generate", "main"]
 

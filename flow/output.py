@@ -1,16 +1,13 @@
-"""Writing results: JSON without numpy types or NaN, files that appear whole,
-progress lines on stderr."""
+"""Writing results: JSON without numpy types or NaN, progress lines on stderr
+(files that appear whole: :func:`cubispec.tools.files.write_atomic`)."""
 
 import json
 import math
-import os
 import sys
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
-__all__ = ["jsonable", "dumps", "write_atomic", "progress"]
+__all__ = ["jsonable", "dumps", "progress"]
 
 
 def jsonable(obj):
@@ -33,23 +30,6 @@ def jsonable(obj):
 def dumps(obj):
     """Strict JSON text of ``obj`` (see :func:`jsonable`)."""
     return json.dumps(jsonable(obj), indent=2, allow_nan=False)
-
-
-def write_atomic(path, data):
-    """Write ``data`` (str or bytes) to ``path`` through a temporary file in
-    the same directory and a rename: readers see the old file or the new one."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def progress(msg):

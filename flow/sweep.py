@@ -503,7 +503,7 @@ def plot_cost(rows):
 # -- command ------------------------------------------------------------------------
 def cmd_sweep(args):
     """``cubispec sweep``: returns the exit status."""
-    from cubispec.flow.output import write_atomic
+    from cubispec.tools.files import write_atomic
     if args.scheduler and args.jobs != 1:
         raise ConfigError("sweep: give --jobs N or --scheduler ADDRESS, not both")
     out = Path(args.output)

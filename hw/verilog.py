@@ -8,16 +8,14 @@ layout), so that a user's own testbench needs nothing else.
 """
 
 import json
-import os
 import re
-import secrets
-import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from amaranth.back import verilog as amaranth_verilog
 
 from ..model.errors import ConfigError
+from ..tools.files import replace_dir
 from ..tools.versions import versions
 from .unit import SpecularUnit, material_width, structure
 
@@ -325,38 +323,5 @@ def emit(spec, out_dir, materials_meta=None):
     text = _text(unit)
     manifest_text = json.dumps(data, indent=2, allow_nan=False) + "\n"
 
-    target = out_dir.resolve()
-    parent = target.parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = _fresh_dir(parent, f".{target.name}.tmp-")
-    old = None
-    committed = False
-    try:
-        (tmp / VERILOG_NAME).write_text(text, encoding="utf-8")
-        (tmp / MANIFEST_NAME).write_text(manifest_text, encoding="utf-8")
-        if target.exists():
-            os.chmod(tmp, target.stat().st_mode & 0o7777)
-            old = _fresh_dir(parent, f".{target.name}.old-")
-            os.rename(target, old / "previous")
-        os.rename(tmp, target)
-        committed = True
-    finally:
-        if not committed:
-            shutil.rmtree(tmp, ignore_errors=True)
-            if old is not None and (old / "previous").exists() and not target.exists():
-                os.rename(old / "previous", target)    # put the previous pair back
-        if old is not None and (committed or not (old / "previous").exists()):
-            shutil.rmtree(old, ignore_errors=True)
+    replace_dir(out_dir, {VERILOG_NAME: text, MANIFEST_NAME: manifest_text})
     return data
-
-
-def _fresh_dir(parent, prefix):
-    """A new empty directory in ``parent`` (made with the default permissions)."""
-    for _ in range(100):
-        path = parent / f"{prefix}{secrets.token_hex(4)}"
-        try:
-            path.mkdir()
-        except FileExistsError:
-            continue
-        return path
-    raise OSError(f"cannot make a temporary directory in {str(parent)!r}")

@@ -29,7 +29,6 @@ Tests
     the reset until new vectors have gone through, which then come out right.
 """
 
-import hashlib
 import json
 import os
 import random
@@ -45,6 +44,7 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, ReadOnly
 
+from ..tools.files import cache_root, content_key, parts_key
 from .stream import StreamChecker
 
 __all__ = ["DATA_ENV", "REPORT_ENV", "CocotbResult", "run_cocotb"]
@@ -310,8 +310,8 @@ def _failures(xml_path):
 def _runtime_archive(cache_dir, waves):
     from .toolchain import verilator_version
 
-    key = hashlib.sha256(" ".join((verilator_version(), *COCOTB_MAKE_OPTIONS, str(bool(waves)))).encode())
-    return cache_dir / f"runtime-{key.hexdigest()[:16]}" / "libverilated_cocotb.a"
+    key = content_key(" ".join((verilator_version(), *COCOTB_MAKE_OPTIONS, str(bool(waves)))).encode(), 16)
+    return cache_dir / f"runtime-{key}" / "libverilated_cocotb.a"
 
 
 def _build(runner, verilog, build_dir, cache_dir, build_args, waves, log_file):
@@ -386,7 +386,7 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
         the results XML go (a new directory under ``cache_dir`` when ``None``).
     cache_dir : path-like or None
         Where simulator builds are cached by a hash of the Verilog
-        (``build/cocotb`` under the current directory when ``None``).
+        (``cocotb/`` under :func:`cubispec.tools.files.cache_root` when ``None``).
     waves : bool
         Build with tracing and write ``dump.vcd`` in ``work_dir``.
     expected : array or None
@@ -408,7 +408,7 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
     from .engines import expected_codes
     from .toolchain import verilator_env, verilator_version
 
-    cache_dir = Path.cwd() / "build" / "cocotb" if cache_dir is None else Path(cache_dir)
+    cache_dir = cache_root() / "cocotb" if cache_dir is None else Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     if work_dir is None:
         work_dir = Path(tempfile.mkdtemp(prefix="run-", dir=cache_dir))
@@ -440,12 +440,9 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
 
     build_args = ["--no-timing", "-O3", "--x-assign", "fast", "--x-initial", "fast", "-Wno-fatal", "-Wno-lint",
                   "-Wno-style"]
-    digest = hashlib.sha256()
-    for part in (verilog.read_bytes(), "\0".join((*build_args, *COCOTB_MAKE_OPTIONS)).encode(),
-                 str(bool(waves)).encode(), verilator_version().encode()):
-        digest.update(len(part).to_bytes(8, "little"))
-        digest.update(part)
-    build_dir = cache_dir / f"sim-{digest.hexdigest()[:20]}"
+    key = parts_key(verilog.read_bytes(), "\0".join((*build_args, *COCOTB_MAKE_OPTIONS)), str(bool(waves)),
+                    verilator_version())
+    build_dir = cache_dir / f"sim-{key}"
     env = verilator_env()
     env.pop("PYTEST_CURRENT_TEST", None)  # keep cocotb_tools from exiting the caller on a failure
     # The simulation's speed is cocotb's (Python per cycle), not the C++'s: compile for build time.

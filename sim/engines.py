@@ -157,7 +157,7 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         Cycles at which to reset the unit in mid-stream (vectors in flight
         are lost and sent again).
     cache_dir : path-like or None
-        Where Verilator builds are cached (default ``build/verilator``).
+        Where Verilator builds are cached (default: ``verilator/`` under the one cache root).
     expected : array or None
         Expected codes to compare with instead of the golden model's (for
         testing the checker itself); same order as the stimulus.

@@ -11,7 +11,6 @@ the valid/ready protocol (no output without an input in flight, output held
 while not taken, minimum latency), and exits non-zero on any failure.
 """
 
-import hashlib
 import json
 import os
 import platform
@@ -25,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .stream import Mismatch
+from ..tools.files import cache_root, content_key, parts_key
 from .toolchain import verilator_bin, verilator_env, verilator_version
 
 __all__ = ["HARNESS_SOURCE", "HarnessError", "HarnessResult", "Mismatch", "build_harness",
@@ -82,8 +82,8 @@ class HarnessResult:
 
 
 def default_cache_dir():
-    """``build/verilator`` under the current directory."""
-    return Path.cwd() / "build" / "verilator"
+    """``verilator/`` under the one cache root (:func:`cubispec.tools.files.cache_root`)."""
+    return cache_root() / "verilator"
 
 
 def _material_defines(n_materials, x_width, y_width, trace):
@@ -175,12 +175,8 @@ def _host():
 
 
 def _key(verilog, options, defines):
-    digest = hashlib.sha256()
-    for part in (verilog, HARNESS_SOURCE.read_bytes(), "\0".join(options).encode(),
-                 " ".join((*CXX_OPTIONS, *defines)).encode(), verilator_version().encode(), _host().encode()):
-        digest.update(len(part).to_bytes(8, "little"))
-        digest.update(part)
-    return digest.hexdigest()[:20]
+    return parts_key(verilog, HARNESS_SOURCE.read_bytes(), "\0".join(options), " ".join((*CXX_OPTIONS, *defines)),
+                     verilator_version(), _host())
 
 
 def _compile(root, key, verilog_path, options, defines, jobs, log, facts):
@@ -241,8 +237,7 @@ def _runtime_key():
     ``verilated_vcd_c.o``), and compiling them is most of a harness build, so
     every build keeps them for the next ones.
     """
-    digest = hashlib.sha256(" ".join((verilator_version(), _host(), *CXX_OPTIONS, *MAKE_OPTIONS)).encode())
-    return f"runtime-{digest.hexdigest()[:16]}"
+    return f"runtime-{content_key(' '.join((verilator_version(), _host(), *CXX_OPTIONS, *MAKE_OPTIONS)).encode(), 16)}"
 
 
 def _reuse_runtime(runtime, obj):

@@ -90,7 +90,7 @@ def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
     def no_tool(*args, **kwargs):
         raise AssertionError("a tool ran although every result is cached")
 
-    monkeypatch.setattr(synth, "_run_tool", no_tool)
+    monkeypatch.setattr(synth, "run_tool", no_tool)
     again = synth.synth_scene(p, seeds=(1,), cache_dir=cache, progress=lambda m: None)
     assert again["unit"].cached and again["baseline"].cached
     assert again["unit"].as_dict()["fmax_mhz"] == out["unit"].as_dict()["fmax_mhz"]

@@ -1,0 +1,398 @@
+"""Where the registers go: the two schedules of the unit's datapath.
+
+The datapath (``hw/datapath.py``) is written once, against the primitives of
+a :class:`Schedule`: :meth:`~Schedule.op` (logic with one carry chain: an
+adder, a rounding, a comparator), :meth:`~Schedule.wire` (wiring only),
+:meth:`~Schedule.mul` (a product rounded to a format), :meth:`~Schedule.clamp`
+and :meth:`~Schedule.reg`. A schedule decides which of them end on a register
+rank (``docs/pipeline.md``):
+
+* :class:`Levels` (``multiplier_stages`` k = 0 .. 3): ``k`` ranks after each
+  multiplier, everything else combinational;
+* :class:`Timed` (k = 4): every multiplier split into DSP-sized limb products
+  registered at the DSP, their sum one adder per rank, and every carry chain
+  in a rank of its own.
+
+Every value carries the rank it is valid at. An operation on values of
+different ranks reads the earlier ones through delay registers (made once per
+value and rank), so the ranks line up by construction, whatever the schedule.
+Rank 1 is the input register (``in``); the rank of the value written into
+``o_y`` is the last (``out``); the latency is that rank.
+"""
+
+from dataclasses import dataclass
+
+from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
+
+from .arith import fit, round_to, round_window
+
+__all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
+           "schedule_for"]
+
+LIMB = 17
+"""Bits of an unsigned limb of a multiplier operand in the timed schedule (a
+signed top limb may be one more): every partial product fits one 18 x 18
+signed DSP multiplier."""
+
+#: The names of the multiplier levels of each structure (the ``levels``
+#: schedule names its ranks after them: ``sq1 .. sqk``, ``mul1`` ...).
+LEVEL_NAMES = {"direct": ("sq", "mul", "cub"), "horner": ("pa", "pb", "pc"), "shifted": ("pa", "pb", "pc"),
+               "exact": ("sq",)}
+
+
+@dataclass(frozen=True)
+class Multiplier:
+    """One multiplier of the datapath.
+
+    Attributes
+    ----------
+    name : str
+        The step it computes, as in :meth:`DatapathConfig.raw_bits`
+        (``direct``: ``"x*x"``, ``"x2*x"``, ``"a*x3"``, ``"b*x2"``, ``"c*x"``;
+        ``horner``: ``"a*x"``, ``"ua*x"``, ``"ub*x"``; ``shifted``: ``"a*z"``,
+        ``"ua*z"``, ``"ub*z"``; ``exact``: ``"x*x"``).
+    widths : tuple of int
+        Operand widths (left, right).
+    signed : tuple of bool
+        Operand signedness (left, right).
+    product_width : int
+        Width of the full product.
+    constant : bool
+        One operand is a constant (a coefficient of a one-material scene):
+        synthesis builds shifts and adds instead of a multiplier.
+    """
+
+    name: str
+    widths: tuple
+    signed: tuple
+    product_width: int
+    constant: bool
+
+
+@dataclass(frozen=True)
+class RegisterStage:
+    """One rank of pipeline registers: its name and the width of what it holds
+    (``valid`` included; ``rom`` is the ROM read port's data register)."""
+
+    name: str
+    holds: tuple  # ((value name, width), ...)
+
+    @property
+    def bits(self):
+        return sum(w for _, w in self.holds)
+
+
+class Staged:
+    """A value and the rank it is valid at (``None``: a constant, valid everywhere)."""
+
+    __slots__ = ("value", "rank", "name")
+
+    def __init__(self, value, rank, name):
+        self.value, self.rank, self.name = value, rank, name
+
+
+def _mod(value, n):
+    """The low ``n`` bits of ``value`` (sign- or zero-extended when shorter), unsigned."""
+    value = Value.cast(value)
+    if len(value) >= n:
+        return value[:n]
+    ext = value[-1] if value.shape().signed else Const(0, 1)
+    return Cat(value, ext.replicate(n - len(value)))
+
+
+def _limbs(value):
+    """``(limb, shift)`` pairs with ``value == sum(limb << shift)``: unsigned
+    :data:`LIMB`-bit limbs and a top limb of the value's signedness (up to
+    ``LIMB + 1`` bits when signed). A constant is one limb."""
+    if isinstance(value, Const):
+        return [(value, 0)]
+    width, sgn = len(value), value.shape().signed
+    out, lo = [], 0
+    while width - lo > (LIMB + 1 if sgn else LIMB):
+        out.append((value[lo:lo + LIMB], lo))
+        lo += LIMB
+    top = value[lo:width]
+    out.append((top.as_signed() if sgn else top, lo))
+    return out
+
+
+def _window_top(width, signed_, frac_bits, fmt, rounding):
+    """The first bit above the bits of a ``width``-bit product that :func:`round_window` keeps."""
+    probe = Signal(signed(width) if signed_ else width)
+    window, wf = round_window(probe, frac_bits, fmt, rounding)
+    return frac_bits - wf + len(window)
+
+
+class Schedule:
+    """The register ranks of one datapath, built into (or, with ``m=None``,
+    only recorded in) a module.
+
+    Parameters
+    ----------
+    m : Module or None
+        Where the circuit goes; ``None`` records the ranks and multipliers only
+        (the same calls, so the record is the circuit's).
+    ce : Signal
+        The pipeline-wide clock enable of every register.
+    structure : str
+        The datapath's structure (names the ranks).
+    """
+
+    def __init__(self, m, ce, structure):
+        self.m, self.ce, self.structure = m, ce, structure
+        self.holds = {}        # rank -> [(name, width), ...]
+        self.delays = {}       # (id(staged), rank) -> (staged, delayed Value)
+        self.multipliers = []
+
+    # -- what differs between the schedules ---------------------------------
+    def reg_prefix(self, rank):
+        """The prefix of the names of the registers of ``rank``."""
+        raise NotImplementedError
+
+    def stage_name(self, rank, last):
+        """The name of ``rank`` (of ``last`` ranks) in :class:`RegisterStage`."""
+        raise NotImplementedError
+
+    def op(self, fn, *svs, name):
+        """``fn`` of the values: logic with (at most) one carry chain."""
+        raise NotImplementedError
+
+    def mul(self, name, left, right, width, frac_bits, fmt, rounding, beside=None):
+        """``round_to(left * right, frac_bits, fmt, rounding)``; ``width`` is
+        the product's width by the configuration (checked). ``beside``: a
+        value the product is computed no earlier than (so that a narrow
+        operand waits in the delay registers, not the wide product)."""
+        raise NotImplementedError
+
+    def cut(self, sv):
+        """A rank boundary after ``sv`` where the schedule wants one (timed: a
+        value that would otherwise end in wiring)."""
+        return sv
+
+    def enter(self, value, fn, name):
+        """The input ``value`` (a port) and ``fn`` of it, at rank ``in``: the
+        register holds ``value`` and ``fn`` follows it (timed: ``fn`` is
+        registered, so that only registers feed what comes next)."""
+        raw = self.reg(Staged(value, 0, "x"))
+        return self.wire(fn, raw, name=name)
+
+    # -- shared -------------------------------------------------------------
+    def reg(self, sv, name=None, into=None, keep=False):
+        """``sv`` registered: valid one rank later (a constant stays as it is);
+        ``keep``: synthesis must not merge it with an equal register."""
+        name = name or sv.name
+        if isinstance(sv.value, Const):
+            return Staged(sv.value, None, name)
+        rank = sv.rank + 1
+        sig = into if into is not None else Signal(sv.value.shape(), name=f"{self.reg_prefix(rank)}_{name}",
+                                                   reset_less=True, attrs={"keep": 1} if keep else {})
+        if self.m is not None:
+            with self.m.If(self.ce):
+                self.m.d.sync += sig.eq(sv.value)
+        names = {n for n, _ in self.holds.setdefault(rank, [])}
+        hold, i = name, 1
+        while hold in names:
+            i += 1
+            hold = f"{name}_{i}"
+        self.holds[rank].append((hold, len(sig)))
+        return Staged(sig, rank, name)
+
+    def at(self, sv, rank):
+        """The value of ``sv`` as seen at ``rank`` (delayed as needed)."""
+        if sv.rank is None or sv.rank == rank:
+            return sv.value
+        if sv.rank > rank:
+            raise AssertionError(f"{sv.name} is valid at rank {sv.rank}, read at {rank}")
+        key = (id(sv), rank)
+        if key not in self.delays:
+            prev = Staged(self.at(sv, rank - 1), rank - 1, sv.name)
+            self.delays[key] = (sv, self.reg(prev).value)
+        return self.delays[key][1]
+
+    def _rank(self, svs):
+        return max((v.rank for v in svs if v.rank is not None), default=1)
+
+    def _named(self, value, name):
+        """``value``, as the schedule names combinational values (timed: not at all)."""
+        return value
+
+    def wire(self, fn, *svs, name):
+        """``fn`` of the values at the latest of their ranks, combinationally."""
+        rank = self._rank(svs)
+        value = Value.cast(fn(*[self.at(v, rank) for v in svs]))
+        return Staged(self._named(value, name), rank, name)
+
+    def product(self, name, left, right, width, beside=None):
+        """``left * right`` at the latest of their ranks (and no earlier than
+        ``beside``), recorded as a :class:`Multiplier` and checked against the
+        configuration's ``width``: ``(rank, lv, rv, product)``."""
+        rank = self._rank((left, right) + ((beside,) if beside is not None else ()))
+        lv, rv = self.at(left, rank), self.at(right, rank)
+        product = lv * rv
+        if len(product) != width:
+            raise AssertionError(f"{name}: product of {len(product)} bits, config says {width}")
+        self.multipliers.append(Multiplier(
+            name, (len(lv), len(rv)), (lv.shape().signed, rv.shape().signed), width,
+            isinstance(lv, Const) or isinstance(rv, Const)))
+        return rank, lv, rv, product
+
+    def clamp(self, sv, lo, hi, fmt, *, low=True, high=True, keep=None, into=None, name):
+        """``sv`` clamped to ``[lo, hi]`` in ``fmt`` (each side only where
+        asked and reachable), and 0 unless ``keep``; registered into ``into``
+        when given. The comparators are :meth:`op`, the selection wiring."""
+        shape = sv.value.shape()
+        v_min = -(1 << (shape.width - 1)) if shape.signed else 0
+        v_max = (1 << (shape.width - 1)) - 1 if shape.signed else (1 << shape.width) - 1
+        gt = self.op(lambda v: v > hi, sv, name=f"{name}_gt") if high and hi < v_max else None
+        lt = self.op(lambda v: v < lo, sv, name=f"{name}_lt") if low and lo > v_min else None
+        if keep is not None and isinstance(keep.value, Const) and keep.value.value == 1:
+            keep = None
+        if gt is None and lt is None and keep is None and into is None:
+            return self.wire(lambda v: fit(v, fmt), sv, name=name)
+        const_shape = signed(fmt.width) if fmt.signed else unsigned(fmt.width)
+
+        def select(v, *flags):
+            flags = list(flags)
+            result = fit(v, fmt)
+            if gt is not None:
+                result = Mux(flags.pop(0), Const(hi, const_shape), result)
+            if lt is not None:
+                result = Mux(flags.pop(0), Const(lo, const_shape), result)
+            if keep is not None:
+                result = Mux(flags.pop(0), result, Const(0, const_shape))
+            return fit(result, fmt)
+        out = self.wire(select, *[s for s in (sv, gt, lt, keep) if s is not None], name=name)
+        return self._settle(out, into)
+
+    def _settle(self, sv, into):
+        """The end of a clamp: into its register when it has one."""
+        return self.reg(sv, into=into) if into is not None else sv
+
+    def stages(self, valid, last, extra):
+        """The valid bit of every rank up to ``last`` (``valid`` enters rank 1)
+        and the :class:`RegisterStage` records; ``extra``: ``{rank: ((name,
+        width), ...)}`` of registers made elsewhere. Returns the last valid
+        bit and the records."""
+        records = []
+        for r in range(1, last + 1):
+            stage = self.stage_name(r, last)
+            reg = Signal(name=f"{stage}_valid")
+            if self.m is not None:
+                with self.m.If(self.ce):
+                    self.m.d.sync += reg.eq(valid)
+            valid = reg
+            records.append(RegisterStage(stage, (("valid", 1),) + tuple(self.holds.get(r, ()))
+                                         + tuple(extra.get(r, ()))))
+        return valid, records
+
+
+class Levels(Schedule):
+    """``k`` register ranks after each multiplier level, the rest
+    combinational: ``2 + k * levels`` ranks in all."""
+
+    def __init__(self, m, ce, structure, k):
+        super().__init__(m, ce, structure)
+        self.k = k
+
+    def _level(self, rank):
+        """``(level name, index)`` of a rank between ``in`` and ``out``."""
+        j = rank - 2
+        return LEVEL_NAMES[self.structure][j // self.k], j % self.k + 1
+
+    def reg_prefix(self, rank):
+        if rank == 1:
+            return "in"
+        level, i = self._level(rank)
+        return f"{level}{i}"
+
+    def stage_name(self, rank, last):
+        return "in" if rank == 1 else "out" if rank == last else self.reg_prefix(rank)
+
+    def _named(self, value, name):
+        # A named signal: every later use refers to its nets (Amaranth would
+        # re-lower a re-used expression), and the Verilog names it.
+        if self.m is None or isinstance(value, Const):
+            return value
+        sig = Signal(value.shape(), name=name)
+        self.m.d.comb += sig.eq(value)
+        return sig
+
+    def op(self, fn, *svs, name):
+        return self.wire(fn, *svs, name=name)
+
+    def mul(self, name, left, right, width, frac_bits, fmt, rounding, beside=None):
+        rank, _, _, product = self.product(name, left, right, width, beside)
+        tag = name.replace("*", "_")
+        # Only the bits the rounding uses cross the registers.
+        window, wf = round_window(self._named(product, f"p_{tag}"), frac_bits, fmt, rounding)
+        sv = Staged(window, rank, f"p_{tag}")
+        for _ in range(self.k):
+            sv = self.reg(sv)
+        return self.wire(lambda v: round_to(v, wf, fmt, rounding), sv, name=f"r_{tag}")
+
+
+class Timed(Schedule):
+    """Timing-driven ranks: limb-split DSP products, one carry chain per rank."""
+
+    def reg_prefix(self, rank):
+        return f"t{rank}"
+
+    def stage_name(self, rank, last):
+        return "in" if rank == 1 else "out" if rank == last else f"t{rank}"
+
+    def op(self, fn, *svs, name):
+        return self.reg(self.wire(fn, *svs, name=name))
+
+    def cut(self, sv):
+        return self.reg(sv)
+
+    def enter(self, value, fn, name):
+        return self.reg(Staged(Value.cast(fn(value)), 0, name))
+
+    def _settle(self, sv, into):
+        return self.reg(sv, into=into)
+
+    def mul(self, name, left, right, width, frac_bits, fmt, rounding, beside=None):
+        # The limb products (one DSP each) registered at the multiplier
+        # outputs, summed pairwise (one adder per rank), then the rounding in
+        # its own rank. Sums keep only the bits below the top of the rounding
+        # window.
+        rank, lv, rv, product = self.product(name, left, right, width, beside)
+        sgn = product.shape().signed
+        hi = _window_top(width, sgn, frac_bits, fmt, rounding)
+        tag = name.replace("*", "_")
+        terms = []
+        for la, sa in _limbs(lv):
+            for lb, sb in _limbs(rv):
+                shift = sa + sb
+                if shift >= hi:
+                    continue
+                # Each DSP reads its own copy of its operand limbs, registered
+                # next to it (kept apart by synthesis): no operand register fans
+                # out across the DSP column.
+                ra, rb = (op if isinstance(op, Const) else
+                          self.reg(Staged(op, rank, f"op_{tag}"), keep=True).value for op in (la, lb))
+                terms.append((self.reg(Staged(_mod(ra * rb, hi - shift), rank + 1, f"pp_{tag}")), shift))
+        while len(terms) > 1:
+            terms.sort(key=lambda t: t[1])
+            nxt = []
+            for (v1, s1), (v2, s2) in zip(terms[0::2], terms[1::2]):
+                def add(x, y, s1=s1, s2=s2):
+                    return _mod(x.shift_left(s1 - s2 if s1 > s2 else 0)
+                                + y.shift_left(s2 - s1 if s2 > s1 else 0), hi - min(s1, s2))
+                nxt.append((self.op(add, v1, v2, name=f"sum_{tag}"), min(s1, s2)))
+            if len(terms) % 2:
+                nxt.append(terms[-1])
+            terms = nxt
+        total, shift = terms[0]
+        if shift != 0:
+            raise AssertionError(f"{name}: the lowest limb product has shift {shift}, not 0")
+        return self.op(lambda v: round_to(v.as_signed() if sgn else v, frac_bits, fmt, rounding), total,
+                       name=f"r_{tag}")
+
+
+def schedule_for(spec, m, ce):
+    """The :class:`Schedule` of the unit ``spec`` (``spec.schedule``)."""
+    if spec.schedule == "timed":
+        return Timed(m, ce, spec.cfg.structure)
+    return Levels(m, ce, spec.cfg.structure, spec.multiplier_stages)
