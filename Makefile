@@ -41,11 +41,11 @@ bench: setup
 	$(PY) benchmarks/bench_sim.py
 
 lint: setup
-	$(PY) -m pyflakes tools model hw sim flow tests benchmarks
+	$(PY) -m pyflakes model tools hw sim analysis report cli tests benchmarks
 
 # Every generated doc, from its generator, with the installed tools (synthesis is cached).
 docs: setup
-	$(PY) -m cubispec.flow.docs --scene $(SCENE)
+	$(PY) -m cubispec.report.docs --scene $(SCENE)
 
 # The newest releases pyproject.toml allows, resolved in a scratch venv; then
 # the docs regenerated with them, and the diff of the lock and of the docs.

@@ -9,7 +9,7 @@ material. :func:`search` chooses the ``*_frac`` keys of ``[datapath]``
   code ``0 .. 1.0`` with the numpy golden model (codes above 1.0 saturate to
   1.0 and add nothing);
 * the configuration is the cheapest the search found, by the caller's cost
-  (``flow/widths.py`` passes DSP blocks, then register bits, then ROM bits,
+  (``analysis/widths.py`` passes DSP blocks, then register bits, then ROM bits,
   from the RTL's own structure);
 * it is *one-bit minimal*: dropping one bit from any one searched key breaks
   the budget (or makes the configuration impossible), and the result says

@@ -3,7 +3,7 @@ agree with the SUMMARY's independent re-derivation."""
 
 import pytest
 
-from cubispec.flow.claims import METRICS, paper_claims, render_markdown
+from cubispec.analysis.claims import METRICS, paper_claims, render_markdown
 from cubispec.model.errors import ConfigError
 from util import check_generated
 
@@ -64,7 +64,7 @@ def test_ratios_at_100(claims):
 
 
 def test_crossings_are_where_the_ratio_is_17(claims):
-    from cubispec.flow.claims import _measure
+    from cubispec.analysis.claims import _measure
     hits = claims["crossings"]["mean_abs_x"]
     assert len(hits) == 1
     assert _measure(hits[0], {"mean_abs_x"})[0]["mean_abs_x"]["ratio"] == pytest.approx(17, abs=0.2)

@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from cubispec.flow.cli import build_parser
+from cubispec.cli.main import build_parser
 
 
 def _readme_commands(root):

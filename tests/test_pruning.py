@@ -3,7 +3,7 @@
 
 import pytest
 
-from cubispec.flow import pruning
+from cubispec.report import pruning
 from util import check_generated
 
 

@@ -8,9 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cubispec.flow import report as rep
-from cubispec.flow.render import render_scene, specular_images, sphere
-from cubispec.flow.summary import unit_outputs
+from cubispec.cli.main import main as cli_main
+from cubispec.report import build as rep
+from cubispec.report.render import render_scene, specular_images, sphere
+from cubispec.analysis.measure import unit_outputs
 from cubispec.model.baselines import schlick
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit, zone_bounds
@@ -62,7 +63,7 @@ def run(small_scene, tmp_path_factory):
     import io
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
-        rc = rep.main([str(small_scene), "-o", str(out), "--batch-log2", "12", "--repeats", "2"])
+        rc = cli_main(["report", str(small_scene), "-o", str(out), "--batch-log2", "12", "--repeats", "2"])
     data = json.loads((out / "report.json").read_text()) if rc == 0 else None
     return {"rc": rc, "out": out, "stderr": err.getvalue(), "json": data}
 
@@ -133,7 +134,7 @@ def test_json_agrees_with_the_model(run, small_plan):
         xg = dense_grid(n, l, mm.cutoff)
         assert _row(sec, "cubic-minimax")["errors"]["total_abs"] == pytest.approx(
             zone_errors(xg, mm.unit(xg), n, r, l).total_abs, rel=1e-12)
-        # fixed point at the scene's widths: every input code, via flow.summary
+        # fixed point at the scene's widths: every input code, via analysis.measure
         xc, yc = unit_outputs(small_plan.cfg, small_plan.rom, i)
         fe = zone_errors(xc, yc, n, r, l)
         fixed = _row(sec, "fixed-scene")
@@ -232,7 +233,7 @@ def test_bad_scene_writes_nothing(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text(SMALL.replace("n = 60.5", "n = 0.5"))
     out = tmp_path / "out"
-    rc = rep.main([str(bad), "-o", str(out)])
+    rc = cli_main(["report", str(bad), "-o", str(out)])
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "material[1].n" in err[0]
@@ -240,10 +241,10 @@ def test_bad_scene_writes_nothing(tmp_path, capsys):
 
 
 def test_bad_options(small_scene, tmp_path, capsys):
-    assert rep.main([str(small_scene), "-o", str(tmp_path / "o"), "--batch-log2", "99"]) == 2
+    assert cli_main(["report", str(small_scene), "-o", str(tmp_path / "o"), "--batch-log2", "99"]) == 2
     assert "--batch-log2" in capsys.readouterr().err
-    assert rep.main([str(small_scene), "-o", str(tmp_path / "o"), "--fmax", "-3"]) == 2
-    assert rep.main([str(small_scene), "-o", str(tmp_path / "o"), "--synth-json", str(tmp_path / "none.json")]) == 2
+    assert cli_main(["report", str(small_scene), "-o", str(tmp_path / "o"), "--fmax", "-3"]) == 2
+    assert cli_main(["report", str(small_scene), "-o", str(tmp_path / "o"), "--synth-json", str(tmp_path / "none.json")]) == 2
     assert "--synth-json" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
@@ -254,7 +255,7 @@ def test_hardware_row_uses_a_given_fmax(small_plan, tmp_path):
     assert hw["latency_s"] == pytest.approx(hw["latency_cycles"] * 4e-9)
     synth = tmp_path / "synth.json"
     synth.write_text(json.dumps({"unit": {"fmax_mhz": {"median": 180.5}}}))
-    assert rep._fmax_from_json(synth)["fmax_mhz"] == 180.5
+    assert rep.fmax_from_json(synth)["fmax_mhz"] == 180.5
 
 
 def test_cached_fmax_never_runs_a_tool(small_plan, tmp_path, monkeypatch):

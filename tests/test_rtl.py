@@ -12,7 +12,7 @@ import random
 
 import numpy as np
 import pytest
-from amaranth.hdl import ClockDomain, Module, Signal, signed, unsigned
+from amaranth.hdl import Module, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.sim import Simulator
 
@@ -27,6 +27,7 @@ from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.unit import UnitSpec
 from cubispec.model.codes import edge_codes as model_edge_codes
+from util import check_protocol, drive
 
 # Hand-made cubics (the fitting module is tested elsewhere).
 CUBICS = {
@@ -106,79 +107,6 @@ def random_items(cfg, rom, count, seed):
 
 
 # -- the simulation harness ---------------------------------------------------
-
-class Trace:
-    """What the bench saw, cycle by cycle, and the transfers."""
-
-    def __init__(self):
-        self.cycles = []      # (rst, i_valid, i_ready, o_valid, o_ready, o_y)
-        self.accepted = []    # (cycle, segment, item index)
-        self.taken = []       # (cycle, segment, y)
-
-
-def simulate(unit, items, *, p_valid=1.0, p_ready=1.0, resets=(), seed=0, tail=None):
-    """Stream ``items`` through ``unit``; ``resets`` are ``(cycle, length)``
-    pulses of ``rst``. Stops when every item is in and every result of the
-    last segment is out (or after a generous cycle limit)."""
-    rnd = random.Random(seed)
-    top = Module()
-    top.domains.sync = cd = ClockDomain("sync")
-    top.submodules.dut = unit
-    sim = Simulator(top)
-    sim.add_clock(1e-6)
-    reset_cycles = {c + i for c, n in resets for i in range(n)}
-    last_reset = max(reset_cycles, default=-1)
-    limit = 30 * len(items) + 50 * unit.latency + last_reset + 100
-    trace = Trace()
-
-    async def bench(ctx):
-        i, segment, prev_rst = 0, 0, False
-        for cycle in range(limit):
-            rst = cycle in reset_cycles
-            if rst and not prev_rst:
-                segment += 1
-            prev_rst = rst
-            pending = sum(1 for a in trace.accepted if a[1] == segment) - \
-                sum(1 for t in trace.taken if t[1] == segment)
-            if i >= len(items) and pending == 0 and cycle > last_reset:
-                break
-            ctx.set(cd.rst, rst)
-            offer = i < len(items) and rnd.random() < p_valid
-            ctx.set(unit.i_valid, offer)
-            if offer:
-                m, x = items[i]
-                ctx.set(unit.i_x, x)
-                if unit.has_rom:
-                    ctx.set(unit.i_material, m)
-            ready = rnd.random() < p_ready
-            ctx.set(unit.o_ready, ready)
-            i_ready, o_valid, o_y = ctx.get(unit.i_ready), ctx.get(unit.o_valid), ctx.get(unit.o_y)
-            trace.cycles.append((rst, offer, i_ready, o_valid, ready, o_y))
-            if offer and i_ready:
-                trace.accepted.append((cycle, segment, i))
-                i += 1
-            if o_valid and ready:
-                trace.taken.append((cycle, segment, o_y))
-            await ctx.tick()
-        else:
-            raise AssertionError(f"the stream did not finish in {limit} cycles")
-
-    sim.add_testbench(bench)
-    sim.run()
-    return trace
-
-
-def check_protocol(unit, trace):
-    """Cycle-by-cycle rules of the handshake."""
-    for t, (rst, _, i_ready, o_valid, o_ready, o_y) in enumerate(trace.cycles):
-        assert i_ready == ((not o_valid or o_ready) and not rst), f"cycle {t}: i_ready"
-        if rst:
-            assert not o_valid, f"cycle {t}: o_valid during reset"
-        if t and not rst:
-            p_rst, _, _, p_valid, p_ready, p_y = trace.cycles[t - 1]
-            if p_valid and not p_ready and not p_rst:
-                assert o_valid and o_y == p_y, f"cycle {t}: a stalled result changed"
-
 
 def check_results(unit, items, trace, *, final_complete=True):
     """Per reset segment, the results are the golden outputs of the inputs
@@ -340,7 +268,7 @@ def test_edge_codes_back_to_back(names, k):
     cfg, rom = scene(names)
     unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = edge_codes(cfg, rom)
-    trace = simulate(unit, items)
+    trace = drive(unit, items)
     check_protocol(unit, trace)
     check_results(unit, items, trace)
     check_timing(unit, trace)
@@ -358,7 +286,7 @@ def test_configurations_random_stalls(name, k):
     cfg, rom = scene(["n5", "n45", "n1000"], CONFIGS[name], frac=frac)
     unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = edge_codes(cfg, rom) + random_items(cfg, rom, 250, seed=k)
-    trace = simulate(unit, items, p_valid=0.75, p_ready=0.6, seed=17 + k)
+    trace = drive(unit, items, p_valid=0.75, p_ready=0.6, seed=17 + k)
     check_protocol(unit, trace)
     check_results(unit, items, trace)
     assert any(not c[4] and c[3] for c in trace.cycles)   # the output really stalled
@@ -370,7 +298,7 @@ def test_random_valid_ready_high(k):
     cfg, rom = scene(["n45", "n5"], CONFIGS["half_even"])
     unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = random_items(cfg, rom, 200, seed=100 + k)
-    trace = simulate(unit, items, p_valid=0.5, seed=k)
+    trace = drive(unit, items, p_valid=0.5, seed=k)
     check_protocol(unit, trace)
     check_results(unit, items, trace)
     check_timing(unit, trace)
@@ -385,7 +313,7 @@ def test_reset_mid_stream(k):
     unit = SpecularUnit(UnitSpec(cfg, rom, k))
     items = random_items(cfg, rom, 300, seed=7 + k)
     resets = [(40, 1), (95, 3), (180, 2)]
-    trace = simulate(unit, items, p_valid=0.8, p_ready=0.7, resets=resets, seed=3 + k)
+    trace = drive(unit, items, p_valid=0.8, p_ready=0.7, resets=resets, seed=3 + k)
     check_protocol(unit, trace)
     check_results(unit, items, trace)
     # Results were in flight at some reset: some accepted inputs never came out.

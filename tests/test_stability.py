@@ -1,4 +1,4 @@
-"""Numerical stability cases (``flow/stability.py``) against SUMMARY's numbers and exact arithmetic."""
+"""Numerical stability cases (``analysis/stability.py``) against SUMMARY's numbers and exact arithmetic."""
 
 import json
 import math
@@ -7,9 +7,11 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from cubispec.flow.output import jsonable
-from cubispec.flow import stability as st
-from cubispec.flow.stability import (Case, analyse_case, direct_estimate, check_edge_codes, power_step,
+from cubispec.tools.output import jsonable
+from cubispec.analysis import stability as st
+from cubispec.cli.main import main as cli_main
+from cubispec.cli.stability import render_text
+from cubispec.analysis.stability import (Case, analyse_case, direct_estimate, check_edge_codes, power_step,
                                      power_step_on_codes, input_frac_needed, shifted_magnitudes, stability)
 from cubispec.model.datapath import DatapathConfig, Step
 from cubispec.model.errors import ConfigError
@@ -234,16 +236,16 @@ def test_every_case_meets_or_names_its_cause(full):
         # the numpy path never disagrees with the exact one
         assert c["scene_config"].get("numpy_agrees_with_exact") is not False
     assert all(e["ok"] for e in full["edges"])
-    text = st.render_text(full)
+    text = render_text(full)
     for c in full["cases"]:
         assert c["label"][:44] in text
     json.dumps(jsonable(full), allow_nan=False)
 
 
 def test_cli(scene, tmp_path, capsys):
-    assert st.main(["--budget", "2"]) == 2
+    assert cli_main(["stability", "--budget", "2"]) == 2
     assert "--budget" in capsys.readouterr().err
-    assert st.main([str(tmp_path / "missing.toml")]) == 2
+    assert cli_main(["stability", str(tmp_path / "missing.toml")]) == 2
     assert "no such scene file" in capsys.readouterr().err
     with pytest.raises(ConfigError):
         stability(budget=0.0)

@@ -23,8 +23,6 @@ from functools import cache
 
 import numpy as np
 import pytest
-from amaranth.hdl import Module
-from amaranth.sim import Simulator
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -41,6 +39,7 @@ from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.toolchain import verilator_bin, verilator_env
 from cubispec.model.unit import UnitSpec
 from cubispec.model.codes import edge_codes
+from util import check_protocol, drive
 
 HALF = Fraction(1, 2)
 UQ = lambda i, f: Format(False, i, f)  # noqa: E731
@@ -639,45 +638,14 @@ def test_structure_errors_default_widths():
 # =============================================================================
 
 def stream(unit, items, *, p_valid=0.8, p_ready=0.6, seed=0):
-    """Drive ``items`` through ``unit`` with random valid and back-pressure;
-    returns the outputs in order and checks that a stalled output holds."""
-    rnd = random.Random(seed)
-    top = Module()
-    top.submodules.dut = unit
-    sim = Simulator(top)
-    sim.add_clock(1e-6)
-    got, latencies = [], []
-
-    async def bench(ctx):
-        i, accepted, held = 0, [], None
-        for cycle in range(40 * len(items) + 100):
-            offer = i < len(items) and rnd.random() < p_valid
-            ctx.set(unit.i_valid, offer)
-            if offer:
-                m, x = items[i]
-                ctx.set(unit.i_x, x)
-                if unit.has_rom:
-                    ctx.set(unit.i_material, m)
-            ready = rnd.random() < p_ready
-            ctx.set(unit.o_ready, ready)
-            o_valid, o_y = ctx.get(unit.o_valid), ctx.get(unit.o_y)
-            if held is not None:
-                assert o_valid and o_y == held, f"cycle {cycle}: a stalled result changed"
-            if offer and ctx.get(unit.i_ready):
-                accepted.append(cycle)
-                i += 1
-            if o_valid and ready:
-                got.append(o_y)
-                latencies.append(cycle - accepted[len(got) - 1])
-            held = o_y if o_valid and not ready else None
-            await ctx.tick()
-            if len(got) == len(items):
-                break
-
-    sim.add_testbench(bench)
-    sim.run()
+    """Drive ``items`` through ``unit`` with random valid and back-pressure
+    (the shared driver); checks the handshake, that a stalled output holds,
+    and the latency; returns the outputs in order."""
+    trace = drive(unit, items, p_valid=p_valid, p_ready=p_ready, seed=seed)
+    check_protocol(unit, trace)
+    got = [y for _, _, y in trace.taken]
     assert len(got) == len(items), f"{len(got)} of {len(items)} results"
-    assert min(latencies) == unit.latency
+    assert min(t[0] - a[0] for a, t in zip(trace.accepted, trace.taken)) == unit.latency
     return got
 
 

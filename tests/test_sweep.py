@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from cubispec.flow import sweep
+from cubispec.analysis import sweep
+from cubispec.cli.main import main as cli_main
 from cubispec.hw.unit import structure
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate
@@ -44,7 +45,7 @@ def tiny(tmp_path_factory):
 @pytest.fixture(scope="module")
 def local_run(tiny):
     out = tiny / "local"
-    rc = sweep.main([str(tiny / "tiny.toml"), *VARY, "-o", str(out), "--quiet"])
+    rc = cli_main(["sweep", str(tiny / "tiny.toml"), *VARY, "-o", str(out), "--quiet"])
     assert rc == 0
     return out
 
@@ -119,7 +120,7 @@ def test_pngs_decode_and_are_not_blank(local_run):
 
 def test_process_pool_gives_the_same_csv(tiny, local_run):
     out = tiny / "pool"
-    assert sweep.main([str(tiny / "tiny.toml"), *VARY, "-o", str(out), "--jobs", "2", "--quiet"]) == 0
+    assert cli_main(["sweep", str(tiny / "tiny.toml"), *VARY, "-o", str(out), "--jobs", "2", "--quiet"]) == 0
     assert (out / "sweep.csv").read_text() == (local_run / "sweep.csv").read_text()
 
 
@@ -128,7 +129,7 @@ def test_dask_cluster_gives_the_same_csv(tiny, local_run):
     out = tiny / "dask"
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=":0") as cluster:
-        rc = sweep.main([str(tiny / "tiny.toml"), *VARY, "-o", str(out), "--scheduler",
+        rc = cli_main(["sweep", str(tiny / "tiny.toml"), *VARY, "-o", str(out), "--scheduler",
                          cluster.scheduler_address, "--quiet"])
     assert rc == 0
     assert (out / "sweep.csv").read_text() == (local_run / "sweep.csv").read_text()
@@ -136,7 +137,7 @@ def test_dask_cluster_gives_the_same_csv(tiny, local_run):
 
 def test_progress_on_stderr(tiny, capsys):
     out = tiny / "progress"
-    assert sweep.main([str(tiny / "tiny.toml"), "--vary", "coef_frac=5,6", "-o", str(out)]) == 0
+    assert cli_main(["sweep", str(tiny / "tiny.toml"), "--vary", "coef_frac=5,6", "-o", str(out)]) == 0
     err = capsys.readouterr().err
     assert "sweep: 2 point(s) x 2 material(s)" in err and "2/2 points" in err
 
@@ -155,7 +156,7 @@ def test_progress_on_stderr(tiny, capsys):
 ])
 def test_bad_vary_is_one_line_and_writes_nothing(tiny, capsys, vary, words):
     out = tiny / "bad"
-    rc = sweep.main([str(tiny / "tiny.toml"), "--vary", vary, "-o", str(out)])
+    rc = cli_main(["sweep", str(tiny / "tiny.toml"), "--vary", vary, "-o", str(out)])
     err = capsys.readouterr().err
     assert rc == 2
     assert len(err.strip().splitlines()) == 1, err
@@ -168,7 +169,7 @@ def test_repeated_and_conflicting_vary(tiny, capsys):
     out = tiny / "bad2"
     for args in (["--vary", "coef_frac=4", "--vary", "coef_frac=5"],
                  ["--vary", "x_frac=8", "--vary", "input_bits=9"], []):
-        assert sweep.main([str(tiny / "tiny.toml"), *args, "-o", str(out)]) == 2
+        assert cli_main(["sweep", str(tiny / "tiny.toml"), *args, "-o", str(out)]) == 2
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
     assert not out.exists()
 
@@ -209,11 +210,11 @@ def test_toml_round_trip():
 def test_synth_columns_are_real_synthesis(tiny, tmp_path, monkeypatch):
     """--synth: every point placed and routed (in parallel), its numbers agreeing
     with a direct synthesize() call of the same unit, and cached."""
-    from cubispec.flow.synth import synthesize
+    from cubispec.tools.ecp5 import synthesize
     from cubispec.hw.verilog import verilog_text
     monkeypatch.setenv("CUBISPEC_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "synth"
-    rc = sweep.main([str(tiny / "tiny.toml"), "--vary", "multiplier_stages=0,1", "--synth", "--jobs", "2",
+    rc = cli_main(["sweep", str(tiny / "tiny.toml"), "--vary", "multiplier_stages=0,1", "--synth", "--jobs", "2",
                      "-o", str(out), "--quiet"])
     assert rc == 0
     rows = _rows(out)

@@ -7,9 +7,10 @@ import json
 
 import pytest
 
-from cubispec.flow import report as rep
-from cubispec.flow import synth
-from cubispec.flow.cost import unit_cost
+from cubispec.analysis import synthesis
+from cubispec.report import build as rep
+from cubispec.tools import ecp5
+from cubispec.hw.cost import unit_cost
 from cubispec.hw.unit import structure
 from cubispec.hw.verilog import verilog_text
 from cubispec.model.scene import parse_scene, plan
@@ -61,11 +62,11 @@ def test_synth_builds_the_generic_unit(generic, monkeypatch):
 
     def fake(text, top, **kw):
         seen.append(text)
-        return synth.SynthResult(top, kw["device"], kw["package"], kw["seeds"], 250.0, None,
+        return ecp5.SynthResult(top, kw["device"], kw["package"], kw["seeds"], 250.0, None,
                                  {"lut4": 1, "ccu2c": 0, "ff": 1, "mult18x18d": 0, "dp16kd": 0}, {},
                                  {1: 200.0}, None, kw["latency"], {})
-    monkeypatch.setattr(synth, "synthesize", fake)
-    synth.synth_scene(generic, seeds=(1,), baseline=False, progress=lambda m: None)
+    monkeypatch.setattr(synthesis, "synthesize", fake)
+    synthesis.synth_scene(generic, seeds=(1,), baseline=False, progress=lambda m: None)
     assert seen == [verilog_text(generic.unit)]
 
 
@@ -81,7 +82,7 @@ def test_report_hardware_row_and_cache_lookup(generic, monkeypatch):
     assert hw["register_bits"] == structure(generic.unit).register_bits
     assert hw["register_bits"] != structure(generic.unit.replace(prune=True)).register_bits
     seen = []
-    monkeypatch.setattr(synth, "synthesize", lambda text, top, **kw: seen.append((text, kw["cached_only"])))
+    monkeypatch.setattr(ecp5, "synthesize", lambda text, top, **kw: seen.append((text, kw["cached_only"])))
     assert rep.cached_fmax(generic) is None
     assert seen == [(verilog_text(generic.unit), True)]
 

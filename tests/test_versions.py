@@ -8,7 +8,7 @@ from importlib import metadata
 
 import pytest
 
-from cubispec.flow import docs
+from cubispec.report import docs
 from cubispec.tools import versions as V
 from util import ROOT, check_generated
 
@@ -73,7 +73,7 @@ def test_synthesis_page_was_made_with_the_installed_tools():
 
 
 def test_docs_command_refuses_unknown_pages():
-    r = subprocess.run([sys.executable, "-m", "cubispec.flow.docs", "docs/nope.md"], cwd=ROOT,
+    r = subprocess.run([sys.executable, "-m", "cubispec.report.docs", "docs/nope.md"], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 2 and "docs/nope.md" in r.stderr and "Traceback" not in r.stderr
 

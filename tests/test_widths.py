@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from cubispec.flow import widths as flow_widths
-from cubispec.flow.cost import unit_cost
+from cubispec.analysis import widths as flow_widths
+from cubispec.cli.main import main as cli_main
+from cubispec.hw.cost import unit_cost
 from cubispec.model.budget import parse_term
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate, evaluate_exact
@@ -130,10 +131,10 @@ def test_plan_with_budget(choice):
 def test_cli_text_and_json(tmp_path, capsys):
     f = tmp_path / "b.toml"
     f.write_text(HEAD + BUDGET + MATERIALS)
-    assert flow_widths.main([str(f), "--quiet"]) == 0
+    assert cli_main(["widths", str(f), "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "chosen: structure" in text and "minimal:" in text and "certified" in text
-    assert flow_widths.main([str(f), "--json", "--quiet"]) == 0
+    assert cli_main(["widths", str(f), "--json", "--quiet"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert set(d) >= {"structure", "widths", "cost", "requirements", "materials", "minimal", "structures"}
     assert all(m["breaks_budget"] for m in d["minimal"])
@@ -142,7 +143,7 @@ def test_cli_text_and_json(tmp_path, capsys):
 def test_budget_below_the_fit_is_refused(tmp_path, capsys):
     f = tmp_path / "tight.toml"
     f.write_text(HEAD + "[budget]\ntotal_abs = 0.06\n" + MATERIALS)
-    assert flow_widths.main([str(f), "--quiet"]) == 2
+    assert cli_main(["widths", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "'shiny'" in err and "float fit" in err and "fix:" in err and "budget.total_abs" in err
@@ -153,7 +154,7 @@ def test_budget_below_the_input_floor_is_refused(tmp_path, capsys):
     mats = '[[material]]\nname = "chrome"\nn = 1000\n'
     f = tmp_path / "floor.toml"
     f.write_text(HEAD + "[budget]\ntotal_abs = \"fit + 0.02\"\n" + mats)
-    assert flow_widths.main([str(f), "--quiet"]) == 2
+    assert cli_main(["widths", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "'chrome'" in err and "floor" in err and "input_bits >=" in err
@@ -213,7 +214,7 @@ def test_budget_no_width_can_meet_is_refused(tmp_path, capsys):
     # The output rounding alone costs up to half an ulp: no width meets the float fit exactly.
     f = tmp_path / "exact.toml"
     f.write_text(HEAD + '[budget]\nblooming_abs = "fit"\n[[material]]\nname = "dull"\nn = 5\n')
-    assert flow_widths.main([str(f), "--quiet"]) == 2
+    assert cli_main(["widths", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "'dull'" in err and "even at generous widths" in err and "output_bits" in err

@@ -1,8 +1,12 @@
-"""Helpers shared by the test modules."""
+"""Helpers shared by the test modules: generated pages, and the one stream driver of the RTL
+in Amaranth's simulator."""
 
+import random
 from pathlib import Path
 
 import pytest
+from amaranth.hdl import ClockDomain, Module
+from amaranth.sim import Simulator
 
 from cubispec.tools.versions import stale
 
@@ -24,3 +28,78 @@ def check_generated(rel, regenerate=None):
         pytest.fail(why, pytrace=False)
     if regenerate is not None:
         assert text == regenerate(), f"{rel} is not its generator's output: regenerate it with 'make docs'"
+
+
+# -- the stream driver ------------------------------------------------------------
+
+class Trace:
+    """What the bench saw, cycle by cycle, and the transfers."""
+
+    def __init__(self):
+        self.cycles = []      # (rst, i_valid, i_ready, o_valid, o_ready, o_y)
+        self.accepted = []    # (cycle, segment, item index)
+        self.taken = []       # (cycle, segment, y)
+
+
+def drive(unit, items, *, p_valid=1.0, p_ready=1.0, resets=(), seed=0, tail=None):
+    """Stream ``items`` through ``unit``; ``resets`` are ``(cycle, length)``
+    pulses of ``rst``. Stops when every item is in and every result of the
+    last segment is out (or after a generous cycle limit)."""
+    rnd = random.Random(seed)
+    top = Module()
+    top.domains.sync = cd = ClockDomain("sync")
+    top.submodules.dut = unit
+    sim = Simulator(top)
+    sim.add_clock(1e-6)
+    reset_cycles = {c + i for c, n in resets for i in range(n)}
+    last_reset = max(reset_cycles, default=-1)
+    limit = 30 * len(items) + 50 * unit.latency + last_reset + 100
+    trace = Trace()
+
+    async def bench(ctx):
+        i, segment, prev_rst = 0, 0, False
+        for cycle in range(limit):
+            rst = cycle in reset_cycles
+            if rst and not prev_rst:
+                segment += 1
+            prev_rst = rst
+            pending = sum(1 for a in trace.accepted if a[1] == segment) - \
+                sum(1 for t in trace.taken if t[1] == segment)
+            if i >= len(items) and pending == 0 and cycle > last_reset:
+                break
+            ctx.set(cd.rst, rst)
+            offer = i < len(items) and rnd.random() < p_valid
+            ctx.set(unit.i_valid, offer)
+            if offer:
+                m, x = items[i]
+                ctx.set(unit.i_x, x)
+                if unit.has_rom:
+                    ctx.set(unit.i_material, m)
+            ready = rnd.random() < p_ready
+            ctx.set(unit.o_ready, ready)
+            i_ready, o_valid, o_y = ctx.get(unit.i_ready), ctx.get(unit.o_valid), ctx.get(unit.o_y)
+            trace.cycles.append((rst, offer, i_ready, o_valid, ready, o_y))
+            if offer and i_ready:
+                trace.accepted.append((cycle, segment, i))
+                i += 1
+            if o_valid and ready:
+                trace.taken.append((cycle, segment, o_y))
+            await ctx.tick()
+        else:
+            raise AssertionError(f"the stream did not finish in {limit} cycles")
+
+    sim.add_testbench(bench)
+    sim.run()
+    return trace
+
+
+def check_protocol(unit, trace):
+    """Cycle-by-cycle rules of the handshake."""
+    for t, (rst, _, i_ready, o_valid, o_ready, o_y) in enumerate(trace.cycles):
+        assert i_ready == ((not o_valid or o_ready) and not rst), f"cycle {t}: i_ready"
+        if rst:
+            assert not o_valid, f"cycle {t}: o_valid during reset"
+        if t and not rst:
+            p_rst, _, _, p_valid, p_ready, p_y = trace.cycles[t - 1]
+            if p_valid and not p_ready and not p_rst:
+                assert o_valid and o_y == p_y, f"cycle {t}: a stalled result changed"

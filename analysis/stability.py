@@ -32,48 +32,48 @@ the budget on every input code, and the input floor must be under it too.
 Every case either meets it or is refused with the causes named.
 """
 
-import json
 import math
-import sys
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
 import numpy as np
 
+from cubispec.model.codes import edge_codes
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import DEFAULT_G, DEFAULT_Q, fit, zone_bounds
 from cubispec.model.fixedpoint import Format
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.metrics import dense_grid, zone_errors
 from cubispec.model.quantize import build_rom, cutoff_code, shift_for_cutoff, shifted_coefficients
-from cubispec.model.codes import edge_codes
-from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, load_scene
-from cubispec.flow.args import number
-from cubispec.flow.output import jsonable, progress as _progress
+from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config
 
-__all__ = [
-    "DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_magnitudes",
-    "power_step", "power_step_on_codes", "input_frac_needed", "direct_estimate", "check_unit",
-    "check_edge_codes", "analyse_case", "stability", "render_text", "add_parser", "main",
-]
+__all__ = ["DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_magnitudes", "power_step", "power_step_on_codes", "input_frac_needed", "direct_estimate", "check_unit", "check_edge_codes", "analyse_case", "stability", "planned_widths", "scene_budget"]
+
 
 DEFAULT_BUDGET = 1e-3
 """Whole-range absolute error allowed on top of the float fit's error."""
 
+
 MP_DIGITS = 50
 """Decimal digits of the mpmath reference."""
+
 
 MAX_CODES = 4096
 """Codes at or above the cutoff evaluated per check; more are subsampled evenly
 (ends, and the 16 codes next to each end, always included)."""
 
+
 STRUCTURE_CODES = 1024
 """Codes per check in the comparison of structures (subsampled like :data:`MAX_CODES`)."""
+
 
 AGREE_CODES = 256
 """Codes on which the numpy golden path is compared with the exact path."""
 
+
 _EXACT_N = {1: (0.0, 0.0, 1.0), 2: (0.0, 1.0, 0.0), 3: (1.0, 0.0, 0.0)}
+
+
 _FIT_TOL = 0.1   # the float fit's own coefficient error may use this share of the budget
 
 
@@ -85,8 +85,6 @@ def _mp():
         return None
     return mpmath
 
-
-# ---------------------------------------------------------------- cases
 
 @dataclass(frozen=True)
 class Case:
@@ -124,8 +122,6 @@ def default_cases(scene=None):
 def _levels(q, g):
     return (DEFAULT_Q if q is None else float(q)), (DEFAULT_G if g is None else float(g))
 
-
-# ---------------------------------------------------------------- mpmath reference
 
 def _cond2(mp, rows):
     s = mp.svd_r(mp.matrix(rows), compute_uv=False)
@@ -199,8 +195,6 @@ def _coefficient_errors(cubic, ref, mp):
         }
 
 
-# ---------------------------------------------------------------- bases
-
 def shifted_magnitudes(a, b, c, k):
     """Magnitudes of ``a x^3 + b x^2 + c x`` in the unit's shifted basis
     ``z = (1 - x) 2^k`` (:func:`cubispec.model.quantize.shifted_coefficients`).
@@ -223,8 +217,6 @@ def _int_bits(value, frac_bits=12):
     code = round(Fraction(value) * (1 << frac_bits))
     return Format.for_range(code, code, frac_bits).int_bits
 
-
-# ---------------------------------------------------------------- input floor
 
 def power_step(n, frac_bits, step=1.0, mp=None):
     """``1 - (1 - step 2^-frac_bits)^n``: the largest change of ``x^n`` over
@@ -269,8 +261,6 @@ def input_frac_needed(n, budget, step=1.0):
         w += 1
     return w
 
-
-# ---------------------------------------------------------------- direct form widths
 
 def direct_estimate(n, budget):
     """The direct form's widths for ``budget`` by ``paper/SUMMARY.md``'s rules (for 1e-3, scaled by log2).
@@ -490,14 +480,12 @@ def _search_x23(base, cubic, budget, input_bits, start):
     return None, checks
 
 
-# ---------------------------------------------------------------- one case
-
 def _f(v):
     return None if v is None else float(v)
 
 
 def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "minzero", "tuned")):
-    """Everything :mod:`cubispec.flow.stability` measures for one :class:`Case` (module docstring).
+    """Everything :mod:`cubispec.analysis.stability` measures for one :class:`Case` (module docstring).
 
     Returns
     -------
@@ -670,8 +658,6 @@ def _summary_check(chk):
             "edge_problems": chk["edges"]["problems"], "widths": chk["widths"]}
 
 
-# ---------------------------------------------------------------- the whole run
-
 def stability(scene=None, plan=None, budget=None, cases=None, progress=None):
     """Run every case and the edge-code checks of the scene's own unit.
 
@@ -772,91 +758,3 @@ def _breaks(cases, budget):
     for c in levels:
         lines.append(f"{c['label']}: {c['causes'][0]}")
     return lines
-
-
-# ---------------------------------------------------------------- text, CLI
-
-def _e(v, fmt=".2e"):
-    return "-" if v is None else format(v, fmt)
-
-
-def render_text(res):
-    """The human summary of :func:`stability`'s result."""
-    lines = [f"stability: budget {res['budget']:g} ({res.get('budget_source', 'given')}) whole-range abs on top "
-             "of the float fit's error; "
-             f"widths of {res['scene'] or 'the defaults'}; reference mpmath "
-             + (f"{res['mpmath']} ({res['mp_digits']} digits)" if res["mpmath"] else "NOT installed (dev dependency)")]
-    head = (f"{'case':44} {'coef rel':>9} {'cond':>9} {'max|abc|':>9} {'max|q|':>7} {'k':>3} "
-            f"{'floor':>9} {'x bits':>6} {'x2/x3':>7} {'scene err':>9}  verdict")
-    lines += [head, "-" * len(head)]
-    for c in res["cases"]:
-        if "fits" not in c:
-            lines.append(f"{c['label'][:44]:44} {c['message']}")
-            continue
-        f = c["fits"][c["variant"]]
-        sc = c["scene_config"]
-        x23 = c["widths"]["x23_frac"]
-        lines.append(
-            f"{c['label'][:44]:44} {_e(f.get('normwise_rel'))} {_e(f.get('cond'), '9.2e')} "
-            f"{c['direct']['max_abs_coef']:9.3g} {c['shifted']['max_abs_q']:7.3g} {c['shifted']['k']:3d} "
-            f"{c['input']['floor']:9.2e} {c['input']['frac_needed']:6d} "
-            f"{(str(x23) + '/' + str(c['widths']['estimate']['x23_frac'])) if x23 else '-':>7} "
-            f"{_e(sc.get('quant_err'), '9.2e') if sc.get('ok') else 'refused':>9}  "
-            f"{c['status']}")
-    lines.append("")
-    lines.append("x bits: input fraction bits the floor needs (one full step); x2/x3: fraction bits "
-                 "measured / estimated (2 log2 n + 8); scene err: max |fixed - float unit| with the scene's widths")
-    lines.append("")
-    for c in res["cases"]:
-        if c["status"] != "meets":
-            lines.append(f"- {c['label']}: {c['message']}")
-        for note in c.get("notes", []):
-            lines.append(f"  note: {note}")
-    if res["edges"]:
-        lines.append("")
-        for e in res["edges"]:
-            codes = ", ".join(f"{r['code']}->{r['exact']}" for r in e["codes"])
-            lines.append(f"edge codes {e['material']}: {'ok' if e['ok'] else 'PROBLEM'} ({codes})"
-                         + ("" if e["int64"] is None else "; numpy refuses, exact path only")
-                         + ("" if e["ok"] else ": " + "; ".join(e["problems"])))
-    lines.append("")
-    lines += [f"* {s}" for s in res["breaks"]]
-    return "\n".join(lines) + "\n"
-
-
-def cmd_stability(args):
-    """``cubispec stability``: 0 when every case ran (refusals are findings, not failures)."""
-    scene = plan = None
-    if args.scene is not None:
-        from cubispec.flow.report import plan_scene
-        scene = load_scene(args.scene)
-        plan = plan_scene(scene, _progress)
-    res = stability(scene, plan, args.budget, progress=_progress)
-    if args.json:
-        print(json.dumps(jsonable(res), indent=2, allow_nan=False))
-    else:
-        sys.stdout.write(render_text(res))
-    return 0
-
-
-def add_parser(subparsers):
-    """Add ``stability`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("stability", help="numerical stability of the fit and the direct form, "
-                                                "n from 1 to 1e5, Q and G near their limits")
-    p.add_argument("scene", nargs="?", default=None, help="scene whose widths are judged (default: the defaults)")
-    p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None,
-                   help="whole-range abs error allowed on top of the float fit's (default: the scene's "
-                        "[budget] total_abs, else 1e-3)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_stability)
-    return p
-
-
-def main(argv=None):
-    """``python -m cubispec.flow.stability [SCENE] [--json] [--budget B]``."""
-    from cubispec.flow.standalone import run
-    return run(add_parser, "stability", argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,7 +1,7 @@
 """What a unit costs, from the structure the RTL builds (``hw/unit.py``).
 
 One function, :func:`unit_cost`, gives the cost facts that sweeps
-(``flow/sweep.py``) and the width search (``flow/widths.py``) compare:
+(``analysis/sweep.py``) and the width search (``analysis/widths.py``) compare:
 
 ``multipliers``
     how many multipliers the datapath has, and each one's operand widths;

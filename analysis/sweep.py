@@ -5,7 +5,7 @@ evaluates the scene's unit at every point of the grid (the product of the
 ``--vary`` lists) and, per material, records the errors of the fixed-point
 unit against ``x**n`` at every input code (zone metrics), the float fit's own
 error, and the cost (multipliers and their operand widths, 18x18 DSP blocks,
-ROM bits, register bits, latency; ``flow/cost.py``). It writes
+ROM bits, register bits, latency; ``hw/cost.py``). It writes
 ``DIR/sweep.csv`` and two plots, ``DIR/error_vs_width.png`` and
 ``DIR/error_vs_cost.png`` (one curve per material).
 
@@ -22,35 +22,44 @@ import copy
 import csv
 import io
 import itertools
+import tomllib
 import json
 import math
 import re
-import sys
-import tomllib
 from pathlib import Path
 
-from cubispec.model.errors import ConfigError
-from cubispec.flow.args import integer
-from cubispec.flow.output import progress as _progress
 
-__all__ = ["SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "grid", "sweep_point", "run_sweep", "csv_text", "COLUMNS",
-           "plot_width", "plot_cost", "add_parser", "cmd_sweep", "main", "MAX_POINTS"]
+from cubispec.model.errors import ConfigError
+
+__all__ = ["MAX_POINTS", "COLUMNS", "SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "toml_text", "grid", "sweep_point", "run_sweep", "csv_text", "plot_width", "plot_cost"]
+
 
 #: No sweep has more points than this.
 MAX_POINTS = 20000
 
+
 #: Per-material error columns (the unit against x^n at every input code) and
 #: the same for the float fit (prefixed ``fit_``).
 ERROR_COLUMNS = ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs", "mean_abs", "rms", "monotone")
+
+
 FIT_COLUMNS = tuple("fit_" + c for c in ERROR_COLUMNS)
+
+
 FORMAT_COLUMNS = ("structure", "x", "z", "x2", "x3", "a", "b", "c", "out")
+
+
 COST_COLUMNS = ("multipliers", "const_multipliers", "multiplier_widths", "max_operand_width", "dsp18",
                 "rom_bits", "register_bits", "latency", "multiplier_stages")
+
+
 #: Every column after the varied parameters (``point`` comes first, then one
 #: column per ``--vary`` parameter, in the order given).
 COLUMNS = FORMAT_COLUMNS + ("material", "n", "variant") + ERROR_COLUMNS + FIT_COLUMNS + COST_COLUMNS
+
+
 #: With ``--synth``: the point's unit synthesised, placed and routed on ECP5
-#: (``flow/synth.py``; one result per point, repeated on its material rows).
+#: (``tools/ecp5.py``; one result per point, repeated on its material rows).
 SYNTH_COLUMNS = ("synth_lut4", "synth_ccu2c", "synth_ff", "synth_mult18x18d", "synth_dp16kd",
                  "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max")
 
@@ -82,6 +91,7 @@ def _parameters():
 
 
 PARAMETERS = tuple(_parameters())
+
 
 _INT = re.compile(r"^[+-]?\d+$")
 
@@ -232,7 +242,7 @@ def _plan_point(raw, path, assignment, params):
     return plan(parse_scene(text, str(path)))
 
 
-def _where(assignment):
+def point_text(assignment):
     return ", ".join(f"{k}={'true' if v is True else 'false' if v is False else v}" for k, v in assignment)
 
 
@@ -276,14 +286,14 @@ def grid(scene_path, varies, progress=None):
             try:
                 _plan_point(raw, scene_path, one, params)
             except ConfigError as e:
-                raise ConfigError(f"--vary {'+'.join(group)}: value {_where(one[:1]).split('=', 1)[1]}: {e}") from None
+                raise ConfigError(f"--vary {'+'.join(group)}: value {point_text(one[:1]).split('=', 1)[1]}: {e}") from None
     points = []
     for combo in itertools.product(*(vs for _, vs in parsed)):
         assignment = tuple((name, v) for (group, _), v in zip(parsed, combo) for name in group)
         try:
             points.append((assignment, _plan_point(raw, scene_path, assignment, params)))
         except ConfigError as e:
-            raise ConfigError(f"--vary: point {_where(assignment)}: {e}") from None
+            raise ConfigError(f"--vary: point {point_text(assignment)}: {e}") from None
         if progress and len(points) % 200 == 0:
             progress(f"sweep: planned {len(points)}/{count} points")
     return points
@@ -291,7 +301,7 @@ def grid(scene_path, varies, progress=None):
 
 # -- one point ------------------------------------------------------------------
 def _synth_columns(plan, seeds):
-    from cubispec.flow.synth import synthesize
+    from cubispec.tools.ecp5 import synthesize
     from cubispec.hw.unit import structure
     from cubispec.hw.verilog import verilog_text
     res = synthesize(verilog_text(plan.unit), "specular", seeds=seeds,
@@ -306,13 +316,13 @@ def sweep_point(index, assignment, plan, synth_seeds=None):
     """The CSV rows (one per material, as dicts) of one grid point. Runs in
     a worker process (or a Dask worker): it only needs the arguments. With
     ``synth_seeds``, the point's unit is also synthesised (cached by
-    ``flow/synth.py``) and :data:`SYNTH_COLUMNS` are filled."""
-    from cubispec.flow.cost import unit_cost
-    from cubispec.flow.summary import material_rows
+    ``tools/ecp5.py``) and :data:`SYNTH_COLUMNS` are filled."""
+    from cubispec.hw.cost import unit_cost
+    from cubispec.analysis.measure import material_rows
     cfg = plan.cfg
     cost = unit_cost(plan.unit)
     cost["multiplier_stages"] = plan.multiplier_stages
-    from cubispec.flow.widths import formats_of
+    from cubispec.analysis.widths import formats_of
     has = formats_of(cfg)       # the steps this structure has; the others stay empty
     formats = {"structure": cfg.structure, **{k: has.get(k, "") for k in FORMAT_COLUMNS[1:]}}
     synth = _synth_columns(plan, synth_seeds) if synth_seeds else {}
@@ -498,62 +508,3 @@ def plot_cost(rows):
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=7)
     return _png(fig)
-
-
-# -- command ------------------------------------------------------------------------
-def cmd_sweep(args):
-    """``cubispec sweep``: returns the exit status."""
-    from cubispec.tools.files import write_atomic
-    if args.scheduler and args.jobs != 1:
-        raise ConfigError("sweep: give --jobs N or --scheduler ADDRESS, not both")
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"-o {args.output}: exists and is not a directory")
-    rows, names = run_sweep(args.scene, args.vary, jobs=args.jobs, scheduler=args.scheduler,
-                            progress=None if args.quiet else _progress,
-                            synth_seeds=tuple(range(1, args.synth + 1)) if args.synth else None)
-    files = {"sweep.csv": csv_text(rows, names).encode(),
-             "error_vs_width.png": plot_width(rows, names),
-             "error_vs_cost.png": plot_cost(rows)}
-    out.mkdir(parents=True, exist_ok=True)
-    for name, data in files.items():
-        write_atomic(out / name, data)
-    points = len({r["point"] for r in rows})
-    print(f"sweep of {args.scene}: {points} point(s), {len(rows)} row(s): " + ", ".join(str(out / f) for f in files))
-    best = {}
-    for r in rows:
-        if r["material"] not in best or r["total_abs"] < best[r["material"]]["total_abs"]:
-            best[r["material"]] = r
-    for mat, r in best.items():
-        print(f"  {mat:12} best whole-range error {r['total_abs']:.5f} (fit {r['fit_total_abs']:.5f}) at "
-              + _where(tuple((k, r[k]) for k in names)) + f", {r['dsp18']} DSP18, {r['register_bits']} register bits")
-    return 0
-
-
-def add_parser(subparsers):
-    """Add ``sweep`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("sweep", help="errors and cost over a grid of datapath parameters (CSV, plots)")
-    p.add_argument("scene")
-    p.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
-                   help="a parameter and its values: a:b (inclusive), a:b:step or a,b,c; repeat for a grid; "
-                        "NAME+NAME=VALUES ties parameters (x2_frac+x3_frac=20:30)")
-    p.add_argument("--jobs", type=integer("--jobs", 1, 256), default=1, help="worker processes (default 1)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run the points on this Dask distributed scheduler instead")
-    p.add_argument("--synth", type=integer("--synth", 1, 50), nargs="?", const=1, default=None, metavar="SEEDS",
-                   help="also synthesise every point on ECP5 (yosys + nextpnr, SEEDS placement seeds, "
-                        "default 1): real LUT, FF, DSP counts and Fmax columns, cached, run in parallel")
-    p.add_argument("-o", "--output", required=True, help="output directory")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.set_defaults(func=cmd_sweep)
-    return p
-
-
-def main(argv=None):
-    """``python -m cubispec.flow.sweep SCENE --vary ... -o DIR``, as ``cubispec sweep``."""
-    from cubispec.flow.standalone import run
-    return run(add_parser, "sweep", argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

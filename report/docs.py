@@ -1,5 +1,5 @@
 """Every generated page of ``docs/``, and the one command that rewrites them
-(``make docs``, which runs ``python -m cubispec.flow.docs``).
+(``make docs``, which runs ``python -m cubispec.report.docs``).
 
 Each page carries a stamp line with the versions of the tools its numbers
 depend on (:mod:`cubispec.tools.versions`); the tests read that stamp before
@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cubispec.flow.output import progress
+from cubispec.tools.output import progress
 from cubispec.tools.files import write_atomic
 
 __all__ = ["GENERATED", "generate", "main"]
@@ -21,17 +21,17 @@ DEFAULT_SCENE = "scenes/default.toml"
 
 
 def _claims(scene):
-    from cubispec.flow.claims import paper_claims, render_markdown
+    from cubispec.analysis.claims import paper_claims, render_markdown
     return render_markdown(paper_claims())
 
 
 def _pruning(scene):
-    from cubispec.flow.pruning import doc_markdown, results
+    from cubispec.report.pruning import doc_markdown, results
     return doc_markdown(results(progress=progress))
 
 
 def _synthesis(scene):
-    from cubispec.flow.synth import doc_markdown
+    from cubispec.report.synthesis import doc_markdown
     return doc_markdown(scene, progress=progress)
 
 
@@ -51,7 +51,7 @@ def generate(path, scene=DEFAULT_SCENE):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m cubispec.flow.docs",
+    ap = argparse.ArgumentParser(prog="python -m cubispec.report.docs",
                                  description="Regenerate the generated pages of docs/ with the installed "
                                              "tools (run from the repository's top folder).")
     ap.add_argument("pages", nargs="*", metavar="PAGE",

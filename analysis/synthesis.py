@@ -1,0 +1,145 @@
+"""A scene's unit on the FPGA: synthesised at its depth (or at every depth, to choose the cheapest
+that meets a clock), against the bare multiplier measured in the same run.
+"""
+
+import re
+from dataclasses import asdict, dataclass
+
+
+from cubispec.model.errors import ConfigError
+from cubispec.tools.ecp5 import DEVICES, TARGET_MHZ, check_options, synthesize, synthesize_baseline
+from cubispec.tools.versions import versions
+from cubispec.tools.output import progress as _progress
+
+__all__ = ["DepthChoice", "choose_depth", "device_from_target", "synth_scene", "scene_report"]
+
+
+# -- choosing the pipeline depth ---------------------------------------------
+@dataclass(frozen=True)
+class DepthChoice:
+    """The outcome of :func:`choose_depth`."""
+
+    depth: int
+    met: bool
+    reason: str
+
+
+def choose_depth(fmax_by_depth, register_bits_by_depth, clock_mhz):
+    """The pipeline depth (``multiplier_stages``) to build for ``clock_mhz``.
+
+    Parameters
+    ----------
+    fmax_by_depth : mapping int -> float
+        Measured Fmax (MHz) per depth.
+    register_bits_by_depth : mapping int -> int
+        Flip-flops per depth (same keys).
+    clock_mhz : float
+        The clock to meet.
+
+    Returns
+    -------
+    DepthChoice
+        Among the depths whose Fmax reaches the clock, the one with the fewest
+        register bits (ties: the shallower one), ``met=True``. If none reaches
+        it, the fastest depth (ties: fewer registers), ``met=False``.
+    """
+    if not fmax_by_depth:
+        raise ConfigError("choose_depth needs at least one measured depth")
+    missing = set(fmax_by_depth) - set(register_bits_by_depth)
+    if missing:
+        raise ConfigError(f"no register count for depth(s) {sorted(missing)}")
+    if isinstance(clock_mhz, bool) or not isinstance(clock_mhz, (int, float)) or not clock_mhz > 0:
+        raise ConfigError(f"clock_mhz must be a positive number, not {clock_mhz!r}")
+    ok = [d for d, f in fmax_by_depth.items() if f >= clock_mhz]
+    if ok:
+        d = min(ok, key=lambda d: (register_bits_by_depth[d], d))
+        return DepthChoice(d, True, f"multiplier_stages = {d} meets {clock_mhz:g} MHz "
+                                    f"({fmax_by_depth[d]:.1f} MHz) with the fewest registers "
+                                    f"({register_bits_by_depth[d]} bits)")
+    d = max(fmax_by_depth, key=lambda d: (fmax_by_depth[d], -register_bits_by_depth[d], -d))
+    return DepthChoice(d, False, f"no depth tried meets {clock_mhz:g} MHz; the fastest is "
+                                 f"multiplier_stages = {d} ({fmax_by_depth[d]:.1f} MHz)")
+
+
+# -- scenes ------------------------------------------------------------------
+def unit_verilog(spec):
+    """The Verilog text and the latency of the unit ``spec``, whole."""
+    from cubispec.hw.unit import structure
+    from cubispec.hw.verilog import verilog_text
+    return verilog_text(spec), structure(spec).latency
+
+
+def device_from_target(target):
+    """``"ecp5-25k"`` -> ``"25k"``."""
+    m = re.fullmatch(r"ecp5-(.+)", str(target).strip().lower())
+    if not m or m.group(1) not in DEVICES:
+        raise ConfigError(f"hardware.target must be one of "
+                          f"{', '.join('ecp5-' + d for d in DEVICES)} for synthesis, not {target!r}")
+    return m.group(1)
+
+
+def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1, 2, 3), cache_dir=...,
+                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ):
+    """Synthesise a scene's unit (and the baseline multiplier).
+
+    Without ``clock_mhz``, the scene's own ``multiplier_stages`` is built and
+    checked against the scene's ``clock_mhz``. With it, ``multiplier_stages``
+    0, 1, ... ``max_stages`` are tried in turn (register bits grow with the
+    depth, so the first depth that meets the clock is the cheapest; the search
+    stops there) and :func:`choose_depth` picks one.
+
+    Returns
+    -------
+    dict
+        ``unit`` (the chosen :class:`SynthResult`), ``stages``, ``tried``
+        (depth -> :class:`SynthResult`), ``choice`` (:class:`DepthChoice` or
+        ``None``), ``baseline`` (:class:`SynthResult` or ``None``) and
+        ``ratio`` (unit median Fmax / baseline median Fmax).
+    """
+    progress = progress or _progress
+    device = device or device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
+    opts = dict(device=device, package=package, seeds=seeds, cache_dir=cache_dir, progress=progress,
+                target_mhz=target_mhz)
+    check_options(device, package, seeds, clock_mhz, target_mhz)
+    tried, choice = {}, None
+    if clock_mhz is None:
+        depths = [plan.multiplier_stages]
+        clock = plan.scene.hardware["clock_mhz"]
+    else:
+        if not isinstance(max_stages, int) or max_stages < 0:
+            raise ConfigError(f"max_stages must be an integer >= 0, not {max_stages!r}")
+        depths = list(range(max_stages + 1))
+        clock = clock_mhz
+    for k in depths:
+        text, latency = unit_verilog(plan.unit.replace(multiplier_stages=k))
+        tried[k] = synthesize(text, "specular", clock_mhz=clock, latency=latency,
+                              label=f"unit, multiplier_stages = {k}", **opts)
+        if clock_mhz is not None and tried[k].fmax_mhz >= clock_mhz:
+            break
+    if clock_mhz is not None:
+        choice = choose_depth({k: r.fmax_mhz for k, r in tried.items()},
+                              {k: r.resources["ff"] for k, r in tried.items()}, clock_mhz)
+        progress(choice.reason)
+        stages = choice.depth
+    else:
+        stages = depths[0]
+    base = synthesize_baseline(**opts) if baseline else None
+    unit = tried[stages]
+    return {"unit": unit, "stages": stages, "tried": tried, "choice": choice, "baseline": base,
+            "ratio": unit.fmax_mhz / base.fmax_mhz if base else None}
+
+
+def scene_report(out, scene_path):
+    """The JSON-ready report of :func:`synth_scene`'s result (stable keys)."""
+    u, b = out["unit"], out["baseline"]
+    return {
+        "scene": str(scene_path), "multiplier_stages": out["stages"],
+        "choice": None if out["choice"] is None else asdict(out["choice"]),
+        "unit": u.as_dict(),
+        "tried": {str(k): {"fmax_mhz": r.fmax_mhz, "fmax_min": r.fmax_min, "fmax_max": r.fmax_max,
+                           "ff": r.resources["ff"], "latency_cycles": r.latency_cycles}
+                  for k, r in out["tried"].items()},
+        "baseline": None if b is None else b.as_dict(),
+        "fmax_ratio_to_baseline": out["ratio"],
+        "tools": versions(),
+    }

@@ -1,0 +1,7 @@
+"""``python -m cubispec.cli``: the ``cubispec`` command."""
+
+import sys
+
+from cubispec.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,37 @@
+"""What every command shares: loading a scene's plan, JSON output, progress counters.
+"""
+
+
+
+from cubispec.model.errors import ConfigError
+from cubispec.tools.output import dumps, progress as _progress
+
+__all__ = ["UsageError", "Counter", "print_json", "plan_of"]
+
+
+class UsageError(ConfigError):
+    """A bad command line: one line on stderr, exit status 2."""
+
+
+class Counter:
+    """A ``progress(done, total)`` callback that prints at most every 10 %."""
+
+    def __init__(self, what):
+        self.what, self.shown = what, -1
+
+    def __call__(self, done, total):
+        tenth = 10 * done // max(total, 1)
+        if tenth != self.shown:
+            self.shown = tenth
+            _progress(f"{self.what}: {done:,} / {total:,} ({10 * tenth} %)")
+
+
+def print_json(obj):
+    print(dumps(obj))
+
+
+def plan_of(path):
+    # A scene with a [budget] gets the cheapest widths that meet it.
+    from cubispec.analysis.widths import plan_with_budget
+    from cubispec.model.scene import load_scene
+    return plan_with_budget(load_scene(path), progress=_progress)

@@ -1,0 +1,58 @@
+"""``cubispec demo``: the main job (fit, summary, Verilog, exhaustive proof, report).
+"""
+
+import time
+from pathlib import Path
+
+
+from cubispec.cli.common import plan_of
+from cubispec.tools.output import progress as _progress
+from cubispec.cli.sim import report_sim, run_sim
+
+__all__ = ["add_parser"]
+
+
+# -- demo ----------------------------------------------------------------
+def cmd_demo(args):
+    from cubispec.report.build import build_report
+    from cubispec.tools.output import dumps
+    from cubispec.tools.files import write_atomic
+    from cubispec.analysis.measure import material_rows
+    from cubispec.report.summary import summary_markdown
+    from cubispec.hw.verilog import emit
+    t0 = time.perf_counter()
+    p = plan_of(args.scene)  # a bad scene stops here, before any output
+    _progress(f"fitted and quantized {len(p.rom)} material(s) of {args.scene}")
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    # The Verilog first: emit() refuses a directory it did not write, before
+    # anything else lands in out/.
+    _progress("generating Verilog")
+    vdir = out / "verilog"
+    manifest = emit(p.unit, vdir)
+    _progress("measuring the fixed-point unit on every input code")
+    rows = material_rows(p)
+    write_atomic(out / "summary.md", summary_markdown(p, rows))
+    write_atomic(out / "rom.txt", p.rom.dump() + "\n")
+    _progress("exhaustive proof in Verilator (every input code of every material)")
+    res = run_sim(p, "verilator", True, None, args.seed, None)
+    proof = report_sim(res)
+    write_atomic(out / "proof.json", dumps(proof) + "\n")
+    _progress("report: errors against run time, pictures, stability, the paper's claims")
+    build_report(p, out / "report", progress=_progress)
+    print(f"summary: {out / 'summary.md'}")
+    print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
+    print(f"proof:   {out / 'proof.json'} ({res.vectors} vectors, {res.mismatches} mismatches)")
+    print(f"report:  {out / 'report' / 'index.html'}")
+    _progress(f"done in {time.perf_counter() - t0:.1f} s")
+    return 0 if res.passed else 1
+
+
+def add_parser(sub):
+    """Add ``demo`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = sub.add_parser("demo", help="the main job: fit, summary, Verilog and exhaustive proof")
+    p.add_argument("scene")
+    p.add_argument("-o", "--output", default="out")
+    p.add_argument("--seed", type=int, default=1)
+    p.set_defaults(func=cmd_demo)
+    return p

@@ -1,0 +1,39 @@
+"""``cubispec info``: a scene's codes, formats and fixed-point errors.
+"""
+
+
+
+from cubispec.cli.common import plan_of, print_json
+
+__all__ = ["add_parser"]
+
+
+# -- info ----------------------------------------------------------------
+def cmd_info(args):
+    from cubispec.analysis.measure import material_rows
+    p = plan_of(args.scene)
+    rows = material_rows(p)
+    cfg = p.cfg
+    if args.json:
+        print_json({"scene": args.scene, "datapath": cfg.describe(), "rom_bits": p.rom.bits,
+                     "rom_word_bits": p.rom.word_width, "materials": rows})
+        return 0
+    powers = f", x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}" if cfg.structure == "direct" else ""
+    print(f"scene {args.scene}: {len(rows)} material(s), {cfg.structure} form, input {cfg.x!r}, "
+          f"output {cfg.out!r}, coefficients a {cfg.a!r} b {cfg.b!r} c {cfg.c!r}{powers}")
+    print(p.rom.dump())
+    print(f"{'material':12} {'n':>8} {'epi abs':>9} {'epi rel':>9} {'bloom abs':>9} {'total abs':>9} {'mean abs':>9}")
+    for r in rows:
+        e = r["errors"]
+        print(f"{r['name']:12} {r['n']:8g} {e['epicentre_abs']:9.5f} {100 * e['epicentre_rel']:8.3f}% "
+              f"{e['blooming_abs']:9.5f} {e['total_abs']:9.5f} {e['mean_abs']:9.6f}")
+    return 0
+
+
+def add_parser(sub):
+    """Add ``info`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = sub.add_parser("info", help="quantized codes, formats and fixed-point errors of a scene")
+    p.add_argument("scene")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_info)
+    return p

@@ -1,0 +1,46 @@
+"""The ``cubispec`` command line.
+
+Every bad flag, value or scene ends with one line on stderr and exit status 2;
+a failed proof (a mismatch) with exit status 1.
+"""
+
+import argparse
+import sys
+
+
+from cubispec.cli import demo, fit, info, report, sim, stability, sweep, synth, verilog, widths
+from cubispec.cli import eval as eval_
+from cubispec.cli.common import UsageError
+from cubispec.model.errors import ConfigError
+
+__all__ = ["UsageError", "build_parser", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    # argparse prints the whole usage block; the convention here is one line.
+    def error(self, message):
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def build_parser():
+    ap = _Parser(prog="cubispec", description="Fit, quantize, generate and prove a cubic specular unit.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    for module in (fit, info, eval_, verilog, sim, demo, sweep, widths, report, stability, synth):
+        module.add_parser(sub)
+    return ap
+
+
+def main(argv=None):
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except ConfigError as e:
+        msg = str(e).replace("\n", " ")
+        print(msg if msg.startswith("cubispec") else f"cubispec: {msg}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+    except KeyboardInterrupt:
+        print("cubispec: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,67 @@
+"""``cubispec report``: the HTML and JSON report.
+"""
+
+import argparse
+from pathlib import Path
+
+
+from cubispec.cli.args import integer, number
+from cubispec.model.errors import ConfigError
+from cubispec.tools.output import progress as _progress
+from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, REPEATS, build_report, fmax_from_json, plan_scene
+
+__all__ = ["add_parser"]
+
+
+def _int_list(text):
+    try:
+        vals = tuple(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--deltas must be comma-separated integers like -4,4, not {text!r}") from None
+    if not all(-64 <= v <= 64 for v in vals):
+        raise argparse.ArgumentTypeError(f"--deltas must be integers in -64 .. 64, not {text!r}")
+    return vals
+
+
+def add_parser(subparsers):
+    """Add ``report`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = subparsers.add_parser("report", help="HTML + JSON report: every method's error against run time, "
+                                             "plots, rendered spheres, stability, the paper's claims")
+    p.add_argument("scene")
+    p.add_argument("-o", "--output", required=True, help="output directory (index.html, report.json, PNGs)")
+    p.add_argument("--deltas", type=_int_list, default=DEFAULT_DELTAS,
+                   help="fraction-bit offsets of the extra golden-model rows (default -4,4)")
+    p.add_argument("--batch-log2", type=integer("--batch-log2", 4, 26), default=BATCH_LOG2,
+                   help="timing batch 2^K inputs (default 20)")
+    p.add_argument("--repeats", type=integer("--repeats", 1, 100), default=REPEATS,
+                   help="timed runs per row, the median is reported (default 5)")
+    p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None, help="stability budget (default 1e-3)")
+    p.add_argument("--fmax", type=number("--fmax", lo=0, lo_open=True, unit="of MHz"), default=None, help="the hardware row's clock in MHz (a measured Fmax)")
+    p.add_argument("--synth-json", default=None, help="read the Fmax from 'cubispec synth --json' output")
+    p.add_argument("--no-claims", action="store_true", help="leave out the paper's claims (about 10 s)")
+    p.add_argument("--no-stability", action="store_true", help="leave out the stability section")
+    p.add_argument("--no-render", action="store_true", help="leave out the rendered spheres")
+    p.set_defaults(func=cmd_report)
+    return p
+
+
+def cmd_report(args):
+    """``cubispec report``: writes the report; returns 0."""
+    from cubispec.model.scene import load_scene
+    if args.fmax is not None and args.synth_json is not None:
+        raise ConfigError("cubispec report: give --fmax or --synth-json, not both")
+    p = plan_scene(load_scene(args.scene), _progress)   # a bad scene stops here, before any output
+    fmax = None
+    if args.fmax is not None:
+        fmax = {"fmax_mhz": args.fmax, "source": "--fmax"}
+    elif args.synth_json is not None:
+        fmax = fmax_from_json(args.synth_json)
+    rep = build_report(p, args.output, deltas=args.deltas, batch_log2=args.batch_log2, repeats=args.repeats,
+                       budget=args.budget, claims=not args.no_claims, stability=not args.no_stability,
+                       render=not args.no_render, fmax=fmax, progress=_progress)
+    out = Path(args.output)
+    print(f"report: {out / 'index.html'} (numbers in {out / 'report.json'}, {len(rep['plots'])} plots)")
+    for sec in rep["materials"]:
+        front = ", ".join(next(r["label"] for r in sec["rows"] if r["id"] == i) for i in sec["pareto_front"])
+        print(f"  {sec['name']:12} n = {sec['n']:<8g} Pareto front: {front}")
+    return 0

@@ -1,0 +1,68 @@
+"""``cubispec sim``: the RTL against the golden model in simulation.
+"""
+
+from pathlib import Path
+
+
+from cubispec.cli.args import integer
+from cubispec.cli.common import Counter, UsageError, plan_of, print_json
+from cubispec.model.errors import ConfigError
+from cubispec.tools.versions import versions
+
+__all__ = ["add_parser"]
+
+
+# -- sim -----------------------------------------------------------------
+def run_sim(p, engine, exhaustive, vectors, seed, vcd):
+    from cubispec.sim.engines import simulate
+    return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
+                    vcd=vcd, progress=Counter(f"{engine} vectors"))
+
+
+def _sim_dict(res):
+    fm = res.first_mismatch
+    return {"engine": res.engine, "exhaustive": res.exhaustive, "backpressure": res.backpressure,
+            "vectors": res.vectors, "expected_vectors": res.total, "mismatches": res.mismatches,
+            "first_mismatch": None if fm is None else {"vector": fm.index, "material": fm.material, "x": fm.x,
+                                                       "expected": fm.expected, "got": fm.got},
+            "protocol_errors": res.protocol_errors, "protocol_error": res.protocol_error,
+            "passed": res.passed, "latency": res.latency, "cycles": res.cycles,
+            "seconds": res.seconds, "vectors_per_second": res.vectors_per_second,
+            "build_seconds": res.build_seconds, "unit": res.unit, "tools": versions()}
+
+
+def report_sim(res, as_json=False):
+    d = _sim_dict(res)
+    if as_json:
+        print_json(d)
+    else:
+        print(res.describe() + f" (build {res.build_seconds:.1f} s)")
+    return d
+
+
+def cmd_sim(args):
+    if args.exhaustive and args.vectors:
+        raise UsageError("cubispec sim: give --exhaustive or --vectors N, not both")
+    vectors = args.vectors or (None if args.exhaustive else 10000)
+    p = plan_of(args.scene)
+    if args.vcd:
+        vcd_dir = Path(args.vcd).resolve().parent
+        if not vcd_dir.is_dir():
+            raise ConfigError(f"--vcd: directory {str(vcd_dir)!r} does not exist")
+    res = run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd)
+    report_sim(res, args.json)
+    return 0 if res.passed else 1
+
+
+def add_parser(sub):
+    """Add ``sim`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = sub.add_parser("sim", help="prove the RTL against the golden model in simulation")
+    p.add_argument("scene")
+    p.add_argument("--engine", default="verilator", choices=("verilator", "amaranth"))
+    p.add_argument("--exhaustive", action="store_true", help="every input code of every material")
+    p.add_argument("--vectors", type=integer("--vectors", 1), default=None, help="random vectors (default 10000)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--vcd", default=None, help="write a waveform")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_sim)
+    return p

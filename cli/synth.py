@@ -1,0 +1,68 @@
+"""``cubispec synth``: a scene's unit on the ECP5, its resources and Fmax.
+"""
+
+import argparse
+import json
+import sys
+
+
+from cubispec.cli.args import integer, number
+from cubispec.analysis.synthesis import scene_report, synth_scene
+from cubispec.tools.ecp5 import DEVICES, PACKAGES, SynthError, path_text, resources_text
+
+__all__ = ["add_parser"]
+
+
+def _choice_of(name, choices):
+    def parse(text):
+        if text not in choices:
+            raise argparse.ArgumentTypeError(f"{name} must be one of {', '.join(choices)}, not {text!r}")
+        return text
+    return parse
+
+
+def add_parser(subparsers):
+    """Add ``synth`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = subparsers.add_parser("synth", help="synthesise, place and route the unit on an ECP5 (Fmax, cost)")
+    p.add_argument("scene")
+    p.add_argument("--device", type=_choice_of("--device", DEVICES), default=None,
+                   help="nextpnr-ecp5 device (default: the scene's hardware.target, ecp5-25k -> 25k)")
+    p.add_argument("--package", type=_choice_of("--package", PACKAGES), default="CABGA256")
+    p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
+                   help="MHz to meet: tries multiplier_stages 0 .. 4 and picks the cheapest that meets it")
+    p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3, help="placement seeds (default 3)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_synth)
+    return p
+
+
+def cmd_synth(args):
+    """``cubispec synth``: returns the exit status (1 when a tool fails)."""
+    from cubispec.analysis.widths import plan_with_budget
+    from cubispec.model.scene import load_scene
+    p = plan_with_budget(load_scene(args.scene))
+    try:
+        out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,
+                          seeds=tuple(range(1, args.seeds + 1)))
+    except SynthError as e:
+        print(f"cubispec synth: {e}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(scene_report(out, args.scene), indent=2))
+        return 0
+    u, b = out["unit"], out["baseline"]
+    print(f"scene {args.scene}: ECP5-{u.device} {u.package}, multiplier_stages = {out['stages']}, "
+          f"seeds {', '.join(map(str, u.seeds))}")
+    if out["choice"] is not None:
+        print(f"depth: {out['choice'].reason} (tried "
+              + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
+    print(f"unit:      {resources_text(u.resources)}")
+    print(f"Fmax:      {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
+          f"clock {u.clock_mhz:g} MHz {'met' if u.clock_met else 'NOT met'}")
+    print(f"latency:   {u.latency_cycles} cycles = {u.latency_ns:.1f} ns; throughput "
+          f"{u.throughput / 1e6:.1f} M results/s (II = 1)")
+    if b is not None:
+        print(f"baseline:  bare 18x18 multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
+              f"{b.fmax_max:.1f}); unit / baseline = {out['ratio']:.3f}")
+    print(f"critical:  {path_text(u.critical_path)}")
+    return 0

@@ -1,0 +1,443 @@
+"""The scene report: error against run time, side by side, with plots.
+
+``cubispec report SCENE -o DIR`` (:func:`add_parser`) writes ``DIR/index.html``
+(self-contained: inline CSS, PNG plots beside it by relative name, no external
+reference of any kind) and ``DIR/report.json`` holding every number the page
+shows. :func:`build_report` is the same job as a function.
+
+Per material, the methods side by side:
+
+* ``exact``: ``x^n`` by float64 ``pow`` (the reference of every error);
+* ``schlick``: Schlick's ``x / (n - n x + x)``, float64, clamped;
+* ``cubic-<variant>``: each fitting variant's unit in float64 (clamp, cutoff);
+* ``fixed-<delta>``: the bit-accurate golden model at the scene's widths
+  (delta 0) and with the coefficient, ``x2``, ``x3`` and product fraction bits
+  moved by ``delta`` (input and output widths kept);
+* ``hardware``: the RTL unit. Its errors are the golden model's at the
+  scene's widths, because the RTL is proven bit-equal to the golden model on
+  every input code (``cubispec sim --exhaustive``, part of ``cubispec demo``;
+  this report does not re-run the proof).
+
+Errors (``model.metrics.zone_errors``, zones from the material's Q and G, the
+paper's 0.5 and 1/18 unless the scene gives others): whole-range max abs,
+epicentre max rel, blooming max abs, mean abs; on ``metrics.dense_grid`` for
+the float rows, on every input code 0 .. 1.0 for the fixed-point rows.
+
+Run time: the software rows are timed on this machine, the median of
+``repeats`` runs over a batch of ``2^batch_log2`` inputs, divided by the
+batch (numpy, vectorised: a time per evaluation, not a latency). The hardware
+row is a pipelined unit with one result per clock: time per result
+``1 / clock``, latency in cycles from ``hw.unit.structure``. The clock is the
+measured median Fmax where ``tools/ecp5.py`` has cached results for exactly
+this unit (or ``--fmax`` / ``--synth-json`` give one), else the scene's
+``hardware.clock_mhz``.
+"""
+
+import json
+import math
+import statistics
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from cubispec.model.baselines import exact, schlick
+from cubispec.model.errors import ConfigError
+from cubispec.model.fit import VARIANTS, fit, zone_bounds
+from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
+from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
+from cubispec.tools.output import jsonable
+from cubispec.tools.versions import versions
+from cubispec.report.html import render_html
+from cubispec.report.plots import _plot_curves, _plot_errors, _plot_pareto, _plot_stability
+
+__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front", "material_section", "cached_fmax", "build_report", "plan_scene"]
+
+
+DEFAULT_DELTAS = (-4, 4)
+"""Fraction-bit offsets of the narrower and wider golden-model rows."""
+
+
+BATCH_LOG2 = 20
+
+
+REPEATS = 5
+
+
+EXACT_PATH_BATCH = 1 << 10
+"""Batch for timing the exact (Python int) golden path, far slower than numpy."""
+
+
+ERROR_KEYS = ("total_abs", "epicentre_abs", "epicentre_rel", "blooming_abs", "mean_abs", "rms",
+              "monotone", "nonnegative")
+
+
+_FRAC_KEYS = ("coef_frac", "x2_frac", "x3_frac", "product_frac")
+
+
+_SEED = 20240501
+
+
+def _quiet(msg):
+    pass
+
+
+def fixed_outputs(cfg, rom, index):
+    """Golden outputs of material ``index`` on every input code 0 .. 1.0.
+
+    Returns ``(x, y, path)``: values of the codes, output values, and
+    ``"numpy"`` or ``"exact: <why numpy refused>"``. On the exact path the
+    codes from the cutoff up are evaluated one by one; below the cutoff the
+    datapath outputs 0 by definition (a compare of input codes), which is
+    confirmed on a sample of those codes.
+    """
+    one = cfg.x_sat.one
+    codes = np.arange(one + 1, dtype=np.int64)
+    refused = numpy_refusal(cfg)
+    y = output_codes(cfg, rom, index, codes)
+    return codes / one, y / cfg.out.one, "numpy" if refused is None else f"exact: {refused}"
+
+
+def time_per_eval(fn, batch, repeats):
+    """Median over ``repeats`` timed runs of ``fn()`` (one untimed warm-up), divided by ``batch``."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) / batch
+
+
+def pareto_front(points):
+    """Ids of the points not dominated in (time, error): ``points`` is ``[(id, time, error), ...]``.
+
+    A point is dominated when another is no worse in both and better in one.
+    Points with a missing time or error are left out.
+    """
+    pts = [(t, e, i) for i, t, e in points if t is not None and e is not None
+           and math.isfinite(t) and math.isfinite(e)]
+    front = []
+    for t, e, i in pts:
+        if not any((t2 <= t and e2 <= e) and (t2 < t or e2 < e) for t2, e2, _ in pts):
+            front.append(i)
+    return front
+
+
+def _errors(x, y, n, r, l, weighted=False):
+    """``zone_errors`` as a dict; ``weighted``: means over [0, 1] (``interval_weights``), for dense grids."""
+    return zone_errors(x, y, n, r, l, weights=interval_weights(x) if weighted else None).as_dict()
+
+
+def _float_rows(spec, r, l, batch, repeats, rng):
+    """The float rows of one material and the cubics behind them.
+
+    Errors on ``dense_grid``; its means are weighted by ``interval_weights``
+    (means over [0, 1], as ``metrics.compare`` does), so that they compare
+    with the fixed-point rows' means over the equally spaced input codes.
+    """
+    n = spec.n
+    rows, cubics = [], {}
+    xs = rng.random(batch)
+
+    x = dense_grid(n, l)
+    ref = exact(x, n)
+    ld = np.power(x.astype(np.longdouble), np.longdouble(n))
+    rounding = float(np.max(np.abs(ref.astype(np.longdouble) - ld)))
+    rows.append({"id": "exact", "label": "exact x^n (float64 pow)", "kind": "reference",
+                 "errors": _errors(x, ref, n, r, l, True), "grid": f"dense grid ({x.size} points)",
+                 "time_per_eval_s": time_per_eval(lambda: exact(xs, n), batch, repeats),
+                 "pareto_error": rounding,
+                 "note": f"the reference itself: its errors are 0 by definition; on the Pareto plot it sits at "
+                         f"its float64 rounding error against long-double pow, {rounding:.2g}"})
+    y = np.clip(schlick(x, n), 0.0, 1.0)
+    err = _errors(x, y, n, r, l, True)
+    rows.append({"id": "schlick", "label": "Schlick x/(n - n x + x) (float64)", "kind": "float",
+                 "errors": err, "grid": f"dense grid ({x.size} points)",
+                 "time_per_eval_s": time_per_eval(lambda: schlick(xs, n), batch, repeats),
+                 "pareto_error": err["total_abs"], "note": "clamped to [0, 1], no cutoff"})
+    for v in VARIANTS:
+        if v == "tuned":
+            cu = fit(n, v)
+        else:
+            cu = fit(n, v, q=spec.q, g=spec.g)
+        cubics[v] = cu
+        xg = dense_grid(n, l, cu.cutoff)
+        err = _errors(xg, cu.unit(xg), n, r, l, True)
+        rows.append({"id": f"cubic-{v}", "label": f"cubic {v} (float64)", "kind": "float", "variant": v,
+                     "scene_variant": v == spec.variant, "errors": err,
+                     "grid": f"dense grid ({xg.size} points)",
+                     "time_per_eval_s": time_per_eval(lambda cu=cu: cu.unit(xs), batch, repeats),
+                     "pareto_error": err["total_abs"],
+                     "coefficients": {"a": cu.a, "b": cu.b, "c": cu.c, "cutoff": cu.cutoff, "q": cu.q, "g": cu.g},
+                     "note": "the scene's variant" if v == spec.variant else ""})
+    return rows, cubics
+
+
+def _width_plans(plan, deltas, structures, progress):
+    """The golden-model configurations of the report: ``[(id, label, plan or None, refusal or None)]``.
+
+    The scene's own plan (``fixed-scene``); the scene with the coefficient,
+    ``x2``, ``x3`` and product fraction bits moved by each delta
+    (``fixed-4``, ``fixed+4``); the scene in each other evaluation structure
+    of ``structures`` at its own widths (``fixed-horner``, ...).
+    """
+    from cubispec.analysis.stability import planned_widths
+    from cubispec.model.scene import MAX_BITS, plan as make_plan
+    out = [("fixed-scene", f"golden model, the scene's widths ({plan.cfg.structure})", plan, None)]
+    base = planned_widths(plan)   # the widths the plan has (a [budget]'s search may have chosen them)
+    dp = base.datapath
+    variants = []
+    for d in deltas:
+        if d != 0:
+            variants.append((f"fixed{d:+d}", f"golden model, fraction bits {d:+d}",
+                             {k: min(max(dp[k] + d, 0), MAX_BITS) for k in _FRAC_KEYS}))
+    for st in structures:
+        if st != plan.cfg.structure and st != dp.get("structure"):
+            variants.append((f"fixed-{st}", f"golden model, {st} structure, the scene's widths", {"structure": st}))
+    for rid, label, over in variants:
+        try:
+            p = make_plan(replace(base, datapath={**dp, **over}))
+        except ConfigError as e:
+            progress(f"{label}: refused ({e})")
+            out.append((rid, label, None, str(e)))
+            continue
+        if "structure" in over and p.cfg.structure == plan.cfg.structure:
+            continue    # resolved to the scene's own structure (e.g. every material exact)
+        out.append((rid, label, p, None))
+    return out
+
+
+def _widths_text(cfg):
+    return (f"x {cfg.x!r}, x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, a {cfg.a!r}, b {cfg.b!r}, "
+            f"c {cfg.c!r}, products {cfg.pa.frac_bits} frac, y {cfg.out!r}")
+
+
+def _time_golden(cfg, rom, batch, repeats, rng):
+    one = cfg.x_sat.one
+    if numpy_refusal(cfg) is None:
+        codes = rng.integers(0, one + 1, batch)
+        mats = rng.integers(0, len(rom), batch)
+        t = time_per_eval(lambda: evaluate(cfg, rom, mats, codes), batch, repeats)
+        return t, f"numpy int64 path, batch {batch}, median of {repeats}"
+    else:
+        b = min(batch, EXACT_PATH_BATCH)
+        codes = rng.integers(0, one + 1, b).tolist()
+        mats = rng.integers(0, len(rom), b).tolist()
+        r = min(repeats, 3)
+        t = time_per_eval(lambda: evaluate_exact(cfg, rom, mats, codes), b, r)
+        return t, f"exact Python-int path (numpy refuses these widths), batch {b}, median of {r}"
+
+
+def _hardware(plan, fmax=None):
+    """Latency, clock and throughput of the RTL unit."""
+    from cubispec.hw.unit import structure
+    st = structure(plan.unit)
+    clock = float(plan.scene.hardware["clock_mhz"])
+    source = "the scene's hardware.clock_mhz"
+    if fmax is not None:
+        clock, source = float(fmax["fmax_mhz"]), fmax["source"]
+    period = 1.0 / (clock * 1e6)
+    return {"latency_cycles": st.latency, "clock_mhz": clock, "clock_source": source,
+            "multiplier_stages": plan.multiplier_stages, "register_bits": st.register_bits,
+            "rom_bits": st.rom_bits, "results_per_s": clock * 1e6, "time_per_result_s": period,
+            "latency_s": st.latency * period,
+            "scene_clock_mhz": float(plan.scene.hardware["clock_mhz"])}
+
+
+def cached_fmax(plan):
+    """The median Fmax of this exact unit from the synthesis cache
+    (:mod:`cubispec.tools.ecp5`), or ``None`` when it is not cached. Never runs a tool."""
+    from cubispec.analysis.synthesis import device_from_target
+    from cubispec.hw.verilog import verilog_text
+    from cubispec.tools import ecp5
+    device = device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
+    res = ecp5.synthesize(verilog_text(plan.unit), "specular", device=device,
+                          clock_mhz=plan.scene.hardware["clock_mhz"], cached_only=True)
+    if res is None:
+        return None
+    return {"fmax_mhz": res.fmax_mhz, "source": f"measured Fmax (cached {ecp5.__name__} result, ECP5-{device}, "
+                                                f"median of seeds {', '.join(map(str, res.seeds))})"}
+
+
+def fmax_from_json(path):
+    try:
+        data = json.loads(Path(path).read_text())
+        v = float(data["unit"]["fmax_mhz"]["median"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ConfigError(f"--synth-json: cannot read a median Fmax from {str(path)!r} "
+                          f"(expected the output of 'cubispec synth --json': {e})") from None
+    if not math.isfinite(v) or v <= 0:
+        raise ConfigError(f"--synth-json: Fmax must be a positive number, not {v!r}")
+    return {"fmax_mhz": v, "source": f"measured Fmax from {path}"}
+
+
+def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet):
+    """One material's rows, Pareto front and plot data.
+
+    ``fixed_cache`` maps ``(row id, index)`` to ``(x, y, path)`` and is
+    filled here; ``width_plans`` comes from :func:`_width_plans` with each
+    entry's golden time per evaluation and its note appended.
+    """
+    spec = plan.scene.materials[index]
+    name, cubic = plan.cubics[index]
+    n = spec.n
+    r, l, _, _ = zone_bounds(n, spec.q, spec.g)
+    rng = np.random.default_rng(_SEED + index)
+    progress(f"material {index + 1}/{len(plan.cubics)} {name} (n = {n:g}): float rows, timing")
+    rows, cubics = _float_rows(spec, r, l, batch, repeats, rng)
+    progress(f"material {index + 1}/{len(plan.cubics)} {name}: golden model on every input code")
+    for rid, label, p, refused, t, tnote in width_plans:
+        if p is None:
+            rows.append({"id": rid, "label": label, "kind": "fixed", "errors": None,
+                         "time_per_eval_s": None, "pareto_error": None, "refused": refused,
+                         "note": f"refused: {refused}"})
+            continue
+        if (rid, index) not in fixed_cache:
+            fixed_cache[(rid, index)] = fixed_outputs(p.cfg, p.rom, index)
+        x, y, path = fixed_cache[(rid, index)]
+        err = _errors(x, y, n, r, l)
+        codes = p.rom.codes(index)
+        rows.append({"id": rid, "label": label, "kind": "fixed", "structure": p.cfg.structure, "errors": err,
+                     "grid": f"every input code ({x.size} codes)", "golden_path": path,
+                     "time_per_eval_s": t, "time_note": tnote, "pareto_error": err["total_abs"],
+                     "widths": _widths_text(p.cfg), "datapath": p.cfg.describe(),
+                     "codes": {"a": codes.a, "b": codes.b, "c": codes.c, "cutoff": codes.cutoff,
+                               "adjust": codes.adjust},
+                     "note": ("the golden model's run time per evaluation" if path == "numpy"
+                              else "exact path: " + path.split(": ", 1)[1])})
+    scene_fixed = next(row for row in rows if row["id"] == "fixed-scene")
+    rows.append({"id": "hardware", "label": f"hardware unit ({hardware['clock_mhz']:g} MHz)", "kind": "hardware",
+                 "errors": dict(scene_fixed["errors"]), "grid": scene_fixed["grid"],
+                 "time_per_eval_s": hardware["time_per_result_s"], "pareto_error": scene_fixed["errors"]["total_abs"],
+                 "latency_cycles": hardware["latency_cycles"], "latency_s": hardware["latency_s"],
+                 "results_per_s": hardware["results_per_s"], "clock_mhz": hardware["clock_mhz"],
+                 "clock_source": hardware["clock_source"],
+                 "note": "errors = the golden model's at the scene's widths (the RTL is proven bit-equal to it "
+                         "on every input code by 'cubispec sim --exhaustive'); time per result = 1 / clock, "
+                         f"one result per clock, latency {hardware['latency_cycles']} cycles"})
+    front = pareto_front([(row["id"], row["time_per_eval_s"], row["pareto_error"]) for row in rows])
+    for row in rows:
+        row["on_front"] = row["id"] in front
+    return {"index": index, "name": name, "n": n, "variant": spec.variant, "q": spec.q, "g": spec.g,
+            "zones": {"r": r, "l": l}, "rows": rows, "pareto_front": front,
+            "scene_cubic": {"a": cubic.a, "b": cubic.b, "c": cubic.c, "cutoff": cubic.cutoff}}, cubics
+
+
+def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
+                 claims=True, stability=True, render=True, fmax=None, progress=None, structures=None):
+    """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
+
+    Parameters
+    ----------
+    plan : Plan
+        The scene's plan (``model.scene.plan``).
+    out_dir : path
+        Created if missing; the report's files are (over)written in it.
+    deltas : sequence of int
+        Fraction-bit offsets of the extra golden-model rows.
+    structures : sequence of str, optional
+        Other evaluation structures to add golden-model rows for, at the
+        scene's widths (default: every one ``model.datapath.STRUCTURES`` has).
+    batch_log2, repeats : int
+        Timing batch ``2^batch_log2`` and the number of timed runs (median).
+    budget : float, optional
+        The stability section's error budget (default 1e-3).
+    claims, stability, render : bool
+        Include the paper's claims, the stability section, the rendered spheres.
+    fmax : dict, optional
+        ``{"fmax_mhz": ..., "source": ...}`` for the hardware row; default
+        :func:`cached_fmax`, else the scene's clock.
+    progress : callable, optional
+        One-line progress messages.
+
+    Returns
+    -------
+    dict
+        What ``report.json`` holds.
+    """
+    for name, v, lo, hi in (("batch_log2", batch_log2, 4, 26), ("repeats", repeats, 1, 100)):
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ConfigError(f"{name} must be an integer in {lo} .. {hi}, not {v!r}")
+    deltas = tuple(deltas)
+    if not all(isinstance(d, int) and not isinstance(d, bool) and -64 <= d <= 64 for d in deltas):
+        raise ConfigError(f"deltas must be integers in -64 .. 64, not {deltas!r}")
+    if structures is None:
+        from cubispec.model.datapath import STRUCTURES
+        structures = STRUCTURES
+    structures = tuple(structures)
+    progress = progress or _quiet
+    t_start = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    batch = 1 << batch_log2
+    if fmax is None:
+        progress("looking for cached synthesis results (no tool is run)")
+        fmax = cached_fmax(plan)
+    hardware = _hardware(plan, fmax)
+
+    progress("golden model: timing each width set")
+    width_plans = []
+    rng = np.random.default_rng(_SEED)
+    for rid, label, p, refused in _width_plans(plan, deltas, structures, progress):
+        if p is None:
+            width_plans.append((rid, label, None, refused, None, None))
+            continue
+        t, note = _time_golden(p.cfg, p.rom, batch, repeats, rng)
+        width_plans.append((rid, label, p, None, t, note))
+
+    materials, plots = [], []
+    fixed_cache = {}
+    for i in range(len(plan.cubics)):
+        sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress)
+        fixed = fixed_cache[("fixed-scene", i)]
+        files = {"pareto": f"pareto_{i}.png", "curves": f"curves_{i}.png", "errors": f"errors_{i}.png"}
+        progress(f"material {i + 1}/{len(plan.cubics)} {sec['name']}: plots")
+        _plot_pareto(sec, out / files["pareto"])
+        _plot_curves(sec, cubics, fixed, out / files["curves"])
+        _plot_errors(sec, cubics, fixed, out / files["errors"])
+        sec["plots"] = files
+        plots += list(files.values())
+        materials.append(sec)
+
+    report = {
+        "scene": plan.scene.path, "generator": "cubispec report", "tools": versions(),
+        "datapath": plan.cfg.describe(), "widths": _widths_text(plan.cfg), "hardware": hardware,
+        "timing": {"batch": batch, "repeats": repeats, "statistic": "median time of one batch / batch size",
+                   "exact_path_batch": EXACT_PATH_BATCH},
+        "deltas": list(deltas), "structures": list(structures), "materials": materials,
+    }
+    if render:
+        from cubispec.report.render import render_scene
+        progress("rendering spheres")
+        rr = render_scene(plan, out / "render.png")
+        rr["file"] = "render.png"
+        report["render"] = rr
+        plots.append("render.png")
+    if stability:
+        from cubispec.analysis.stability import stability as run_stability
+        stab = run_stability(plan.scene, plan, budget, progress=progress)
+        if _plot_stability(stab, out / "stability.png"):
+            stab["plot"] = "stability.png"
+            plots.append("stability.png")
+        report["stability"] = stab
+    if claims:
+        from cubispec.analysis.claims import paper_claims
+        progress("the paper's claims (n = 45, and the 17x search over n)")
+        report["claims"] = paper_claims()
+    report["plots"] = plots
+    report["seconds"] = time.perf_counter() - t_start
+    report = jsonable(report)
+    text = json.dumps(report, indent=1, allow_nan=False)
+    (out / "report.json").write_text(text + "\n", encoding="utf-8")
+    (out / "index.html").write_text(render_html(report), encoding="utf-8")
+    progress(f"wrote {out / 'index.html'} and {out / 'report.json'} in {report['seconds']:.1f} s")
+    return report
+
+
+def plan_scene(scene, progress=None):
+    """The scene's plan: its own widths, or those its ``[budget]``'s width search chooses
+    (:func:`cubispec.analysis.widths.plan_with_budget`)."""
+    from cubispec.analysis.widths import plan_with_budget
+    return plan_with_budget(scene, progress=progress)

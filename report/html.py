@@ -1,0 +1,258 @@
+"""The report page: one self-describing HTML file from :func:`cubispec.report.build.build_report`'s
+dictionary.
+"""
+
+import html
+
+
+
+__all__ = ["render_html"]
+
+
+_CSS = """
+body { font-family: sans-serif; max-width: 1200px; margin: 1em auto; padding: 0 1em; color: #222; }
+table { border-collapse: collapse; margin: 0.6em 0 1.2em; font-size: 0.85em; }
+th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; vertical-align: top; }
+th { background: #eee; } td.l, th.l { text-align: left; }
+tr.front td { background: #fff6d0; } tr.scene td { font-weight: bold; }
+img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
+.note { color: #555; font-size: 0.85em; } code { background: #f4f4f4; padding: 0 2px; }
+.bad { color: #a00; } .good { color: #070; }
+"""
+
+
+def _esc(v):
+    return html.escape(str(v), quote=True)
+
+
+def _num(v, fmt=".4g"):
+    return "-" if v is None else format(v, fmt)
+
+
+def _pct(v):
+    return "-" if v is None else f"{100 * v:.2f} %"
+
+
+def _time(s):
+    if s is None:
+        return "-"
+    for unit, f in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
+        if s >= f:
+            return f"{s / f:.3g} {unit}"
+    return f"{s / 1e-12:.3g} ps"
+
+
+def _table(head, rows, classes=None):
+    out = ["<table><tr>" + "".join(f"<th class=\"l\">{_esc(h)}</th>" if i == 0 else f"<th>{_esc(h)}</th>"
+                                   for i, h in enumerate(head)) + "</tr>"]
+    for k, row in enumerate(rows):
+        cls = f" class=\"{classes[k]}\"" if classes and classes[k] else ""
+        out.append(f"<tr{cls}>" + "".join(f"<td class=\"l\">{c}</td>" if i == 0 else f"<td>{c}</td>"
+                                          for i, c in enumerate(row)) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _material_html(sec):
+    parts = [f"<h3 id=\"m{sec['index']}\">{_esc(sec['name'])}: n = {sec['n']:g}, variant {_esc(sec['variant'])}</h3>",
+             f"<p>Zones: epicentre x &ge; r = {sec['zones']['r']:.6f}, blooming {sec['zones']['l']:.6f} &le; x &lt; r. "
+             f"The scene's cubic: a = {sec['scene_cubic']['a']:.6g}, b = {sec['scene_cubic']['b']:.6g}, "
+             f"c = {sec['scene_cubic']['c']:.6g}, 0 below x = {sec['scene_cubic']['cutoff']:.6f}. "
+             "Rows on the Pareto front (time, whole-range max abs) are highlighted.</p>"]
+    head = ["method", "whole max abs", "epicentre max rel", "blooming max abs", "mean abs", "time / result",
+            "front", "measured on", "notes"]
+    rows, classes = [], []
+    for row in sec["rows"]:
+        e = row["errors"] or {}
+        notes = [row.get("note") or ""]
+        if row.get("widths"):
+            notes.append(row["widths"])
+        if row.get("time_note"):
+            notes.append("timing: " + row["time_note"])
+        if row["kind"] == "hardware":
+            notes.append(f"{row['results_per_s'] / 1e6:.4g} M results/s, latency {row['latency_cycles']} cycles = "
+                         f"{_time(row['latency_s'])}; clock: {row['clock_source']}")
+        rows.append([_esc(row["label"]), _num(e.get("total_abs")), _pct(e.get("epicentre_rel")),
+                     _num(e.get("blooming_abs")), _num(e.get("mean_abs")), _time(row["time_per_eval_s"]),
+                     "yes" if row.get("on_front") else "", _esc(row.get("grid", "-")),
+                     "<br>".join(_esc(s) for s in notes if s)])
+        classes.append(" ".join(c for c in ("front" if row.get("on_front") else "",
+                                            "scene" if row.get("scene_variant") else "") if c))
+    parts.append(_table(head, rows, classes))
+    p = sec["plots"]
+    parts += [f"<p><img src=\"{_esc(p['pareto'])}\" alt=\"Pareto plot of {_esc(sec['name'])}\"></p>",
+              f"<p><img src=\"{_esc(p['curves'])}\" alt=\"curves of {_esc(sec['name'])}\"></p>",
+              f"<p><img src=\"{_esc(p['errors'])}\" alt=\"error curves of {_esc(sec['name'])}\"></p>"]
+    return "\n".join(parts)
+
+
+def _structures_cell(case, budget):
+    parts = []
+    for name, entry in case.get("structures", {}).items():
+        chk = entry.get("wide_input", {})
+        if not chk.get("ok"):
+            parts.append(f"{_esc(name)}: <span class=\"bad\">refused</span>")
+            continue
+        ok = chk["quant_err"] <= budget
+        parts.append(f"{_esc(name)}: <span class=\"{'good' if ok else 'bad'}\">{chk['quant_err']:.2g}</span>"
+                     + (" (exact path)" if chk.get("int64") else ""))
+    return "<br>".join(parts) or "-"
+
+
+def _stability_html(stab):
+    parts = ["<h2 id=\"stability\">Stability</h2>",
+             f"<p>Budget ({_esc(stab.get('budget_source', 'given'))}): {stab['budget']:g} whole-range absolute error on top of the float fit's error (the "
+             "fixed-point unit may differ from the float unit by at most this on every input code), and the "
+             "input-quantization floor must be under it too. Reference: "
+             + (f"mpmath {_esc(stab['mpmath'])}, {stab['mp_digits']} digits." if stab["mpmath"] else
+                "<span class=\"bad\">mpmath is not installed (a dev dependency): no reference columns.</span>")
+             + " The input floor is the largest change of x^n over one input step, 1 - (1 - 2^-w)^n at x = 1 "
+               "(x^n - (x - h)^n grows with x); a round-to-nearest input halves the step. x2/x3 bits are measured "
+               "with the golden model at the input width the floor needs (the fewest meeting the budget), next "
+               "to SUMMARY's estimate 2 log2 n + 8.</p>"]
+    parts.append("<ul>" + "".join(f"<li>{_esc(s)}</li>" for s in stab["breaks"]) + "</ul>")
+    head = ["case", "coef rel err (normwise)", "componentwise", "cond", "max |a|,|b|,|c|", "k", "q1, q2, q3",
+            "input floor", "input bits needed", "x2/x3 bits (measured / est.)", "scene widths: max |fixed - float|",
+            "structures, scene widths, input widened", "verdict"]
+    rows = []
+    for c in stab["cases"]:
+        if "fits" not in c:
+            rows.append([_esc(c["label"])] + ["-"] * 11 + [f"<span class=\"bad\">{_esc(c['message'])}</span>"])
+            continue
+        f = c["fits"][c["variant"]]
+        sc = c["scene_config"]
+        sh = c["shifted"]
+        verdict = ("<span class=\"good\">meets</span>" if c["status"] == "meets"
+                   else f"<span class=\"bad\">{_esc(c['message'])}</span>")
+        if c.get("notes"):
+            verdict += "<br><span class=\"note\">" + "<br>".join(_esc(s) for s in c["notes"]) + "</span>"
+        rows.append([
+            _esc(c["label"]), _num(f.get("normwise_rel"), ".2e"), _num(f.get("componentwise_rel"), ".2e"),
+            _num(f.get("cond"), ".3g"), _num(c["direct"]["max_abs_coef"], ".4g"), str(sh["k"]),
+            f"{sh['q1']:.4g}, {sh['q2']:.4g}, {sh['q3']:.4g}",
+            f"{c['input']['floor']:.3g} at {c['input']['scene_frac']} bits",
+            f"{c['input']['frac_needed']} ({c['input']['frac_needed_round_to_nearest']} rounded)",
+            f"{_num(c['widths']['x23_frac'], 'd')} / {c['widths']['estimate']['x23_frac']}",
+            _num(sc.get("quant_err"), ".3g") if sc.get("ok") else "refused", _structures_cell(c, stab["budget"]),
+            verdict])
+    parts.append(_table(head, rows))
+    if stab.get("edges"):
+        erows = []
+        for e in stab["edges"]:
+            codes = ", ".join(f"{r['code']} ({_esc(r['what'])}) &rarr; {r['exact']}" for r in e["codes"])
+            erows.append([_esc(e["material"]), codes,
+                          "exact only (numpy refuses)" if e["int64"] else "numpy = exact",
+                          "<span class=\"good\">ok</span>" if e["ok"] else
+                          "<span class=\"bad\">" + _esc("; ".join(e["problems"])) + "</span>"])
+        parts.append("<h3>Edge input codes (the scene's unit)</h3>")
+        parts.append(_table(["material", "code &rarr; output", "paths", "verdict"], erows))
+    if stab.get("plot"):
+        parts.append(f"<p><img src=\"{_esc(stab['plot'])}\" alt=\"stability plots\"></p>")
+    return "\n".join(parts)
+
+
+def _claims_html(cl):
+    from cubispec.analysis.claims import METRICS
+    desc = {k: d for k, d, _, _ in METRICS}
+    parts = ["<h2 id=\"claims\">The paper's claims</h2>",
+             f"<p>Variant 1 (interp) at n = {cl['n']:g}, Q = {cl['q']:g}, G = 1/18: a = {cl['cubic']['a']:.6g}, "
+             f"b = {cl['cubic']['b']:.6g}, c = {cl['cubic']['c']:.6g} (from <code>analysis/claims.py</code>).</p>"]
+    rows = []
+    for c in cl["claims"]:
+        m = c["measured"]
+        if isinstance(m, dict):
+            best = min(m.items(), key=lambda kv: abs(kv[1] - 17.0))
+            shown = f"closest ratio {best[1]:.1f}x ({_esc(desc.get(best[0], best[0]))})"
+        elif m is None:
+            shown = "no dip in [l, r]"
+        elif c["id"] == "blooming_monotone":
+            shown = f"dips to {m:.4f} at x = {c['dip_x']:.5f}"
+        elif c["id"] == "epicentre_rel":
+            shown = _pct(m)
+        else:
+            shown = f"{m:.4f}"
+        ok = c["verdict"] == "holds"
+        limit = {"epicentre_rel": f"&le; {_pct(c['limit'])}",
+                 "blooming_monotone": f"monotone on [l, r], down to G = {c['limit']:.4f}",
+                 "seventeen": "a ratio of about 17 (16.5 .. 17.5)"}.get(c["id"], f"&le; {c['limit']:g}")
+        rows.append([_esc(c["claim"]), limit, shown,
+                     f"<span class=\"{'good' if ok else 'bad'}\">{_esc(c['verdict'])}</span>"])
+    parts.append(_table(["claim", "paper's bound", "measured", "verdict"], rows))
+    ns = list(cl["ratios"])
+    head = ["metric"] + [h for m in ns for h in (f"cubic, n = {float(m):g}", "Schlick", "ratio")]
+    rrows = []
+    for key, *_ in METRICS:
+        cells = [_esc(desc[key])]
+        for m in ns:
+            v = cl["ratios"][m][key]
+            cells += [_num(v["cubic"], ".3g"), _num(v["schlick"], ".3g"), _num(v["ratio"], ".2f")]
+        rrows.append(cells)
+    parts.append("<h3>&ldquo;17 times smaller error than Schlick's function&rdquo;</h3>")
+    parts.append(_table(head, rrows))
+    near = cl.get("about_17") or []
+    parts.append("<p>" + (f"At n = {cl['n']:g} the ratio is about 17 under: " + ", ".join(_esc(desc[k]) for k in near)
+                          if near else f"At n = {cl['n']:g} no metric gives a ratio of about 17 (16.5 .. 17.5).")
+                 + f" Schlick's own epicentre max relative error is {_pct(cl['schlick_epicentre_rel'])}, "
+                   "which may be where the figure comes from.</p>")
+    crow = [[_esc(desc[k]), ", ".join(f"{h:.3g}" for h in hits) or "none"] for k, hits in cl["crossings"].items()]
+    parts.append("<p>The exponents n in [4, 1e4] at which each metric's ratio would be exactly 17:</p>")
+    parts.append(_table(["metric", "n with ratio 17"], crow))
+    return "\n".join(parts)
+
+
+def render_html(report):
+    """The report page (a string) from :func:`build_report`'s dictionary."""
+    hw = report["hardware"]
+    title = f"cubispec report: {report['scene']}"
+    mats = report["materials"]
+    body = [f"<h1>{_esc(title)}</h1>",
+            f"<p>{len(mats)} material(s). Every number on this page is in <code>report.json</code> beside it. "
+            f"Generated by <code>cubispec report</code> in {report['seconds']:.1f} s with "
+            + ", ".join(f"{_esc(d)} {_esc(v)}" for d, v in report["tools"].items()) + ".</p>",
+            "<p>Contents: " + ", ".join(f"<a href=\"#m{m['index']}\">{_esc(m['name'])}</a>" for m in mats)
+            + (", <a href=\"#render\">rendered spheres</a>" if "render" in report else "")
+            + (", <a href=\"#stability\">stability</a>" if "stability" in report else "")
+            + (", <a href=\"#claims\">the paper's claims</a>" if "claims" in report else "") + ".</p>",
+            "<h2>The unit</h2>",
+            f"<p>Datapath: {_esc(report['widths'])}; output rounding {_esc(report['datapath'].get('out_rounding'))} "
+            f"(coefficients {_esc(report['datapath']['coef_rounding'])}), structure "
+            f"{_esc(report['datapath']['structure'])}.</p>",
+            f"<p>Hardware: {hw['multiplier_stages']} register stage(s) per multiplier, latency "
+            f"{hw['latency_cycles']} cycles, one result per clock; clock {hw['clock_mhz']:g} MHz "
+            f"({_esc(hw['clock_source'])}): {hw['results_per_s'] / 1e6:.4g} M results/s, "
+            f"{_time(hw['time_per_result_s'])} per result, latency {_time(hw['latency_s'])}; "
+            f"{hw['register_bits']} register bits, ROM {hw['rom_bits']} bits.</p>",
+            "<h2>How it is measured</h2>",
+            "<p>Errors against x^n (float64 pow) with <code>model.metrics.zone_errors</code>, the zones from the "
+            "material's Q and G: the float rows on <code>metrics.dense_grid</code> (2^16 + 1 points over the zone "
+            "region, 2^14 below it; its means weighted by <code>metrics.interval_weights</code>, i.e. over [0, 1]), "
+            "the golden-model rows on every input code from 0 to 1.0 (each code weighing the same). The "
+            "exact row's errors are 0 by definition; the Pareto plot places it at its float64 rounding error against "
+            "long-double pow.</p>",
+            f"<p>Run time: software rows timed on this machine, the median of {report['timing']['repeats']} runs "
+            f"over a batch of {report['timing']['batch']} inputs divided by the batch (numpy, vectorised; the exact "
+            f"Python-int golden path, used where int64 cannot hold the widths, on {report['timing']['exact_path_batch']} "
+            "inputs). The hardware row: time per result = 1 / clock. Its errors are the golden model's at the "
+            "scene's widths: the RTL is proven bit-equal to the golden model on every input code "
+            "(<code>cubispec sim --exhaustive</code>, run by <code>cubispec demo</code>; not re-run here).</p>",
+            "<h2>Materials</h2>"]
+    body += [_material_html(sec) for sec in mats]
+    if "render" in report:
+        rr = report["render"]
+        body.append("<h2 id=\"render\">Rendered spheres</h2>")
+        body.append(f"<p>Blinn-Phong, {rr['size']}x{rr['size']} per sphere, orthographic view "
+                    f"{_esc(tuple(round(v, 3) for v in rr['view']))}, light {_esc(tuple(round(v, 3) for v in rr['light']))}: "
+                    "exact x^n on the float N.H; the golden model on the input codes of N.H (rounded to nearest); "
+                    "Schlick. The difference images are of the specular term, each scaled to its own maximum.</p>")
+        body.append(f"<p><img src=\"{_esc(rr['file'])}\" alt=\"rendered spheres\"></p>")
+        body.append(_table(["material", "max |cubic - exact|", "max |Schlick - exact|", "mean |cubic - exact|",
+                            "mean |Schlick - exact|"],
+                           [[_esc(m["name"]), _num(m["max_diff_fixed"]), _num(m["max_diff_schlick"]),
+                             _num(m["mean_diff_fixed"]), _num(m["mean_diff_schlick"])] for m in rr["materials"]]))
+    if "stability" in report:
+        body.append(_stability_html(report["stability"]))
+    if "claims" in report:
+        body.append(_claims_html(report["claims"]))
+    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+            f"<title>{_esc(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+            + "\n".join(body) + "\n</body>\n</html>\n")
