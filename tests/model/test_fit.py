@@ -19,7 +19,7 @@ from cubispec.model.fit import (DEFAULT_G, DEFAULT_Q, VARIANTS, fit, fit_interp,
                                 fit_minzero, fit_tuned, zone_bounds)
 from cubispec.model.metrics import artifacts, compare, dense_grid, zone_errors
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "fitting.md"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "fitting.md"
 
 
 @lru_cache(maxsize=None)
