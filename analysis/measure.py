@@ -2,7 +2,6 @@
 errors against x^n (from the golden model).
 """
 
-
 import numpy as np
 
 from cubispec.model.golden import output_codes

@@ -28,7 +28,6 @@ import math
 import re
 from pathlib import Path
 
-
 from cubispec.model.errors import ConfigError
 
 __all__ = ["MAX_POINTS", "COLUMNS", "SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "toml_text", "grid", "sweep_point", "run_sweep", "csv_text", "plot_width", "plot_cost"]
@@ -339,7 +338,6 @@ def sweep_point(index, assignment, plan, synth_seeds=None):
     return rows
 
 
-# -- running --------------------------------------------------------------------
 def _run_local(points, jobs, progress, synth_seeds=None):
     results = {}
     if jobs <= 1:
@@ -419,7 +417,6 @@ def csv_text(rows, names):
     return buf.getvalue()
 
 
-# -- plots ------------------------------------------------------------------------
 def _figure(ncols, width=5.2, height=4.0):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

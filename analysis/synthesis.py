@@ -5,7 +5,6 @@ that meets a clock), against the bare multiplier measured in the same run.
 import re
 from dataclasses import asdict, dataclass
 
-
 from cubispec.model.errors import ConfigError
 from cubispec.tools.ecp5 import DEVICES, TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
@@ -61,7 +60,6 @@ def choose_depth(fmax_by_depth, register_bits_by_depth, clock_mhz):
                                  f"multiplier_stages = {d} ({fmax_by_depth[d]:.1f} MHz)")
 
 
-# -- scenes ------------------------------------------------------------------
 def unit_verilog(spec):
     """The Verilog text and the latency of the unit ``spec``, whole."""
     from cubispec.hw.unit import structure

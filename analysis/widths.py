@@ -11,7 +11,6 @@ scene that gives a budget instead of widths.
 
 import re
 
-
 from cubispec.hw.cost import cost_key, unit_cost
 from cubispec.model.budget import has_budget
 

@@ -1,7 +1,4 @@
-"""What every command shares: loading a scene's plan, JSON output, progress counters.
-"""
-
-
+"""What every command shares: loading a scene's plan, JSON output, progress counters."""
 
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import dumps, progress as _progress

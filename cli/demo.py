@@ -1,9 +1,7 @@
-"""``cubispec demo``: the main job (fit, summary, Verilog, exhaustive proof, report).
-"""
+"""``cubispec demo``: the main job (fit, summary, Verilog, exhaustive proof, report)."""
 
 import time
 from pathlib import Path
-
 
 from cubispec.cli.common import plan_of
 from cubispec.tools.output import progress as _progress
@@ -12,7 +10,6 @@ from cubispec.cli.sim import report_sim, run_sim
 __all__ = ["add_parser"]
 
 
-# -- demo ----------------------------------------------------------------
 def cmd_demo(args):
     from cubispec.report.build import build_report
     from cubispec.tools.output import dumps

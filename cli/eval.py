@@ -1,5 +1,4 @@
-"""``cubispec eval``: golden-model output codes for lines ``material_index x_code``.
-"""
+"""``cubispec eval``: golden-model output codes for lines ``material_index x_code``."""
 
 import sys
 from pathlib import Path
@@ -12,7 +11,6 @@ from cubispec.model.errors import ConfigError
 __all__ = ["add_parser"]
 
 
-# -- eval ----------------------------------------------------------------
 def _read_codes(text, source, n_materials, x_max):
     lines = text.splitlines()
     tokens = text.split()

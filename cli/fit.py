@@ -1,7 +1,4 @@
-"""``cubispec fit``: the cubic of one n, against x^n and Schlick.
-"""
-
-
+"""``cubispec fit``: the cubic of one n, against x^n and Schlick."""
 
 from cubispec.cli.args import number
 from cubispec.cli.common import print_json
@@ -9,7 +6,6 @@ from cubispec.cli.common import print_json
 __all__ = ["add_parser"]
 
 
-# -- fit -----------------------------------------------------------------
 def cmd_fit(args):
     from cubispec.model.fit import fit
     from cubispec.model.metrics import compare

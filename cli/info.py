@@ -1,14 +1,10 @@
-"""``cubispec info``: a scene's codes, formats and fixed-point errors.
-"""
-
-
+"""``cubispec info``: a scene's codes, formats and fixed-point errors."""
 
 from cubispec.cli.common import plan_of, print_json
 
 __all__ = ["add_parser"]
 
 
-# -- info ----------------------------------------------------------------
 def cmd_info(args):
     from cubispec.analysis.measure import material_rows
     p = plan_of(args.scene)

@@ -7,7 +7,6 @@ a failed proof (a mismatch) with exit status 1.
 import argparse
 import sys
 
-
 from cubispec.cli import demo, fit, info, report, sim, stability, sweep, synth, verilog, widths
 from cubispec.cli import eval as eval_
 from cubispec.cli.common import UsageError

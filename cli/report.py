@@ -1,9 +1,7 @@
-"""``cubispec report``: the HTML and JSON report.
-"""
+"""``cubispec report``: the HTML and JSON report."""
 
 import argparse
 from pathlib import Path
-
 
 from cubispec.cli.args import integer, number
 from cubispec.model.errors import ConfigError

@@ -1,8 +1,6 @@
-"""``cubispec sim``: the RTL against the golden model in simulation.
-"""
+"""``cubispec sim``: the RTL against the golden model in simulation."""
 
 from pathlib import Path
-
 
 from cubispec.cli.args import integer
 from cubispec.cli.common import Counter, UsageError, plan_of, print_json
@@ -12,7 +10,6 @@ from cubispec.tools.versions import versions
 __all__ = ["add_parser"]
 
 
-# -- sim -----------------------------------------------------------------
 def run_sim(p, engine, exhaustive, vectors, seed, vcd):
     from cubispec.sim.engines import simulate
     return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,

@@ -1,9 +1,7 @@
-"""``cubispec stability``: numerical stability of the fit and the direct form.
-"""
+"""``cubispec stability``: numerical stability of the fit and the direct form."""
 
 import json
 import sys
-
 
 from cubispec.cli.args import number
 from cubispec.tools.output import progress as _progress

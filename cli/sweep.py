@@ -1,8 +1,6 @@
-"""``cubispec sweep``: errors and cost over a grid of datapath parameters.
-"""
+"""``cubispec sweep``: errors and cost over a grid of datapath parameters."""
 
 from pathlib import Path
-
 
 from cubispec.cli.args import integer
 from cubispec.model.errors import ConfigError
@@ -12,7 +10,6 @@ from cubispec.analysis.sweep import point_text, csv_text, plot_cost, plot_width,
 __all__ = ["add_parser"]
 
 
-# -- command ------------------------------------------------------------------------
 def cmd_sweep(args):
     """``cubispec sweep``: returns the exit status."""
     from cubispec.tools.files import write_atomic

@@ -1,10 +1,8 @@
-"""``cubispec synth``: a scene's unit on the ECP5, its resources and Fmax.
-"""
+"""``cubispec synth``: a scene's unit on the ECP5, its resources and Fmax."""
 
 import argparse
 import json
 import sys
-
 
 from cubispec.cli.args import integer, number
 from cubispec.analysis.synthesis import scene_report, synth_scene

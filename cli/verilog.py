@@ -1,15 +1,12 @@
-"""``cubispec verilog``: ``specular.v`` and ``specular.json`` of a scene's unit.
-"""
+"""``cubispec verilog``: ``specular.v`` and ``specular.json`` of a scene's unit."""
 
 from pathlib import Path
-
 
 from cubispec.cli.common import plan_of
 
 __all__ = ["add_parser"]
 
 
-# -- verilog -------------------------------------------------------------
 def cmd_verilog(args):
     from cubispec.hw.verilog import emit
     p = plan_of(args.scene)

@@ -1,8 +1,6 @@
-"""``cubispec widths``: the cheapest widths and structure for a scene's ``[budget]``.
-"""
+"""``cubispec widths``: the cheapest widths and structure for a scene's ``[budget]``."""
 
 import math
-
 
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.widths import choose, formats_of

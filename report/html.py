@@ -4,8 +4,6 @@ dictionary.
 
 import html
 
-
-
 __all__ = ["render_html"]
 
 

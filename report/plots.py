@@ -2,7 +2,6 @@
 error curves; the stability plot.
 """
 
-
 import numpy as np
 
 from cubispec.model.baselines import exact, schlick

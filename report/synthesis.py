@@ -2,8 +2,6 @@
 the baseline multipliers, every number measured by the run that writes the page (``make docs``).
 """
 
-
-
 from cubispec.analysis.synthesis import device_from_target, unit_verilog
 from cubispec.tools.ecp5 import TARGET_MHZ, path_text, synthesize, synthesize_baseline, synthesize_dsp_baseline
 from cubispec.tools.output import progress as _progress

@@ -18,7 +18,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-
 from cubispec.model.errors import ConfigError
 from cubispec.tools.files import cache_root, content_key, write_atomic
 from cubispec.tools.output import progress as _progress
@@ -200,7 +199,6 @@ def dsp_registered_multiplier_verilog(name=BARE_DSP):
             f"endmodule\n")
 
 
-# -- cache -------------------------------------------------------------------
 def default_cache_dir():
     """``synth/`` under the one cache root (:func:`cubispec.tools.files.cache_root`)."""
     return cache_root() / "synth"
