@@ -99,6 +99,27 @@ def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
     assert again["unit"].resources == out["unit"].resources
 
 
+@pytest.mark.parametrize("tool", ["yosys", "nextpnr-ecp5"])
+def test_a_result_of_other_tools_is_never_reused(tiny_run, monkeypatch, tool):
+    p, cache, _, _ = tiny_run
+    real = ecp5.tool_versions()
+    monkeypatch.setattr(ecp5, "tool_versions", lambda: {**real, tool: f"{real[tool]}-other"})
+
+    class Ran(Exception):
+        pass
+
+    def ran(name, *args, **kwargs):
+        raise Ran(name)
+
+    monkeypatch.setattr(ecp5, "run_tool", ran)
+    with pytest.raises(Ran) as e:          # the cached result of the installed tools is not taken
+        synthesis.synth_scene(p, seeds=(1,), cache_dir=cache, baseline=False, progress=lambda m: None)
+    assert str(e.value) == tool
+    unit = synthesis.unit_verilog(p.unit)[0]
+    assert ecp5.synthesize(unit, "specular", seeds=(1,), cache_dir=cache, cached_only=True,
+                           progress=lambda m: None) is None
+
+
 def test_failing_tool_message(tmp_path):
     bad = "module specular(input clk, output y);\n  assign y = ;\nendmodule\n"
     with pytest.raises(ecp5.SynthError) as e:
