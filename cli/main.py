@@ -11,6 +11,7 @@ from cubispec.cli import demo, fit, info, report, sim, stability, sweep, synth, 
 from cubispec.cli import eval as eval_
 from cubispec.cli.common import UsageError
 from cubispec.model.errors import ConfigError
+from cubispec.tools.versions import versions
 
 __all__ = ["UsageError", "build_parser", "main"]
 
@@ -23,6 +24,10 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser():
     ap = _Parser(prog="cubispec", description="Fit, quantize, generate and prove a cubic specular unit.")
+    tools = versions()
+    ap.add_argument("--version", action="version", help="the versions of cubispec and of its tools",
+                    version=f"cubispec {tools.pop('cubispec')} ("
+                            + ", ".join(f"{d} {v}" for d, v in tools.items()) + ")")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     for module in (fit, info, eval_, verilog, sim, demo, sweep, widths, report, stability, synth):
