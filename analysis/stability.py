@@ -480,10 +480,6 @@ def _search_x23(base, cubic, budget, input_bits, start):
     return None, checks
 
 
-def _f(v):
-    return None if v is None else float(v)
-
-
 def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "minzero", "tuned")):
     """Everything :mod:`cubispec.analysis.stability` measures for one :class:`Case` (module docstring).
 
