@@ -302,6 +302,8 @@ class Levels(Schedule):
     def reg_prefix(self, rank):
         if rank == 1:
             return "in"
+        if self.k == 0:         # no level ranks: only the output register follows "in"
+            return "out"
         level, i = self._level(rank)
         return f"{level}{i}"
 
