@@ -5,7 +5,7 @@ from pathlib import Path
 
 from cubispec.cli.common import plan_of
 from cubispec.tools.output import progress as _progress
-from cubispec.cli.sim import report_sim, run_sim
+from cubispec.cli.sim import measure, report_sim, run_sim, verdict
 
 __all__ = ["add_parser"]
 
@@ -27,14 +27,15 @@ def cmd_demo(args):
     _progress("generating Verilog")
     vdir = out / "verilog"
     manifest = emit(p.unit, vdir)
-    _progress("measuring the fixed-point unit on every input code")
-    rows = material_rows(p)
-    write_atomic(out / "summary.md", summary_markdown(p, rows))
-    write_atomic(out / "rom.txt", p.rom.dump() + "\n")
     _progress("exhaustive proof in Verilator (every input code of every material)")
     res = run_sim(p, "verilator", True, None, args.seed, None)
-    proof = report_sim(res)
+    _progress("measuring the simulated unit's outputs against x^n")
+    rows = material_rows(p)
+    accuracy = measure(p, res, rows)
+    proof = report_sim(res, accuracy=accuracy)
     write_atomic(out / "proof.json", dumps(proof) + "\n")
+    write_atomic(out / "summary.md", summary_markdown(p, rows, accuracy))
+    write_atomic(out / "rom.txt", p.rom.dump() + "\n")
     _progress("report: errors against run time, pictures, stability, the paper's claims")
     build_report(p, out / "report", progress=_progress)
     print(f"summary: {out / 'summary.md'}")
@@ -42,7 +43,7 @@ def cmd_demo(args):
     print(f"proof:   {out / 'proof.json'} ({res.vectors} vectors, {res.mismatches} mismatches)")
     print(f"report:  {out / 'report' / 'index.html'}")
     _progress(f"done in {time.perf_counter() - t0:.1f} s")
-    return 0 if res.passed else 1
+    return verdict(res, accuracy)
 
 
 def add_parser(sub):

@@ -28,13 +28,37 @@ def _sim_dict(res):
             "build_seconds": res.build_seconds, "unit": res.unit, "tools": versions()}
 
 
-def report_sim(res, as_json=False):
+def measure(p, res, rows=None):
+    """The accuracy measured on the simulated unit's outputs (an exhaustive
+    Verilator run), or ``None`` when the run recorded none."""
+    if res.outputs is None:
+        return None
+    from cubispec.analysis.measure import rtl_accuracy
+    return rtl_accuracy(p, res.material, res.x, res.outputs, rows)
+
+
+def report_sim(res, as_json=False, accuracy=None):
+    """Print the verdict (and the measured accuracy); returns the JSON dict."""
     d = _sim_dict(res)
+    d["accuracy"] = accuracy
     if as_json:
         print_json(d)
-    else:
-        print(res.describe() + f" (build {res.build_seconds:.1f} s)")
+        return d
+    print(res.describe() + f" (build {res.build_seconds:.1f} s)")
+    if accuracy is not None:
+        print("errors measured on the RTL's outputs against x^n (" +
+              ("equal to the golden model's" if accuracy["equal"] else "NOT the golden model's") + "):")
+        for m in accuracy["materials"]:
+            e = m["measured"]
+            print(f"  {m['name']:12} whole-range max abs {e['total_abs']:.5g}, epicentre max abs "
+                  f"{e['epicentre_abs']:.5g}, max rel {100 * e['epicentre_rel']:.3f} %, blooming max abs "
+                  f"{e['blooming_abs']:.5g}, mean abs {e['mean_abs']:.5g}" + ("" if m["equal"] else " (differs)"))
     return d
+
+
+def verdict(res, accuracy):
+    """Exit status: 0 when the proof passed and the measured errors are the predicted ones."""
+    return 0 if res.passed and (accuracy is None or accuracy["equal"]) else 1
 
 
 def cmd_sim(args):
@@ -47,8 +71,9 @@ def cmd_sim(args):
         if not vcd_dir.is_dir():
             raise ConfigError(f"--vcd: directory {str(vcd_dir)!r} does not exist")
     res = run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd)
-    report_sim(res, args.json)
-    return 0 if res.passed else 1
+    accuracy = measure(p, res)
+    report_sim(res, args.json, accuracy)
+    return verdict(res, accuracy)
 
 
 def add_parser(sub):

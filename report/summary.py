@@ -1,13 +1,13 @@
-"""``summary.md`` of ``cubispec demo``: per material the fit, the codes and the errors.
-"""
-
-
+"""``summary.md`` of ``cubispec demo``: per material the fit, the codes and the errors."""
 
 __all__ = ["summary_markdown"]
 
 
-def summary_markdown(plan, rows):
-    """A short Markdown summary of a scene's unit."""
+def summary_markdown(plan, rows, accuracy=None):
+    """A short Markdown summary of a scene's unit: ``rows`` from
+    :func:`cubispec.analysis.measure.material_rows`; with ``accuracy``
+    (:func:`~cubispec.analysis.measure.rtl_accuracy` of a proof), the errors
+    are those measured on the simulated RTL's outputs."""
     cfg = plan.cfg
     powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
     lines = [f"# cubispec summary: {plan.scene.path}", "",
@@ -24,7 +24,18 @@ def summary_markdown(plan, rows):
         lines.append(f"| {r['index']} | {r['name']} | {r['n']:g} | {r['variant']} | {f['a']:.6g} | {f['b']:.6g} | "
                      f"{f['c']:.6g} | {f['cutoff']:.6f} | {c['a']} | {c['b']} | {c['c']} | {c['cutoff']} | "
                      f"{c['adjust']} |")
+    if accuracy is None:
+        source = "the golden model's (no proof has run)"
+    elif accuracy["equal"]:
+        source = ("measured on the output codes the simulated RTL delivered (exhaustive Verilator proof), "
+                  "equal to the golden model's prediction")
+        rows = [{**r, "errors": m["measured"]} for r, m in zip(rows, accuracy["materials"])]
+    else:
+        source = ("measured on the output codes the simulated RTL delivered, which DIFFER from the golden "
+                  "model's prediction")
+        rows = [{**r, "errors": m["measured"]} for r, m in zip(rows, accuracy["materials"])]
     lines += ["", "## Errors against x^n, every input code (fixed point; float cubic in brackets)", "",
+              f"The fixed-point errors are {source}.", "",
               "| material | epicentre max abs | epicentre max rel | blooming max abs | whole max abs | mean abs |",
               "|---|---|---|---|---|---|"]
     for r in rows:

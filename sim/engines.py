@@ -60,6 +60,10 @@ class SimResult:
     unit : dict
         Which unit ran: ``multiplier_stages``, ``schedule``, ``prune`` and
         what was pruned (:attr:`Structure.pruned`).
+    material, x, outputs : arrays or None
+        For an exhaustive Verilator run, the stimulus in the order streamed
+        and the output code the simulated unit delivered for each vector (what
+        its accuracy is measured on); ``None`` otherwise.
     """
 
     engine: str
@@ -79,6 +83,9 @@ class SimResult:
     protocol_error: str | None = None
     total: int = 0
     unit: dict | None = None
+    material: object = None
+    x: object = None
+    outputs: object = None
 
     @property
     def passed(self):
@@ -187,7 +194,7 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
     if engine == "verilator":
         res = _run_verilator(spec, latency, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
                              valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, progress=progress,
-                             t_build=t_build)
+                             t_build=t_build, outputs=bool(exhaustive))
     else:
         res = _run_amaranth(SpecularUnit(spec), material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
                             valid_prob=valid_prob, reset_at=reset_at, progress=progress, t_build=t_build)
@@ -201,6 +208,9 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         elif res["cycles"] != len(x) + latency:
             protocol_errors, protocol_error = 1, (f"{len(x)} vectors took {res['cycles']} cycles with "
                                                   f"o_ready held high, not {len(x) + latency}")
+    recorded = {}
+    if res.get("outputs") is not None:
+        recorded = {"material": np.asarray(material), "x": np.asarray(x), "outputs": res["outputs"]}
     return SimResult(engine=engine, vectors=res["vectors"], mismatches=res["mismatches"],
                      first_mismatch=res["first_mismatch"], seconds=res["seconds"],
                      vectors_per_second=res["vectors"] / res["seconds"] if res["seconds"] > 0 else 0.0,
@@ -209,11 +219,11 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
                      max_latency=res["max_latency"], protocol_errors=protocol_errors,
                      protocol_error=protocol_error, total=len(x),
                      unit={"multiplier_stages": spec.multiplier_stages, "schedule": spec.schedule,
-                           "prune": spec.prune, "pruned": list(st.pruned)})
+                           "prune": spec.prune, "pruned": list(st.pruned)}, **recorded)
 
 
 def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
-                   cache_dir, progress, t_build):
+                   cache_dir, progress, t_build, outputs=False):
     from ..hw.verilog import verilog_text
     from .verilator import build_harness, run_harness
 
@@ -227,13 +237,13 @@ def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_pro
     build_seconds = time.perf_counter() - t_build
     r = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
                     ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
-                    vcd=vcd, progress=progress)
+                    vcd=vcd, progress=progress, outputs=outputs)
     if r.returncode not in (0, 1):
         raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")
     return {"vectors": r.vectors, "mismatches": r.mismatches, "first_mismatch": r.first_mismatch,
             "seconds": r.seconds, "build_seconds": build_seconds, "cycles": r.cycles,
             "min_latency": r.min_latency, "max_latency": r.max_latency,
-            "protocol_errors": r.protocol_errors, "protocol_error": r.protocol_error}
+            "protocol_errors": r.protocol_errors, "protocol_error": r.protocol_error, "outputs": r.outputs}
 
 
 def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at, progress,

@@ -130,6 +130,7 @@ struct Rng {
 struct Options {
     std::string stim;
     std::string vcd;
+    std::string outputs;
     uint64_t seed = 1;
     double ready_prob = 1.0;
     double valid_prob = 1.0;
@@ -148,7 +149,7 @@ struct Options {
                  "usage: harness --stim FILE [--seed N] [--ready-prob P] [--valid-prob P]\n"
                  "               [--latency L] [--reset-at C[,C...]] [--reset-cycles K]\n"
                  "               [--repeat R] [--progress N] [--stall-limit S]\n"
-                 "               [--max-report K] [--vcd FILE]\n",
+                 "               [--max-report K] [--vcd FILE] [--outputs FILE]\n",
                  msg);
     std::exit(2);
 }
@@ -183,6 +184,7 @@ Options parse(int argc, char** argv) {
         const char* v = argv[++i];
         if (a == "--stim") o.stim = v;
         else if (a == "--vcd") o.vcd = v;
+        else if (a == "--outputs") o.outputs = v;
         else if (a == "--seed") o.seed = parse_u64("--seed", v);
         else if (a == "--ready-prob") o.ready_prob = parse_prob("--ready-prob", v);
         else if (a == "--valid-prob") o.valid_prob = parse_prob("--valid-prob", v);
@@ -311,6 +313,9 @@ int main(int argc, char** argv) {
     const uint64_t* ex = st.expected.data();
     const uint32_t* ms = st.material.data();
     std::vector<uint64_t> accept(RING);
+    // What the unit delivered for each vector of the file (the last repeat's),
+    // for measuring its accuracy on its own outputs (--outputs).
+    std::vector<uint64_t> got(st.count, 0);
 
     // Counters. *_idx count vectors over all repeats; *_pos index the file.
     uint64_t in_idx = 0, out_idx = 0, in_pos = 0, out_pos = 0;
@@ -454,6 +459,7 @@ int main(int argc, char** argv) {
             // Deliver and accept, branch-free.
             const bool deliver = take & in_flight;
             const bool accepted = v & ir;
+            got[out_pos] = deliver ? y : got[out_pos];
             min_lat = std::min(min_lat, deliver ? lat : UINT64_MAX);
             max_lat = std::max(max_lat, deliver ? lat : uint64_t(0));
             out_idx += deliver;
@@ -483,6 +489,13 @@ int main(int argc, char** argv) {
     if (tfp) tfp->close();
 #endif
 
+    if (!opt.outputs.empty()) {
+        std::FILE* f = std::fopen(opt.outputs.c_str(), "wb");
+        if (!f || std::fwrite(got.data(), sizeof(uint64_t), got.size(), f) != got.size() || std::fclose(f) != 0) {
+            std::fprintf(stderr, "harness: cannot write %s: %s\n", opt.outputs.c_str(), std::strerror(errno));
+            return 2;
+        }
+    }
     const double secs = std::chrono::duration<double>(t1 - t0).count();
     const bool ok = mismatches == 0 && protocol_errors == 0 && out_idx == total;
     if (out_idx != total && protocol_errors == 0) first_protocol = "run ended before every vector was delivered";

@@ -55,7 +55,8 @@ class HarnessResult:
 
     ``seconds`` and ``vectors_per_second`` time the simulation loop alone
     (inside the executable); ``wall_seconds`` includes writing the stimulus
-    and starting the process.
+    and starting the process. ``outputs`` (with ``run_harness(outputs=True)``)
+    holds what the unit delivered for each vector, in stimulus order.
     """
 
     ok: bool
@@ -75,6 +76,7 @@ class HarnessResult:
     returncode: int
     wall_seconds: float
     stderr: str
+    outputs: object = None
 
     @property
     def passed(self):
@@ -287,7 +289,7 @@ def write_stimulus(path, material, x, expected):
 def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
                 valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
                 progress=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
-                check=False):
+                check=False, outputs=False):
     """Run every vector through the harness and return its verdict.
 
     Parameters
@@ -322,6 +324,9 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
         ``progress(done, total)`` called as vectors are delivered.
     check : bool
         Raise :class:`HarnessError` unless the run passed.
+    outputs : bool
+        Also return the output code the unit delivered for every vector
+        (:attr:`HarnessResult.outputs`, a uint64 array in stimulus order).
 
     Returns
     -------
@@ -350,6 +355,9 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
             cmd += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
         if vcd is not None:
             cmd += ["--vcd", str(Path(vcd).resolve())]
+        out_path = Path(work_dir) / "outputs.bin"
+        if outputs:
+            cmd += ["--outputs", str(out_path)]
         if progress is not None:
             step = max(1, count * repeat // 100)
             cmd += ["--progress", str(step)]
@@ -380,13 +388,14 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
                 break
         if summary is None:
             raise HarnessError(f"the harness exited {proc.returncode} without a summary:\n{stderr.strip()}")
+        got = np.fromfile(out_path, dtype="<u8") if outputs else None
     finally:
         if tmp is not None:
             tmp.cleanup()
     first = summary.pop("first_mismatch")
     result = HarnessResult(
         first_mismatch=Mismatch(**first) if first else None,
-        returncode=proc.returncode, wall_seconds=time.perf_counter() - t0, stderr=stderr,
+        returncode=proc.returncode, wall_seconds=time.perf_counter() - t0, stderr=stderr, outputs=got,
         **summary)
     if check and not result.passed:
         raise HarnessError(_describe_failure(result))
