@@ -43,7 +43,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.fit import DEFAULT_G, DEFAULT_Q, fit, zone_bounds
 from cubispec.model.fixedpoint import Format
 from cubispec.model.golden import check_int64, evaluate, evaluate_exact
-from cubispec.model.metrics import dense_grid, zone_errors
+from cubispec.model.metrics import dense_grid, power_step as float_power_step, zone_errors
 from cubispec.model.quantize import build_rom, cutoff_code, shift_for_cutoff, shifted_coefficients
 from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config
 
@@ -228,12 +228,12 @@ def power_step(n, frac_bits, step=1.0, mp=None):
     round-to-nearest input (half a step). Computed in mpmath when available,
     else with ``expm1``/``log1p`` (both to full float64 accuracy).
     """
-    h = step * 2.0 ** -int(frac_bits)
     mp = mp if mp is not None else _mp()
-    if mp is not None:
-        with mp.workdps(MP_DIGITS):
-            return float(1 - (1 - mp.mpf(h)) ** mp.mpf(n))
-    return float(-math.expm1(float(n) * math.log1p(-h)))
+    if mp is None:
+        return float_power_step(n, frac_bits, step)
+    h = step * 2.0 ** -int(frac_bits)
+    with mp.workdps(MP_DIGITS):
+        return float(1 - (1 - mp.mpf(h)) ** mp.mpf(n))
 
 
 def power_step_on_codes(n, frac_bits, step=1):

@@ -37,7 +37,7 @@ def cmd_demo(args):
     write_atomic(out / "summary.md", summary_markdown(p, rows, accuracy))
     write_atomic(out / "rom.txt", p.rom.dump() + "\n")
     _progress("report: errors against run time, pictures, stability, the paper's claims")
-    build_report(p, out / "report", progress=_progress)
+    build_report(p, out / "report", progress=_progress, measured=accuracy)
     print(f"summary: {out / 'summary.md'}")
     print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
     print(f"proof:   {out / 'proof.json'} ({res.vectors} vectors, {res.mismatches} mismatches)")

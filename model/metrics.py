@@ -22,7 +22,8 @@ import numpy as np
 from .baselines import exact, schlick
 from .errors import ConfigError
 
-__all__ = ["interval_weights", "ZoneErrors", "zone_errors", "dense_grid", "artifacts", "compare"]
+__all__ = ["interval_weights", "ZoneErrors", "zone_errors", "dense_grid", "artifacts", "compare", "power_step",
+           "cos_power_bound"]
 
 _COARSE_POINTS = 1 << 14     # uniform points on [0, zone start)
 _ZONE_POINTS = 1 << 16       # uniform points on [zone start, 1]
@@ -313,3 +314,22 @@ def compare(cubic):
         "artifacts": artifacts(cubic),
     }
     return out
+
+
+def power_step(n, frac_bits, step=1.0):
+    """``1 - (1 - step 2^-frac_bits)^n``: the largest change of ``x^n`` over
+    ``step`` input codes of ``frac_bits`` fractional bits (at ``x = 1``:
+    ``x^n - (x - h)^n`` increases with ``x`` for ``n >= 1``), in float64 to
+    full accuracy (``expm1``, ``log1p``)."""
+    h = step * 2.0 ** -int(frac_bits)
+    return float(-math.expm1(float(_check_n(n)) * math.log1p(-h)))
+
+
+def cos_power_bound(code_error, n, frac_bits):
+    """The error budget of a unit against ``cos(gamma)^n`` (``docs/fixed-point.md``,
+    "The error budget against cos^n"): ``code_error``, its largest error
+    against ``x^n`` over its input codes (the fit and every quantization of
+    the datapath, as the golden model measures it), plus the input rounding
+    allowance ``power_step(n, frac_bits, 0.5)`` for ``x = cos(gamma)``
+    rounded to the nearest code."""
+    return float(code_error) + power_step(n, frac_bits, 0.5)

@@ -13,10 +13,11 @@ Per material, the methods side by side:
 * ``fixed-<delta>``: the bit-accurate golden model at the scene's widths
   (delta 0) and with the coefficient, ``x2``, ``x3`` and product fraction bits
   moved by ``delta`` (input and output widths kept);
-* ``hardware``: the RTL unit. Its errors are the golden model's at the
-  scene's widths, because the RTL is proven bit-equal to the golden model on
-  every input code (``cubispec sim --exhaustive``, part of ``cubispec demo``;
-  this report does not re-run the proof).
+* ``hardware``: the RTL unit. In ``cubispec demo`` its errors are those
+  measured on the output codes the simulated RTL delivered in the exhaustive
+  proof (``measured``); on its own (``cubispec report``, which runs no proof)
+  they are the golden model's at the scene's widths, which the proof shows
+  the RTL equals on every input code.
 
 Errors (``model.metrics.zone_errors``, zones from the material's Q and G, the
 paper's 0.5 and 1/18 unless the scene gives others): whole-range max abs,
@@ -273,7 +274,7 @@ def fmax_from_json(path):
     return {"fmax_mhz": v, "source": f"measured Fmax from {path}"}
 
 
-def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet):
+def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet, measured=None):
     """One material's rows, Pareto front and plot data.
 
     ``fixed_cache`` maps ``(row id, index)`` to ``(x, y, path)`` and is
@@ -308,14 +309,22 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
                      "note": ("the golden model's run time per evaluation" if path == "numpy"
                               else "exact path: " + path.split(": ", 1)[1])})
     scene_fixed = next(row for row in rows if row["id"] == "fixed-scene")
+    if measured is None:
+        hw_errors = dict(scene_fixed["errors"])
+        source = ("errors = the golden model's at the scene's widths (the RTL is proven bit-equal to it "
+                  "on every input code by 'cubispec sim --exhaustive')")
+    else:
+        mine = measured["materials"][index]
+        hw_errors = dict(mine["measured"])
+        source = ("errors measured on the output codes the simulated RTL delivered (exhaustive Verilator "
+                  "proof), " + ("equal to the golden model's" if mine["equal"] else "NOT equal to the golden model's"))
     rows.append({"id": "hardware", "label": f"hardware unit ({hardware['clock_mhz']:g} MHz)", "kind": "hardware",
-                 "errors": dict(scene_fixed["errors"]), "grid": scene_fixed["grid"],
-                 "time_per_eval_s": hardware["time_per_result_s"], "pareto_error": scene_fixed["errors"]["total_abs"],
+                 "errors": hw_errors, "grid": scene_fixed["grid"], "errors_measured_on_rtl": measured is not None,
+                 "time_per_eval_s": hardware["time_per_result_s"], "pareto_error": hw_errors["total_abs"],
                  "latency_cycles": hardware["latency_cycles"], "latency_s": hardware["latency_s"],
                  "results_per_s": hardware["results_per_s"], "clock_mhz": hardware["clock_mhz"],
                  "clock_source": hardware["clock_source"],
-                 "note": "errors = the golden model's at the scene's widths (the RTL is proven bit-equal to it "
-                         "on every input code by 'cubispec sim --exhaustive'); time per result = 1 / clock, "
+                 "note": f"{source}; time per result = 1 / clock, "
                          f"one result per clock, latency {hardware['latency_cycles']} cycles"})
     front = pareto_front([(row["id"], row["time_per_eval_s"], row["pareto_error"]) for row in rows])
     for row in rows:
@@ -326,7 +335,8 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
 
 
 def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
-                 claims=True, stability=True, render=True, fmax=None, progress=None, structures=None):
+                 claims=True, stability=True, render=True, fmax=None, progress=None, structures=None,
+                 measured=None):
     """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
 
     Parameters
@@ -351,6 +361,10 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         :func:`cached_fmax`, else the scene's clock.
     progress : callable, optional
         One-line progress messages.
+    measured : dict, optional
+        The accuracy an exhaustive proof measured on the simulated RTL's
+        outputs (:func:`cubispec.analysis.measure.rtl_accuracy`): the hardware
+        rows then take their errors from it, and say so.
 
     Returns
     -------
@@ -390,7 +404,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     materials, plots = [], []
     fixed_cache = {}
     for i in range(len(plan.cubics)):
-        sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress)
+        sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress,
+                                       measured)
         fixed = fixed_cache[("fixed-scene", i)]
         files = {"pareto": f"pareto_{i}.png", "curves": f"curves_{i}.png", "errors": f"errors_{i}.png"}
         progress(f"material {i + 1}/{len(plan.cubics)} {sec['name']}: plots")

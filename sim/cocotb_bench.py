@@ -27,9 +27,16 @@ Tests
 ``reset_flushes_pipeline``
     The pipeline filled and stalled, then reset: ``o_valid`` stays low after
     the reset until new vectors have gone through, which then come out right.
+``angle_sweep``
+    Angles, not codes: ``gamma`` from 0 to 90 degrees in fine steps, ``x =
+    cos(gamma)`` rounded to the input format, every material. Every simulated
+    output is compared with ``cos(gamma)^n`` within the unit's error budget
+    (``docs/fixed-point.md``, "The error budget against cos^n"); the largest
+    error and its angle are reported per material.
 """
 
 import json
+import math
 import os
 import random
 import shutil
@@ -253,6 +260,40 @@ async def reset_flushes_pipeline(dut):
     assert checker.passed, checker.summary()
 
 
+@cocotb.test()
+async def angle_sweep(dut):
+    """cos(gamma) for gamma in [0, 90] degrees: every output within the error budget of cos(gamma)^n."""
+    data = _data()
+    sweep = data["angles"]
+    port = _Port(dut, data["has_material"])
+    await port.start()
+    checker = StreamChecker(sweep["material"], sweep["x"], sweep["expected"], latency=data["latency"])
+    outputs = []
+    while not checker.done:
+        vec = checker.current()
+        i_ready, o_valid, o_y = await port.cycle(rst=0, valid=vec is not None, vec=vec, ready=1)
+        if o_valid:
+            outputs.append(o_y)
+        checker.cycle(rst=0, i_valid=vec is not None, i_ready=i_ready, o_valid=o_valid, o_ready=1, o_y=o_y)
+        assert checker.cycles <= checker.total + data["latency"] + STALL_LIMIT, checker.summary()
+    worst = {}
+    for m, g, y in zip(sweep["material"], sweep["gamma_deg"], outputs):
+        err = abs(y / sweep["out_one"] - math.cos(math.radians(g)) ** sweep["n"][m])
+        if m not in worst or err > worst[m][0]:
+            worst[m] = (err, g)
+    per = {str(m): {"n": sweep["n"][m], "max_error": e, "at_gamma_deg": g, "bound": sweep["bound"][m]}
+           for m, (e, g) in sorted(worst.items())}
+    for m, r in per.items():
+        dut._log.info("material %s (n = %g): largest error %.6g at gamma = %.3f degrees, bound %.6g",
+                      m, r["n"], r["max_error"], r["at_gamma_deg"], r["bound"])
+    _report("angle_sweep", vectors=checker.out_idx, materials=per)
+    assert checker.passed, checker.summary()
+    assert len(per) == data["n_materials"], "not every material was swept"
+    over = [f"material {m}: {r['max_error']:.6g} at {r['at_gamma_deg']:.3f} degrees > {r['bound']:.6g}"
+            for m, r in per.items() if r["max_error"] > r["bound"]]
+    assert not over, "outside the error budget against cos(gamma)^n: " + "; ".join(over)
+
+
 # ---------------------------------------------------------------------------
 # The runner (runs in the caller's Python)
 # ---------------------------------------------------------------------------
@@ -367,9 +408,42 @@ def cocotb_stimulus(cfg, rom, vectors=2000, seed=0):
     return random_stimulus(cfg, rom, vectors, seed, edges=True)
 
 
+#: Angles of the ``angle_sweep`` test: 0 to 90 degrees in steps of 90 / ANGLE_STEPS.
+ANGLE_STEPS = 1800
+
+
+def angle_sweep_data(spec, bounds=None, steps=ANGLE_STEPS):
+    """The ``angle_sweep`` test's data for the unit ``spec``: per material
+    ``steps + 1`` angles from 0 to 90 degrees, ``x = cos(gamma)`` rounded to
+    the nearest input code, the golden codes, and the error budget of each
+    material (:func:`cubispec.model.metrics.cos_power_bound`, or ``bounds``)."""
+    import numpy as np
+
+    from ..model.golden import output_codes
+    from ..model.metrics import cos_power_bound
+
+    cfg, rom = spec.cfg, spec.rom
+    one, xf = cfg.x_sat.one, cfg.x.frac_bits
+    gamma = np.linspace(0.0, 90.0, steps + 1)
+    codes = np.clip(np.rint(np.cos(np.radians(gamma)) * (1 << xf)), 0, one).astype(np.int64)
+    all_codes = np.arange(one + 1, dtype=np.int64)
+    ns = [float(m.n) for m in rom.materials]
+    if bounds is None:
+        bounds = []
+        for i, n in enumerate(ns):
+            code_error = np.max(np.abs(output_codes(cfg, rom, i, all_codes) / cfg.out.one - (all_codes / one) ** n))
+            bounds.append(cos_power_bound(code_error, n, xf))
+    material = np.repeat(np.arange(len(rom)), gamma.size)
+    x = np.tile(codes, len(rom))
+    return {"material": [int(v) for v in material], "x": [int(v) for v in x],
+            "gamma_deg": [float(g) for g in np.tile(gamma, len(rom))],
+            "expected": [int(v) for v in output_codes(cfg, rom, material, x)],
+            "n": ns, "bound": [float(b) for b in bounds], "out_one": cfg.out.one}
+
+
 def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
                waves=False, throughput_vectors=512, valid_prob=0.8, ready_prob=2.0 / 3.0, expected=None,
-               testcase=None):
+               testcase=None, angle_bounds=None):
     """Emit the unit's Verilog, build it with Verilator through
     ``cocotb_tools.runner`` and run this module's cocotb tests on it.
 
@@ -393,6 +467,9 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
         Expected codes to use instead of the golden model's (to test the bench).
     testcase : str or None
         Run only this test.
+    angle_bounds : sequence of float or None
+        Per material, the error allowed against ``cos(gamma)^n`` in the
+        ``angle_sweep`` test (default: the unit's documented error budget).
 
     Returns
     -------
@@ -432,6 +509,7 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
         "manifest": str(work_dir / "rtl" / "specular.json"),
         "material": [int(v) for v in material], "x": [int(v) for v in x],
         "expected": [int(v) for v in np.asarray(expected).ravel()],
+        "angles": angle_sweep_data(spec, angle_bounds),
     }
     data_path = work_dir / "bench_data.json"
     data_path.write_text(json.dumps(data))

@@ -267,3 +267,25 @@ def test_cached_fmax_never_runs_a_tool(small_plan, tmp_path, monkeypatch):
     before = sorted(p.name for p in cache.iterdir())
     assert rep.cached_fmax(small_plan) is None                       # a cache without this unit
     assert sorted(p.name for p in cache.iterdir()) == before         # and nothing was synthesised
+
+
+def test_hardware_rows_take_the_errors_measured_on_the_rtl(small_plan, tmp_path):
+    from cubispec.analysis.measure import rtl_accuracy
+    from cubispec.sim.engines import simulate
+    res = simulate(small_plan.unit, exhaustive=True, seed=1, cache_dir=tmp_path / "v")
+    acc = rtl_accuracy(small_plan, res.material, res.x, res.outputs)
+    assert acc["equal"]
+    # a measurement that is not the golden model's shows as such (the page states its source)
+    acc["materials"][1] = {**acc["materials"][1], "equal": False,
+                           "measured": {**acc["materials"][1]["measured"], "total_abs": 0.5}}
+    report = rep.build_report(small_plan, tmp_path / "r", batch_log2=8, repeats=1, claims=False, stability=False,
+                              render=False, fmax={"fmax_mhz": 100.0, "source": "test"}, measured=acc)
+    for i, sec in enumerate(report["materials"]):
+        hw = next(r for r in sec["rows"] if r["id"] == "hardware")
+        fixed = next(r for r in sec["rows"] if r["id"] == "fixed-scene")
+        assert hw["errors_measured_on_rtl"] and "measured on the output codes" in hw["note"]
+        assert hw["errors"] == acc["materials"][i]["measured"]
+        if i == 0:
+            assert hw["errors"] == fixed["errors"] and "equal to the golden" in hw["note"]
+        else:
+            assert hw["pareto_error"] == 0.5 and "NOT equal" in hw["note"]

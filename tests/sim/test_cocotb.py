@@ -15,11 +15,12 @@ import pytest
 from cubispec.model.fit import fit
 from cubispec.model.datapath import DatapathConfig
 from cubispec.model.quantize import build_rom, coefficient_formats
-from cubispec.sim.cocotb_bench import cocotb_stimulus, run_cocotb
+from cubispec.sim.cocotb_bench import ANGLE_STEPS, cocotb_stimulus, run_cocotb
 from cubispec.sim.engines import expected_codes
+from cubispec.model.golden import evaluate_exact
 from cubispec.model.unit import UnitSpec
 
-BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline"}
+BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline", "angle_sweep"}
 
 
 CUBICS = {"n5": fit(5), "n45": fit(45), "n1000": fit(1000)}
@@ -50,7 +51,7 @@ def _assert_passed(res):
     assert set(verdict) == BENCH_TESTS, verdict
     failed = {k: v for k, v in verdict.items() if v is not None}
     assert not failed, f"cocotb tests failed: {failed} (log: {res.log})"
-    assert res.passed and res.tests == 3 and res.failed == 0, res.failures
+    assert res.passed and res.tests == len(BENCH_TESTS) and res.failed == 0, res.failures
 
 
 @pytest.mark.parametrize("names", [["n45"], ["n5", "n45", "n1000"]], ids=["1-material", "3-materials"])
@@ -65,6 +66,28 @@ def test_cocotb_bench_passes(names, cache, tmp_path):
     full = res.report["full_throughput"]
     assert full["first_output_cycle"] == res.latency and full["cycles"] == full["vectors"] + res.latency
     assert res.latency == 5
+    # Angles: every material swept, the largest error against cos(gamma)^n within the budget,
+    # which is the unit's error on its codes plus half an input step's change of x^n (checked here
+    # against the closed form 1 - (1 - h/2)^n).
+    sweep = res.report["angle_sweep"]
+    assert sweep["vectors"] == len(rom) * (ANGLE_STEPS + 1)
+    for i, m in enumerate(rom.materials):
+        r = sweep["materials"][str(i)]
+        code_error = max(abs(evaluate_exact(cfg, rom, i, k) / cfg.out.one - (k / cfg.x_sat.one) ** m.n)
+                         for k in range(cfg.x_sat.one + 1))
+        bound = code_error + 1 - (1 - 2.0 ** -(cfg.x.frac_bits + 1)) ** m.n
+        assert r["bound"] == pytest.approx(bound, rel=1e-9)
+        assert 0 < r["max_error"] <= r["bound"] and 0 <= r["at_gamma_deg"] <= 90
+
+
+def test_angle_sweep_fails_outside_its_budget(cache, tmp_path):
+    """A budget below what the unit reaches fails the angle test, naming the material and the angle."""
+    cfg, rom = scene(["n5", "n45"])
+    res = run_cocotb(UnitSpec(cfg, rom), vectors=10, seed=3, cache_dir=cache, work_dir=tmp_path / "run",
+                     testcase="angle_sweep", angle_bounds=[1e-6, 1.0])
+    assert not res.passed
+    message = _xml_verdict(res.results_xml)["angle_sweep"]
+    assert "material 0" in message and "degrees" in message and "material 1" not in message
 
 
 def test_cocotb_bench_can_fail(cache, tmp_path):
