@@ -1,9 +1,12 @@
 """What every command shares: loading a scene's plan, JSON output, progress counters."""
 
+import os
+from pathlib import Path
+
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import dumps, progress as _progress
 
-__all__ = ["UsageError", "Counter", "print_json", "plan_of"]
+__all__ = ["UsageError", "Counter", "print_json", "plan_of", "output_dir"]
 
 
 class UsageError(ConfigError):
@@ -32,3 +35,20 @@ def plan_of(path):
     from cubispec.analysis.widths import plan_with_budget
     from cubispec.model.scene import load_scene
     return plan_with_budget(load_scene(path), progress=_progress)
+
+
+def output_dir(path, flag="-o"):
+    """``path`` as a directory a command may write, checked before any work:
+    a :class:`ConfigError` (one line, exit 2) when it, or the nearest of its
+    parents that exists, is not a writable directory."""
+    p = Path(path)
+    for place in (p, *p.parents):
+        if not place.exists():
+            continue
+        if not place.is_dir():
+            what = "exists and is not a directory" if place == p else f"cannot be created: {place} is not a directory"
+            raise ConfigError(f"{flag} {path}: {what}")
+        if not os.access(place, os.W_OK | os.X_OK):
+            raise ConfigError(f"{flag} {path}: cannot be created: {place} is not writable")
+        break
+    return p

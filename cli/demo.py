@@ -3,7 +3,7 @@
 import time
 from pathlib import Path
 
-from cubispec.cli.common import plan_of
+from cubispec.cli.common import output_dir, plan_of
 from cubispec.tools.output import progress as _progress
 from cubispec.cli.sim import measure, report_sim, run_sim, verdict
 
@@ -18,6 +18,7 @@ def cmd_demo(args):
     from cubispec.report.summary import summary_markdown
     from cubispec.hw.verilog import emit
     t0 = time.perf_counter()
+    output_dir(args.output)
     p = plan_of(args.scene)  # a bad scene stops here, before any output
     _progress(f"fitted and quantized {len(p.rom)} material(s) of {args.scene}")
     out = Path(args.output)

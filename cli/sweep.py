@@ -1,8 +1,8 @@
 """``cubispec sweep``: errors and cost over a grid of datapath parameters."""
 
-from pathlib import Path
 
 from cubispec.cli.args import integer
+from cubispec.cli.common import output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.sweep import point_text, csv_text, plot_cost, plot_width, run_sweep
@@ -15,9 +15,7 @@ def cmd_sweep(args):
     from cubispec.tools.files import write_atomic
     if args.scheduler and args.jobs != 1:
         raise ConfigError("sweep: give --jobs N or --scheduler ADDRESS, not both")
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"-o {args.output}: exists and is not a directory")
+    out = output_dir(args.output)
     rows, names = run_sweep(args.scene, args.vary, jobs=args.jobs, scheduler=args.scheduler,
                             progress=None if args.quiet else _progress,
                             synth_seeds=tuple(range(1, args.synth + 1)) if args.synth else None)

@@ -2,13 +2,14 @@
 
 from pathlib import Path
 
-from cubispec.cli.common import plan_of
+from cubispec.cli.common import output_dir, plan_of
 
 __all__ = ["add_parser"]
 
 
 def cmd_verilog(args):
     from cubispec.hw.verilog import emit
+    output_dir(args.output)
     p = plan_of(args.scene)
     manifest = emit(p.unit, args.output)
     print(f"wrote {Path(args.output) / 'specular.v'} and {Path(args.output) / 'specular.json'} "

@@ -106,8 +106,11 @@ class Rom:
         return getattr(m, name)
 
     def column(self, name):
-        """int64 array of field ``name`` (also ``shift``, ``square``) over the materials."""
-        return np.array([self.field_value(m, name) for m in self.materials], dtype=np.int64)
+        """Array of field ``name`` (also ``shift``, ``square``) over the materials:
+        int64, or Python ints (``dtype=object``) for codes wider than int64."""
+        values = [self.field_value(m, name) for m in self.materials]
+        wide = any(not -(1 << 63) <= v < 1 << 63 for v in values)
+        return np.array(values, dtype=object if wide else np.int64)
 
     def field_widths(self):
         """``{field: width}`` of a ROM word, in word order (LSB first)."""
