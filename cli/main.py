@@ -16,6 +16,17 @@ from cubispec.tools.versions import versions
 __all__ = ["UsageError", "build_parser", "main"]
 
 
+class _Version(argparse.Action):
+    # The versions are looked up only when asked for, not on every command.
+    def __init__(self, option_strings, dest, help=None):
+        super().__init__(option_strings, dest, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        tools = versions()
+        print(f"cubispec {tools.pop('cubispec')} (" + ", ".join(f"{d} {v}" for d, v in tools.items()) + ")")
+        parser.exit()
+
+
 class _Parser(argparse.ArgumentParser):
     # argparse prints the whole usage block; the convention here is one line.
     def error(self, message):
@@ -24,10 +35,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser():
     ap = _Parser(prog="cubispec", description="Fit, quantize, generate and prove a cubic specular unit.")
-    tools = versions()
-    ap.add_argument("--version", action="version", help="the versions of cubispec and of its tools",
-                    version=f"cubispec {tools.pop('cubispec')} ("
-                            + ", ".join(f"{d} {v}" for d, v in tools.items()) + ")")
+    ap.add_argument("--version", action=_Version, help="the versions of cubispec and of its tools")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     for module in (fit, info, eval_, verilog, sim, demo, sweep, widths, report, stability, synth):

@@ -13,9 +13,8 @@ from amaranth.hdl import Module, ResetSignal, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from ..model.errors import ConfigError
 from ..model.golden import PRUNABLE, idle_steps
-from ..model.unit import UnitSpec
+from ..model.unit import require_spec
 from .datapath import build
 from .schedule import Multiplier, RegisterStage, schedule_for
 
@@ -139,11 +138,6 @@ class _Plan:
         self.pruned = tuple(pruned)
 
 
-def _check(spec):
-    if not isinstance(spec, UnitSpec):
-        raise ConfigError(f"a unit must be described by a UnitSpec, not {spec!r}")
-
-
 class _Ports:
     """Stand-ins for the component's ports, for a run that only records."""
 
@@ -162,7 +156,7 @@ def structure(spec):
     Runs the same construction as :meth:`SpecularUnit.elaborate`, recording
     instead of building, so the numbers are those of the circuit.
     """
-    _check(spec)
+    require_spec(spec)
     cfg, rom = spec.cfg, spec.rom
     plan = _Plan(cfg, rom, spec.prune)
     p = schedule_for(spec, None, Signal())

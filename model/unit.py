@@ -14,7 +14,7 @@ from .datapath import DatapathConfig
 from .errors import ConfigError
 from .rom import Rom
 
-__all__ = ["TIMED_STAGES", "SCHEDULES", "UnitSpec"]
+__all__ = ["TIMED_STAGES", "SCHEDULES", "UnitSpec", "require_spec"]
 
 #: ``multiplier_stages`` from which the unit is scheduled by timing
 #: (``docs/pipeline.md``, "The timing-driven pipeline") instead of by levels.
@@ -77,3 +77,10 @@ class UnitSpec:
     def replace(self, **changes):
         """A copy with ``changes`` (field names of this class), checked again."""
         return replace(self, **changes)
+
+
+def require_spec(spec):
+    """``spec``, or a :class:`ConfigError` when it is not a :class:`UnitSpec`."""
+    if not isinstance(spec, UnitSpec):
+        raise ConfigError(f"a unit must be described by a UnitSpec, not {spec!r}")
+    return spec

@@ -48,7 +48,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
 from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
-from cubispec.tools.output import jsonable
+from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
 from cubispec.report.html import render_html
 from cubispec.report.plots import _plot_curves, _plot_errors, _plot_pareto, _plot_stability
@@ -78,10 +78,6 @@ _FRAC_KEYS = ("coef_frac", "x2_frac", "x3_frac", "product_frac")
 
 
 _SEED = 20240501
-
-
-def _quiet(msg):
-    pass
 
 
 def fixed_outputs(cfg, rom, index):

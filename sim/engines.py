@@ -22,7 +22,7 @@ import numpy as np
 
 from ..model.errors import ConfigError
 from ..model.golden import output_codes
-from ..model.unit import UnitSpec
+from ..model.unit import require_spec
 from .stream import Mismatch, StreamChecker, random_stimulus
 
 __all__ = ["ENGINES", "SimResult", "expected_codes", "exhaustive_stimulus", "simulate"]
@@ -125,8 +125,7 @@ def exhaustive_stimulus(cfg, rom, seed=0, shuffle=True):
 
 
 def _check_args(spec, engine, vectors):
-    if not isinstance(spec, UnitSpec):
-        raise ConfigError(f"a unit must be described by a UnitSpec, not {spec!r}")
+    require_spec(spec)
     if engine not in ENGINES:
         raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
     if not isinstance(vectors, (int, np.integer)) or isinstance(vectors, bool) or vectors < 1:

@@ -315,7 +315,8 @@ int main(int argc, char** argv) {
     std::vector<uint64_t> accept(RING);
     // What the unit delivered for each vector of the file (the last repeat's),
     // for measuring its accuracy on its own outputs (--outputs).
-    std::vector<uint64_t> got(st.count, 0);
+    const bool record = !opt.outputs.empty();
+    std::vector<uint64_t> got(record ? st.count : 0, 0);
 
     // Counters. *_idx count vectors over all repeats; *_pos index the file.
     uint64_t in_idx = 0, out_idx = 0, in_pos = 0, out_pos = 0;
@@ -459,7 +460,7 @@ int main(int argc, char** argv) {
             // Deliver and accept, branch-free.
             const bool deliver = take & in_flight;
             const bool accepted = v & ir;
-            got[out_pos] = deliver ? y : got[out_pos];
+            if (record & deliver) got[out_pos] = y;  // record is fixed for the run: always predicted
             min_lat = std::min(min_lat, deliver ? lat : UINT64_MAX);
             max_lat = std::max(max_lat, deliver ? lat : uint64_t(0));
             out_idx += deliver;
@@ -489,7 +490,7 @@ int main(int argc, char** argv) {
     if (tfp) tfp->close();
 #endif
 
-    if (!opt.outputs.empty()) {
+    if (record) {
         std::FILE* f = std::fopen(opt.outputs.c_str(), "wb");
         if (!f || std::fwrite(got.data(), sizeof(uint64_t), got.size(), f) != got.size() || std::fclose(f) != 0) {
             std::fprintf(stderr, "harness: cannot write %s: %s\n", opt.outputs.c_str(), std::strerror(errno));

@@ -426,10 +426,6 @@ def check_options(device, package, seeds, clock_mhz, target_mhz):
     return seeds
 
 
-def _quiet(msg):
-    pass
-
-
 def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=None, seeds=(1, 2, 3),
                cache_dir=..., progress=None, latency=None, target_mhz=TARGET_MHZ, clock="clk",
                label=None, cached_only=False):

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["jsonable", "dumps", "progress"]
+__all__ = ["jsonable", "dumps", "progress", "quiet"]
 
 
 def jsonable(obj):
@@ -35,3 +35,7 @@ def dumps(obj):
 def progress(msg):
     """One progress line on stderr (stdout stays for results)."""
     print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
+
+
+def quiet(msg):
+    """A progress callback that prints nothing."""
