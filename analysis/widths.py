@@ -5,38 +5,21 @@ cost of the RTL's own structure (:func:`cubispec.hw.cost.unit_cost`:
 18x18 DSP blocks first, then register bits, then ROM bits), prints the
 choice, the cost of every structure, the certificate (every input code of
 every material, golden model) and the one-bit-drop table that shows it is
-minimal. :func:`plan_with_budget` is what the other commands use to plan a
-scene that gives a budget instead of widths.
+minimal. The other commands plan a scene that gives a budget with
+:func:`cubispec.hw.cost.plan_scene`, the same search.
 """
 
 import re
 
-from cubispec.hw.cost import cost_key, unit_cost
-from cubispec.model.budget import has_budget
+from cubispec.hw.cost import search_cost
 
-__all__ = ["search_cost", "choose", "plan_with_budget", "formats_of"]
-
-
-def search_cost(plan):
-    """``(key, facts)`` of ``plan``'s unit for the width search."""
-    facts = unit_cost(plan.unit)
-    return cost_key(facts), facts
+__all__ = ["choose", "formats_of"]
 
 
 def choose(scene, progress=None):
     """:func:`cubispec.model.widths.search` with the RTL's cost."""
     from cubispec.model.widths import search
     return search(scene, search_cost, progress=progress)
-
-
-def plan_with_budget(scene, progress=None):
-    """The :class:`~cubispec.model.scene.Plan` of ``scene``: its own widths,
-    or, when it gives a ``[budget]``, the widths and structure the search
-    chooses (:class:`~cubispec.model.errors.ConfigError` if infeasible)."""
-    from cubispec.model.scene import plan
-    if not has_budget(scene.budget):
-        return plan(scene)
-    return choose(scene, progress=progress).plan
 
 
 _FORMAT = re.compile(r"^[US]Q\d+\.\d+$")

@@ -57,7 +57,7 @@ def main(argv=None):
     say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     cfg, rom = scene()
-    spec = UnitSpec(cfg, rom)
+    spec = UnitSpec(cfg, rom, 1)
     say(f"unit: {len(rom)} materials (n = {', '.join(f'{m.n:g}' for m in rom.materials)}), "
         f"x {cfg.x!r}, y {cfg.out!r}, coefficients {cfg.a!r} {cfg.b!r} {cfg.c!r}")
 

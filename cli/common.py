@@ -32,9 +32,8 @@ def print_json(obj):
 
 def plan_of(path):
     # A scene with a [budget] gets the cheapest widths that meet it.
-    from cubispec.analysis.widths import plan_with_budget
-    from cubispec.model.scene import load_scene
-    return plan_with_budget(load_scene(path), progress=_progress)
+    from cubispec.hw.cost import plan_scene
+    return plan_scene(path, progress=_progress)
 
 
 def output_dir(path, flag="-o"):

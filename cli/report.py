@@ -7,7 +7,8 @@ from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
-from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, REPEATS, build_report, fmax_from_json, plan_scene
+from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, REPEATS, build_report, fmax_from_json
+from cubispec.hw.cost import plan_scene
 
 __all__ = ["add_parser"]
 
@@ -46,11 +47,10 @@ def add_parser(subparsers):
 
 def cmd_report(args):
     """``cubispec report``: writes the report; returns 0."""
-    from cubispec.model.scene import load_scene
     if args.fmax is not None and args.synth_json is not None:
         raise ConfigError("cubispec report: give --fmax or --synth-json, not both")
     output_dir(args.output)
-    p = plan_scene(load_scene(args.scene), _progress)   # a bad scene stops here, before any output
+    p = plan_scene(args.scene, _progress)   # a bad scene stops here, before any output
     fmax = None
     if args.fmax is not None:
         fmax = {"fmax_mhz": args.fmax, "source": "--fmax"}

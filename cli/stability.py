@@ -64,7 +64,7 @@ def cmd_stability(args):
     """``cubispec stability``: 0 when every case ran (refusals are findings, not failures)."""
     scene = plan = None
     if args.scene is not None:
-        from cubispec.report.build import plan_scene
+        from cubispec.hw.cost import plan_scene
         scene = load_scene(args.scene)
         plan = plan_scene(scene, _progress)
     res = stability(scene, plan, args.budget, progress=_progress)

@@ -36,9 +36,8 @@ def add_parser(subparsers):
 
 def cmd_synth(args):
     """``cubispec synth``: returns the exit status (1 when a tool fails)."""
-    from cubispec.analysis.widths import plan_with_budget
-    from cubispec.model.scene import load_scene
-    p = plan_with_budget(load_scene(args.scene))
+    from cubispec.hw.cost import plan_scene
+    p = plan_scene(args.scene)
     try:
         out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,
                           seeds=tuple(range(1, args.seeds + 1)))

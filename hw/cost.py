@@ -27,7 +27,7 @@ constant multiplier in LUTs); it counts multipliers with a constant operand
 from math import ceil
 
 
-__all__ = ["DSP_WIDTH", "dsp18_blocks", "unit_cost", "cost_key", "COST_ORDER"]
+__all__ = ["DSP_WIDTH", "dsp18_blocks", "unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
 
 #: Operand width of one DSP block (ECP5 MULT18X18D, signed).
 DSP_WIDTH = 18
@@ -69,3 +69,26 @@ def unit_cost(spec):
 def cost_key(facts):
     """The tuple the width search minimises (:data:`COST_ORDER`)."""
     return tuple(facts[k] for k in COST_ORDER)
+
+
+def search_cost(plan):
+    """``(key, facts)`` of ``plan``'s unit: the cost the width search minimises."""
+    facts = unit_cost(plan.unit)
+    return cost_key(facts), facts
+
+
+def plan_scene(scene, progress=None):
+    """The :class:`~cubispec.model.scene.Plan` of ``scene`` (a
+    :class:`~cubispec.model.scene.Scene`, or the path of a scene file): its
+    own widths or, with a ``[budget]``, the cheapest widths and structure by
+    this circuit's cost (:func:`search_cost`) that meet it.
+
+    Raises
+    ------
+    ConfigError
+        A bad scene, or a budget no widths meet (one line naming why).
+    """
+    from cubispec.model.scene import Scene, load_scene, plan
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
+    return plan(scene, search_cost, progress=progress)

@@ -48,9 +48,10 @@ def _coefficients(p, rom, material, plan):
 
 def build(p, cfg, rom, ports, plan):
     """The datapath into the schedule ``p``; returns the output rank's valid
-    bit and the :class:`~cubispec.hw.schedule.RegisterStage` records.
-    ``ports`` has ``i_valid``, ``i_x``, ``o_y`` and, with a ROM,
-    ``i_material``."""
+    bit, its user bits (``None`` without) and the
+    :class:`~cubispec.hw.schedule.RegisterStage` records. ``ports`` has
+    ``i_valid``, ``i_x``, ``i_material`` (used with a ROM), ``i_user``
+    (``None`` without user bits) and ``o_y``."""
     # Rank "in": the input code, saturated; the ROM word, read in parallel.
     xs = p.enter(ports.i_x, lambda x: clamp(x, 0, cfg.x_sat.one, cfg.x_sat), name="xs")
     coef, rom_bits = _coefficients(p, rom, ports.i_material if plan.stored else None, plan)
@@ -62,7 +63,7 @@ def build(p, cfg, rom, ports, plan):
     body = {"direct": _direct, "horner": _horner, "shifted": _horner, "exact": _exact}[cfg.structure]
     y = body(p, cfg, xs, coef, plan)
     final = p.clamp(y, 0, cfg.out.max_code, cfg.out, keep=keep, into=ports.o_y, name="y")
-    return p.stages(ports.i_valid, final.rank, {1: (("rom", rom_bits),)} if rom_bits else {})
+    return p.stages(ports.i_valid, final.rank, {1: (("rom", rom_bits),)} if rom_bits else {}, ports.i_user)
 
 
 def _modular(plan):

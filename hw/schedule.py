@@ -268,22 +268,32 @@ class Schedule:
         """The end of a clamp: into its register when it has one."""
         return self.reg(sv, into=into) if into is not None else sv
 
-    def stages(self, valid, last, extra):
+    def stages(self, valid, last, extra, user=None):
         """The valid bit of every rank up to ``last`` (``valid`` enters rank 1)
         and the :class:`RegisterStage` records; ``extra``: ``{rank: ((name,
-        width), ...)}`` of registers made elsewhere. Returns the last valid
-        bit and the records."""
+        width), ...)}`` of registers made elsewhere; ``user``: sideband bits
+        that ride with the valid bit through every rank (or ``None``).
+        Returns the last valid bit, the last user bits and the records."""
         records = []
         for r in range(1, last + 1):
             stage = self.stage_name(r, last)
             reg = Signal(name=f"{stage}_valid")
+            holds = [("valid", 1)]
+            if user is not None:
+                # The sideband needs no reset: the valid bit beside it is cleared.
+                user_reg = Signal(len(user), name=f"{stage}_user", reset_less=True)
+                holds.append(("user", len(user)))
             if self.m is not None:
                 with self.m.If(self.ce):
                     self.m.d.sync += reg.eq(valid)
+                    if user is not None:
+                        self.m.d.sync += user_reg.eq(user)
             valid = reg
-            records.append(RegisterStage(stage, (("valid", 1),) + tuple(self.holds.get(r, ()))
+            if user is not None:
+                user = user_reg
+            records.append(RegisterStage(stage, tuple(holds) + tuple(self.holds.get(r, ()))
                                          + tuple(extra.get(r, ()))))
-        return valid, records
+        return valid, user, records
 
 
 class Levels(Schedule):

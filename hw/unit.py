@@ -9,8 +9,8 @@ pruning plan and the :class:`Structure` record; the arithmetic is
 
 from dataclasses import dataclass
 
-from amaranth.hdl import Module, ResetSignal, Signal
-from amaranth.lib import wiring
+from amaranth.hdl import Module, ResetSignal, Signal, unsigned
+from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from ..model.golden import PRUNABLE, idle_steps
@@ -18,12 +18,33 @@ from ..model.unit import require_spec
 from .datapath import build
 from .schedule import Multiplier, RegisterStage, schedule_for
 
-__all__ = ["Multiplier", "RegisterStage", "Structure", "SpecularUnit", "structure", "material_width"]
+__all__ = ["Multiplier", "RegisterStage", "Structure", "SpecularUnit", "UnitPorts", "structure", "material_width",
+           "input_layout", "output_layout", "build_unit"]
 
 
 def material_width(rom):
     """Width of the ``i_material`` port for ``rom`` (meaningful when ``len(rom) > 1``)."""
     return max(1, (len(rom) - 1).bit_length())
+
+
+def input_layout(spec):
+    """The payload of the unit's input stream: ``x``, then ``material`` (only
+    with more than one material), then ``user`` (only with user bits), from
+    bit 0 up."""
+    fields = {"x": unsigned(spec.cfg.x.width)}
+    if len(spec.rom) > 1:
+        fields["material"] = unsigned(material_width(spec.rom))
+    if spec.user_bits:
+        fields["user"] = unsigned(spec.user_bits)
+    return data.StructLayout(fields)
+
+
+def output_layout(spec):
+    """The payload of the unit's output stream: ``y``, then ``user`` (only with user bits)."""
+    fields = {"y": unsigned(spec.cfg.out.width)}
+    if spec.user_bits:
+        fields["user"] = unsigned(spec.user_bits)
+    return data.StructLayout(fields)
 
 
 @dataclass(frozen=True)
@@ -34,6 +55,8 @@ class Structure:
     Attributes
     ----------
     multiplier_stages : int
+    user_bits : int
+        Sideband bits carried beside each value.
     has_rom : bool
         More than one material: an ``i_material`` port (and, unless every
         field is a constant, a ROM).
@@ -57,6 +80,7 @@ class Structure:
     """
 
     multiplier_stages: int
+    user_bits: int
     has_rom: bool
     stages: tuple
     multipliers: tuple
@@ -82,6 +106,7 @@ class Structure:
             "structure": self.structure,
             "latency": self.latency,
             "multiplier_stages": self.multiplier_stages,
+            "user_bits": self.user_bits,
             "multipliers": [{"name": mul.name, "widths": list(mul.widths), "signed": list(mul.signed),
                              "product_width": mul.product_width, "constant": mul.constant}
                             for mul in self.multipliers],
@@ -138,14 +163,31 @@ class _Plan:
         self.pruned = tuple(pruned)
 
 
-class _Ports:
-    """Stand-ins for the component's ports, for a run that only records."""
+class UnitPorts:
+    """The values :func:`build_unit` connects the unit to: one object for the
+    component's streams, the flat Verilog ports and the AXI4-Stream ones.
 
-    def __init__(self, cfg, rom):
-        self.i_valid = Signal()
-        self.i_x = Signal(cfg.x.width)
-        self.i_material = Signal(material_width(rom))
-        self.o_y = Signal(cfg.out.width)
+    ``i_valid``, ``i_x``, ``i_material`` (``None`` with one material),
+    ``i_user`` (``None`` without user bits) and ``o_ready`` are read;
+    ``i_ready``, ``o_valid``, ``o_y`` and ``o_user`` are driven (``o_y``
+    must be a :class:`Signal`: the output register writes it).
+    """
+
+    def __init__(self, *, i_valid, i_ready, i_x, i_material, i_user, o_valid, o_ready, o_y, o_user):
+        self.i_valid, self.i_ready, self.i_x, self.i_material, self.i_user = i_valid, i_ready, i_x, i_material, i_user
+        self.o_valid, self.o_ready, self.o_y, self.o_user = o_valid, o_ready, o_y, o_user
+
+    @classmethod
+    def signals(cls, spec, prefix=""):
+        """Fresh signals for every port of ``spec``, named ``prefix + name``
+        (``i_material``/``i_user``/``o_user`` only where the unit has them)."""
+        def sig(name, width=1):
+            return Signal(width, name=prefix + name)
+        mat = sig("i_material", material_width(spec.rom)) if len(spec.rom) > 1 else None
+        user = spec.user_bits
+        return cls(i_valid=sig("i_valid"), i_ready=sig("i_ready"), i_x=sig("i_x", spec.cfg.x.width), i_material=mat,
+                   i_user=sig("i_user", user) if user else None, o_valid=sig("o_valid"), o_ready=sig("o_ready"),
+                   o_y=sig("o_y", spec.cfg.out.width), o_user=sig("o_user", user) if user else None)
 
 
 def structure(spec):
@@ -153,17 +195,38 @@ def structure(spec):
     pruned) of the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`),
     without making a component.
 
-    Runs the same construction as :meth:`SpecularUnit.elaborate`, recording
-    instead of building, so the numbers are those of the circuit.
+    Runs the same construction as :func:`build_unit`, recording instead of
+    building, so the numbers are those of the circuit.
     """
     require_spec(spec)
     cfg, rom = spec.cfg, spec.rom
     plan = _Plan(cfg, rom, spec.prune)
     p = schedule_for(spec, None, Signal())
-    _, stages = build(p, cfg, rom, _Ports(cfg, rom), plan)
+    _, _, stages = build(p, cfg, rom, UnitPorts.signals(spec), plan)
     width = sum(rom.field_widths()[f] for f in plan.stored)
-    return Structure(spec.multiplier_stages, len(rom) > 1, tuple(stages), tuple(p.multipliers),
+    return Structure(spec.multiplier_stages, spec.user_bits, len(rom) > 1, tuple(stages), tuple(p.multipliers),
                      len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored)
+
+
+def build_unit(m, spec, ports):
+    """The unit ``spec`` into the module ``m``, connected to ``ports`` (a
+    :class:`UnitPorts`), clocked and reset by the ``sync`` domain.
+
+    The handshake (``docs/pipeline.md``): one clock enable
+    ``ce = ~o_valid | o_ready`` for every register; ``i_ready = ce & ~rst``;
+    ``o_valid`` is low during reset.
+    """
+    ce = Signal()
+    plan = _Plan(spec.cfg, spec.rom, spec.prune)
+    out_valid, out_user, _ = build(schedule_for(spec, m, ce), spec.cfg, spec.rom, ports, plan)
+    rst = ResetSignal("sync")
+    m.d.comb += [
+        ports.o_valid.eq(out_valid & ~rst),
+        ce.eq(~ports.o_valid | ports.o_ready),
+        ports.i_ready.eq(ce & ~rst),
+    ]
+    if out_user is not None:
+        m.d.comb += ports.o_user.eq(out_user)
 
 
 class SpecularUnit(wiring.Component):
@@ -193,32 +256,38 @@ class SpecularUnit(wiring.Component):
 
     Members
     -------
-    i_valid : In(1)
-    i_ready : Out(1)
-        ``(~o_valid | o_ready) & ~rst``: low while the output is stalled and during reset.
-    i_x : In(cfg.x.width)
-        Input code; codes above 1.0 saturate to 1.0.
-    i_material : In(material_width(rom))
-        ROM index, only when ``len(rom) > 1``; must be below ``len(rom)``.
-    o_valid : Out(1)
-        Low during reset.
-    o_ready : In(1)
-    o_y : Out(cfg.out.width)
-        The output code of the golden model for the input accepted
-        :attr:`latency` enabled clock cycles earlier; 0 after reset.
+    i : In(stream.Signature(input_layout(spec)))
+        The input stream. Its payload holds ``x`` (codes above 1.0 saturate
+        to 1.0), ``material`` (the ROM index, only with more than one
+        material; it must be below the number of materials) and ``user``
+        (only with ``spec.user_bits``). ``i.ready`` is
+        ``(~o.valid | o.ready) & ~rst``: low while the output is stalled and
+        during reset.
+    o : Out(stream.Signature(output_layout(spec)))
+        The output stream: ``y``, the golden model's output code for the
+        input accepted :attr:`latency` enabled clock cycles earlier (0 after
+        reset), and that input's ``user`` bits. ``o.valid`` is low during
+        reset; ``o.payload`` holds while ``o.valid & ~o.ready``.
 
-    ``docs/pipeline.md`` describes the ranks, the handshake and the reset.
+    Both are :mod:`amaranth.lib.stream` interfaces: ``wiring.connect`` joins
+    them to a user's streams and FIFOs of the same payload shape.
+    ``docs/pipeline.md`` describes the ranks, the handshake and the reset;
+    ``docs/integration.md`` shows the unit inside a user's design.
     """
 
     def __init__(self, spec):
         self._structure = structure(spec)
         self._spec = spec
-        cfg, rom = spec.cfg, spec.rom
-        members = {"i_valid": In(1), "i_ready": Out(1), "i_x": In(cfg.x.width)}
-        if self.has_rom:
-            members["i_material"] = In(material_width(rom))
-        members.update({"o_valid": Out(1), "o_ready": In(1), "o_y": Out(cfg.out.width)})
-        super().__init__(wiring.Signature(members))
+        super().__init__({"i": In(stream.Signature(input_layout(spec))),
+                          "o": Out(stream.Signature(output_layout(spec)))})
+
+    @classmethod
+    def from_scene(cls, scene):
+        """The unit of a scene file (or :class:`~cubispec.model.scene.Scene`),
+        with its depth, user bits, pruning and widths (those its ``[budget]``
+        chooses, when it gives one): :func:`cubispec.hw.cost.plan_scene`."""
+        from .cost import plan_scene
+        return cls(plan_scene(scene).unit)
 
     # -- facts ---------------------------------------------------------------
     @property
@@ -251,6 +320,11 @@ class SpecularUnit(wiring.Component):
     @property
     def multiplier_stages(self):
         return self._structure.multiplier_stages
+
+    @property
+    def user_bits(self):
+        """Sideband bits carried beside each value (``spec.user_bits``)."""
+        return self._spec.user_bits
 
     @property
     def has_rom(self):
@@ -294,13 +368,12 @@ class SpecularUnit(wiring.Component):
     # -- circuit -------------------------------------------------------------
     def elaborate(self, platform):
         m = Module()
-        ce = Signal()
-        plan = _Plan(self.cfg, self.rom, self.prune)
-        out_valid, _ = build(schedule_for(self._spec, m, ce), self.cfg, self.rom, self, plan)
-        rst = ResetSignal("sync")
-        m.d.comb += [
-            self.o_valid.eq(out_valid & ~rst),
-            ce.eq(~self.o_valid | self.o_ready),
-            self.i_ready.eq(ce & ~rst),
-        ]
+        pay = self.i.payload
+        ports = UnitPorts(i_valid=self.i.valid, i_ready=self.i.ready, i_x=pay.x,
+                          i_material=pay.material if self.has_rom else None,
+                          i_user=pay.user if self.user_bits else None, o_valid=self.o.valid,
+                          o_ready=self.o.ready, o_y=Signal(self.cfg.out.width, name="o_y"),
+                          o_user=self.o.payload.user if self.user_bits else None)
+        build_unit(m, self._spec, ports)
+        m.d.comb += self.o.payload.y.eq(ports.o_y)
         return m

@@ -17,9 +17,10 @@ from .errors import ConfigError
 from .fit import VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .quantize import build_rom, coefficient_formats, resolve_structure
-from .unit import UnitSpec
+from .unit import MAX_USER_BITS, TIMED_STAGES, UnitSpec
 
-__all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "DEFAULTS"]
+__all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
+           "DEFAULTS"]
 
 
 class SceneError(ConfigError):
@@ -44,8 +45,10 @@ DEFAULTS = {
         "step_rounding": {},     # x2, x3, pa, pb, pc, out -> rounding
     },
     "hardware": {
-        "multiplier_stages": 1,  # register stages after each multiplier
+        "multiplier_stages": TIMED_STAGES,  # 0 .. 3: register ranks after each multiplier level;
+                                 # 4: the timing-driven pipeline (docs/pipeline.md)
         "prune": True,           # leave out what the ROM proves idle (docs/pipeline.md)
+        "user_bits": 0,          # sideband bits carried beside each value (docs/integration.md)
         "clock_mhz": 100.0,
         "target": "ecp5-25k",
     },
@@ -104,7 +107,7 @@ class Plan:
     def unit(self):
         """The :class:`~cubispec.model.unit.UnitSpec` of the scene: its
         configuration, ROM, ``multiplier_stages`` and ``prune``, whole."""
-        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune)
+        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune, self.scene.hardware["user_bits"])
 
 
 def load_scene(path):
@@ -171,7 +174,8 @@ def parse_scene(text, path="<scene>"):
         if key not in STEP_NAMES:
             raise bad(f"datapath.step_rounding.{key}", f"unknown step (expected one of {', '.join(STEP_NAMES)})")
         choice(f"datapath.step_rounding.{key}", value, roundings)
-    integer("hardware", "multiplier_stages", 0, 4)
+    integer("hardware", "multiplier_stages", 0, TIMED_STAGES)
+    integer("hardware", "user_bits", 0, MAX_USER_BITS)
     clock = hw["clock_mhz"]
     if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
@@ -259,8 +263,28 @@ def datapath_config(scene, cubics):
         raise SceneError(f"{scene.path}: datapath: {e}") from None
 
 
-def plan(scene):
-    """Fit, size and quantize a scene: a :class:`Plan`, or a :class:`SceneError`."""
+def plan(scene, cost=None, progress=None):
+    """Fit, size and quantize a scene: a :class:`Plan`, or a :class:`SceneError`.
+
+    A scene with a ``[budget]`` gets the cheapest widths and structure that
+    meet it (:func:`cubispec.model.widths.search`), by ``cost``: the cost of
+    a plan's circuit, which only ``hw/`` knows. Without ``cost`` such a scene
+    is refused; :func:`cubispec.hw.cost.plan_scene` passes the circuit's.
+    """
+    from .budget import has_budget
+    if not has_budget(scene.budget):
+        return plan_widths(scene)
+    if cost is None:
+        raise SceneError(f"{scene.path}: [budget]: choosing widths for a budget needs the circuit's cost; "
+                         "plan the scene with cubispec.hw.cost.plan_scene")
+    from .widths import search
+    return search(scene, cost, progress=progress).plan
+
+
+def plan_widths(scene):
+    """The :class:`Plan` of ``scene`` at the widths it gives (or their
+    defaults), whether or not it has a ``[budget]``: what the width search
+    evaluates."""
     cubics = []
     for i, m in enumerate(scene.materials):
         try:

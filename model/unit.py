@@ -14,11 +14,15 @@ from .datapath import DatapathConfig
 from .errors import ConfigError
 from .rom import Rom
 
-__all__ = ["TIMED_STAGES", "SCHEDULES", "UnitSpec", "require_spec"]
+__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "UnitSpec", "require_spec"]
 
 #: ``multiplier_stages`` from which the unit is scheduled by timing
 #: (``docs/pipeline.md``, "The timing-driven pipeline") instead of by levels.
 TIMED_STAGES = 4
+
+#: The most sideband bits a unit carries (one 64-bit word per value: the
+#: simulation harnesses hold them in one machine word).
+MAX_USER_BITS = 64
 
 #: The two schedules of the datapath: ``"levels"`` registers
 #: ``multiplier_stages`` ranks after each level of multipliers (0 .. 3);
@@ -44,12 +48,18 @@ class UnitSpec:
         Leave out what the configuration and the ROM prove can never change
         an output (``docs/pipeline.md``, "Pruning"); ``False`` is the generic
         unit of the structure. The outputs are the same either way.
+    user_bits : int
+        Sideband bits (0 .. :data:`MAX_USER_BITS`) that travel from input to
+        output beside each value, with its latency and its stalls.
+
+    The defaults are the scene file's (:data:`cubispec.model.scene.DEFAULTS`).
     """
 
     cfg: DatapathConfig
     rom: Rom
-    multiplier_stages: int = 1
+    multiplier_stages: int = TIMED_STAGES
     prune: bool = True
+    user_bits: int = 0
 
     def __post_init__(self):
         if not isinstance(self.cfg, DatapathConfig):
@@ -63,6 +73,9 @@ class UnitSpec:
             raise ConfigError(f"multiplier_stages must be an integer in 0 .. {TIMED_STAGES}, not {k!r}")
         if not isinstance(self.prune, bool):
             raise ConfigError(f"prune must be True or False, not {self.prune!r}")
+        u = self.user_bits
+        if not isinstance(u, int) or isinstance(u, bool) or not 0 <= u <= MAX_USER_BITS:
+            raise ConfigError(f"user_bits must be an integer in 0 .. {MAX_USER_BITS}, not {u!r}")
 
     @property
     def schedule(self):

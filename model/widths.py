@@ -40,7 +40,7 @@ from .golden import check_int64, evaluate
 from .metrics import zone_errors
 from .quantize import build_rom
 from .scene import DEFAULTS, Plan, SceneError, datapath_config
-from .scene import plan as plan_scene
+from .scene import plan_widths as plan_scene
 
 __all__ = ["Requirement", "Drop", "StructureOutcome", "WidthChoice", "requirements", "input_floor",
            "measure", "violations", "search", "MAX_INPUT_BITS", "WIDTH_CAP"]

@@ -53,7 +53,7 @@ from cubispec.tools.versions import versions
 from cubispec.report.html import render_html
 from cubispec.report.plots import _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 
-__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front", "material_section", "cached_fmax", "build_report", "plan_scene"]
+__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front", "material_section", "cached_fmax", "build_report"]
 
 
 DEFAULT_DELTAS = (-4, 4)
@@ -446,9 +446,3 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     progress(f"wrote {out / 'index.html'} and {out / 'report.json'} in {report['seconds']:.1f} s")
     return report
 
-
-def plan_scene(scene, progress=None):
-    """The scene's plan: its own widths, or those its ``[budget]``'s width search chooses
-    (:func:`cubispec.analysis.widths.plan_with_budget`)."""
-    from cubispec.analysis.widths import plan_with_budget
-    return plan_with_budget(scene, progress=progress)

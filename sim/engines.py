@@ -232,7 +232,7 @@ def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_pro
         src = Path(tmp) / "specular.v"
         src.write_text(verilog_text(spec))
         binary = build_harness(src, len(spec.rom), spec.cfg.x.width, spec.cfg.out.width, trace=vcd is not None,
-                               cache_dir=cache_dir)
+                               cache_dir=cache_dir, user_bits=spec.user_bits)
     build_seconds = time.perf_counter() - t_build
     r = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
                     ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
@@ -264,7 +264,7 @@ def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_p
 
     top = Top()
 
-    checker = StreamChecker(material, x, expected, latency=unit.latency)
+    checker = StreamChecker(material, x, expected, latency=unit.latency, user_bits=unit.user_bits)
     rng = np.random.default_rng(seed)
     has_material = unit.has_rom
     resets = sorted(int(c) for c in reset_at)
@@ -290,14 +290,17 @@ def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_p
             ready = rng.random() < ready_prob
             ctx.set(rst, in_reset)
             if vec is not None:
-                ctx.set(unit.i_x, vec[1])
+                ctx.set(unit.i.payload.x, vec[1])
                 if has_material:
-                    ctx.set(unit.i_material, vec[0])
-            ctx.set(unit.i_valid, valid)
-            ctx.set(unit.o_ready, ready)
+                    ctx.set(unit.i.payload.material, vec[0])
+                if unit.user_bits:
+                    ctx.set(unit.i.payload.user, checker.current_user())
+            ctx.set(unit.i.valid, valid)
+            ctx.set(unit.o.ready, ready)
             before = (checker.in_idx, checker.out_idx)
-            checker.cycle(rst=in_reset, i_valid=valid, i_ready=ctx.get(unit.i_ready),
-                          o_valid=ctx.get(unit.o_valid), o_ready=ready, o_y=ctx.get(unit.o_y))
+            checker.cycle(rst=in_reset, i_valid=valid, i_ready=ctx.get(unit.i.ready),
+                          o_valid=ctx.get(unit.o.valid), o_ready=ready, o_y=ctx.get(unit.o.payload.y),
+                          o_user=ctx.get(unit.o.payload.user) if unit.user_bits else 0)
             if in_reset:
                 reset_left -= 1
             idle = 0 if (in_reset or (checker.in_idx, checker.out_idx) != before) else idle + 1
@@ -308,7 +311,7 @@ def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_p
                 last_done = checker.out_idx
                 progress(checker.out_idx, checker.total)
             await ctx.tick()
-        ctx.set(unit.i_valid, 0)
+        ctx.set(unit.i.valid, 0)
 
     sim = Simulator(top)
     sim.add_clock(1e-8)

@@ -12,6 +12,8 @@
 //   HARNESS_X_WIDTH      width of i_x
 //   HARNESS_Y_WIDTH      width of o_y
 //   HARNESS_TRACE        1 when built with --trace (enables --vcd FILE)
+//   HARNESS_USER_WIDTH   width of i_user/o_user (0: the unit has none); vector
+//                        i carries user_tag(i), checked on its output
 //
 // Stimulus file (little-endian):
 //   char[8]  "CUBISIM1"
@@ -31,8 +33,9 @@
 //
 // Checks, besides every output code: no output while no vector is in flight
 // (nothing from before a reset comes out after it), o_valid low in the first
-// cycle after a reset, o_valid and o_y held while o_ready is low, the minimum
-// latency, no stall.
+// cycle after a reset, o_valid, o_y (and o_user) held while o_ready is low,
+// the minimum latency, no stall, and each output's o_user equal to the
+// i_user of its own input.
 //
 // Cycle model: inputs change while clk is low; one evaluation settles them,
 // the handshakes are sampled, then clk rises and one evaluation clocks the
@@ -69,6 +72,9 @@
 #ifndef HARNESS_TRACE
 #define HARNESS_TRACE 0
 #endif
+#ifndef HARNESS_USER_WIDTH
+#define HARNESS_USER_WIDTH 0
+#endif
 
 // The hot loop calls the model's root evaluation directly instead of eval():
 // eval() also sweeps a garbage list and flushes a message queue under mutexes
@@ -89,12 +95,22 @@ void Vspecular___024root___eval(Vspecular___024root* vlSelf);
 
 static_assert(HARNESS_X_WIDTH >= 1 && HARNESS_X_WIDTH <= 64, "i_x must be 1..64 bits");
 static_assert(HARNESS_Y_WIDTH >= 1 && HARNESS_Y_WIDTH <= 64, "o_y must be 1..64 bits");
+static_assert(HARNESS_USER_WIDTH >= 0 && HARNESS_USER_WIDTH <= 64, "i_user must be 0..64 bits");
 
 namespace {
 
 constexpr uint64_t width_mask(int w) { return w >= 64 ? ~uint64_t(0) : ((uint64_t(1) << w) - 1); }
 constexpr uint64_t X_MASK = width_mask(HARNESS_X_WIDTH);
 constexpr uint64_t Y_MASK = width_mask(HARNESS_Y_WIDTH);
+constexpr uint64_t U_MASK = HARNESS_USER_WIDTH ? width_mask(HARNESS_USER_WIDTH) : 0;
+
+// The user bits vector i carries: splitmix64 of i (cubispec.sim.stream.user_tag).
+inline uint64_t user_tag(uint64_t i) {
+    uint64_t z = i * 0x9e3779b97f4a7c15ull + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return (z ^ (z >> 31)) & U_MASK;
+}
 
 // In-flight vectors are tracked in a ring of accept cycles; more than this
 // many accepted but undelivered vectors is a protocol error.
@@ -331,7 +347,7 @@ int main(int argc, char** argv) {
 
     // Output stability under back-pressure: valid and data must hold while not taken.
     bool held = false, just_reset = true;  // the power-on reset came first
-    uint64_t held_y = 0;
+    uint64_t held_y = 0, held_u = 0;
 
     auto protocol = [&](const std::string& what) {
         if (protocol_errors == 0) first_protocol = what + " (cycle " + std::to_string(cycle) + ")";
@@ -347,6 +363,9 @@ int main(int argc, char** argv) {
     top->i_x = 0;
 #if HARNESS_N_MATERIALS > 1
     top->i_material = 0;
+#endif
+#if HARNESS_USER_WIDTH
+    top->i_user = 0;
 #endif
     top->o_ready = 0;
     top->eval();
@@ -407,6 +426,12 @@ int main(int argc, char** argv) {
 #if HARNESS_N_MATERIALS > 1
         top->i_material = ms[in_pos];
 #endif
+#if HARNESS_USER_WIDTH
+        top->i_user = user_tag(in_idx);
+        const uint64_t u = (uint64_t)top->o_user & U_MASK;
+#else
+        const uint64_t u = 0;
+#endif
         top->o_ready = rd;
         HARNESS_EVAL();
         HARNESS_DUMP();
@@ -418,8 +443,8 @@ int main(int argc, char** argv) {
         const bool in_flight = out_idx < in_idx;
         const uint64_t e = ex[out_pos];
         const uint64_t lat = cycle - accept[out_idx & RING_MASK];
-        const bool unusual = in_reset | just_reset | (held & (!ov | (y != held_y)))
-                             | (take & (!in_flight | (y != e) | (lat < opt.min_latency)))
+        const bool unusual = in_reset | just_reset | (held & (!ov | (y != held_y) | (u != held_u)))
+                             | (take & (!in_flight | (y != e) | (lat < opt.min_latency) | (u != user_tag(out_idx))))
                              | (out_idx + take >= next_report) | (in_idx - out_idx >= RING);
         if (VL_UNLIKELY(unusual)) {
             if (in_reset) {
@@ -438,13 +463,17 @@ int main(int argc, char** argv) {
                 just_reset = false;
                 if (ov) protocol("o_valid high in the first cycle after reset");
             }
-            if (held && (!ov || y != held_y)) protocol("o_valid/o_y changed while o_ready was low");
+            if (held && (!ov || y != held_y || u != held_u))
+                protocol("o_valid/o_y/o_user changed while o_ready was low");
             if (take && !in_flight) protocol("o_valid high with no vector in flight");
             if (take && in_flight) {
                 if (lat < opt.min_latency)
                     protocol("vector " + std::to_string(out_idx) + " delivered after " + std::to_string(lat) +
                              " cycles, below the latency " + std::to_string(opt.min_latency));
                 if (y != e) mismatch(y, e);
+                if (u != user_tag(out_idx))
+                    protocol("vector " + std::to_string(out_idx) + " came out with user bits " + std::to_string(u) +
+                             ", its input carried " + std::to_string(user_tag(out_idx)));
             }
             if (out_idx + (take & in_flight) >= next_report) {
                 std::fprintf(stderr, "progress %" PRIu64 " %" PRIu64 "\n", out_idx + 1, total);
@@ -473,6 +502,7 @@ int main(int argc, char** argv) {
             last_progress = (deliver | accepted) ? cycle : last_progress;
             held = ov & !rd;
             held_y = y;
+            held_u = u;
         }
     clock:
         top->clk = 1;

@@ -11,7 +11,9 @@ the protocol:
 * no output while no vector is in flight (so nothing from before a reset
   comes out after it);
 * ``o_valid`` and ``o_y`` held while ``o_ready`` is low;
-* no vector delivered sooner than ``latency`` cycles after it was accepted.
+* no vector delivered sooner than ``latency`` cycles after it was accepted;
+* with user bits, each output's ``o_user`` is the ``i_user`` its own input
+  carried (:func:`user_tag` of the vector's index, held under stall too).
 
 A reset loses the vectors in flight; from its first cycle on, :meth:`current`
 presents them again, so every vector is still checked. ``o_valid`` must be
@@ -26,7 +28,19 @@ import numpy as np
 
 from ..model.codes import edge_codes as model_edge_codes
 
-__all__ = ["Mismatch", "StreamChecker", "edge_codes", "random_stimulus"]
+__all__ = ["Mismatch", "StreamChecker", "user_tag", "edge_codes", "random_stimulus"]
+
+_MASK64 = (1 << 64) - 1
+
+
+def user_tag(index, bits):
+    """The user bits a bench sends with vector ``index``: the low ``bits``
+    bits of splitmix64 of the index (distinct neighbours, every bit used);
+    ``harness.cpp`` uses the same mixer."""
+    z = (index * 0x9E3779B97F4A7C15 + 0x9E3779B97F4A7C15) & _MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return (z ^ (z >> 31)) & ((1 << bits) - 1)
 
 
 @dataclass(frozen=True)
@@ -61,9 +75,12 @@ class StreamChecker:
         Minimum cycles from acceptance to delivery (``None``: not checked).
     max_report : int
         How many failures to keep as text in :attr:`messages`.
+    user_bits : int
+        Width of the unit's user bits (0: none); vector ``i`` carries
+        :func:`user_tag` ``(i, user_bits)``.
     """
 
-    def __init__(self, material, x, expected, latency=None, max_report=10):
+    def __init__(self, material, x, expected, latency=None, max_report=10, user_bits=0):
         self.x = [int(v) for v in np.asarray(x).ravel()]
         self.expected = [int(v) for v in np.asarray(expected).ravel()]
         self.material = [int(v) for v in np.broadcast_to(np.asarray(material), (len(self.x),))]
@@ -71,6 +88,7 @@ class StreamChecker:
             raise ValueError(f"expected has {len(self.expected)} codes for {len(self.x)} inputs")
         self.latency = latency
         self.max_report = max_report
+        self.user_bits = user_bits
         self.total = len(self.x)
         self.in_idx = 0
         self.out_idx = 0
@@ -100,6 +118,10 @@ class StreamChecker:
             return None
         return self.material[self.in_idx], self.x[self.in_idx]
 
+    def current_user(self):
+        """The user bits to present with :meth:`current`'s vector."""
+        return user_tag(self.in_idx, self.user_bits)
+
     # -- checking ------------------------------------------------------------
     def _protocol(self, what):
         text = f"cycle {self.cycles}: {what}"
@@ -109,10 +131,11 @@ class StreamChecker:
             self.messages.append("PROTOCOL " + text)
         self.protocol_errors += 1
 
-    def cycle(self, *, rst, i_valid, i_ready, o_valid, o_ready, o_y):
+    def cycle(self, *, rst, i_valid, i_ready, o_valid, o_ready, o_y, o_user=0):
         """Record one clock cycle's handshake, sampled before the rising edge.
 
-        ``i_valid`` must be what the driver presented with :meth:`current`.
+        ``i_valid`` must be what the driver presented with :meth:`current`
+        (and :meth:`current_user`).
         Returns ``True`` if the presented vector was accepted.
         """
         accepted = False
@@ -130,15 +153,15 @@ class StreamChecker:
                 self._in_reset = False
                 if o_valid:
                     self._protocol("o_valid high in the first cycle after reset")
-            y = int(o_y)
-            if self._held is not None and (not o_valid or y != self._held):
-                self._protocol("o_valid/o_y changed while o_ready was low")
+            y, user = int(o_y), int(o_user)
+            if self._held is not None and (not o_valid or (y, user) != self._held):
+                self._protocol("o_valid/o_y/o_user changed while o_ready was low")
             if o_valid and o_ready:
                 if self.out_idx >= self.in_idx:
                     self._protocol("o_valid high with no vector in flight")
                 else:
-                    self._deliver(y)
-            self._held = y if (o_valid and not o_ready) else None
+                    self._deliver(y, user)
+            self._held = (y, user) if (o_valid and not o_ready) else None
             if i_valid and i_ready:
                 if self.in_idx >= self.total:
                     self._protocol("driver presented a vector past the end of the stream")
@@ -149,8 +172,11 @@ class StreamChecker:
         self.cycles += 1
         return accepted
 
-    def _deliver(self, y):
+    def _deliver(self, y, user):
         i = self.out_idx
+        sent = user_tag(i, self.user_bits)
+        if user != sent:
+            self._protocol(f"vector {i} came out with user bits {user:#x}, its input carried {sent:#x}")
         lat = self.cycles - self._accept.pop(i)
         self.min_latency = lat if self.min_latency is None else min(self.min_latency, lat)
         self.max_latency = lat if self.max_latency is None else max(self.max_latency, lat)

@@ -88,18 +88,21 @@ def default_cache_dir():
     return cache_root() / "verilator"
 
 
-def _material_defines(n_materials, x_width, y_width, trace):
+def _material_defines(n_materials, x_width, y_width, trace, user_bits):
     for name, value in (("n_materials", n_materials), ("x_width", x_width), ("y_width", y_width)):
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             raise ValueError(f"{name} must be an integer >= 1, not {value!r}")
     if x_width > 64 or y_width > 64:
         raise ValueError(f"the harness drives ports of at most 64 bits, not i_x {x_width} / o_y {y_width}")
+    if not isinstance(user_bits, int) or isinstance(user_bits, bool) or not 0 <= user_bits <= 64:
+        raise ValueError(f"user_bits must be an integer in 0 .. 64, not {user_bits!r}")
     return [f"-DHARNESS_N_MATERIALS={n_materials}", f"-DHARNESS_X_WIDTH={x_width}",
-            f"-DHARNESS_Y_WIDTH={y_width}", f"-DHARNESS_TRACE={int(bool(trace))}"]
+            f"-DHARNESS_Y_WIDTH={y_width}", f"-DHARNESS_TRACE={int(bool(trace))}",
+            *([f"-DHARNESS_USER_WIDTH={user_bits}"] if user_bits else [])]
 
 
 def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, cache_dir=None,
-                  jobs=None, extra_verilator_args=(), log=None):
+                  jobs=None, extra_verilator_args=(), log=None, user_bits=0):
     """Compile the harness with a generated ``specular.v``; return the executable's path.
 
     Parameters
@@ -110,6 +113,9 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
         ``n_materials > 1``).
     n_materials, x_width, y_width : int
         Materials in the ROM, widths of ``i_x`` and ``o_y`` (each <= 64).
+    user_bits : int
+        Width of ``i_user``/``o_user`` (0: none); the harness sends a tag
+        with every vector and checks it on the vector's output.
     trace : bool
         Build with ``--trace`` so that the executable accepts ``--vcd FILE``.
     cache_dir : path-like or None
@@ -141,7 +147,7 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
     verilog_path = Path(verilog_path)
     if not verilog_path.is_file():
         raise HarnessError(f"no Verilog file at {verilog_path}")
-    defines = _material_defines(n_materials, x_width, y_width, trace)
+    defines = _material_defines(n_materials, x_width, y_width, trace, user_bits)
     options = [*VERILATOR_OPTIONS, *(["--trace"] if trace else []), *map(str, extra_verilator_args)]
     root = Path(default_cache_dir() if cache_dir is None else cache_dir)
     verilog = verilog_path.read_bytes()
@@ -152,7 +158,8 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
     if not trace and not (root / f"{fast_key}.no-direct-eval").exists():
         try:
             return _compile(root, fast_key, verilog_path, options, defines, jobs, log,
-                            dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace)))
+                            dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace),
+                                 user_bits=user_bits))
         except HarnessError as e:
             if "Vspecular___024root" not in str(e):
                 raise
@@ -162,7 +169,8 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
     elif trace:
         fallback = defines
     return _compile(root, _key(verilog, options, fallback), verilog_path, options, fallback, jobs, log,
-                    dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace)))
+                    dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace),
+                                 user_bits=user_bits))
 
 
 def _host():

@@ -8,6 +8,7 @@ import pytest
 from amaranth.hdl import ClockDomain, Module
 from amaranth.sim import Simulator
 
+from cubispec.sim.stream import user_tag
 from cubispec.tools.versions import stale
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,15 +37,17 @@ class Trace:
     """What the bench saw, cycle by cycle, and the transfers."""
 
     def __init__(self):
-        self.cycles = []      # (rst, i_valid, i_ready, o_valid, o_ready, o_y)
+        self.cycles = []      # (rst, i_valid, i_ready, o_valid, o_ready, o_y, o_user)
         self.accepted = []    # (cycle, segment, item index)
-        self.taken = []       # (cycle, segment, y)
+        self.taken = []       # (cycle, segment, y, user)
 
 
 def drive(unit, items, *, p_valid=1.0, p_ready=1.0, resets=(), seed=0, tail=None):
-    """Stream ``items`` through ``unit``; ``resets`` are ``(cycle, length)``
-    pulses of ``rst``. Stops when every item is in and every result of the
-    last segment is out (or after a generous cycle limit)."""
+    """Stream ``items`` through ``unit`` (its ``i`` and ``o`` streams);
+    ``resets`` are ``(cycle, length)`` pulses of ``rst``. Item ``k`` carries
+    the user bits ``user_tag(k, unit.user_bits)``. Stops when every item is
+    in and every result of the last segment is out (or after a generous
+    cycle limit)."""
     rnd = random.Random(seed)
     top = Module()
     top.domains.sync = cd = ClockDomain("sync")
@@ -69,21 +72,24 @@ def drive(unit, items, *, p_valid=1.0, p_ready=1.0, resets=(), seed=0, tail=None
                 break
             ctx.set(cd.rst, rst)
             offer = i < len(items) and rnd.random() < p_valid
-            ctx.set(unit.i_valid, offer)
+            ctx.set(unit.i.valid, offer)
             if offer:
                 m, x = items[i]
-                ctx.set(unit.i_x, x)
+                ctx.set(unit.i.payload.x, x)
                 if unit.has_rom:
-                    ctx.set(unit.i_material, m)
+                    ctx.set(unit.i.payload.material, m)
+                if unit.user_bits:
+                    ctx.set(unit.i.payload.user, user_tag(i, unit.user_bits))
             ready = rnd.random() < p_ready
-            ctx.set(unit.o_ready, ready)
-            i_ready, o_valid, o_y = ctx.get(unit.i_ready), ctx.get(unit.o_valid), ctx.get(unit.o_y)
-            trace.cycles.append((rst, offer, i_ready, o_valid, ready, o_y))
+            ctx.set(unit.o.ready, ready)
+            i_ready, o_valid, o_y = ctx.get(unit.i.ready), ctx.get(unit.o.valid), ctx.get(unit.o.payload.y)
+            o_user = ctx.get(unit.o.payload.user) if unit.user_bits else 0
+            trace.cycles.append((rst, offer, i_ready, o_valid, ready, o_y, o_user))
             if offer and i_ready:
                 trace.accepted.append((cycle, segment, i))
                 i += 1
             if o_valid and ready:
-                trace.taken.append((cycle, segment, o_y))
+                trace.taken.append((cycle, segment, o_y, o_user))
             await ctx.tick()
         else:
             raise AssertionError(f"the stream did not finish in {limit} cycles")
@@ -95,11 +101,11 @@ def drive(unit, items, *, p_valid=1.0, p_ready=1.0, resets=(), seed=0, tail=None
 
 def check_protocol(unit, trace):
     """Cycle-by-cycle rules of the handshake."""
-    for t, (rst, _, i_ready, o_valid, o_ready, o_y) in enumerate(trace.cycles):
+    for t, (rst, _, i_ready, o_valid, o_ready, o_y, o_user) in enumerate(trace.cycles):
         assert i_ready == ((not o_valid or o_ready) and not rst), f"cycle {t}: i_ready"
         if rst:
             assert not o_valid, f"cycle {t}: o_valid during reset"
         if t and not rst:
-            p_rst, _, _, p_valid, p_ready, p_y = trace.cycles[t - 1]
+            p_rst, _, _, p_valid, p_ready, p_y, p_user = trace.cycles[t - 1]
             if p_valid and not p_ready and not p_rst:
-                assert o_valid and o_y == p_y, f"cycle {t}: a stalled result changed"
+                assert o_valid and (o_y, o_user) == (p_y, p_user), f"cycle {t}: a stalled result changed"

@@ -9,7 +9,7 @@ import pytest
 
 from cubispec.analysis import widths as flow_widths
 from cubispec.cli.main import main as cli_main
-from cubispec.hw.cost import unit_cost
+from cubispec.hw.cost import plan_scene, search_cost, unit_cost
 from cubispec.model.budget import parse_term
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate, evaluate_exact
@@ -121,11 +121,17 @@ def test_chosen_structure_is_the_cheapest_feasible(choice):
     assert names == set(STRUCTURES)
 
 
-def test_plan_with_budget(choice):
-    p = flow_widths.plan_with_budget(_scene(BUDGET))
+def test_plan_honours_the_budget(choice):
+    """Every way of planning a scene with a budget gets the search's widths:
+    the hw planner, model's plan given the cost, and (without a cost) a
+    one-line refusal, never the default widths."""
+    p = plan_scene(_scene(BUDGET))
     assert p.cfg == choice.plan.cfg and p.rom == choice.plan.rom
+    assert plan(_scene(BUDGET), search_cost).cfg == choice.plan.cfg
+    with pytest.raises(SceneError, match=r"\[budget\].*plan_scene"):
+        plan(_scene(BUDGET))
     plain = _scene("")
-    assert flow_widths.plan_with_budget(plain).cfg == plan(plain).cfg
+    assert plan_scene(plain).cfg == plan(plain).cfg
 
 
 def test_cli_text_and_json(tmp_path, capsys):
@@ -207,7 +213,7 @@ def test_budget_terms():
 def test_no_budget_is_refused():
     from cubispec.model.widths import search
     with pytest.raises(SceneError, match="no \\[budget\\]"):
-        search(_scene(""), flow_widths.search_cost)
+        search(_scene(""), search_cost)
 
 
 def test_budget_no_width_can_meet_is_refused(tmp_path, capsys):

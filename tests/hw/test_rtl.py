@@ -13,7 +13,7 @@ import random
 import numpy as np
 import pytest
 from amaranth.hdl import Module, Signal, signed, unsigned
-from amaranth.lib import wiring
+from amaranth.lib import data, stream, wiring
 from amaranth.sim import Simulator
 
 from cubispec.hw.arith import clamp, round_to, round_window, shift_round
@@ -27,6 +27,7 @@ from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.unit import UnitSpec
 from cubispec.model.codes import edge_codes as model_edge_codes
+from cubispec.sim.stream import user_tag
 from util import check_protocol, drive
 
 # Hand-made cubics (the fitting module is tested elsewhere).
@@ -110,13 +111,17 @@ def random_items(cfg, rom, count, seed):
 
 def check_results(unit, items, trace, *, final_complete=True):
     """Per reset segment, the results are the golden outputs of the inputs
-    accepted in that segment, in order, none dropped or duplicated."""
+    accepted in that segment, in order, none dropped or duplicated, each with
+    the user bits its own input carried."""
     cfg, rom = unit.cfg, unit.rom
     segments = sorted({a[1] for a in trace.accepted} | {t[1] for t in trace.taken})
     last = max(segments, default=0)
     for seg in segments:
         ins = [items[a[2]] for a in trace.accepted if a[1] == seg]
         outs = [t[2] for t in trace.taken if t[1] == seg]
+        sent = [user_tag(a[2], unit.user_bits) for a in trace.accepted if a[1] == seg]
+        users = [t[3] for t in trace.taken if t[1] == seg]
+        assert users == sent[:len(users)], f"segment {seg}: user bits {users} for inputs that carried {sent}"
         expected = golden(cfg, rom, ins)
         assert len(outs) <= len(ins)
         if seg == last and final_complete:
@@ -131,7 +136,7 @@ def check_timing(unit, trace):
     """With o_ready always high, every result leaves exactly ``latency``
     cycles after its input was accepted."""
     assert len(trace.accepted) == len(trace.taken)
-    for (c_in, _, _), (c_out, _, _) in zip(trace.accepted, trace.taken):
+    for (c_in, _, _), (c_out, *_) in zip(trace.accepted, trace.taken):
         assert c_out - c_in == unit.latency
 
 
@@ -202,17 +207,17 @@ def test_signature_and_structure():
     cfg, rom = scene(["n45", "n1000", "n5"])
     unit = SpecularUnit(UnitSpec(cfg, rom, 1))
     members = dict(unit.signature.members.items())
-    assert list(members) == ["i_valid", "i_ready", "i_x", "i_material", "o_valid", "o_ready", "o_y"]
-    flows = {name: (m.flow, m.shape) for name, m in members.items()}
-    assert flows == {
-        "i_valid": (wiring.In, 1), "i_ready": (wiring.Out, 1), "i_x": (wiring.In, cfg.x.width),
-        "i_material": (wiring.In, material_width(rom)), "o_valid": (wiring.Out, 1),
-        "o_ready": (wiring.In, 1), "o_y": (wiring.Out, cfg.out.width)}
+    assert list(members) == ["i", "o"]
+    assert members["i"].flow == wiring.In and members["o"].flow == wiring.Out
+    assert members["i"].signature.flip() == stream.Signature(data.StructLayout(
+        {"x": unsigned(cfg.x.width), "material": unsigned(material_width(rom))}))
+    assert members["o"].signature == stream.Signature(data.StructLayout({"y": unsigned(cfg.out.width)}))
     assert material_width(rom) == 2
 
     cfg1, rom1 = scene(["n45"])
-    single = SpecularUnit(UnitSpec(cfg1, rom1))
-    assert "i_material" not in dict(single.signature.members.items())
+    single = SpecularUnit(UnitSpec(cfg1, rom1, user_bits=7))
+    assert single.i.payload.shape() == data.StructLayout({"x": unsigned(cfg1.x.width), "user": unsigned(7)})
+    assert single.o.payload.shape() == data.StructLayout({"y": unsigned(cfg1.out.width), "user": unsigned(7)})
     assert not single.has_rom and single.rom_bits == 0
 
     raw = cfg.raw_bits()
@@ -304,18 +309,20 @@ def test_random_valid_ready_high(k):
     check_timing(unit, trace)
 
 
-@pytest.mark.parametrize("k", [0, 1, 2])
-def test_reset_mid_stream(k):
+@pytest.mark.parametrize("k,user_bits", [(0, 0), (1, 0), (2, 0), (0, 1), (2, 9), (4, 33)])
+def test_reset_mid_stream(k, user_bits):
     """Resets with results in flight and the output stalled: nothing accepted
     before a reset comes out after it, nothing transfers during it, and the
-    stream afterwards is golden."""
+    stream afterwards is golden; user bits come out with their own value."""
     cfg, rom = scene(["n45", "n1000"])
-    unit = SpecularUnit(UnitSpec(cfg, rom, k))
+    unit = SpecularUnit(UnitSpec(cfg, rom, k, user_bits=user_bits))
     items = random_items(cfg, rom, 300, seed=7 + k)
     resets = [(40, 1), (95, 3), (180, 2)]
     trace = drive(unit, items, p_valid=0.8, p_ready=0.7, resets=resets, seed=3 + k)
     check_protocol(unit, trace)
     check_results(unit, items, trace)
+    if user_bits:
+        assert len({t[3] for t in trace.taken}) > min(len(trace.taken) // 2, 1 << user_bits) // 2
     # Results were in flight at some reset: some accepted inputs never came out.
     assert len(trace.taken) < len(trace.accepted)
     for c, n in resets:
@@ -341,16 +348,16 @@ def test_stall_holds_every_stage():
     async def bench(ctx):
         i = 0
         for _ in range(500):
-            ctx.set(unit.i_valid, i < len(items))
+            ctx.set(unit.i.valid, i < len(items))
             if i < len(items):
-                ctx.set(unit.i_material, items[i][0])
-                ctx.set(unit.i_x, items[i][1])
+                ctx.set(unit.i.payload.material, items[i][0])
+                ctx.set(unit.i.payload.x, items[i][1])
             ready = next(rnd_ready, 1)
-            ctx.set(unit.o_ready, ready)
-            if i < len(items) and ctx.get(unit.i_ready):
+            ctx.set(unit.o.ready, ready)
+            if i < len(items) and ctx.get(unit.i.ready):
                 i += 1
-            if ready and ctx.get(unit.o_valid):
-                out.append(ctx.get(unit.o_y))
+            if ready and ctx.get(unit.o.valid):
+                out.append(ctx.get(unit.o.payload.y))
             await ctx.tick()
             if len(out) == len(items):
                 break

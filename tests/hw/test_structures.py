@@ -643,7 +643,7 @@ def stream(unit, items, *, p_valid=0.8, p_ready=0.6, seed=0):
     and the latency; returns the outputs in order."""
     trace = drive(unit, items, p_valid=p_valid, p_ready=p_ready, seed=seed)
     check_protocol(unit, trace)
-    got = [y for _, _, y in trace.taken]
+    got = [y for _, _, y, _ in trace.taken]
     assert len(got) == len(items), f"{len(got)} of {len(items)} results"
     assert min(t[0] - a[0] for a, t in zip(trace.accepted, trace.taken)) == unit.latency
     return got

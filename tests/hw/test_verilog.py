@@ -67,21 +67,65 @@ def test_verilog_text_is_deterministic():
     assert verilog_text(UnitSpec(cfg, rom, 2)) != verilog_text(UnitSpec(cfg, rom, 1))
 
 
+@pytest.mark.parametrize("user_bits", [0, 5])
 @pytest.mark.parametrize("names", [["n45"], ["n45", "n1000", "n5"]], ids=["one", "three"])
-def test_ports_exactly(names):
+def test_ports_exactly(names, user_bits):
     cfg, rom = scene(names)
-    text = verilog_text(UnitSpec(cfg, rom, 1))
+    spec = UnitSpec(cfg, rom, 1, user_bits=user_bits)
+    text = verilog_text(spec)
     assert len(re.findall(r"^module\s", text, re.MULTILINE)) == 1
-    expected = [p for p in PORTS if p != "i_material" or len(rom) > 1]
+    expected = ["clk", "rst", "i_valid", "i_ready", "i_x"] + (["i_material"] if len(rom) > 1 else []) \
+        + (["i_user"] if user_bits else []) + ["o_valid", "o_ready", "o_y"] + (["o_user"] if user_bits else [])
     assert ports_of(text, TOP) == expected
-    widths = {"clk": 1, "rst": 1, "i_valid": 1, "i_ready": 1, "i_x": cfg.x.width,
-              "i_material": 2, "o_valid": 1, "o_ready": 1, "o_y": cfg.out.width}
-    outputs = {"i_ready", "o_valid", "o_y"}
+    assert [p for p in PORTS if p in expected] == expected
+    widths = {"clk": 1, "rst": 1, "i_valid": 1, "i_ready": 1, "i_x": cfg.x.width, "i_material": 2,
+              "i_user": user_bits, "o_valid": 1, "o_ready": 1, "o_y": cfg.out.width, "o_user": user_bits}
+    outputs = {"i_ready", "o_valid", "o_y", "o_user"}
     decls = port_decls(text)
     assert decls == {p: ("output" if p in outputs else "input", widths[p]) for p in expected}
-    data = manifest(UnitSpec(cfg, rom, 1))
+    data = manifest(spec)
     assert list(data["ports"]) == expected == data["port_order"]
     assert {p: (v["direction"], v["width"]) for p, v in data["ports"].items()} == decls
+
+
+@pytest.mark.parametrize("user_bits", [0, 3])
+@pytest.mark.parametrize("names", [["n45"], ["n45", "n1000", "n5"]], ids=["one", "three"])
+def test_axis_ports(names, user_bits):
+    """AXI4-Stream naming: the ports, their widths (whole bytes of tdata) and
+    the manifest's tdata layout, fields on byte boundaries."""
+    cfg, rom = scene(names)          # x: 16 bits, y: 16 bits
+    spec = UnitSpec(cfg, rom, 1, user_bits=user_bits)
+    text = verilog_text(spec, name="shade", ports="axis")
+    user = ["s_axis_tuser"] if user_bits else []
+    expected = ["aclk", "aresetn", "s_axis_tvalid", "s_axis_tready", "s_axis_tdata", *user,
+                "m_axis_tvalid", "m_axis_tready", "m_axis_tdata", *(["m_axis_tuser"] if user_bits else [])]
+    assert ports_of(text, "shade") == expected
+    s_width = 24 if len(rom) > 1 else 16      # x in bytes 0-1, material (2 bits) in byte 2
+    widths = {"aclk": 1, "aresetn": 1, "s_axis_tvalid": 1, "s_axis_tready": 1, "s_axis_tdata": s_width,
+              "s_axis_tuser": user_bits, "m_axis_tvalid": 1, "m_axis_tready": 1, "m_axis_tdata": 16,
+              "m_axis_tuser": user_bits}
+    outputs = {"s_axis_tready", "m_axis_tvalid", "m_axis_tdata", "m_axis_tuser"}
+    assert port_decls(text) == {p: ("output" if p in outputs else "input", widths[p]) for p in expected}
+    data = manifest(spec, name="shade", ports="axis")
+    assert data["port_style"] == "axis" and data["top"] == "shade" and data["verilog"] == "shade.v"
+    assert list(data["ports"]) == expected
+    fields = data["ports"]["s_axis_tdata"]["fields"]
+    assert fields["x"] == {"lsb": 0, "width": 16}
+    assert fields.get("material") == ({"lsb": 16, "width": 2} if len(rom) > 1 else None)
+    assert data["ports"]["m_axis_tdata"]["fields"] == {"y": {"lsb": 0, "width": 16}}
+
+
+@pytest.mark.parametrize("bad", ["", "1unit", "module", "a-b", "x" * 65, 3, None])
+def test_bad_module_name(bad):
+    cfg, rom = scene(["n45"])
+    with pytest.raises(ConfigError, match="module name must be a Verilog identifier"):
+        verilog_text(UnitSpec(cfg, rom, 1), name=bad)
+
+
+def test_bad_port_style():
+    cfg, rom = scene(["n45"])
+    with pytest.raises(ConfigError, match="port style must be one of native, axis, not 'avalon'"):
+        verilog_text(UnitSpec(cfg, rom, 1), ports="avalon")
 
 
 def test_manifest_consistent_with_rom_and_config():
@@ -249,3 +293,14 @@ def test_lint_waivers_hide_only_writer_artefacts(tmp_path, names, k):
             assert name not in regs and name not in ports, message
     # WIDTHTRUNC (a lost bit) is not waived and does not occur.
     assert "WIDTHTRUNC" not in output
+
+
+@pytest.mark.parametrize("ports,user_bits,names,k", [("native", 6, ["n45", "n5"], 4), ("axis", 0, ["n45"], 1),
+                                                     ("axis", 6, ["n45", "n1000", "n5"], 4)])
+def test_verilator_lint_clean_styles(tmp_path, ports, user_bits, names, k):
+    """The user-bit and AXI4-Stream variants lint as cleanly as the default."""
+    cfg, rom = scene(names)
+    emit(UnitSpec(cfg, rom, k, user_bits=user_bits), tmp_path / "rtl", name="shade_unit", ports=ports)
+    code, output = lint(tmp_path / "rtl" / "shade_unit.v")
+    assert code == 0, output
+    assert "%Warning" not in output and "%Error" not in output, output

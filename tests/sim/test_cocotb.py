@@ -57,7 +57,7 @@ def _assert_passed(res):
 @pytest.mark.parametrize("names", [["n45"], ["n5", "n45", "n1000"]], ids=["1-material", "3-materials"])
 def test_cocotb_bench_passes(names, cache, tmp_path):
     cfg, rom = scene(names)
-    res = run_cocotb(UnitSpec(cfg, rom), vectors=1500, seed=3, cache_dir=cache, work_dir=tmp_path / "run")
+    res = run_cocotb(UnitSpec(cfg, rom, 1), vectors=1500, seed=3, cache_dir=cache, work_dir=tmp_path / "run")
     _assert_passed(res)
     stream = res.report["stream_random_handshake"]
     assert stream["vectors"] == res.vectors > 1500  # edge codes of every material, then the random ones
@@ -83,7 +83,7 @@ def test_cocotb_bench_passes(names, cache, tmp_path):
 def test_angle_sweep_fails_outside_its_budget(cache, tmp_path):
     """A budget below what the unit reaches fails the angle test, naming the material and the angle."""
     cfg, rom = scene(["n5", "n45"])
-    res = run_cocotb(UnitSpec(cfg, rom), vectors=10, seed=3, cache_dir=cache, work_dir=tmp_path / "run",
+    res = run_cocotb(UnitSpec(cfg, rom, 1), vectors=10, seed=3, cache_dir=cache, work_dir=tmp_path / "run",
                      testcase="angle_sweep", angle_bounds=[1e-6, 1.0])
     assert not res.passed
     message = _xml_verdict(res.results_xml)["angle_sweep"]
@@ -97,7 +97,7 @@ def test_cocotb_bench_can_fail(cache, tmp_path):
     wrong = np.asarray(expected_codes(cfg, rom, material, x)).copy()
     k = 40
     wrong[k] ^= 4
-    res = run_cocotb(UnitSpec(cfg, rom), vectors=300, seed=3, cache_dir=cache, work_dir=tmp_path / "run", expected=wrong, testcase="stream_random_handshake")
+    res = run_cocotb(UnitSpec(cfg, rom, 1), vectors=300, seed=3, cache_dir=cache, work_dir=tmp_path / "run", expected=wrong, testcase="stream_random_handshake")
     assert not res.passed
     verdict = _xml_verdict(res.results_xml)
     assert verdict["stream_random_handshake"] is not None

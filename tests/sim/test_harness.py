@@ -8,6 +8,7 @@ failure here, not a skip.
 """
 
 import json
+import re
 import subprocess
 from dataclasses import replace
 
@@ -79,7 +80,7 @@ def three_vectors(three):
 
 def test_exhaustive_three_materials(three, cache, three_binary):
     cfg, rom = three
-    r = simulate(UnitSpec(cfg, rom), engine="verilator", exhaustive=True, seed=1, cache_dir=cache)
+    r = simulate(UnitSpec(cfg, rom, 1), engine="verilator", exhaustive=True, seed=1, cache_dir=cache)
     assert r.passed, r.describe()
     assert r.vectors == r.total == 3 * (cfg.x.max_code + 1)
     assert r.mismatches == 0 and r.first_mismatch is None and r.protocol_errors == 0
@@ -90,13 +91,13 @@ def test_exhaustive_three_materials(three, cache, three_binary):
 
 def test_exhaustive_one_material_full_rate_and_backpressure(one, cache):
     cfg, rom = one
-    full = simulate(UnitSpec(cfg, rom), exhaustive=True, backpressure=False, cache_dir=cache)
+    full = simulate(UnitSpec(cfg, rom, 1), exhaustive=True, backpressure=False, cache_dir=cache)
     assert full.passed, full.describe()
     assert full.vectors == cfg.x.max_code + 1
     # o_ready held high: one in and one out per cycle, each after exactly the latency.
     assert full.min_latency == full.max_latency == full.latency
     assert full.cycles == full.vectors + full.latency
-    stalled = simulate(UnitSpec(cfg, rom), exhaustive=True, backpressure=True, valid_prob=0.7, seed=3, reset_at=[1000, 30000], cache_dir=cache)
+    stalled = simulate(UnitSpec(cfg, rom, 1), exhaustive=True, backpressure=True, valid_prob=0.7, seed=3, reset_at=[1000, 30000], cache_dir=cache)
     assert stalled.passed, stalled.describe()
     assert stalled.vectors == cfg.x.max_code + 1
 
@@ -183,7 +184,7 @@ def test_simulate_reports_a_mismatch(one, cache):
     wrong = expected_codes(cfg, rom, material, x).copy()
     k = int(np.flatnonzero(x == rom.codes(0).cutoff)[0])  # the cutoff code itself
     wrong[k] = 0 if wrong[k] else 1
-    r = simulate(UnitSpec(cfg, rom), exhaustive=True, seed=0, cache_dir=cache, expected=wrong)
+    r = simulate(UnitSpec(cfg, rom, 1), exhaustive=True, seed=0, cache_dir=cache, expected=wrong)
     assert not r.passed
     assert r.mismatches == 1
     assert (r.first_mismatch.x, r.first_mismatch.expected) == (rom.codes(0).cutoff, wrong[k])
@@ -222,7 +223,7 @@ def test_protocol_violation_is_caught(cache, tmp_path):
 def test_vcd_waveform(one, cache, tmp_path):
     cfg, rom = one
     vcd = tmp_path / "run.vcd"
-    r = simulate(UnitSpec(cfg, rom), exhaustive=False, vectors=200, vcd=vcd, cache_dir=cache, reset_at=[100])
+    r = simulate(UnitSpec(cfg, rom, 1), exhaustive=False, vectors=200, vcd=vcd, cache_dir=cache, reset_at=[100])
     assert r.passed, r.describe()
     text = vcd.read_text()
     assert "$enddefinitions" in text and "o_y" in text and "i_ready" in text
@@ -239,12 +240,12 @@ def test_build_is_cached(one, cache, tmp_path_factory):
 
 def test_amaranth_engine(three):
     cfg, rom = three
-    r = simulate(UnitSpec(cfg, rom), engine="amaranth", exhaustive=False, vectors=300, seed=2, valid_prob=0.8, reset_at=[150])
+    r = simulate(UnitSpec(cfg, rom, 1), engine="amaranth", exhaustive=False, vectors=300, seed=2, valid_prob=0.8, reset_at=[150])
     assert r.passed, r.describe()
     assert r.vectors == r.total > 300  # the edge codes of every material come first
     material, x = _amaranth_stimulus(cfg, rom, 300, 2)
     wrong = expected_codes(cfg, rom, material, x) + 1
-    bad = simulate(UnitSpec(cfg, rom), engine="amaranth", exhaustive=False, vectors=300, seed=2, expected=wrong)
+    bad = simulate(UnitSpec(cfg, rom, 1), engine="amaranth", exhaustive=False, vectors=300, seed=2, expected=wrong)
     assert not bad.passed and bad.mismatches == bad.vectors
     assert bad.first_mismatch.index == 0
 
@@ -257,6 +258,40 @@ def _amaranth_stimulus(cfg, rom, vectors, seed):
 def test_arguments_checked(three):
     cfg, rom = three
     with pytest.raises(ValueError, match="engine must be one of"):
-        simulate(UnitSpec(cfg, rom), engine="iverilog")
+        simulate(UnitSpec(cfg, rom, 1), engine="iverilog")
     with pytest.raises(ValueError, match="vectors must be"):
-        simulate(UnitSpec(cfg, rom), exhaustive=False, vectors=0)
+        simulate(UnitSpec(cfg, rom, 1), exhaustive=False, vectors=0)
+
+
+@pytest.mark.parametrize("k,user_bits", [(1, 12), (4, 64)])
+def test_user_bits_ride_with_their_value(three, cache, tmp_path, k, user_bits):
+    """Every input code of every material with user bits, random valid,
+    back-pressure and two mid-stream resets: each output carries its own
+    input's user bits (the harness sends a tag per vector and checks it)."""
+    cfg, rom = three
+    spec = UnitSpec(cfg, rom, k, user_bits=user_bits)
+    src = tmp_path / "specular.v"
+    src.write_text(verilog_text(spec))
+    binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, cache_dir=cache, user_bits=user_bits)
+    material, x = exhaustive_stimulus(cfg, rom)
+    r = run_harness(binary, material, x, expected_codes(cfg, rom, material, x), backpressure=True, seed=4,
+                    valid_prob=0.85, reset_at=[2000, 70000])
+    assert r.passed, r.protocol_error
+    assert r.vectors == len(rom) * (cfg.x.max_code + 1) and r.resets == 2 and r.resent_after_reset > 0
+
+
+def test_user_bits_out_of_step_are_caught(three, cache, tmp_path):
+    """A unit whose o_user register skips the pipeline (user bits of a later
+    input) fails the proof, and the failure names the user bits."""
+    cfg, rom = three
+    spec = UnitSpec(cfg, rom, 1, user_bits=8)
+    text = verilog_text(spec)
+    broken, n = re.subn(r"(\n\s*o_user <= )[^;]+;", r"\1i_user;", text)
+    assert n == 1
+    src = tmp_path / "specular.v"
+    src.write_text(broken)
+    binary = build_harness(src, len(rom), cfg.x.width, cfg.out.width, cache_dir=cache, user_bits=8)
+    material, x = exhaustive_stimulus(cfg, rom)
+    r = run_harness(binary, material, x, expected_codes(cfg, rom, material, x), backpressure=True, seed=2)
+    assert not r.passed and r.mismatches == 0
+    assert "user bits" in r.protocol_error
