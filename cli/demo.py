@@ -49,9 +49,9 @@ def cmd_demo(args):
 
 def add_parser(sub):
     """Add ``demo`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = sub.add_parser("demo", help="the main job: fit, summary, Verilog and exhaustive proof")
-    p.add_argument("scene")
-    p.add_argument("-o", "--output", default="out")
-    p.add_argument("--seed", type=int, default=1)
+    p = sub.add_parser("demo", description='The main job on one scene: fit and quantize, write the Verilog, prove it exhaustively in Verilator, measure its accuracy on its own outputs, and write the summary and the report. Exit 1 if the proof fails.', help="the main job: fit, summary, Verilog and exhaustive proof")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    p.add_argument("-o", "--output", default="out", help="output directory (default out)")
+    p.add_argument("--seed", type=int, default=1, help="seeds the proof's vector order and handshake (default 1)")
     p.set_defaults(func=cmd_demo)
     return p

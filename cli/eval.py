@@ -57,8 +57,8 @@ def cmd_eval(args):
 
 def add_parser(sub):
     """Add ``eval`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = sub.add_parser("eval", help="golden-model output codes for lines 'material_index x_code'")
-    p.add_argument("scene")
+    p = sub.add_parser("eval", description="Read lines 'material_index x_code' and print the golden model's output code for each: the codes the RTL must produce.", help="golden-model output codes for lines 'material_index x_code'")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     p.add_argument("--codes", default=None, help="input file (default: stdin)")
     p.set_defaults(func=cmd_eval)
     return p

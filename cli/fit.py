@@ -27,13 +27,14 @@ def cmd_fit(args):
 def add_parser(sub):
     """Add ``fit`` to the CLI's subparsers; returns the parser (``func`` set)."""
     from cubispec.model.fit import VARIANTS
-    p = sub.add_parser("fit", help="fit the cubic for one n and compare it with x^n and Schlick")
+    p = sub.add_parser("fit", description="Fit the cubic a x^3 + b x^2 + c x to x^n for one exponent n (the paper's fit, or a variant), and print its zone errors next to x^n's and Schlick's approximation.", help="fit the cubic for one n and compare it with x^n and Schlick")
     p.add_argument("--n", required=True, type=number("--n", lo=1), help="shininess exponent, real >= 1")
-    p.add_argument("--variant", default="interp", choices=VARIANTS)
+    p.add_argument("--variant", default="interp", choices=VARIANTS,
+                   help="how the cubic is fitted (docs/fitting.md; default interp, the paper's)")
     p.add_argument("--q", type=number("--q", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="epicentre level Q (default 0.5)")
     p.add_argument("--g", type=number("--g", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="blooming level G (default 1/18)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_fit)
     return p

@@ -28,8 +28,8 @@ def cmd_info(args):
 
 def add_parser(sub):
     """Add ``info`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = sub.add_parser("info", help="quantized codes, formats and fixed-point errors of a scene")
-    p.add_argument("scene")
-    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("info", description="Plan a scene (fits, widths, ROM) and print each material's quantized codes, the formats of every step and the golden model's zone errors at every input code.", help="quantized codes, formats and fixed-point errors of a scene")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_info)
     return p

@@ -25,9 +25,9 @@ def _int_list(text):
 
 def add_parser(subparsers):
     """Add ``report`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("report", help="HTML + JSON report: every method's error against run time, "
+    p = subparsers.add_parser("report", description="Write an HTML and JSON report of the scene: every method's error against its run time, the unit's cost, pictures, the stability study and the paper's claims.", help="HTML + JSON report: every method's error against run time, "
                                              "plots, rendered spheres, stability, the paper's claims")
-    p.add_argument("scene")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     p.add_argument("-o", "--output", required=True, help="output directory (index.html, report.json, PNGs)")
     p.add_argument("--deltas", type=_int_list, default=DEFAULT_DELTAS,
                    help="fraction-bit offsets of the extra golden-model rows (default -4,4)")

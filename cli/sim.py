@@ -78,13 +78,14 @@ def cmd_sim(args):
 
 def add_parser(sub):
     """Add ``sim`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = sub.add_parser("sim", help="prove the RTL against the golden model in simulation")
-    p.add_argument("scene")
-    p.add_argument("--engine", default="verilator", choices=("verilator", "amaranth"))
+    p = sub.add_parser("sim", description="Simulate the scene's unit (Verilator or Amaranth) with random valid and back-pressure and compare every output with the golden model; --exhaustive checks every input code of every material and measures the accuracy on the RTL's own outputs. Exit 1 on a mismatch.", help="prove the RTL against the golden model in simulation")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    p.add_argument("--engine", default="verilator", choices=("verilator", "amaranth"),
+                   help="verilator: the bulk C++ harness (fast); amaranth: Amaranth's simulator (default verilator)")
     p.add_argument("--exhaustive", action="store_true", help="every input code of every material")
     p.add_argument("--vectors", type=integer("--vectors", 1), default=None, help="random vectors (default 10000)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seed", type=int, default=1, help="seeds the vectors and the handshake (default 1)")
     p.add_argument("--vcd", default=None, help="write a waveform")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_sim)
     return p

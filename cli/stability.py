@@ -77,12 +77,12 @@ def cmd_stability(args):
 
 def add_parser(subparsers):
     """Add ``stability`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("stability", help="numerical stability of the fit and the direct form, "
+    p = subparsers.add_parser("stability", description='Study the numerical stability of the fit and of the fixed-point datapath over n: which widths hold a budget, where the input floor or the coefficient growth refuses it.', help="numerical stability of the fit and the direct form, "
                                                 "n from 1 to 1e5, Q and G near their limits")
     p.add_argument("scene", nargs="?", default=None, help="scene whose widths are judged (default: the defaults)")
     p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="whole-range abs error allowed on top of the float fit's (default: the scene's "
                         "[budget] total_abs, else 1e-3)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_stability)
     return p

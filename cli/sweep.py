@@ -39,8 +39,8 @@ def cmd_sweep(args):
 
 def add_parser(subparsers):
     """Add ``sweep`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("sweep", help="errors and cost over a grid of datapath parameters (CSV, plots)")
-    p.add_argument("scene")
+    p = subparsers.add_parser("sweep", description='Evaluate the errors and the hardware cost over a grid of datapath parameters (--vary NAME=VALUES), in parallel, and write a CSV and plots.', help="errors and cost over a grid of datapath parameters (CSV, plots)")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     p.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter and its values: a:b (inclusive), a:b:step or a,b,c; repeat for a grid; "
                         "NAME+NAME=VALUES ties parameters (x2_frac+x3_frac=20:30)")

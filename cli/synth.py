@@ -21,15 +21,16 @@ def _choice_of(name, choices):
 
 def add_parser(subparsers):
     """Add ``synth`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("synth", help="synthesise, place and route the unit on an ECP5 (Fmax, cost)")
-    p.add_argument("scene")
+    p = subparsers.add_parser("synth", description="Synthesise, place and route the scene's unit on an ECP5 with Yosys and nextpnr (cached), beside a bare 18x18 multiplier in the same run: Fmax, resources, latency; --clock picks the cheapest depth that meets a clock.", help="synthesise, place and route the unit on an ECP5 (Fmax, cost)")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     p.add_argument("--device", type=_choice_of("--device", DEVICES), default=None,
                    help="nextpnr-ecp5 device (default: the scene's hardware.target, ecp5-25k -> 25k)")
-    p.add_argument("--package", type=_choice_of("--package", PACKAGES), default="CABGA256")
+    p.add_argument("--package", type=_choice_of("--package", PACKAGES), default="CABGA256",
+                   help="nextpnr-ecp5 package (default CABGA256)")
     p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
                    help="MHz to meet: tries multiplier_stages 0 .. 4 and picks the cheapest that meets it")
     p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3, help="placement seeds (default 3)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_synth)
     return p
 

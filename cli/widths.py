@@ -75,9 +75,9 @@ def cmd_widths(args):
 
 def add_parser(subparsers):
     """Add ``widths`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("widths", help="the cheapest widths and structure that meet the scene's [budget]")
-    p.add_argument("scene")
-    p.add_argument("--json", action="store_true")
+    p = subparsers.add_parser("widths", description="Search the cheapest widths and structure that meet the scene's [budget] on every input code of every material, and show that dropping any one bit breaks it.", help="the cheapest widths and structure that meet the scene's [budget]")
+    p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_widths)
     return p

@@ -19,6 +19,7 @@ layout), so that a user's own testbench needs nothing else. Two port styles
 
 import json
 import re
+from fnmatch import fnmatch
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -458,11 +459,18 @@ def manifest(spec, materials_meta=None, name=TOP, ports="native"):
     return _manifest(spec, structure(spec), check_name(name), check_ports(ports), materials_meta)
 
 
+#: What running the written testbench leaves in the directory (the README's
+#: commands): an output directory may hold these besides the written files;
+#: they go with the previous output.
+SIMULATOR_PRODUCTS = ("tb", "obj_dir", "*.vcd")
+
+
 def _is_previous_output(path):
-    """Whether ``path`` is a directory that holds only files written by
-    :func:`emit` (a Verilog file, its manifest and what ``extra`` adds)."""
-    manifests = [p for p in path.iterdir() if p.suffix == ".json"]
-    for m in manifests:
+    """Whether ``path`` is a directory that holds the files a previous
+    :func:`emit` wrote (its manifest's ``written``), and besides them only
+    :data:`SIMULATOR_PRODUCTS`."""
+    names = {p.name for p in path.iterdir()}
+    for m in path.glob("*.json"):
         try:
             data = json.loads(m.read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -470,7 +478,8 @@ def _is_previous_output(path):
         if not (isinstance(data, dict) and data.get("generator") == GENERATOR
                 and isinstance(data.get("written"), list)):
             continue
-        if {p.name for p in path.iterdir()} == set(data["written"]):
+        rest = names - set(data["written"])
+        if set(data["written"]) <= names and all(any(fnmatch(n, g) for g in SIMULATOR_PRODUCTS) for n in rest):
             return True
     return False
 
@@ -490,7 +499,8 @@ def emit(spec, out_dir, materials_meta=None, name=TOP, ports="native", extra=Non
         and what was pruned.
     out_dir : str or os.PathLike
         Created if missing. An existing directory must be empty or hold only
-        the files of a previous :func:`emit`.
+        the files of a previous :func:`emit` (and what running its testbench
+        left, :data:`SIMULATOR_PRODUCTS`, which is replaced with it).
     materials_meta : None, sequence or mapping
         Extra JSON data per material (for example its fit), one mapping per
         ROM entry or a mapping by material name; stored under ``"meta"``.

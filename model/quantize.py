@@ -167,12 +167,26 @@ def quantize(cubic, cfg, name):
     steps = (cfg.pa.frac_bits, cfg.pb.frac_bits, cfg.pc.frac_bits, cfg.out.frac_bits)
     coarsest = cfg.c.frac_bits - min(cfg.c.frac_bits, *steps)
     limit = MAX_ADJUST << coarsest
-    for adjust in range(limit):
-        trial = MaterialCodes(name, cubic.n, mat.a, mat.b, mat.c + adjust, cutoff, adjust)
-        if not cfg.c.fits(trial.c):
-            break
-        if evaluate_exact(cfg, Rom(cfg, [trial]), 0, one) == cfg.full_scale:
-            return trial
+
+    def trial(adjust):
+        return MaterialCodes(name, cubic.n, mat.a, mat.b, mat.c + adjust, cutoff, adjust)
+
+    # The output at x = 1.0 never falls as c grows (every step from c to it is
+    # monotone), so the fewest ulps that reach full scale are found by
+    # bisection, among the adjusts whose c still fits its format: a linear
+    # scan would take 2^coarsest steps when a product keeps few bits.
+    end = max(0, min(limit, cfg.c.max_code - mat.c + 1))
+    lo, hi = 0, end
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if evaluate_exact(cfg, Rom(cfg, [trial(mid)]), 0, one) >= cfg.full_scale:
+            hi = mid
+        else:
+            lo = mid + 1
+    if lo < end:
+        found = trial(lo)
+        if evaluate_exact(cfg, Rom(cfg, [found]), 0, one) == cfg.full_scale:
+            return found
     raise ConfigError(f"material {name!r}: x = 1.0 does not give full scale within {limit} ulps of c "
                       f"(a + b + c = {cubic.a + cubic.b + cubic.c:.6g}, expected 1)")
 

@@ -1,0 +1,152 @@
+"""``cubispec generate``: a unit from the command line alone, no scene file.
+
+The flags become a scene (``DIR/scene.toml``, written beside the outputs so
+the run can be repeated and edited); a budget lets the width search choose
+the widths and the structure, a clock lets the depth chooser pick the
+pipeline depth; then the Verilog, its manifest and a summary are written as
+``cubispec verilog`` writes them.
+"""
+
+import argparse
+import json
+import re
+
+from cubispec.cli.args import integer, number
+from cubispec.cli.common import output_dir
+from cubispec.cli.verilog import add_unit_options, choose_depth, write_unit
+from cubispec.model.errors import ConfigError
+from cubispec.tools.output import progress as _progress
+
+__all__ = ["add_parser", "scene_text"]
+
+SCENE_NAME = "scene.toml"
+SUMMARY_NAME = "summary.md"
+_BUDGET_KEY = re.compile(r"^\s*(epicentre_rel|blooming_abs|total_abs)\s*=\s*(.+)$")
+
+
+def _budget(text):
+    """``"fit + 4 ulp"`` (the whole-range absolute error) or ``"metric=value"``."""
+    m = _BUDGET_KEY.match(text)
+    key, value = (m.group(1), m.group(2).strip()) if m else ("total_abs", text.strip())
+    from cubispec.model.budget import parse_term
+    try:
+        parse_term(key, value)
+    except ConfigError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return key, value
+
+
+def _toml(value):
+    return json.dumps(value) if isinstance(value, str) else repr(value)
+
+
+def _material_name(n):
+    return "n" + f"{n:g}".replace(".", "_").replace("+", "")
+
+
+def scene_text(args, stages=None, chosen=None):
+    """The scene the flags describe, as TOML; ``stages`` the chosen depth,
+    ``chosen`` the widths a budget chose (recorded as comments)."""
+    lines = ["# Written by cubispec generate; `cubispec verilog scene.toml -o DIR` repeats it.", ""]
+    dp = {k: v for k, v in (("input_bits", args.input_bits), ("output_bits", args.output_bits),
+                            ("structure", args.structure)) if v is not None}
+    if dp:
+        lines.append("[datapath]")
+        lines += [f"{k} = {_toml(v)}" for k, v in dp.items()]
+        lines.append("")
+    hw = {"multiplier_stages": stages, "user_bits": args.user_bits or None, "clock_mhz": args.clock}
+    hw = {k: v for k, v in hw.items() if v is not None}
+    if hw:
+        lines.append("[hardware]")
+        lines += [f"{k} = {_toml(v)}" for k, v in hw.items()]
+        lines.append("")
+    if args.budget:
+        lines.append("[budget]")
+        lines += [f"{k} = {_toml(v)}" for k, v in args.budget]
+        if chosen:
+            lines.append("# the width search chose: " + ", ".join(f"{k} = {_toml(v)}" for k, v in chosen.items()))
+        lines.append("")
+    for n in args.n:
+        lines += ["[[material]]", f"name = {_toml(_material_name(n))}", f"n = {int(n) if n.is_integer() else n!r}", ""]
+    return "\n".join(lines)
+
+
+def _check(args):
+    if args.vectors is not None and not args.testbench:
+        raise ConfigError("cubispec generate: --vectors needs --testbench")
+    seen = set()
+    for n in args.n:
+        if n in seen:
+            raise ConfigError(f"cubispec generate: --n {n:g} is given twice (one material per exponent)")
+        seen.add(n)
+    keys = [k for k, _ in args.budget]
+    if len(set(keys)) != len(keys):
+        raise ConfigError("cubispec generate: --budget bounds one metric twice")
+    if args.budget and args.structure is not None:
+        raise ConfigError("cubispec generate: --structure cannot be given with --budget (the width search "
+                          "chooses the structure)")
+
+
+def cmd_generate(args):
+    from cubispec.analysis.measure import material_rows
+    from cubispec.hw.cost import plan_scene
+    from cubispec.model.scene import parse_scene
+    from cubispec.report.summary import summary_markdown
+    _check(args)
+    output_dir(args.output)
+    where = f"{args.output}/{SCENE_NAME}"
+    p = plan_scene(parse_scene(scene_text(args), where), progress=_progress)
+    spec, choice = p.unit, None
+    if args.clock is not None:
+        spec, choice = choose_depth(p, args.clock, args.seeds)
+    chosen = None
+    if args.budget:
+        from cubispec.model.budget import searched_keys
+        from cubispec.model.scene import DEFAULTS
+        chosen = {"structure": p.cfg.structure,
+                  **{k: p.scene.datapath[k] for k in searched_keys(DEFAULTS["datapath"])}}
+    text = scene_text(args, stages=spec.multiplier_stages, chosen=chosen)
+    # The scene as written must give this unit again.
+    again = plan_scene(parse_scene(text, where))
+    if again.unit.replace(multiplier_stages=spec.multiplier_stages) != spec:
+        raise AssertionError("the written scene does not reproduce the unit")
+    extra = {SCENE_NAME: text, SUMMARY_NAME: summary_markdown(again, material_rows(again))}
+    manifest = write_unit(again, args, extra=extra, spec=spec)
+    print(f"wrote {', '.join(manifest['written'])} in {args.output}")
+    print(f"unit: module {manifest['top']}, {manifest['port_style']} ports, {spec.cfg.structure} form, "
+          f"input {spec.cfg.x!r}, output {spec.cfg.out!r}, multiplier_stages {spec.multiplier_stages}, "
+          f"latency {manifest['latency']} cycles, {len(spec.rom)} material(s)"
+          + (f", {spec.user_bits} user bits" if spec.user_bits else ""))
+    if chosen:
+        print("chosen for the budget: " + ", ".join(f"{k} = {v}" for k, v in chosen.items()))
+    if choice is not None:
+        print(f"depth: {choice.reason}")
+        if not choice.met:
+            return 1
+    return 0
+
+
+def add_parser(sub):
+    """Add ``generate`` to the CLI's subparsers; returns the parser (``func`` set)."""
+    p = sub.add_parser("generate", help="a unit from flags alone (no scene file): scene, Verilog, manifest, summary",
+                       description="Make a scene from the flags (written as DIR/scene.toml), choose widths and "
+                                   "structure for --budget and a depth for --clock, and write the unit as "
+                                   "`cubispec verilog` does, with summary.md. Example: cubispec generate --n 5 "
+                                   "--n 45 --n 1000 --budget 'fit + 4 ulp' --testbench -o unit")
+    p.add_argument("--n", type=number("--n", lo=1), action="append", required=True, metavar="N",
+                   help="a material's shininess exponent (>= 1); repeat for more materials")
+    p.add_argument("--input-bits", type=integer("--input-bits", 2, 32), default=None,
+                   help="x = cos(gamma) as UQ1.(bits - 1) (default 16; the width search's choice with --budget)")
+    p.add_argument("--output-bits", type=integer("--output-bits", 1, 32), default=None,
+                   help="y as UQ0.bits (default 16)")
+    p.add_argument("--structure", choices=("direct", "horner", "shifted"), default=None,
+                   help="evaluation structure without --budget (default direct; docs/fixed-point.md)")
+    p.add_argument("--budget", type=_budget, action="append", default=[], metavar="TERM",
+                   help="an error bound for every material: 'fit + 4 ulp' bounds the whole-range absolute error; "
+                        "'epicentre_rel=3 %%', 'blooming_abs=...' or 'total_abs=...' name the metric "
+                        "(docs/widths.md); repeatable")
+    p.add_argument("--user-bits", type=integer("--user-bits", 0, 64), default=0,
+                   help="sideband bits carried beside each value (default 0)")
+    add_unit_options(p)
+    p.set_defaults(func=cmd_generate)
+    return p
