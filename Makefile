@@ -17,7 +17,7 @@ OUT    ?= out
 PYTEST_ARGS ?=
 LOCK_VENV := build/lock-venv
 
-.PHONY: setup demo test bench lint docs lock clean
+.PHONY: setup system demo test bench lint docs lock clean
 
 setup: $(STAMP)
 
@@ -30,10 +30,22 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(PY) -m pip check
 	@touch $(STAMP)
 
+# Debian tools the tests run besides the venv's: Icarus Verilog runs the
+# written testbench (docs/integration.md). Installed only when missing.
+DEBIAN_TOOLS := iverilog
+system:
+	@missing=""; for t in $(DEBIAN_TOOLS); do command -v $$t >/dev/null || missing="$$missing $$t"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing Debian packages:$$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
+	  else echo "make: the tests need$$missing (Debian:$$missing); install it, or run as root with apt-get" >&2; exit 1; fi; \
+	fi
+
 demo: setup
 	$(VENV)/bin/cubispec demo $(SCENE) -o $(OUT)
 
-test: setup
+test: setup system
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 bench: setup

@@ -97,7 +97,7 @@ def _testbench(spec, name, style, count, word_width, seed):
     mw = material_width(spec.rom) if len(spec.rom) > 1 else 0
     limit = 50 * count + 100 * st.latency + 1000
     if style == "native":
-        clk, rst_on, rst_off = "clk", "rst = 1'b1", "rst = 1'b0"
+        rst_on, rst_off = "rst = 1'b1", "rst = 1'b0"
         conns = ["clk", "rst", "i_valid", "i_ready", "i_x", *(["i_material"] if mw else []), *(["i_user"] if ub else []),
                  "o_valid", "o_ready", "o_y", *(["o_user"] if ub else [])]
         hookup = ",\n        ".join(f".{p}({p})" for p in conns)
@@ -105,7 +105,7 @@ def _testbench(spec, name, style, count, word_width, seed):
     else:
         td = tdata_layout(spec)
         fields = td["s_axis_tdata"]["fields"]
-        clk, rst_on, rst_off = "clk", "aresetn = 1'b0", "aresetn = 1'b1"
+        rst_on, rst_off = "aresetn = 1'b0", "aresetn = 1'b1"
         sw, mwid = td["s_axis_tdata"]["width"], td["m_axis_tdata"]["width"]
         parts = [f"s_axis_tdata[{fields['x']['lsb'] + xw - 1}:{fields['x']['lsb']}] = i_x;"]
         if mw:
@@ -134,9 +134,9 @@ def _testbench(spec, name, style, count, word_width, seed):
                    f"      user_of = p[63:{64 - ub}];\n    end\n  endfunction\n")
     drive_user = "      i_user = user_of(sent);\n" if ub else ""
     drive_mat = f"      i_material = {vec_field('sent', yw + xw, mw)};\n" if mw else ""
-    check_user = (f"        if (o_user !== user_of(got)) begin\n"
-                  f"          $display(\"FAIL vector %0d: user bits %h, its input carried %h\", got, o_user, "
-                  f"user_of(got));\n          $fatal(1);\n        end\n" if ub else "")
+    check_user = ("        if (o_user !== user_of(got)) begin\n"
+                  "          $display(\"FAIL vector %0d: user bits %h, its input carried %h\", got, o_user, "
+                  "user_of(got));\n          $fatal(1);\n        end\n" if ub else "")
     held_user = " || o_user !== held_user" if ub else ""
     save_user = "      held_user = o_user;\n" if ub else ""
     held_user_decl = f"  reg [{ub - 1}:0] held_user;\n" if ub else ""

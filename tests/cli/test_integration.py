@@ -157,3 +157,30 @@ def test_every_command_and_argument_has_help():
         assert p.description, f"{name} has no description"
         for a in _actions(p):
             assert a.help, f"{name} {a.option_strings or a.dest} has no help text"
+
+
+def test_api_defaults_are_the_scene_defaults(root):
+    """UnitSpec's defaults are the scene file's, and SpecularUnit.from_scene
+    honours a [budget] as every command does."""
+    import dataclasses
+    from cubispec.hw import SpecularUnit
+    from cubispec.model.scene import DEFAULTS
+    from cubispec.model.unit import UnitSpec
+    defaults = {f.name: f.default for f in dataclasses.fields(UnitSpec) if f.default is not dataclasses.MISSING}
+    assert defaults == {k: DEFAULTS["hardware"][k] for k in ("multiplier_stages", "prune", "user_bits")}
+    unit = SpecularUnit.from_scene(root / "scenes" / "budget.toml")
+    chosen = plan_scene(root / "scenes" / "budget.toml")
+    assert unit.spec == chosen.unit
+    assert unit.cfg != plan(load_scene(root / "scenes" / "default.toml")).cfg
+
+
+def test_verilog_clock_writes_the_chosen_depth(cli, tmp_path):
+    """--clock synthesises depths from 0 up and writes the first that meets
+    the clock (one seed, a small unit, a slow clock: depth 0 meets it)."""
+    scene = tmp_path / "tiny.toml"
+    scene.write_text('[datapath]\ninput_bits = 8\noutput_bits = 8\n[[material]]\nname = "a"\nn = 5\n')
+    out = tmp_path / "rtl"
+    res = cli("verilog", scene, "-o", out, "--clock", "10", "--seeds", "1", timeout=900)
+    assert res.returncode == 0, res.stderr
+    data = json.loads((out / "specular.json").read_text())
+    assert data["multiplier_stages"] == 0 and "depth: multiplier_stages = 0 meets 10 MHz" in res.stdout
