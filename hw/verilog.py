@@ -260,6 +260,9 @@ def ports_of(text, top=TOP):
 def _text(spec, st, name, style):
     top = _Top(spec, style)
     expected = top.header
+    documented = PORTS if style == "native" else AXIS_PORTS
+    if expected != [p for p in documented if p in expected]:
+        raise AssertionError(f"ports {expected} are not in the documented order {documented}")
     body = amaranth_verilog.convert(top, name=name, emit_src=False, ports=top.ports)
     found = ports_of(body, name)
     if sorted(found) != sorted(expected) or len(_MODULE_RE.findall(body)) != 1:
