@@ -1,7 +1,8 @@
 """The ``cubispec`` command line.
 
 Every bad flag, value or scene ends with one line on stderr and exit status 2;
-a failed proof (a mismatch) with exit status 1.
+a failed proof (a mismatch), or a clock that ``synth`` or ``verilog --clock``
+cannot meet, with exit status 1.
 """
 
 import argparse

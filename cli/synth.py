@@ -36,7 +36,7 @@ def add_parser(subparsers):
 
 
 def cmd_synth(args):
-    """``cubispec synth``: returns the exit status (1 when a tool fails)."""
+    """``cubispec synth``: returns the exit status (1 when a tool fails or the clock is not met)."""
     from cubispec.hw.cost import plan_scene
     p = plan_scene(args.scene)
     try:
@@ -45,10 +45,10 @@ def cmd_synth(args):
     except SynthError as e:
         print(f"cubispec synth: {e}", file=sys.stderr)
         return 1
+    u, b = out["unit"], out["baseline"]
     if args.json:
         print(json.dumps(scene_report(out, args.scene), indent=2))
-        return 0
-    u, b = out["unit"], out["baseline"]
+        return _clock_status(u)
     print(f"scene {args.scene}: ECP5-{u.device} {u.package}, multiplier_stages = {out['stages']}, "
           f"seeds {', '.join(map(str, u.seeds))}")
     if out["choice"] is not None:
@@ -63,4 +63,13 @@ def cmd_synth(args):
         print(f"baseline:  bare 18x18 multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
               f"{b.fmax_max:.1f}); unit / baseline = {out['ratio']:.3f}")
     print(f"critical:  {path_text(u.critical_path)}")
-    return 0
+    return _clock_status(u)
+
+
+def _clock_status(u):
+    """0 when the unit meets its clock; else 1, with one line on stderr."""
+    if u.clock_met:
+        return 0
+    print(f"cubispec synth: the clock is not met: {u.fmax_mhz:.1f} MHz (median of {len(u.seeds)} seed(s)) "
+          f"is below {u.clock_mhz:g} MHz", file=sys.stderr)
+    return 1

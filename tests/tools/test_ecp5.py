@@ -255,3 +255,10 @@ def test_cli_synth(cli, tmp_path, monkeypatch):
     res = cli("synth", scene, "--seeds", "0")
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
     assert "--seeds must be an integer" in res.stderr
+    # A clock the unit cannot meet: the summary, then exit 1 and one line that says so.
+    fast = tmp_path / "fast.toml"
+    fast.write_text(TINY.replace("clock_mhz = 50", "clock_mhz = 5000"))
+    res = cli("synth", fast, "--seeds", "1")
+    assert res.returncode == 1 and "NOT met" in res.stdout, res.stderr
+    assert res.stderr.strip().splitlines()[-1].startswith("cubispec synth: the clock is not met: ")
+    assert "below 5000 MHz" in res.stderr
