@@ -41,7 +41,8 @@ def add_unit_options(p):
                    help="also write testbench.v (self-checking, Icarus and Verilator), vectors.hex and "
                         "NAME_inst.v (an instantiation template)")
     p.add_argument("--vectors", type=integer("--vectors", 1), default=None, metavar="N",
-                   help="with --testbench: N random vectors instead of every input code of every material")
+                   help="with --testbench: N random vectors instead of every input code of every material "
+                        "(a testbench holds at most 4,194,304)")
     p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
                    metavar="MHZ", help="synthesise the unit at multiplier_stages 0 .. 4 on the scene's target and "
                                        "write the cheapest depth that meets MHZ (as `synth --clock`; cached); "
@@ -60,11 +61,12 @@ def choose_depth(p, clock, seeds):
 
 def write_unit(p, args, extra=None, spec=None):
     """Write the unit of plan ``p`` (or ``spec``) as ``args`` asks; returns the manifest."""
-    from cubispec.hw.testbench import testbench_files
+    from cubispec.hw.testbench import check_vectors, testbench_files
     from cubispec.hw.verilog import emit
     spec = spec or p.unit
     files = dict(extra or {})
     if args.testbench:
+        check_vectors(spec, args.vectors)
         _progress("writing the testbench and its vectors")
         files.update(testbench_files(spec, args.name, args.ports, vectors=args.vectors))
     return emit(spec, args.output, name=args.name, ports=args.ports, extra=files)

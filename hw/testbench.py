@@ -25,17 +25,21 @@ bit position), computed in the testbench, not stored.
 
 import numpy as np
 
+from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.unit import require_spec
 from .unit import material_width, structure
 from .verilog import TOP, check_name, check_ports, file_names, manifest, tdata_layout
 
-__all__ = ["TESTBENCH_NAME", "VECTORS_NAME", "template_name", "stimulus", "testbench_files"]
+__all__ = ["TESTBENCH_NAME", "VECTORS_NAME", "MAX_VECTORS", "template_name", "check_vectors", "stimulus", "testbench_files"]
 
 TESTBENCH_NAME = "testbench.v"
 VECTORS_NAME = "vectors.hex"
 #: Percent chance per cycle that the testbench offers an input / takes an output.
 VALID_PERCENT, READY_PERCENT = 80, 70
+#: The most vectors one testbench holds: vectors.hex stays under about 60 MB
+#: and the simulators' memory of it under about 1 GB.
+MAX_VECTORS = 1 << 22
 
 
 def template_name(name=TOP):
@@ -43,16 +47,28 @@ def template_name(name=TOP):
     return f"{name}_inst.v"
 
 
+def check_vectors(spec, vectors):
+    """A :class:`ConfigError` unless a testbench of ``spec`` can hold
+    ``vectors`` random vectors, or (``None``) every input code of every
+    material: at most :data:`MAX_VECTORS`."""
+    if vectors is None:
+        total = (spec.cfg.x.max_code + 1) * len(spec.rom)
+        if total > MAX_VECTORS:
+            raise ConfigError(f"every input code of every material is {total:,} vectors, more than a testbench "
+                              f"holds ({MAX_VECTORS:,}); ask for random ones (--vectors N)")
+    elif isinstance(vectors, bool) or not isinstance(vectors, int) or not 1 <= vectors <= MAX_VECTORS:
+        raise ConfigError(f"vectors must be an integer in 1 .. {MAX_VECTORS}, not {vectors!r}")
+
+
 def stimulus(spec, vectors=None, seed=1):
     """``(material, x)`` arrays: every input code of every material
     (material-major), or ``vectors`` random ones (seeded)."""
     cfg, rom = spec.cfg, spec.rom
     codes = cfg.x.max_code + 1
+    check_vectors(spec, vectors)
     if vectors is None:
         return np.repeat(np.arange(len(rom), dtype=np.int64), codes), np.tile(np.arange(codes, dtype=np.int64),
                                                                                len(rom))
-    if isinstance(vectors, bool) or not isinstance(vectors, int) or vectors < 1:
-        raise ValueError(f"vectors must be an integer >= 1, not {vectors!r}")
     rng = np.random.default_rng(seed)
     return (rng.integers(0, len(rom), size=vectors, dtype=np.int64),
             rng.integers(0, codes, size=vectors, dtype=np.int64))

@@ -478,11 +478,14 @@ def _is_previous_output(path):
             data = json.loads(m.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue
-        if not (isinstance(data, dict) and data.get("generator") == GENERATOR
-                and isinstance(data.get("written"), list)):
+        if not (isinstance(data, dict) and data.get("generator") == GENERATOR):
             continue
-        rest = names - set(data["written"])
-        if set(data["written"]) <= names and all(any(fnmatch(n, g) for g in SIMULATOR_PRODUCTS) for n in rest):
+        # Manifests before version 2 list no files: they came with their Verilog only.
+        written = data.get("written", [m.name, str(data.get("verilog"))])
+        if not isinstance(written, list):
+            continue
+        rest = names - set(written)
+        if set(written) <= names and all(any(fnmatch(n, g) for g in SIMULATOR_PRODUCTS) for n in rest):
             return True
     return False
 

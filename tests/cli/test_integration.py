@@ -1,3 +1,4 @@
+# amaranth: UnusedElaboratable=no
 """The integration commands end to end: ``verilog`` with --name, --ports and
 --testbench, ``generate`` without a scene file, every shipped scene, and a
 description and help text for every subcommand and argument."""
@@ -75,6 +76,21 @@ def test_verilog_bad_options(cli, root, tmp_path, args, needle):
     line = one_line_error(cli("verilog", root / "scenes" / "default.toml", "-o", out, *args))
     assert needle in line, line
     assert not out.exists()
+
+
+def test_testbench_too_large_for_every_code(cli, tmp_path):
+    """24 input bits: every code is 16 M vectors, more than a testbench holds;
+    one line that names --vectors, nothing written; with --vectors it works."""
+    scene = tmp_path / "wide.toml"
+    scene.write_text('[datapath]\ninput_bits = 24\nstructure = "shifted"\n[[material]]\nname = "m"\nn = 10000\n')
+    out = tmp_path / "rtl"
+    line = one_line_error(cli("verilog", scene, "-o", out, "--testbench"))
+    assert "16,777,216 vectors" in line and "--vectors N" in line and "4,194,304" in line and not out.exists()
+    line = one_line_error(cli("verilog", scene, "-o", out, "--testbench", "--vectors", str((1 << 22) + 1)))
+    assert "vectors must be an integer in 1 .. 4194304" in line and not out.exists()
+    res = cli("verilog", scene, "-o", out, "--testbench", "--vectors", "500")
+    assert res.returncode == 0, res.stderr
+    icarus_passes(out, "specular.v", 500)
 
 
 def test_generate_without_a_scene_file(cli, tmp_path):

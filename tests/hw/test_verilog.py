@@ -304,3 +304,16 @@ def test_verilator_lint_clean_styles(tmp_path, ports, user_bits, names, k):
     code, output = lint(tmp_path / "rtl" / "shade_unit.v")
     assert code == 0, output
     assert "%Warning" not in output and "%Error" not in output, output
+
+
+def test_output_of_an_earlier_version_is_replaced(tmp_path):
+    """A directory with the pair an earlier cubispec wrote (manifest version 1,
+    no list of files) is its own output: it is replaced, not refused."""
+    cfg, rom = scene(["n45"])
+    out = tmp_path / "rtl"
+    out.mkdir()
+    (out / VERILOG_NAME).write_text("module specular; endmodule\n")
+    (out / MANIFEST_NAME).write_text(json.dumps({"generator": GENERATOR, "manifest_version": 1,
+                                                 "verilog": VERILOG_NAME}))
+    data = emit(UnitSpec(cfg, rom, 1), out)
+    assert sorted(p.name for p in out.iterdir()) == sorted(data["written"]) == [MANIFEST_NAME, VERILOG_NAME]
