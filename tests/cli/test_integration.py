@@ -1,4 +1,3 @@
-# amaranth: UnusedElaboratable=no
 """The integration commands end to end: ``verilog`` with --name, --ports and
 --testbench, ``generate`` without a scene file, every shipped scene, and a
 description and help text for every subcommand and argument."""
@@ -8,6 +7,7 @@ import shutil
 import subprocess
 
 import pytest
+from amaranth.hdl import Fragment
 
 from cubispec.cli.main import build_parser
 from cubispec.hw.cost import plan_scene
@@ -185,6 +185,7 @@ def test_api_defaults_are_the_scene_defaults(root):
     defaults = {f.name: f.default for f in dataclasses.fields(UnitSpec) if f.default is not dataclasses.MISSING}
     assert defaults == {k: DEFAULTS["hardware"][k] for k in ("multiplier_stages", "prune", "user_bits")}
     unit = SpecularUnit.from_scene(root / "scenes" / "budget.toml")
+    Fragment.get(unit, None)         # it elaborates (and is used)
     chosen = plan_scene(root / "scenes" / "budget.toml")
     assert unit.spec == chosen.unit
     assert unit.cfg != plan(load_scene(root / "scenes" / "default.toml")).cfg
