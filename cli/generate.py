@@ -47,7 +47,9 @@ def _material_name(n):
 def scene_text(args, stages=None, chosen=None):
     """The scene the flags describe, as TOML; ``stages`` the chosen depth,
     ``chosen`` the widths a budget chose (recorded as comments)."""
-    lines = ["# Written by cubispec generate; `cubispec verilog scene.toml -o DIR` repeats it.", ""]
+    flags = f" --name {args.name} --ports {args.ports}" + (" --testbench" if args.testbench else "")
+    flags += f" --vectors {args.vectors}" if args.vectors else ""
+    lines = [f"# Written by cubispec generate; `cubispec verilog scene.toml -o DIR{flags}` repeats it.", ""]
     dp = {k: v for k, v in (("input_bits", args.input_bits), ("output_bits", args.output_bits),
                             ("structure", args.structure)) if v is not None}
     if dp:
