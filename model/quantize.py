@@ -172,14 +172,22 @@ def quantize(cubic, cfg, name):
         return MaterialCodes(name, cubic.n, mat.a, mat.b, mat.c + adjust, cutoff, adjust)
 
     # The output at x = 1.0 never falls as c grows (every step from c to it is
-    # monotone), so the fewest ulps that reach full scale are found by
-    # bisection, among the adjusts whose c still fits its format: a linear
-    # scan would take 2^coarsest steps when a product keeps few bits.
+    # monotone), so the fewest ulps that reach full scale are found by a
+    # galloping search (0, 1, 3, 7, ... then bisection), among the adjusts
+    # whose c still fits its format: as fast as a scan when no adjust is
+    # needed, where a scan would take 2^coarsest steps when a product keeps
+    # few bits.
     end = max(0, min(limit, cfg.c.max_code - mat.c + 1))
-    lo, hi = 0, end
+
+    def reaches(adjust):
+        return evaluate_exact(cfg, Rom(cfg, [trial(adjust)]), 0, one) >= cfg.full_scale
+    lo, step = 0, 1
+    while lo < end and not reaches(lo):
+        lo, step = min(end, lo + step), step * 2
+    hi, lo = lo, max(0, lo - step // 2 + 1) if lo else 0
     while lo < hi:
         mid = (lo + hi) // 2
-        if evaluate_exact(cfg, Rom(cfg, [trial(mid)]), 0, one) >= cfg.full_scale:
+        if reaches(mid):
             hi = mid
         else:
             lo = mid + 1
