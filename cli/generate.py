@@ -13,7 +13,8 @@ import re
 
 from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir
-from cubispec.cli.verilog import add_unit_options, choose_depth, write_unit
+from cubispec.cli.verilog import add_unit_options, depth_for_clock, write_unit
+from cubispec.model.budget import METRICS, parse_term
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 
@@ -21,14 +22,13 @@ __all__ = ["add_parser", "scene_text"]
 
 SCENE_NAME = "scene.toml"
 SUMMARY_NAME = "summary.md"
-_BUDGET_KEY = re.compile(r"^\s*(epicentre_rel|blooming_abs|total_abs)\s*=\s*(.+)$")
+_BUDGET_KEY = re.compile(rf"^\s*({'|'.join(METRICS)})\s*=\s*(.+)$")
 
 
 def _budget(text):
     """``"fit + 4 ulp"`` (the whole-range absolute error) or ``"metric=value"``."""
     m = _BUDGET_KEY.match(text)
     key, value = (m.group(1), m.group(2).strip()) if m else ("total_abs", text.strip())
-    from cubispec.model.budget import parse_term
     try:
         parse_term(key, value)
     except ConfigError as e:
@@ -100,7 +100,7 @@ def cmd_generate(args):
     p = plan_scene(parse_scene(scene_text(args), where), progress=_progress)
     spec, choice = p.unit, None
     if args.clock is not None:
-        spec, choice = choose_depth(p, args.clock, args.seeds)
+        spec, choice = depth_for_clock(p, args.clock, args.seeds)
     chosen = None
     if args.budget:
         from cubispec.model.budget import searched_keys

@@ -9,7 +9,7 @@ from cubispec.cli.common import output_dir, plan_of
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 
-__all__ = ["add_parser", "add_unit_options", "write_unit"]
+__all__ = ["add_parser", "add_unit_options", "depth_for_clock", "write_unit"]
 
 
 def _module_name(text):
@@ -51,7 +51,7 @@ def add_unit_options(p):
                    help="with --clock: placement seeds per depth (default 3; Fmax is their median)")
 
 
-def choose_depth(p, clock, seeds):
+def depth_for_clock(p, clock, seeds):
     """``(plan's unit at the depth chosen for clock, DepthChoice)``; the
     synthesis of :func:`cubispec.analysis.synthesis.synth_scene`."""
     from cubispec.analysis.synthesis import synth_scene
@@ -79,7 +79,7 @@ def cmd_verilog(args):
     p = plan_of(args.scene)
     spec, choice = p.unit, None
     if args.clock is not None:
-        spec, choice = choose_depth(p, args.clock, args.seeds)
+        spec, choice = depth_for_clock(p, args.clock, args.seeds)
     manifest = write_unit(p, args, spec=spec)
     print(f"wrote {', '.join(manifest['written'])} in {args.output} (module {manifest['top']}, "
           f"{manifest['port_style']} ports, latency {manifest['latency']} cycles, {len(p.rom)} material(s))")
