@@ -13,7 +13,7 @@ import re
 
 from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir
-from cubispec.cli.verilog import add_unit_options, depth_for_clock, write_unit
+from cubispec.cli.verilog import add_unit_options, depth_for_clock, depth_status, write_unit
 from cubispec.model.budget import METRICS, parse_term
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
@@ -121,11 +121,7 @@ def cmd_generate(args):
           + (f", {spec.user_bits} user bits" if spec.user_bits else ""))
     if chosen:
         print("chosen for the budget: " + ", ".join(f"{k} = {v}" for k, v in chosen.items()))
-    if choice is not None:
-        print(f"depth: {choice.reason}")
-        if not choice.met:
-            return 1
-    return 0
+    return depth_status(choice, args.clock, "generate")
 
 
 def add_parser(sub):

@@ -9,7 +9,7 @@ from cubispec.cli.common import output_dir, plan_of
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 
-__all__ = ["add_parser", "add_unit_options", "depth_for_clock", "write_unit"]
+__all__ = ["add_parser", "add_unit_options", "depth_for_clock", "depth_status", "write_unit"]
 
 
 def _module_name(text):
@@ -83,12 +83,20 @@ def cmd_verilog(args):
     manifest = write_unit(p, args, spec=spec)
     print(f"wrote {', '.join(manifest['written'])} in {args.output} (module {manifest['top']}, "
           f"{manifest['port_style']} ports, latency {manifest['latency']} cycles, {len(p.rom)} material(s))")
-    if choice is not None:
-        print(f"depth: {choice.reason}")
-        if not choice.met:
-            print(f"cubispec verilog: {args.clock:g} MHz is not met by any depth; wrote the fastest", file=sys.stderr)
-            return 1
-    return 0
+    return depth_status(choice, args.clock, "verilog")
+
+
+def depth_status(choice, clock, command):
+    """The exit status of a command that chose a depth (``choice``, or
+    ``None`` without ``--clock``): 0, or 1 with one line on stderr when no
+    depth meets ``clock``."""
+    if choice is None:
+        return 0
+    print(f"depth: {choice.reason}")
+    if choice.met:
+        return 0
+    print(f"cubispec {command}: {clock:g} MHz is not met by any depth; wrote the fastest", file=sys.stderr)
+    return 1
 
 
 def add_parser(sub):
