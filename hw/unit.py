@@ -178,11 +178,12 @@ class UnitPorts:
         self.o_valid, self.o_ready, self.o_y, self.o_user = o_valid, o_ready, o_y, o_user
 
     @classmethod
-    def signals(cls, spec, prefix=""):
-        """Fresh signals for every port of ``spec``, named ``prefix + name``
-        (``i_material``/``i_user``/``o_user`` only where the unit has them)."""
+    def signals(cls, spec):
+        """Fresh signals for every port of ``spec``, named as the native
+        Verilog ports (``i_material``/``i_user``/``o_user`` only where the
+        unit has them)."""
         def sig(name, width=1):
-            return Signal(width, name=prefix + name)
+            return Signal(width, name=name)
         mat = sig("i_material", material_width(spec.rom)) if len(spec.rom) > 1 else None
         user = spec.user_bits
         return cls(i_valid=sig("i_valid"), i_ready=sig("i_ready"), i_x=sig("i_x", spec.cfg.x.width), i_material=mat,
