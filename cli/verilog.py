@@ -21,10 +21,11 @@ def _module_name(text):
 
 
 def _port_style(text):
-    from cubispec.hw.verilog import PORT_STYLES
-    if text not in PORT_STYLES:
-        raise argparse.ArgumentTypeError(f"--ports must be one of {', '.join(PORT_STYLES)}, not {text!r}")
-    return text
+    from cubispec.hw.verilog import check_ports
+    try:
+        return check_ports(text)
+    except ConfigError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def add_unit_options(p):

@@ -32,7 +32,7 @@ from ..tools.versions import versions
 from .unit import UnitPorts, build_unit, material_width, structure
 
 __all__ = ["TOP", "VERILOG_NAME", "MANIFEST_NAME", "GENERATOR", "MANIFEST_VERSION", "PORTS", "AXIS_PORTS",
-           "PORT_STYLES", "check_name", "check_ports", "file_names", "tdata_layout", "verilog_text", "manifest",
+           "PORT_STYLES", "check_name", "check_ports", "file_names", "tdata_layout", "port_table", "verilog_text", "manifest",
            "emit", "ports_of"]
 
 TOP = "specular"
@@ -364,6 +364,14 @@ def _axis_ports(spec, st):
     return ports
 
 
+def port_table(spec, ports="native", st=None):
+    """``{port: {direction, width, role, ...}}`` of the unit ``spec`` in the
+    port style ``ports``, in header order: the manifest's ``ports`` (``st``:
+    the unit's :class:`~cubispec.hw.unit.Structure`, when the caller has it)."""
+    st = structure(spec) if st is None else st
+    return (_native_ports if check_ports(ports) == "native" else _axis_ports)(spec, st)
+
+
 def _materials(rom, materials_meta):
     if materials_meta is None:
         metas = [None] * len(rom)
@@ -409,7 +417,7 @@ def _manifest(spec, st, name, style, materials_meta=None):
     digits = (rom.word_width + 3) // 4
     stored_slices, stored_words = rom.pack(st.rom_fields)
     stored_width = sum(w for _, w in stored_slices.values())
-    ports = (_native_ports if style == "native" else _axis_ports)(spec, st)
+    ports = port_table(spec, style, st)
     verilog_name, _ = file_names(name)
     return {
         "generator": GENERATOR,

@@ -66,7 +66,7 @@ def test_verilog_name_ports_testbench(cli, tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (("--name", "module"), "--name: the module name must be a Verilog identifier"),
     (("--name", "3d"), "not '3d'"),
-    (("--ports", "avalon"), "--ports must be one of native, axis, not 'avalon'"),
+    (("--ports", "avalon"), "--ports: the port style must be one of native, axis, not 'avalon'"),
     (("--vectors", "10"), "--vectors needs --testbench"),
     (("--testbench", "--vectors", "0"), "--vectors must be an integer >= 1"),
     (("--clock", "-5"), "--clock must be a positive number"),

@@ -43,8 +43,10 @@ n = 1000
 """
 
 
-def unit(k=1, user=0, materials=3, structure=None):
+def unit(k=1, user=0, materials=3, structure=None, exact=False):
     text = SMALL.format(k=k, user=user, more=MORE if materials > 1 else "")
+    if exact:        # n = 1 and 2: the exact structure (y = x, y = x*x)
+        text = text.replace("n = 5", "n = 1").replace("n = 45", "n = 2").replace("n = 1000", "n = 2.0\nq = 0.4")
     if structure:
         text = text.replace("[hardware]", f'structure = "{structure}"\n[hardware]')
     return plan(parse_scene(text, "t.toml")).unit
@@ -76,12 +78,15 @@ def passed(run, n):
     assert f"PASS {n} vectors" in run.stdout, run.stdout
 
 
-@pytest.mark.parametrize("k,user,materials,ports,vectors", [
-    (1, 0, 3, "native", None), (0, 3, 1, "native", None), (4, 5, 3, "axis", 3000), (2, 0, 1, "axis", None),
-    (4, 64, 3, "native", 2000)])
-def test_icarus_passes(tmp_path, k, user, materials, ports, vectors):
-    """Every port style, with and without user bits and a ROM, each depth kind."""
-    spec = unit(k, user, materials)
+@pytest.mark.parametrize("k,user,materials,ports,vectors,structure", [
+    (1, 0, 3, "native", None, None), (0, 3, 1, "native", None, None), (4, 5, 3, "axis", 3000, None),
+    (2, 0, 1, "axis", None, None), (4, 64, 3, "native", 2000, None), (4, 0, 3, "native", None, "horner"),
+    (1, 2, 3, "axis", 2000, "shifted"), (4, 0, 1, "native", None, "shifted"), (1, 4, 3, "axis", None, "exact")])
+def test_icarus_passes(tmp_path, k, user, materials, ports, vectors, structure):
+    """Every port style and structure, with and without user bits and a ROM, each depth kind."""
+    spec = unit(k, user, materials, structure=None if structure == "exact" else structure,
+                exact=structure == "exact")
+    assert spec.cfg.structure == (structure or "direct")
     out = write(spec, tmp_path / "u", name="shade", ports=ports, vectors=vectors)
     count = vectors or materials * (spec.cfg.x.max_code + 1)
     passed(icarus(out, [TESTBENCH_NAME, "shade.v"]), count)
