@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from cubispec.model.golden import output_codes
-from cubispec.model.metrics import zone_errors
+from cubispec.model.metrics import code_errors, zone_errors
 
 __all__ = ["unit_outputs", "material_rows", "measured_errors", "rtl_accuracy"]
 
@@ -25,13 +25,13 @@ def unit_outputs(cfg, rom, index):
 
 
 def material_rows(plan):
-    """One dictionary per material: fit, codes, and the unit's errors against x^n."""
+    """One dictionary per material: fit, codes, and the unit's errors against x^n
+    on every input code (the golden model streamed in blocks,
+    :func:`~cubispec.model.metrics.code_errors`)."""
     cfg, rom = plan.cfg, plan.rom
     rows = []
     for i, ((name, cubic), codes) in enumerate(zip(plan.cubics, rom.materials)):
-        x, y = unit_outputs(cfg, rom, i)
-        fixed = zone_errors(x, y, cubic.n, cubic.r, cubic.l)
-        ideal = zone_errors(x, cubic.unit(x), cubic.n, cubic.r, cubic.l)
+        fixed, ideal = code_errors(cfg, rom, i, cubic.n, cubic.r, cubic.l, ideal=cubic.unit)
         rows.append({
             "index": i, "name": name, "n": cubic.n, "variant": cubic.variant,
             "fit": {"a": cubic.a, "b": cubic.b, "c": cubic.c, "cutoff": cubic.cutoff,

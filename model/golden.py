@@ -25,7 +25,7 @@ import numpy as np
 from .errors import ConfigError
 from .fixedpoint import rescale, shift_round
 
-__all__ = ["evaluate", "evaluate_exact", "output_codes", "numpy_refusal", "check_int64", "idle_steps", "PRUNABLE",
+__all__ = ["evaluate", "evaluate_exact", "output_codes", "code_blocks", "CODE_BLOCK", "numpy_refusal", "check_int64", "idle_steps", "PRUNABLE",
            "PROOF_MAX_CODES"]
 
 INT64_BITS = 63  # magnitude bits available in int64, one kept for rounding carries
@@ -235,6 +235,29 @@ def output_codes(cfg, rom, material, x):
     y = np.zeros(x.shape, dtype=np.int64 if cfg.out.width <= INT64_BITS else object)
     y[live] = evaluate_exact(cfg, rom, mats[live].tolist(), x[live].tolist())
     return y
+
+
+#: Input codes per block of :func:`code_blocks`: a few int64 arrays of this
+#: many codes per step bound the memory of evaluating every code, whatever the
+#: input width. A multiple of :data:`cubispec.model.metrics.SUM_BLOCK`.
+CODE_BLOCK = 1 << 18
+
+
+def code_blocks(cfg, lo=0, hi=None, block=CODE_BLOCK):
+    """The input codes ``lo .. hi - 1`` of ``cfg`` (default: every code
+    ``0 .. 1.0``) in int64 blocks of at most ``block`` consecutive codes.
+
+    The blocks start at multiples of ``block``, so a range cut at such
+    multiples yields the same blocks as the whole.
+    """
+    hi = cfg.x_sat.one + 1 if hi is None else hi
+    if not 0 <= lo <= hi:
+        raise ValueError(f"need 0 <= lo <= hi, not lo = {lo!r}, hi = {hi!r}")
+    start = lo
+    while start < hi:
+        stop = min(hi, (start // block + 1) * block)
+        yield np.arange(start, stop, dtype=np.int64)
+        start = stop
 
 
 def _exact_one(cfg, rom, codes, x):

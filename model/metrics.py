@@ -21,8 +21,9 @@ import numpy as np
 
 from .baselines import exact, schlick
 from .errors import ConfigError
+from .golden import code_blocks, output_codes
 
-__all__ = ["interval_weights", "ZoneErrors", "zone_errors", "dense_grid", "artifacts", "compare", "power_step",
+__all__ = ["interval_weights", "ZoneErrors", "ZoneAccumulator", "SUM_BLOCK", "zone_errors", "code_errors", "dense_grid", "artifacts", "compare", "power_step",
            "cos_power_bound"]
 
 _COARSE_POINTS = 1 << 14     # uniform points on [0, zone start)
@@ -79,10 +80,6 @@ def _check_bound(name, value):
     return float(value)
 
 
-def _max(values):
-    return float(np.max(values)) if values.size else math.nan
-
-
 def interval_weights(x):
     """Weights that make a mean over sorted points ``x`` a mean over the range
     they cover: each point weighs half the distance to each neighbour."""
@@ -94,6 +91,133 @@ def interval_weights(x):
     w[:-1] += gaps / 2
     w[1:] += gaps / 2
     return w / (x[-1] - x[0])
+
+
+#: Points per partial sum of :class:`ZoneAccumulator`. Means are exact sums
+#: (``math.fsum``) of per-block float sums, and the blocks are fixed runs of
+#: this many points from the first one, so a mean does not depend on how the
+#: points were split into chunks (or over how many workers).
+SUM_BLOCK = 1 << 12
+
+
+class ZoneAccumulator:
+    """:func:`zone_errors` over points that arrive in chunks, in order.
+
+    ``add(x, y)`` takes the next run of sorted points; :meth:`result` gives
+    the :class:`ZoneErrors` of all of them, the same (bit for bit) whatever
+    the chunking, provided every chunk but the last holds a multiple of
+    :data:`SUM_BLOCK` points. :meth:`extend` appends an accumulator of the
+    points that follow (a range measured elsewhere), so that ranges can be
+    measured apart and merged in order. Memory is one float per
+    :data:`SUM_BLOCK` points.
+
+    Parameters
+    ----------
+    n, r, l : float
+        As for :func:`zone_errors`.
+    """
+
+    def __init__(self, n, r, l):
+        self.n = _check_n(n)
+        self.r = _check_bound("r", r)
+        self.l = _check_bound("l", l)
+        if not 0.0 < self.r or not self.l <= self.r:
+            raise ConfigError(f"zone bounds need 0 <= l <= r <= 1 and r > 0, not r = {r!r}, l = {l!r}")
+        self.count = 0
+        self.zone_counts = {"epicentre": 0, "blooming": 0}
+        self._max = {"epicentre_abs": -math.inf, "epicentre_rel": -math.inf, "blooming_abs": -math.inf,
+                     "total_abs": -math.inf}
+        self._sums = {"err": [], "err2": [], "w": []}
+        self.monotone, self.nonnegative = True, True
+        self.first = self.last = None      # (x, y) of the first and the last point
+        self._ragged = False               # a chunk that was not whole blocks came
+
+    def add(self, x, y, weights=None):
+        """Take the next points (sorted, each at or after the last one taken)."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        if x.ndim != 1 or x.size == 0:
+            raise ConfigError(f"x must be a non-empty 1-D array, not shape {x.shape}")
+        if y.shape != x.shape:
+            raise ConfigError(f"y must have the shape of x {x.shape}, not {y.shape}")
+        if not np.all(np.isfinite(x)) or x[0] < 0.0 or x[-1] > 1.0:
+            raise ConfigError("x must be finite and lie in [0, 1]")
+        if np.any(np.diff(x) < 0) or (self.last is not None and x[0] < self.last[0]):
+            raise ConfigError("x must be sorted in increasing order")
+        if not np.all(np.isfinite(y)):
+            raise ConfigError("y must be finite")
+        if weights is None:
+            w = np.ones(x.shape)
+        else:
+            w = np.asarray(weights, dtype=float)
+            if w.shape != x.shape or not np.all(w >= 0):
+                raise ConfigError(f"weights must be non-negative with the shape of x {x.shape}")
+        if self._ragged:
+            # A chunk boundary inside a block would move the partial sums.
+            raise ValueError(f"every chunk but the last must hold a multiple of {SUM_BLOCK} points")
+        self._ragged = x.size % SUM_BLOCK != 0
+        ref = exact(x, self.n)
+        err = np.abs(y - ref)
+        epi = x >= self.r
+        bloom = (x >= self.l) & ~epi
+        self._take("epicentre_abs", err[epi])
+        self._take("epicentre_rel", err[epi] / ref[epi])
+        self._take("blooming_abs", err[bloom])
+        self._take("total_abs", err)
+        starts = np.arange(0, x.size, SUM_BLOCK)
+        for key, v in (("err", w * err), ("err2", w * err * err), ("w", w)):
+            self._sums[key].append(np.add.reduceat(v, starts))
+        self.zone_counts["epicentre"] += int(np.count_nonzero(epi))
+        self.zone_counts["blooming"] += int(np.count_nonzero(bloom))
+        self.monotone = self.monotone and bool(np.all(np.diff(y) >= 0)) and (
+            self.last is None or y[0] >= self.last[1])
+        self.nonnegative = self.nonnegative and bool(np.all(y >= 0))
+        self.first = self.first or (float(x[0]), float(y[0]))
+        self.last = (float(x[-1]), float(y[-1]))
+        self.count += x.size
+        return self
+
+    def _take(self, key, values):
+        if values.size:
+            self._max[key] = max(self._max[key], float(np.max(values)))
+
+    def extend(self, other):
+        """Append ``other``, the accumulator of the points that follow these."""
+        if (self.n, self.r, self.l) != (other.n, other.r, other.l):
+            raise ValueError("only accumulators of the same n and zones merge")
+        if other.count == 0:
+            return self
+        if self.count:
+            if self._ragged:
+                raise ValueError(f"every range but the last must hold a multiple of {SUM_BLOCK} points")
+            if other.first[0] < self.last[0]:
+                raise ValueError("the appended points must follow these")
+            self.monotone = self.monotone and other.first[1] >= self.last[1]
+        self.monotone = self.monotone and other.monotone
+        self.nonnegative = self.nonnegative and other.nonnegative
+        for key in self._max:
+            self._max[key] = max(self._max[key], other._max[key])
+        for key in self._sums:
+            self._sums[key].extend(other._sums[key])
+        for key in self.zone_counts:
+            self.zone_counts[key] += other.zone_counts[key]
+        self.first = self.first or other.first
+        self.last, self._ragged = other.last, other._ragged
+        self.count += other.count
+        return self
+
+    def result(self):
+        """The :class:`ZoneErrors` of every point taken (NaN for an empty zone)."""
+        if self.count == 0:
+            raise ValueError("no points were added")
+        total = {key: math.fsum(np.concatenate(parts)) for key, parts in self._sums.items()}
+        if not total["w"] > 0:
+            raise ConfigError("weights must not all be zero")
+        m = {k: (v if v > -math.inf else math.nan) for k, v in self._max.items()}
+        return ZoneErrors(
+            epicentre_abs=m["epicentre_abs"], epicentre_rel=m["epicentre_rel"], blooming_abs=m["blooming_abs"],
+            total_abs=m["total_abs"], mean_abs=total["err"] / total["w"],
+            rms=math.sqrt(total["err2"] / total["w"]), monotone=self.monotone, nonnegative=self.nonnegative)
 
 
 def zone_errors(x, y, n, r, l, weights=None):
@@ -110,11 +234,14 @@ def zone_errors(x, y, n, r, l, weights=None):
     r, l : float
         Zone bounds, ``0 <= l <= r <= 1`` and ``r > 0``: epicentre
         ``x >= r``, blooming ``l <= x < r``.
+    weights : array_like or None
+        Non-negative weights of the points in the means (default: equal).
 
     Returns
     -------
     ZoneErrors
-        The reference ``x**n`` is computed in float64.
+        The reference ``x**n`` is computed in float64. The same as a
+        :class:`ZoneAccumulator` fed the points in chunks.
 
     Raises
     ------
@@ -122,44 +249,48 @@ def zone_errors(x, y, n, r, l, weights=None):
         For arguments of the wrong shape, unsorted or out-of-range ``x``,
         non-finite values, or bad ``n``, ``r``, ``l``.
     """
-    n = _check_n(n)
-    r = _check_bound("r", r)
-    l = _check_bound("l", l)
-    if not 0.0 < r or not l <= r:
-        raise ConfigError(f"zone bounds need 0 <= l <= r <= 1 and r > 0, not r = {r!r}, l = {l!r}")
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.ndim != 1 or x.size == 0:
-        raise ConfigError(f"x must be a non-empty 1-D array, not shape {x.shape}")
-    if y.shape != x.shape:
-        raise ConfigError(f"y must have the shape of x {x.shape}, not {y.shape}")
-    if not np.all(np.isfinite(x)) or x[0] < 0.0 or x[-1] > 1.0:
-        raise ConfigError("x must be finite and lie in [0, 1]")
-    if np.any(np.diff(x) < 0):
-        raise ConfigError("x must be sorted in increasing order")
-    if not np.all(np.isfinite(y)):
-        raise ConfigError("y must be finite")
-    ref = exact(x, n)
-    err = np.abs(y - ref)
-    epi = x >= r
-    bloom = (x >= l) & ~epi
-    if weights is None:
-        w = np.full(x.shape, 1.0 / x.size)
-    else:
-        w = np.asarray(weights, dtype=float)
-        if w.shape != x.shape or not np.all(w >= 0) or not w.sum() > 0:
-            raise ConfigError(f"weights must be non-negative with the shape of x {x.shape}")
-        w = w / w.sum()
-    return ZoneErrors(
-        epicentre_abs=_max(err[epi]),
-        epicentre_rel=_max(err[epi] / ref[epi]),
-        blooming_abs=_max(err[bloom]),
-        total_abs=float(np.max(err)),
-        mean_abs=float(np.sum(w * err)),
-        rms=float(np.sqrt(np.sum(w * err * err))),
-        monotone=bool(np.all(np.diff(y) >= 0)),
-        nonnegative=bool(np.all(y >= 0)),
-    )
+    return ZoneAccumulator(n, r, l).add(x, y, weights).result()
+
+
+def code_errors(cfg, rom, material, n, r, l, ideal=None, digest=None):
+    """Zone errors of the unit's ``material`` on every input code ``0 .. 1.0``.
+
+    The golden model is evaluated in blocks of codes
+    (:func:`~cubispec.model.golden.code_blocks`), so memory stays bounded
+    whatever the input width.
+
+    Parameters
+    ----------
+    cfg, rom, material
+        The unit and the material's ROM index.
+    n, r, l : float
+        As for :func:`zone_errors`.
+    ideal : callable or None
+        ``ideal(x)``: the float function the unit approximates (its fitted
+        cubic); its errors on the same codes are measured too. With ``rom``
+        ``None`` only these are measured.
+    digest : hashlib hash or None
+        Updated with the bytes of every output code, in code order.
+
+    Returns
+    -------
+    (ZoneErrors or None, ZoneErrors or None)
+        The unit's errors (``None`` without ``rom``), and ``ideal``'s
+        (``None`` without ``ideal``).
+    """
+    one, full = cfg.x_sat.one, cfg.out.one
+    fixed = None if rom is None else ZoneAccumulator(n, r, l)
+    float_ = None if ideal is None else ZoneAccumulator(n, r, l)
+    for codes in code_blocks(cfg):
+        x = codes / one
+        if fixed is not None:
+            y = output_codes(cfg, rom, material, codes)
+            fixed.add(x, y / full)
+            if digest is not None:
+                digest.update(np.ascontiguousarray(y).tobytes())
+        if float_ is not None:
+            float_.add(x, ideal(x))
+    return tuple(None if a is None else a.result() for a in (fixed, float_))
 
 
 def dense_grid(n, l, cutoff=None):

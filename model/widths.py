@@ -30,14 +30,12 @@ import hashlib
 import math
 from dataclasses import dataclass, field, replace
 
-import numpy as np
-
 from .budget import METRICS, parse_budget, searched_keys
 from .datapath import STRUCTURES
 from .errors import ConfigError
 from .fit import VARIANTS, fit
-from .golden import check_int64, evaluate
-from .metrics import zone_errors
+from .golden import check_int64
+from .metrics import code_errors
 from .quantize import build_rom
 from .scene import DEFAULTS, Plan, SceneError, datapath_config
 from .scene import plan_widths as plan_scene
@@ -160,29 +158,20 @@ class WidthChoice:
 
 
 # -- measuring --------------------------------------------------------------
-def _codes(cfg):
-    codes = np.arange(cfg.x_sat.one + 1, dtype=np.int64)
-    return codes, codes / cfg.x_sat.one
-
-
 def measure(plan):
     """Per material, the :class:`ZoneErrors` of the unit at every input code
     ``0 .. 1.0`` (numpy golden model; :class:`ConfigError` if the
     configuration does not fit int64), and a digest of all output codes."""
     cfg, rom = plan.cfg, plan.rom
     check_int64(cfg)
-    codes, x = _codes(cfg)
     digest = hashlib.sha256()
-    out = []
-    for i, (_, cubic) in enumerate(plan.cubics):
-        y = evaluate(cfg, rom, i, codes)
-        digest.update(y.tobytes())
-        out.append(zone_errors(x, y / cfg.out.one, cubic.n, cubic.r, cubic.l))
+    out = [code_errors(cfg, rom, i, cubic.n, cubic.r, cubic.l, digest=digest)[0]
+           for i, (_, cubic) in enumerate(plan.cubics)]
     return out, digest.hexdigest()
 
 
-def _float_errors(cubic, x):
-    return zone_errors(x, cubic.unit(x), cubic.n, cubic.r, cubic.l)
+def _float_errors(cubic, cfg):
+    return code_errors(cfg, None, None, cubic.n, cubic.r, cubic.l, ideal=cubic.unit)[1]
 
 
 def input_floor(n, r, l, frac_bits, metric):
@@ -214,11 +203,10 @@ def requirements(plan, terms):
     """The :class:`Requirement` list of ``plan``'s materials for the budget
     ``terms`` (``{metric: Term}``)."""
     cfg = plan.cfg
-    _, x = _codes(cfg)
     ulp = 1.0 / cfg.out.one
     reqs = []
     for name, cubic in plan.cubics:
-        fe = _float_errors(cubic, x).as_dict()
+        fe = _float_errors(cubic, cfg).as_dict()
         for metric in METRICS:
             term = terms.get(metric)
             if term is None:
@@ -252,7 +240,7 @@ def _fail_text(req, e):
 
 
 # -- feasibility before searching ---------------------------------------------
-def _variant_errors(spec, x, metric):
+def _variant_errors(spec, cfg, metric):
     out = []
     for v in VARIANTS:
         if v == spec.variant:
@@ -261,20 +249,19 @@ def _variant_errors(spec, x, metric):
             cu = fit(spec.n, v) if v == "tuned" else fit(spec.n, v, q=spec.q, g=spec.g)
         except ConfigError:
             continue
-        out.append((_float_errors(cu, x).as_dict()[metric], v))
+        out.append((_float_errors(cu, cfg).as_dict()[metric], v))
     return sorted(out)
 
 
 def _precheck(scene, plan, reqs):
     cfg = plan.cfg
-    _, x = _codes(cfg)
     specs = {m.name: m for m in scene.materials}
     cubics = dict(plan.cubics)
     f = cfg.x.frac_bits
     for req in reqs:
         where = f"{scene.path}: budget.{req.metric}: material {req.material!r} (n = {req.n:g})"
         if math.isfinite(req.fit_error) and req.fit_error > req.threshold:
-            others = _variant_errors(specs[req.material], x, req.metric)
+            others = _variant_errors(specs[req.material], cfg, req.metric)
             good = [f"variant {v!r} ({e:.4g})" for e, v in others if e <= req.threshold]
             fix = (" or ".join(good[:2]) if good else
                    f"a budget >= {req.fit_error:.4g} (no variant reaches {req.threshold:.4g}"
