@@ -1,6 +1,7 @@
 """What every command shares: loading a scene's plan, JSON output, progress counters."""
 
 import os
+import time
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
@@ -14,16 +15,35 @@ class UsageError(ConfigError):
 
 
 class Counter:
-    """A ``progress(done, total)`` callback that prints at most every 10 %."""
+    """A ``progress(done, total)`` callback that prints at most every 10 %,
+    with the rate and the time left from the rate so far."""
 
     def __init__(self, what):
-        self.what, self.shown = what, -1
+        self.what, self.shown, self.t0 = what, -1, None
 
     def __call__(self, done, total):
+        now = time.monotonic()
+        if self.t0 is None:
+            self.t0 = now
         tenth = 10 * done // max(total, 1)
-        if tenth != self.shown:
-            self.shown = tenth
-            _progress(f"{self.what}: {done:,} / {total:,} ({10 * tenth} %)")
+        if tenth == self.shown:
+            return
+        self.shown = tenth
+        line = f"{self.what}: {done:,} / {total:,} ({10 * tenth} %)"
+        spent = now - self.t0
+        if 0 < done < total and spent > 0:
+            rate = done / spent
+            line += f", {rate:,.0f}/s, ETA {_duration((total - done) / rate)}"
+        _progress(line)
+
+
+def _duration(seconds):
+    seconds = round(seconds)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
 
 
 def print_json(obj):

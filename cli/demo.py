@@ -32,7 +32,7 @@ def cmd_demo(args):
     res = run_sim(p, "verilator", True, None, args.seed, None)
     _progress("measuring the simulated unit's outputs against x^n")
     rows = material_rows(p)
-    accuracy = measure(p, res, rows)
+    accuracy = measure(p, res)
     proof = report_sim(res, accuracy=accuracy)
     write_atomic(out / "proof.json", dumps(proof) + "\n")
     write_atomic(out / "summary.md", summary_markdown(p, rows, accuracy))

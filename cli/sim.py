@@ -10,10 +10,11 @@ from cubispec.tools.versions import versions
 __all__ = ["add_parser"]
 
 
-def run_sim(p, engine, exhaustive, vectors, seed, vcd):
+def run_sim(p, engine, exhaustive, vectors, seed, vcd, workers=None, scheduler=None):
     from cubispec.sim.engines import simulate
     return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
-                    vcd=vcd, progress=Counter(f"{engine} vectors"))
+                    vcd=vcd, progress=Counter(f"{engine} vectors"), workers=workers, scheduler=scheduler,
+                    zones=[(c.n, c.r, c.l) for _, c in p.cubics])
 
 
 def _sim_dict(res):
@@ -25,16 +26,17 @@ def _sim_dict(res):
             "protocol_errors": res.protocol_errors, "protocol_error": res.protocol_error,
             "passed": res.passed, "latency": res.latency, "cycles": res.cycles,
             "seconds": res.seconds, "vectors_per_second": res.vectors_per_second,
-            "build_seconds": res.build_seconds, "unit": res.unit, "tools": versions()}
+            "build_seconds": res.build_seconds, "workers": res.workers, "scheduler": res.scheduler,
+            "runs": res.runs, "ranges": list(res.ranges), "unit": res.unit, "tools": versions()}
 
 
-def measure(p, res, rows=None):
+def measure(p, res):
     """The accuracy measured on the simulated unit's outputs (an exhaustive
-    Verilator run), or ``None`` when the run recorded none."""
-    if res.outputs is None:
+    Verilator run), or ``None`` when the run measured none."""
+    if res.measured is None:
         return None
     from cubispec.analysis.measure import rtl_accuracy
-    return rtl_accuracy(p, res.material, res.x, res.outputs, rows)
+    return rtl_accuracy(p, res.measured, res.predicted)
 
 
 def report_sim(res, as_json=False, accuracy=None):
@@ -44,7 +46,8 @@ def report_sim(res, as_json=False, accuracy=None):
     if as_json:
         print_json(d)
         return d
-    print(res.describe() + f" (build {res.build_seconds:.1f} s)")
+    where = (f", {res.runs} ranges on {res.scheduler or f'{res.workers} process(es)'}" if res.ranges else "")
+    print(res.describe() + f" (build {res.build_seconds:.1f} s{where})")
     if accuracy is not None:
         print("errors measured on the RTL's outputs against x^n (" +
               ("equal to the golden model's" if accuracy["equal"] else "NOT the golden model's") + "):")
@@ -70,7 +73,12 @@ def cmd_sim(args):
         vcd_dir = Path(args.vcd).resolve().parent
         if not vcd_dir.is_dir():
             raise ConfigError(f"--vcd: directory {str(vcd_dir)!r} does not exist")
-    res = run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd)
+    if (args.workers or args.scheduler) and not (args.exhaustive and args.engine == "verilator"):
+        raise UsageError("cubispec sim: --workers and --scheduler split an exhaustive Verilator proof; "
+                         "give --exhaustive (with --engine verilator)")
+    if args.workers and args.scheduler:
+        raise UsageError("cubispec sim: give --workers N or --scheduler ADDR, not both")
+    res = run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd, args.workers, args.scheduler)
     accuracy = measure(p, res)
     report_sim(res, args.json, accuracy)
     return verdict(res, accuracy)
@@ -85,7 +93,12 @@ def add_parser(sub):
     p.add_argument("--exhaustive", action="store_true", help="every input code of every material")
     p.add_argument("--vectors", type=integer("--vectors", 1), default=None, help="random vectors (default 10000)")
     p.add_argument("--seed", type=int, default=1, help="seeds the vectors and the handshake (default 1)")
-    p.add_argument("--vcd", default=None, help="write a waveform")
+    p.add_argument("--vcd", default=None, help="write a waveform (of the first range of an exhaustive proof)")
+    p.add_argument("--workers", type=integer("--workers", 1), default=None,
+                   help="local processes for an exhaustive Verilator proof (default: every CPU)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="run an exhaustive Verilator proof's ranges on the Dask cluster of this scheduler "
+                        "(tcp://host:port); every worker needs cubispec installed")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_sim)
     return p

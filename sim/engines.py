@@ -60,10 +60,20 @@ class SimResult:
     unit : dict
         Which unit ran: ``multiplier_stages``, ``schedule``, ``prune`` and
         what was pruned (:attr:`Structure.pruned`).
-    material, x, outputs : arrays or None
-        For an exhaustive Verilator run, the stimulus in the order streamed
-        and the output code the simulated unit delivered for each vector (what
-        its accuracy is measured on); ``None`` otherwise.
+    measured, predicted : tuple of ZoneErrors or None
+        For an exhaustive Verilator run given the zones, per material the
+        errors against x^n of the output codes the simulated unit delivered
+        on every input code ``0 .. 1.0``, and of the golden model's codes;
+        ``None`` otherwise.
+    runs : int
+        Separate harness runs (ranges of an exhaustive proof), each from reset.
+    ranges : tuple of dict
+        For an exhaustive Verilator run, each range's codes (``lo``, ``hi``),
+        vectors, seconds and host (:mod:`.proof`).
+    workers : int
+        Processes the ranges ran on (1: this one).
+    scheduler : str or None
+        The Dask scheduler they ran on, if any.
     """
 
     engine: str
@@ -83,9 +93,12 @@ class SimResult:
     protocol_error: str | None = None
     total: int = 0
     unit: dict | None = None
-    material: object = None
-    x: object = None
-    outputs: object = None
+    measured: tuple | None = None
+    predicted: tuple | None = None
+    runs: int = 1
+    ranges: tuple = ()
+    workers: int = 1
+    scheduler: str | None = None
 
     @property
     def passed(self):
@@ -133,7 +146,8 @@ def _check_args(spec, engine, vectors):
 
 
 def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, vcd=None, backpressure=True,
-             progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None, expected=None):
+             progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None, expected=None, zones=None,
+             golden_rom=None, workers=None, scheduler=None):
     """Stream vectors through the unit and compare every output with the golden model.
 
     Parameters
@@ -144,13 +158,17 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
     engine : {"verilator", "amaranth"}
     exhaustive : bool
         Every input code of every material (``vectors`` ignored); otherwise
-        the edge codes of every material and ``vectors`` random ones.
+        the edge codes of every material and ``vectors`` random ones. With
+        Verilator the proof is streamed in ranges of codes over ``workers``
+        processes or a Dask cluster (:func:`.proof.prove`), each range run
+        from reset.
     vectors : int
         Random vectors when not exhaustive.
     seed : int
         Seeds the stimulus order and the random handshake.
     vcd : path-like or None
-        Write a waveform of the run there (Verilator: a ``--trace`` build).
+        Write a waveform of the run there (Verilator: a ``--trace`` build;
+        of the first range, when exhaustive).
     backpressure : bool
         Drive ``o_ready`` low about a third of the time; otherwise hold it
         high, and (with ``valid_prob == 1``) require every vector to come out
@@ -161,12 +179,24 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         Probability that ``i_valid`` is high in a cycle (random input gaps).
     reset_at : sequence of int
         Cycles at which to reset the unit in mid-stream (vectors in flight
-        are lost and sent again).
+        are lost and sent again); of every range, when exhaustive.
     cache_dir : path-like or None
         Where Verilator builds are cached (default: ``verilator/`` under the one cache root).
     expected : array or None
         Expected codes to compare with instead of the golden model's (for
-        testing the checker itself); same order as the stimulus.
+        testing the checker itself); same order as the stimulus. Not for an
+        exhaustive Verilator run, which computes them range by range: give
+        ``golden_rom`` there.
+    zones : sequence of (n, r, l) or None
+        Per material, the zones to measure an exhaustive Verilator run's
+        errors with (:attr:`SimResult.measured`).
+    golden_rom : Rom or None
+        The ROM whose golden codes are expected (default the unit's own;
+        another one tests that the proof can fail).
+    workers : int or None
+        Processes of an exhaustive Verilator run (default every CPU).
+    scheduler : str or None
+        A Dask scheduler's address to run an exhaustive Verilator proof on.
 
     Returns
     -------
@@ -179,50 +209,66 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
     t_build = time.perf_counter()
     st = structure(spec)
     latency = st.latency
-    if exhaustive:
-        material, x = exhaustive_stimulus(cfg, rom, seed)
-    else:
-        material, x = random_stimulus(cfg, rom, vectors, seed)
-    if expected is None:
-        expected = expected_codes(cfg, rom, material, x)
-    elif np.shape(expected) != np.shape(x):
-        raise ValueError(f"expected has shape {np.shape(expected)}, the stimulus {np.shape(x)}")
     ready_prob = 2.0 / 3.0 if backpressure else 1.0
     exact_timing = not backpressure and valid_prob >= 1.0 and not len(reset_at)
-
-    if engine == "verilator":
-        res = _run_verilator(spec, latency, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
-                             valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, progress=progress,
-                             t_build=t_build, outputs=bool(exhaustive))
+    streamed = exhaustive and engine == "verilator"
+    if streamed:
+        if expected is not None:
+            raise ValueError("an exhaustive Verilator proof computes its expected codes range by range; "
+                             "give golden_rom instead of expected")
+        from .proof import prove
+        pr = prove(spec, zones, seed=seed, ready_prob=ready_prob, valid_prob=valid_prob, reset_at=reset_at,
+                   golden_rom=golden_rom, vcd=vcd, workers=workers, scheduler=scheduler, progress=progress,
+                   cache_dir=cache_dir)
+        res = {"vectors": pr.vectors, "mismatches": pr.mismatches, "first_mismatch": pr.first_mismatch,
+               "seconds": pr.seconds, "build_seconds": time.perf_counter() - t_build - pr.seconds,
+               "cycles": pr.cycles, "min_latency": pr.min_latency, "max_latency": pr.max_latency,
+               "protocol_errors": pr.protocol_errors, "protocol_error": pr.protocol_error}
+        total, runs = pr.total, pr.runs
+        extra = {"measured": pr.measured, "predicted": pr.predicted, "runs": pr.runs, "ranges": pr.ranges,
+                 "workers": pr.workers, "scheduler": pr.scheduler}
     else:
-        res = _run_amaranth(SpecularUnit(spec), material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
-                            valid_prob=valid_prob, reset_at=reset_at, progress=progress, t_build=t_build)
+        if exhaustive:
+            material, x = exhaustive_stimulus(cfg, rom, seed)
+        else:
+            material, x = random_stimulus(cfg, rom, vectors, seed)
+        if expected is None:
+            expected = expected_codes(cfg, rom if golden_rom is None else golden_rom, material, x)
+        elif np.shape(expected) != np.shape(x):
+            raise ValueError(f"expected has shape {np.shape(expected)}, the stimulus {np.shape(x)}")
+        total, runs, extra = len(x), 1, {}
+        if engine == "verilator":
+            res = _run_verilator(spec, latency, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
+                                 valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, progress=progress,
+                                 t_build=t_build)
+        else:
+            res = _run_amaranth(SpecularUnit(spec), material, x, expected, seed=seed, vcd=vcd,
+                                ready_prob=ready_prob, valid_prob=valid_prob, reset_at=reset_at,
+                                progress=progress, t_build=t_build)
     protocol_errors, protocol_error = res["protocol_errors"], res["protocol_error"]
     if exact_timing and protocol_errors == 0 and res["vectors"]:
-        # Ready held high and no gaps: one in and one out per cycle, each after exactly `latency`.
+        # Ready held high and no gaps: one in and one out per cycle, each after
+        # exactly `latency`; every run (range) starts empty.
         if (res["min_latency"], res["max_latency"]) != (latency, latency):
             protocol_errors, protocol_error = 1, (f"with o_ready held high the latency was "
                                                   f"{res['min_latency']}..{res['max_latency']} cycles, "
                                                   f"not {latency}")
-        elif res["cycles"] != len(x) + latency:
-            protocol_errors, protocol_error = 1, (f"{len(x)} vectors took {res['cycles']} cycles with "
-                                                  f"o_ready held high, not {len(x) + latency}")
-    recorded = {}
-    if res.get("outputs") is not None:
-        recorded = {"material": np.asarray(material), "x": np.asarray(x), "outputs": res["outputs"]}
+        elif res["cycles"] != total + latency * runs:
+            protocol_errors, protocol_error = 1, (f"{total} vectors in {runs} run(s) took {res['cycles']} "
+                                                  f"cycles with o_ready held high, not {total + latency * runs}")
     return SimResult(engine=engine, vectors=res["vectors"], mismatches=res["mismatches"],
                      first_mismatch=res["first_mismatch"], seconds=res["seconds"],
                      vectors_per_second=res["vectors"] / res["seconds"] if res["seconds"] > 0 else 0.0,
                      build_seconds=res["build_seconds"], latency=latency, exhaustive=bool(exhaustive),
                      backpressure=bool(backpressure), cycles=res["cycles"], min_latency=res["min_latency"],
                      max_latency=res["max_latency"], protocol_errors=protocol_errors,
-                     protocol_error=protocol_error, total=len(x),
+                     protocol_error=protocol_error, total=total,
                      unit={"multiplier_stages": spec.multiplier_stages, "schedule": spec.schedule,
-                           "prune": spec.prune, "pruned": list(st.pruned)}, **recorded)
+                           "prune": spec.prune, "pruned": list(st.pruned)}, **extra)
 
 
 def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
-                   cache_dir, progress, t_build, outputs=False):
+                   cache_dir, progress, t_build):
     from ..hw.verilog import verilog_text
     from .verilator import build_harness, run_harness
 
@@ -236,13 +282,13 @@ def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_pro
     build_seconds = time.perf_counter() - t_build
     r = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
                     ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
-                    vcd=vcd, progress=progress, outputs=outputs)
+                    vcd=vcd, progress=progress)
     if r.returncode not in (0, 1):
         raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")
     return {"vectors": r.vectors, "mismatches": r.mismatches, "first_mismatch": r.first_mismatch,
             "seconds": r.seconds, "build_seconds": build_seconds, "cycles": r.cycles,
             "min_latency": r.min_latency, "max_latency": r.max_latency,
-            "protocol_errors": r.protocol_errors, "protocol_error": r.protocol_error, "outputs": r.outputs}
+            "protocol_errors": r.protocol_errors, "protocol_error": r.protocol_error}
 
 
 def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at, progress,

@@ -5,16 +5,14 @@ golden model: equal to the prediction for the unit as generated, different
 
 from dataclasses import replace
 
-import numpy as np
 import pytest
 
-from cubispec.analysis.measure import material_rows, measured_errors, rtl_accuracy
+from cubispec.analysis.measure import material_rows, rtl_accuracy
 from cubispec.cli.sim import verdict
-from cubispec.model.golden import output_codes
 from cubispec.model.rom import Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.model.unit import UnitSpec
-from cubispec.sim.engines import exhaustive_stimulus, simulate
+from cubispec.sim.engines import simulate
 
 SCENE = ('[datapath]\ninput_bits = 10\noutput_bits = 10\n[hardware]\nmultiplier_stages = {k}\n'
          '[[material]]\nname = "a"\nn = 45\n[[material]]\nname = "b"\nn = 5\n')
@@ -25,12 +23,16 @@ def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("verilator")
 
 
+def _zones(p):
+    return [(c.n, c.r, c.l) for _, c in p.cubics]
+
+
 @pytest.mark.parametrize("k", [1, 4])
 def test_measured_on_the_rtl_equals_the_prediction(k, cache):
     p = plan(parse_scene(SCENE.format(k=k), "m.toml"))
-    res = simulate(p.unit, exhaustive=True, seed=2, cache_dir=cache)
-    assert res.passed and res.outputs is not None and res.outputs.shape == res.x.shape
-    acc = rtl_accuracy(p, res.material, res.x, res.outputs)
+    res = simulate(p.unit, exhaustive=True, seed=2, cache_dir=cache, zones=_zones(p), workers=1)
+    assert res.passed and res.measured is not None and len(res.measured) == 2
+    acc = rtl_accuracy(p, res.measured, res.predicted)
     assert acc["equal"] and verdict(res, acc) == 0
     rows = material_rows(p)
     for m, r in zip(acc["materials"], rows):
@@ -44,22 +46,14 @@ def test_a_corrupted_rom_word_changes_the_measured_errors_and_fails(cache):
     bad_codes = list(good.materials)
     bad_codes[1] = replace(bad_codes[1], c=bad_codes[1].c + 40)           # material "b": one ROM word changed
     bad = Rom(good.cfg, tuple(bad_codes))
-    material, x = exhaustive_stimulus(p.cfg, good, seed=2)
-    expected = output_codes(p.cfg, good, material, x)                  # what the generated unit must give
-    res = simulate(UnitSpec(p.cfg, bad, 1), exhaustive=True, seed=2, cache_dir=cache, expected=expected)
+    # The RTL holds the corrupted word; the proof expects the true ROM's codes.
+    res = simulate(UnitSpec(p.cfg, bad, 1), exhaustive=True, seed=2, cache_dir=cache, zones=_zones(p),
+                   golden_rom=good, workers=2)
     assert not res.passed and res.mismatches > 0
-    acc = rtl_accuracy(p, res.material, res.x, res.outputs)
+    assert res.first_mismatch.material == 1
+    acc = rtl_accuracy(p, res.measured, res.predicted)
     a, b = acc["materials"]
     assert a["equal"] and not b["equal"] and not acc["equal"]
     assert b["measured"]["mean_abs"] != b["predicted"]["mean_abs"]      # every code above the cutoff moved
+    assert b["predicted"] == material_rows(p)[1]["errors"]
     assert verdict(res, acc) == 1
-
-
-def test_every_code_must_be_there():
-    p = plan(parse_scene(SCENE.format(k=1), "m.toml"))
-    material, x = exhaustive_stimulus(p.cfg, p.rom, seed=0)
-    y = output_codes(p.cfg, p.rom, material, x)
-    keep = ~((material == 0) & (x == 5))
-    with pytest.raises(ValueError, match="material 0: the stimulus must hold every input code 0 .. 512"):
-        measured_errors(p, material[keep], x[keep], y[keep])
-    assert np.all(np.asarray([m["index"] for m in measured_errors(p, material, x, y)]) == [0, 1])

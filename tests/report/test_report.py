@@ -11,10 +11,10 @@ import pytest
 from cubispec.cli.main import main as cli_main
 from cubispec.report import build as rep
 from cubispec.report.render import render_scene, specular_images, sphere
-from cubispec.analysis.measure import unit_outputs
 from cubispec.model.baselines import schlick
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit, zone_bounds
+from cubispec.model.golden import output_codes
 from cubispec.model.metrics import compare, dense_grid, zone_errors
 from cubispec.model.scene import load_scene, plan as make_plan
 from cubispec.model.unit import UnitSpec
@@ -40,6 +40,12 @@ n = 8
 name = "gloss"
 n = 60.5
 """
+
+
+def _every_code(plan, index):
+    """(x, y) of the golden model on every input code 0 .. 1.0 of one material."""
+    codes = np.arange(plan.cfg.x_sat.one + 1, dtype=np.int64)
+    return codes / plan.cfg.x_sat.one, output_codes(plan.cfg, plan.rom, index, codes) / plan.cfg.out.one
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +141,7 @@ def test_json_agrees_with_the_model(run, small_plan):
         assert _row(sec, "cubic-minimax")["errors"]["total_abs"] == pytest.approx(
             zone_errors(xg, mm.unit(xg), n, r, l).total_abs, rel=1e-12)
         # fixed point at the scene's widths: every input code, via analysis.measure
-        xc, yc = unit_outputs(small_plan.cfg, small_plan.rom, i)
+        xc, yc = _every_code(small_plan, i)
         fe = zone_errors(xc, yc, n, r, l)
         fixed = _row(sec, "fixed-scene")
         assert fixed["grid"] == f"every input code ({xc.size} codes)"
@@ -145,7 +151,7 @@ def test_json_agrees_with_the_model(run, small_plan):
         dp = small_plan.scene.datapath
         narrow = make_plan(replace(small_plan.scene, datapath={
             **dp, **{k: dp[k] - 4 for k in ("coef_frac", "x2_frac", "x3_frac", "product_frac")}}))
-        xn, yn = unit_outputs(narrow.cfg, narrow.rom, i)
+        xn, yn = _every_code(narrow, i)
         assert _row(sec, "fixed-4")["errors"]["total_abs"] == pytest.approx(
             zone_errors(xn, yn, n, r, l).total_abs, rel=1e-12)
         # hardware: the golden model's errors, 1 / clock, the unit's latency
@@ -272,8 +278,9 @@ def test_cached_fmax_never_runs_a_tool(small_plan, tmp_path, monkeypatch):
 def test_hardware_rows_take_the_errors_measured_on_the_rtl(small_plan, tmp_path):
     from cubispec.analysis.measure import rtl_accuracy
     from cubispec.sim.engines import simulate
-    res = simulate(small_plan.unit, exhaustive=True, seed=1, cache_dir=tmp_path / "v")
-    acc = rtl_accuracy(small_plan, res.material, res.x, res.outputs)
+    res = simulate(small_plan.unit, exhaustive=True, seed=1, cache_dir=tmp_path / "v",
+                   zones=[(c.n, c.r, c.l) for _, c in small_plan.cubics])
+    acc = rtl_accuracy(small_plan, res.measured, res.predicted)
     assert acc["equal"]
     # a measurement that is not the golden model's shows as such (the page states its source)
     acc["materials"][1] = {**acc["materials"][1], "equal": False,

@@ -96,7 +96,7 @@ def test_exhaustive_one_material_full_rate_and_backpressure(one, cache):
     assert full.vectors == cfg.x.max_code + 1
     # o_ready held high: one in and one out per cycle, each after exactly the latency.
     assert full.min_latency == full.max_latency == full.latency
-    assert full.cycles == full.vectors + full.latency
+    assert full.cycles == full.vectors + full.latency * full.runs  # every range starts empty
     stalled = simulate(UnitSpec(cfg, rom, 1), exhaustive=True, backpressure=True, valid_prob=0.7, seed=3, reset_at=[1000, 30000], cache_dir=cache)
     assert stalled.passed, stalled.describe()
     assert stalled.vectors == cfg.x.max_code + 1
@@ -114,7 +114,7 @@ def test_exhaustive_timing_driven_pipeline(structure, cache):
     full = simulate(UnitSpec(cfg, rom, multiplier_stages=4), exhaustive=True, backpressure=False, cache_dir=cache)
     assert full.passed, full.describe()
     assert full.min_latency == full.max_latency == full.latency
-    assert full.cycles == full.vectors + full.latency
+    assert full.cycles == full.vectors + full.latency * full.runs  # every range starts empty
 
 
 def test_exhaustive_other_widths_and_depth(cache):
@@ -179,15 +179,21 @@ def test_flipped_expected_bit_is_caught(three_binary, three_vectors, tmp_path):
 
 
 def test_simulate_reports_a_mismatch(one, cache):
+    """The golden side sees the cutoff one code higher than the RTL has it:
+    the first code at the RTL's cutoff is expected 0 and comes out non-zero."""
     cfg, rom = one
-    material, x = exhaustive_stimulus(cfg, rom, seed=0)
-    wrong = expected_codes(cfg, rom, material, x).copy()
-    k = int(np.flatnonzero(x == rom.codes(0).cutoff)[0])  # the cutoff code itself
-    wrong[k] = 0 if wrong[k] else 1
-    r = simulate(UnitSpec(cfg, rom, 1), exhaustive=True, seed=0, cache_dir=cache, expected=wrong)
+    codes = rom.codes(0)
+    wrong = Rom(cfg, [replace(codes, cutoff=codes.cutoff + 1)])
+    material, x = exhaustive_stimulus(cfg, rom, shuffle=False)
+    differ = np.flatnonzero(expected_codes(cfg, wrong, material, x) != expected_codes(cfg, rom, material, x))
+    assert differ.size == 1 and x[differ[0]] == codes.cutoff
+    r = simulate(UnitSpec(cfg, rom, 1), exhaustive=True, seed=0, cache_dir=cache, golden_rom=wrong)
     assert not r.passed
     assert r.mismatches == 1
-    assert (r.first_mismatch.x, r.first_mismatch.expected) == (rom.codes(0).cutoff, wrong[k])
+    assert (r.first_mismatch.x, r.first_mismatch.expected) == (codes.cutoff, 0)
+    assert r.first_mismatch.got == expected_codes(cfg, rom, 0, [codes.cutoff])[0] != 0
+    with pytest.raises(ValueError, match="golden_rom"):
+        simulate(UnitSpec(cfg, rom, 1), exhaustive=True, cache_dir=cache, expected=x)
 
 
 BROKEN = """

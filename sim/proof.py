@@ -1,0 +1,368 @@
+"""The exhaustive proof, streamed: every input code of every material, range by range.
+
+The input codes ``0 .. cfg.x.max_code`` are cut into ranges (:func:`code_ranges`);
+a range holds every material's vectors for its codes. Each range is one job
+(:func:`run_range`): the golden model's codes for its vectors, one run of the
+bulk Verilator harness (:mod:`.verilator`) with random input gaps and random
+back-pressure over them in a seeded random order, and the zone errors of what
+the unit delivered and of what the golden model predicted
+(:class:`~cubispec.model.metrics.ZoneAccumulator`). Memory is that of one
+range per worker, whatever the input width.
+
+:func:`prove` runs the jobs in this process, on local worker processes, or on
+a Dask cluster (``scheduler``: the engine the sweeps use), and merges them in
+code order into one :class:`Proof`. The ranges start at multiples of
+:data:`~cubispec.model.metrics.SUM_BLOCK` codes, so the merged errors are
+bit-identical to :func:`cubispec.model.metrics.code_errors` of the whole
+range, whatever the number of ranges or workers.
+"""
+
+import os
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model.errors import ConfigError
+from ..model.golden import output_codes
+from ..model.metrics import SUM_BLOCK, ZoneAccumulator
+from .stream import Mismatch
+
+__all__ = ["RANGE_VECTORS", "ProofJob", "RangeResult", "Proof", "code_ranges", "run_range", "prove"]
+
+#: The most vectors in one range: about 200 MB of golden-model arrays,
+#: stimulus and outputs per worker at a time.
+RANGE_VECTORS = 1 << 20
+
+#: Ranges per worker (at least, when the codes allow): the slowest worker's
+#: last range is then a small part of the run.
+RANGES_PER_WORKER = 4
+
+
+@dataclass(frozen=True)
+class ProofJob:
+    """Everything a worker needs to prove one range, picklable.
+
+    Attributes
+    ----------
+    spec : UnitSpec
+        The unit, whole.
+    verilog : str
+        Its Verilog (``hw.verilog.verilog_text(spec)``); a worker builds, or
+        finds in its cache, the harness of exactly this text.
+    latency : int
+        The unit's latency in cycles: a vector delivered sooner fails.
+    zones : tuple of (n, r, l) or None
+        Per material, the exponent and zone bounds its errors are measured
+        with (``None``: the outputs are checked, not measured).
+    seed : int
+        Seeds every range's vector order and handshake (with the range's index).
+    ready_prob, valid_prob : float
+        Probabilities of ``o_ready`` and ``i_valid`` per cycle.
+    reset_at : tuple of int
+        Cycles of every range's run at which the unit is reset mid-stream.
+    golden_rom : Rom or None
+        The ROM whose golden codes are expected (``None``: the unit's own;
+        another one tests that the proof can fail).
+    vcd : str or None
+        Write the waveform of the first range there.
+    cache_dir : str or None
+        Where harness builds are cached (``None``: the worker's default).
+    """
+
+    spec: object
+    verilog: str
+    latency: int
+    zones: tuple | None
+    seed: int = 0
+    ready_prob: float = 2.0 / 3.0
+    valid_prob: float = 1.0
+    reset_at: tuple = ()
+    golden_rom: object = None
+    vcd: str | None = None
+    cache_dir: str | None = None
+
+
+@dataclass(frozen=True)
+class RangeResult:
+    """One range's verdict: codes ``lo .. hi - 1`` of every material.
+
+    ``first_mismatch`` counts vectors and positions from the start of the
+    whole proof (ranges in code order, each range in its streamed order).
+    ``measured`` and ``predicted`` are per-material accumulators of the codes
+    ``<= 1.0`` in the range, or ``None`` when the run did not deliver every
+    vector.
+    """
+
+    index: int
+    lo: int
+    hi: int
+    vectors: int
+    total: int
+    mismatches: int
+    first_mismatch: Mismatch | None
+    cycles: int
+    seconds: float
+    min_latency: int | None
+    max_latency: int | None
+    protocol_errors: int
+    protocol_error: str | None
+    measured: tuple | None
+    predicted: tuple | None
+    host: str = ""
+
+
+@dataclass(frozen=True)
+class Proof:
+    """The merged verdict of every range (see :func:`prove`).
+
+    ``seconds`` is the wall time of running the ranges (build excluded),
+    ``vectors_per_second`` the vectors over it; ``measured`` and
+    ``predicted`` are per material the :class:`ZoneErrors` of the unit's
+    outputs and of the golden model's on every code ``0 .. 1.0`` (``None``
+    when a range did not deliver every vector). ``ranges`` lists every
+    range's codes, vectors, seconds and host.
+    """
+
+    vectors: int
+    total: int
+    mismatches: int
+    first_mismatch: Mismatch | None
+    cycles: int
+    runs: int
+    seconds: float
+    build_seconds: float
+    min_latency: int | None
+    max_latency: int | None
+    protocol_errors: int
+    protocol_error: str | None
+    measured: tuple | None
+    predicted: tuple | None
+    ranges: tuple
+    workers: int
+    scheduler: str | None
+
+    @property
+    def vectors_per_second(self):
+        return self.vectors / self.seconds if self.seconds > 0 else 0.0
+
+
+def code_ranges(max_code, n_materials, workers=1, range_vectors=RANGE_VECTORS):
+    """``[(lo, hi), ...]``: the input codes ``0 .. max_code`` in ranges.
+
+    Every range but the last holds a multiple of
+    :data:`~cubispec.model.metrics.SUM_BLOCK` codes, at most
+    ``range_vectors`` vectors (codes times materials, but never fewer than
+    one block of codes), and there are at least
+    :data:`RANGES_PER_WORKER` ``* workers`` ranges when the codes allow.
+    """
+    codes = max_code + 1
+    most = max(SUM_BLOCK, range_vectors // n_materials // SUM_BLOCK * SUM_BLOCK)
+    share = -(-codes // (RANGES_PER_WORKER * max(1, workers)))
+    size = min(most, max(SUM_BLOCK, -(-share // SUM_BLOCK) * SUM_BLOCK))
+    return [(lo, min(lo + size, codes)) for lo in range(0, codes, size)]
+
+
+# A worker builds a unit's harness once and keeps its path (the build cache
+# would find it again, at the cost of hashing the Verilog per range).
+_BINARIES = {}
+
+
+def _binary(job, trace):
+    from .verilator import build_harness
+    key = (job.verilog, trace, job.cache_dir)
+    if key not in _BINARIES:
+        with tempfile.TemporaryDirectory(prefix="cubispec-proof-") as tmp:
+            src = Path(tmp) / "specular.v"
+            src.write_text(job.verilog)
+            spec = job.spec
+            _BINARIES[key] = build_harness(src, len(spec.rom), spec.cfg.x.width, spec.cfg.out.width,
+                                           trace=trace, user_bits=spec.user_bits, cache_dir=job.cache_dir)
+    return _BINARIES[key]
+
+
+def run_range(job, index, lo, hi, first_vector=0):
+    """Prove the codes ``lo .. hi - 1`` of every material; returns a :class:`RangeResult`.
+
+    ``first_vector`` is the number of vectors in the ranges before this one
+    (for the first mismatch's place in the whole proof).
+    """
+    from .verilator import run_harness
+    spec = job.spec
+    cfg, nm = spec.cfg, len(spec.rom)
+    codes = np.arange(lo, hi, dtype=np.int64)
+    # x-major with the material changing fastest: material m's codes are
+    # every nm-th vector, in increasing order.
+    material = np.tile(np.arange(nm, dtype=np.int64), codes.size)
+    x = np.repeat(codes, nm)
+    expected = output_codes(cfg, spec.rom if job.golden_rom is None else job.golden_rom, material, x)
+    if expected.dtype == object:
+        raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
+    order = np.random.default_rng([job.seed, index]).permutation(x.size)
+    trace = job.vcd is not None and index == 0
+    r = run_harness(_binary(job, trace), material[order], x[order], expected[order].astype(np.uint64),
+                    seed=job.seed + index, ready_prob=job.ready_prob, valid_prob=job.valid_prob,
+                    latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True)
+    if r.returncode not in (0, 1):
+        raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")
+    first = None
+    if r.first_mismatch is not None:
+        m = r.first_mismatch
+        first = Mismatch(index=first_vector + m.index, position=first_vector + m.position, material=m.material,
+                         x=m.x, expected=m.expected, got=m.got, cycle=m.cycle)
+    measured = predicted = None
+    if job.zones is not None and r.vectors == x.size and r.outputs is not None and r.outputs.size == x.size:
+        got = np.empty_like(r.outputs)
+        got[order] = r.outputs
+        measured, predicted = _accumulate(cfg, job.zones, codes, got), _accumulate(cfg, job.zones, codes, expected)
+    return RangeResult(index=index, lo=lo, hi=hi, vectors=r.vectors, total=int(x.size), mismatches=r.mismatches,
+                       first_mismatch=first, cycles=r.cycles, seconds=r.seconds, min_latency=r.min_latency,
+                       max_latency=r.max_latency, protocol_errors=r.protocol_errors,
+                       protocol_error=r.protocol_error, measured=measured, predicted=predicted,
+                       host=os.uname().nodename)
+
+
+def _accumulate(cfg, zones, codes, y):
+    """Per material, the accumulator of outputs ``y`` (x-major, material
+    fastest) at the codes ``<= 1.0`` among ``codes``."""
+    one, nm = cfg.x_sat.one, len(zones)
+    k = int(np.count_nonzero(codes <= one))
+    out = []
+    for m, (n, r, l) in enumerate(zones):
+        acc = ZoneAccumulator(n, r, l)
+        if k:
+            acc.add(codes[:k] / one, y[m::nm][:k].astype(np.float64) / cfg.out.one)
+        out.append(acc)
+    return tuple(out)
+
+
+def _pool(workers, scheduler):
+    """``(submit, close)`` for the chosen place to run ranges."""
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigError("--scheduler needs Dask's distributed package (pip install distributed)") from None
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as e:
+            raise ConfigError(f"--scheduler {scheduler}: cannot reach a Dask scheduler there ({e})") from None
+        return (lambda *a: client.submit(run_range, *a, pure=False)), client.close, lambda fs: _dask_done(fs)
+    if workers == 1:
+        return None, (lambda: None), None
+    pool = ProcessPoolExecutor(max_workers=workers)
+    return (lambda *a: pool.submit(run_range, *a)), (lambda: pool.shutdown(cancel_futures=True)), as_completed
+
+
+def _dask_done(futures):
+    from distributed import as_completed as dask_completed
+    return dask_completed(futures)
+
+
+def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at=(), golden_rom=None,
+          vcd=None, workers=None, scheduler=None, progress=None, range_vectors=RANGE_VECTORS, cache_dir=None):
+    """Prove every input code of every material of ``spec`` in the Verilator harness.
+
+    Parameters
+    ----------
+    spec : UnitSpec
+    zones : sequence of (n, r, l) or None
+        Per material, the exponent and zones its errors are measured with
+        (``None``: not measured).
+    seed, ready_prob, valid_prob, reset_at, golden_rom, vcd
+        As in :class:`ProofJob`.
+    workers : int or None
+        Local worker processes (default: every CPU; 1 runs in this process).
+        Ignored with ``scheduler``.
+    scheduler : str or None
+        Address of a Dask scheduler (``tcp://host:port``): the ranges run on
+        its workers, each of which builds (or finds in its own cache) the
+        harness of the unit's Verilog.
+    progress : callable or None
+        ``progress(done, total)`` in vectors, as ranges complete.
+    range_vectors : int
+        The most vectors per range (:func:`code_ranges`).
+    cache_dir : path-like or None
+        Where harness builds are cached (default: ``verilator/`` under the
+        one cache root).
+
+    Returns
+    -------
+    Proof
+    """
+    from ..hw.unit import structure
+    from ..hw.verilog import verilog_text
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ConfigError(f"workers must be an integer >= 1, not {workers!r}")
+    nm = len(spec.rom)
+    if zones is not None and len(zones) != nm:
+        raise ValueError(f"zones must give one (n, r, l) per material ({nm}), not {len(zones)}")
+    job = ProofJob(spec=spec, verilog=verilog_text(spec), latency=structure(spec).latency,
+                   zones=None if zones is None else tuple(tuple(map(float, z)) for z in zones),
+                   seed=int(seed), ready_prob=float(ready_prob), valid_prob=float(valid_prob),
+                   reset_at=tuple(int(c) for c in reset_at), golden_rom=golden_rom,
+                   vcd=None if vcd is None else str(Path(vcd).resolve()),
+                   cache_dir=None if cache_dir is None else str(cache_dir))
+    t0 = time.perf_counter()
+    _binary(job, vcd is not None)          # build here first: a broken build fails once, not per range
+    build_seconds = time.perf_counter() - t0
+    ranges = code_ranges(spec.cfg.x.max_code, nm, 1 if scheduler is None and workers == 1 else workers,
+                         range_vectors)
+    before = np.cumsum([0] + [(hi - lo) * nm for lo, hi in ranges])
+    total = int(before[-1])
+    submit, close, completed = _pool(workers, scheduler)
+    results, done = [], 0
+    if progress is not None:
+        progress(0, total)
+    t1 = time.perf_counter()
+    try:
+        if submit is None:
+            stream = (run_range(job, i, lo, hi, int(before[i])) for i, (lo, hi) in enumerate(ranges))
+        else:
+            futures = [submit(job, i, lo, hi, int(before[i])) for i, (lo, hi) in enumerate(ranges)]
+            stream = (f.result() for f in completed(futures))
+        for res in stream:
+            results.append(res)
+            done += res.total
+            if progress is not None:
+                progress(done, total)
+    finally:
+        close()
+    seconds = time.perf_counter() - t1
+    return _merge(sorted(results, key=lambda r: r.lo), total, seconds, build_seconds,
+                  1 if scheduler is None and workers == 1 else workers, scheduler)
+
+
+def _merge(results, total, seconds, build_seconds, workers, scheduler):
+    first = next((r.first_mismatch for r in results if r.first_mismatch is not None), None)
+    proto = next((r.protocol_error for r in results if r.protocol_error), None)
+    lat = [r.min_latency for r in results if r.min_latency is not None]
+    lat_hi = [r.max_latency for r in results if r.max_latency is not None]
+    whole = bool(results) and all(r.measured is not None for r in results)
+    measured = predicted = None
+    if whole:
+        measured, predicted = (tuple(_chain(getattr(r, side)[m] for r in results).result()
+                                     for m in range(len(results[0].measured)))
+                               for side in ("measured", "predicted"))
+    return Proof(vectors=sum(r.vectors for r in results), total=total,
+                 mismatches=sum(r.mismatches for r in results), first_mismatch=first,
+                 cycles=sum(r.cycles for r in results), runs=len(results), seconds=seconds,
+                 build_seconds=build_seconds, min_latency=min(lat) if lat else None,
+                 max_latency=max(lat_hi) if lat_hi else None,
+                 protocol_errors=sum(r.protocol_errors for r in results), protocol_error=proto,
+                 measured=measured, predicted=predicted,
+                 ranges=tuple({"lo": r.lo, "hi": r.hi, "vectors": r.vectors, "seconds": r.seconds,
+                               "host": r.host} for r in results),
+                 workers=workers, scheduler=scheduler)
+
+
+def _chain(accumulators):
+    accumulators = iter(accumulators)
+    whole = next(accumulators)
+    for acc in accumulators:
+        whole.extend(acc)
+    return whole
