@@ -10,7 +10,7 @@ from cubispec.model.baselines import exact, schlick
 from cubispec.model.cubic import Cubic
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit, zone_bounds
-from cubispec.model.metrics import ZoneErrors, artifacts, compare, dense_grid, zone_errors
+from cubispec.model.metrics import SUM_BLOCK, ZoneAccumulator, ZoneErrors, artifacts, compare, dense_grid, zone_errors
 
 # ---------------------------------------------------------------- zone_errors by hand
 
@@ -202,3 +202,80 @@ def test_compare_means_are_over_x_not_over_grid_points():
     err = np.abs(cubic.unit(x) - x**45)
     assert d["errors"]["mean_abs"] == pytest.approx(err.mean(), rel=2e-3)
     assert d["errors"]["rms"] == pytest.approx(np.sqrt((err**2).mean()), rel=2e-3)
+
+
+# ---------------------------------------------------------------- in chunks
+
+def _chunks(size, rng):
+    """Cut points 0 .. size into runs of whole SUM_BLOCKs (the last ragged)."""
+    cuts, at = [0], 0
+    while at < size:
+        at = min(size, at + SUM_BLOCK * int(rng.integers(1, 4)))
+        cuts.append(at)
+    return list(zip(cuts[:-1], cuts[1:]))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_accumulator_in_chunks_is_bit_identical_and_exact(seed):
+    rng = np.random.default_rng(seed)
+    size = SUM_BLOCK * 9 + int(rng.integers(1, SUM_BLOCK))
+    x = np.sort(rng.random(size))
+    n = 45.0
+    r, l = 0.97, 0.8
+    y = np.clip(x ** n + rng.normal(0, 1e-3, size), 0, None)
+    whole = zone_errors(x, y, n, r, l)
+    acc = ZoneAccumulator(n, r, l)
+    for lo, hi in _chunks(size, rng):
+        acc.add(x[lo:hi], y[lo:hi])
+    assert acc.result() == whole
+    # Ranges measured apart and merged in order: the same errors again.
+    parts = [ZoneAccumulator(n, r, l).add(x[lo:hi], y[lo:hi]) for lo, hi in _chunks(size, rng)]
+    merged = parts[0]
+    for p in parts[1:]:
+        merged.extend(p)
+    assert merged.result() == whole and merged.count == size
+    # Against exact arithmetic: the mean is the correctly rounded mean of the float errors.
+    err = [abs(Fraction(float(b)) - Fraction(float(a) ** n)) for a, b in zip(x, y)]
+    assert whole.mean_abs == pytest.approx(float(sum(err) / size), rel=1e-12)
+    assert whole.total_abs == float(max(err))
+    epi = [e for a, e in zip(x, err) if a >= r]
+    assert whole.epicentre_abs == float(max(epi))
+    assert acc.zone_counts["epicentre"] == len(epi)
+
+
+def test_accumulator_monotone_across_a_chunk_boundary():
+    x = np.linspace(0, 1, 2 * SUM_BLOCK)
+    y = x ** 2
+    y[SUM_BLOCK] = y[SUM_BLOCK - 1] - 1e-9            # the first point of the second chunk drops
+    a = ZoneAccumulator(2, 0.5, 0.25).add(x[:SUM_BLOCK], y[:SUM_BLOCK])
+    b = ZoneAccumulator(2, 0.5, 0.25).add(x[SUM_BLOCK:], y[SUM_BLOCK:])
+    assert a.monotone and b.monotone and not a.extend(b).result().monotone
+    assert not zone_errors(x, y, 2, 0.5, 0.25).monotone
+
+
+def test_accumulator_refuses_a_ragged_chunk_before_others_and_points_out_of_order():
+    x = np.linspace(0, 1, SUM_BLOCK + 10)
+    acc = ZoneAccumulator(2, 0.5, 0.25).add(x[:10], x[:10] ** 2)
+    with pytest.raises(ValueError, match="multiple of"):
+        acc.add(x[10:], x[10:] ** 2)
+    acc = ZoneAccumulator(2, 0.5, 0.25).add(x[SUM_BLOCK:], x[SUM_BLOCK:])
+    with pytest.raises(ConfigError, match="sorted"):
+        acc.add(x[:SUM_BLOCK], x[:SUM_BLOCK])
+    with pytest.raises(ValueError, match="no points"):
+        ZoneAccumulator(2, 0.5, 0.25).result()
+
+
+def test_code_errors_equals_zone_errors_on_every_code():
+    from cubispec.model.golden import CODE_BLOCK, output_codes
+    from cubispec.model.metrics import code_errors
+    from cubispec.model.scene import parse_scene, plan
+    # 20 bits in: 2^19 + 1 codes to 1.0, three blocks of code_errors
+    p = plan(parse_scene('[datapath]\ninput_bits = 20\n[[material]]\nname = "m"\nn = 45\n'))
+    (_, cu), cfg = p.cubics[0], p.cfg
+    codes = np.arange(cfg.x_sat.one + 1)
+    assert codes.size > 2 * CODE_BLOCK
+    x = codes / cfg.x_sat.one
+    y = output_codes(cfg, p.rom, 0, codes) / cfg.out.one
+    fixed, ideal = code_errors(cfg, p.rom, 0, cu.n, cu.r, cu.l, ideal=cu.unit)
+    assert fixed == zone_errors(x, y, cu.n, cu.r, cu.l)
+    assert ideal == zone_errors(x, cu.unit(x), cu.n, cu.r, cu.l)
