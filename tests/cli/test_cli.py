@@ -51,6 +51,11 @@ def test_fit_text(cli):
     (("sim", SCENE, "--vectors", "0"), "--vectors must be an integer >= 1"),
     (("sim", SCENE, "--engine", "iverilog"), "--engine"),
     (("sim", SCENE, "--exhaustive", "--vectors", "5"), "not both"),
+    (("sim", SCENE, "--exhaustive", "--workers", "0"), "--workers must be an integer >= 1"),
+    (("sim", SCENE, "--workers", "2"), "give --exhaustive"),
+    (("sim", SCENE, "--exhaustive", "--engine", "amaranth", "--workers", "2"), "give --exhaustive"),
+    (("sim", SCENE, "--exhaustive", "--workers", "2", "--scheduler", "tcp://127.0.0.1:9"), "not both"),
+    (("sim", SCENE, "--exhaustive", "--scheduler", "tcp://127.0.0.1:9"), "cannot reach a Dask scheduler"),
     (("info", "scenes/nope.toml"), "no such scene file"),
     (("verilog", SCENE), "-o"),
 ])
@@ -176,6 +181,11 @@ def test_verilog_and_sim_end_to_end(cli, tmp_path):
     assert d["vectors"] == d["expected_vectors"] == len(p.rom) * (p.cfg.x.max_code + 1)
     assert (tmp_path / "w.vcd").stat().st_size > 0
     assert "%" in res.stderr  # progress on stderr
+    # the ranges of codes the proof covered, each with its vectors
+    ranges = sorted((g["lo"], g["hi"], g["vectors"]) for g in d["ranges"])
+    assert ranges[0][0] == 0 and ranges[-1][1] == p.cfg.x.max_code + 1 and len(ranges) == d["runs"]
+    assert all(a[1] == b[0] for a, b in zip(ranges, ranges[1:]))
+    assert sum(g[2] for g in ranges) == d["vectors"] and d["workers"] >= 1 and d["scheduler"] is None
 
     res = cli("sim", scene, "--engine", "amaranth", "--vectors", "200")
     assert res.returncode == 0, res.stderr
@@ -213,3 +223,18 @@ def test_coefficient_fields_wider_than_64_bits(cli, tmp_path):
     assert res.returncode == 0, res.stderr
     d = json.loads(res.stdout)
     assert d["passed"] and d["vectors"] == 2 * 1024 and d["accuracy"]["equal"]
+
+
+def test_progress_counter_gives_the_rate_and_the_time_left(monkeypatch, capsys):
+    from cubispec.cli import common
+    clock = iter([100.0, 110.0, 130.0, 131.0, 4000.0])
+    monkeypatch.setattr(common.time, "monotonic", lambda: next(clock))
+    c = common.Counter("vectors")
+    for done in (0, 10_000, 15_000, 50_000, 100_000):
+        c(done, 100_000)
+    # 15,000 falls in the tenth already shown; 10,000 in 10 s: 1,000/s, 90 s left
+    assert capsys.readouterr().err.splitlines() == [
+        "[cubispec] vectors: 0 / 100,000 (0 %)",
+        "[cubispec] vectors: 10,000 / 100,000 (10 %), 1,000/s, ETA 1 min 30 s",
+        "[cubispec] vectors: 50,000 / 100,000 (50 %), 1,613/s, ETA 31 s",
+        "[cubispec] vectors: 100,000 / 100,000 (100 %)"]
