@@ -17,7 +17,7 @@ OUT    ?= out
 PYTEST_ARGS ?=
 LOCK_VENV := build/lock-venv
 
-.PHONY: setup system demo test bench lint docs lock clean
+.PHONY: setup system demo test bench bench-proof lint docs lock clean
 
 setup: $(STAMP)
 
@@ -51,6 +51,11 @@ test: setup system
 bench: setup
 	$(PY) benchmarks/bench_golden.py
 	$(PY) benchmarks/bench_sim.py
+
+# The streamed exhaustive proof at 20 to 28 input bits: peak memory, rate on
+# 1 and 2 workers, the 32-bit projection, the width search's cost (minutes).
+bench-proof: setup
+	$(PY) benchmarks/bench_proof.py --widths 20,24
 
 lint: setup
 	$(PY) -m pyflakes model tools hw sim analysis report cli tests benchmarks

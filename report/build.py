@@ -47,7 +47,7 @@ from cubispec.model.baselines import exact, schlick
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
-from cubispec.model.metrics import dense_grid, interval_weights, zone_errors
+from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
 from cubispec.report.html import render_html
@@ -80,20 +80,31 @@ _FRAC_KEYS = ("coef_frac", "x2_frac", "x3_frac", "product_frac")
 _SEED = 20240501
 
 
-def fixed_outputs(cfg, rom, index):
-    """Golden outputs of material ``index`` on every input code 0 .. 1.0.
+#: The most input codes a plot of the golden model's outputs draws: wider
+#: inputs are drawn at every k-th code (their errors are measured on every code).
+PLOT_CODES = 1 << 18
+
+
+def golden_path(cfg):
+    """``"numpy"``, or ``"exact: <why numpy refused>"``: the golden model's path for ``cfg``."""
+    refused = numpy_refusal(cfg)
+    return "numpy" if refused is None else f"exact: {refused}"
+
+
+def fixed_outputs(cfg, rom, index, most=PLOT_CODES):
+    """Golden outputs of material ``index`` on the input codes 0 .. 1.0, for plots.
 
     Returns ``(x, y, path)``: values of the codes, output values, and
-    ``"numpy"`` or ``"exact: <why numpy refused>"``. On the exact path the
+    :func:`golden_path`. With more than ``most`` codes, every k-th code
+    (and 1.0) is taken so that at most ``most`` are. On the exact path the
     codes from the cutoff up are evaluated one by one; below the cutoff the
-    datapath outputs 0 by definition (a compare of input codes), which is
-    confirmed on a sample of those codes.
+    datapath outputs 0 by definition (a compare of input codes).
     """
     one = cfg.x_sat.one
-    codes = np.arange(one + 1, dtype=np.int64)
-    refused = numpy_refusal(cfg)
+    step = -(-(one + 1) // most)
+    codes = np.unique(np.append(np.arange(0, one + 1, step, dtype=np.int64), one))
     y = output_codes(cfg, rom, index, codes)
-    return codes / one, y / cfg.out.one, "numpy" if refused is None else f"exact: {refused}"
+    return codes / one, y / cfg.out.one, golden_path(cfg)
 
 
 def time_per_eval(fn, batch, repeats):
@@ -273,8 +284,8 @@ def fmax_from_json(path):
 def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet, measured=None):
     """One material's rows, Pareto front and plot data.
 
-    ``fixed_cache`` maps ``(row id, index)`` to ``(x, y, path)`` and is
-    filled here; ``width_plans`` comes from :func:`_width_plans` with each
+    ``fixed_cache`` maps a material's index to the scene's golden outputs
+    for its plots (:func:`fixed_outputs`) and is filled here; ``width_plans`` comes from :func:`_width_plans` with each
     entry's golden time per evaluation and its note appended.
     """
     spec = plan.scene.materials[index]
@@ -291,13 +302,13 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
                          "time_per_eval_s": None, "pareto_error": None, "refused": refused,
                          "note": f"refused: {refused}"})
             continue
-        if (rid, index) not in fixed_cache:
-            fixed_cache[(rid, index)] = fixed_outputs(p.cfg, p.rom, index)
-        x, y, path = fixed_cache[(rid, index)]
-        err = _errors(x, y, n, r, l)
+        if rid == "fixed-scene" and index not in fixed_cache:
+            fixed_cache[index] = fixed_outputs(p.cfg, p.rom, index)
+        err = code_errors(p.cfg, p.rom, index, n, r, l)[0].as_dict()
+        path = golden_path(p.cfg)
         codes = p.rom.codes(index)
         rows.append({"id": rid, "label": label, "kind": "fixed", "structure": p.cfg.structure, "errors": err,
-                     "grid": f"every input code ({x.size} codes)", "golden_path": path,
+                     "grid": f"every input code ({p.cfg.x_sat.one + 1} codes)", "golden_path": path,
                      "time_per_eval_s": t, "time_note": tnote, "pareto_error": err["total_abs"],
                      "widths": _widths_text(p.cfg), "datapath": p.cfg.describe(),
                      "codes": {"a": codes.a, "b": codes.b, "c": codes.c, "cutoff": codes.cutoff,
@@ -402,7 +413,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     for i in range(len(plan.cubics)):
         sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress,
                                        measured)
-        fixed = fixed_cache[("fixed-scene", i)]
+        fixed = fixed_cache[i]
         files = {"pareto": f"pareto_{i}.png", "curves": f"curves_{i}.png", "errors": f"errors_{i}.png"}
         progress(f"material {i + 1}/{len(plan.cubics)} {sec['name']}: plots")
         _plot_pareto(sec, out / files["pareto"])
