@@ -70,8 +70,8 @@ class SimResult:
     ranges : tuple of dict
         For an exhaustive Verilator run, each range's codes (``lo``, ``hi``),
         vectors, seconds and host (:mod:`.proof`).
-    workers : int
-        Processes the ranges ran on (1: this one).
+    workers : int or None
+        Local processes the ranges ran on (1: this one; ``None`` on a Dask cluster).
     scheduler : str or None
         The Dask scheduler they ran on, if any.
     """
@@ -97,7 +97,7 @@ class SimResult:
     predicted: tuple | None = None
     runs: int = 1
     ranges: tuple = ()
-    workers: int = 1
+    workers: int | None = 1
     scheduler: str | None = None
 
     @property

@@ -17,6 +17,7 @@ bit-identical to :func:`cubispec.model.metrics.code_errors` of the whole
 range, whatever the number of ranges or workers.
 """
 
+import multiprocessing
 import os
 import tempfile
 import time
@@ -40,6 +41,11 @@ RANGE_VECTORS = 1 << 20
 #: Ranges per worker (at least, when the codes allow): the slowest worker's
 #: last range is then a small part of the run.
 RANGES_PER_WORKER = 4
+
+#: The most vectors a proof runs in this process unless more workers are
+#: asked for: starting worker processes (about a second) costs more than
+#: they save.
+SMALL_PROOF = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -124,7 +130,8 @@ class Proof:
     ``predicted`` are per material the :class:`ZoneErrors` of the unit's
     outputs and of the golden model's on every code ``0 .. 1.0`` (``None``
     when a range did not deliver every vector). ``ranges`` lists every
-    range's codes, vectors, seconds and host.
+    range's codes, vectors, seconds and host; ``workers`` the local
+    processes used (``None`` on a Dask cluster).
     """
 
     vectors: int
@@ -142,7 +149,7 @@ class Proof:
     measured: tuple | None
     predicted: tuple | None
     ranges: tuple
-    workers: int
+    workers: int | None
     scheduler: str | None
 
     @property
@@ -253,7 +260,11 @@ def _pool(workers, scheduler):
         return (lambda *a: client.submit(run_range, *a, pure=False)), client.close, lambda fs: _dask_done(fs)
     if workers == 1:
         return None, (lambda: None), None
-    pool = ProcessPoolExecutor(max_workers=workers)
+    # Workers come from a fork server, not a fork of this process: a fork
+    # of a process with threads (a test runner's, a GUI's) can deadlock.
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload([__name__])
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     return (lambda *a: pool.submit(run_range, *a)), (lambda: pool.shutdown(cancel_futures=True)), as_completed
 
 
@@ -275,7 +286,8 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     seed, ready_prob, valid_prob, reset_at, golden_rom, vcd
         As in :class:`ProofJob`.
     workers : int or None
-        Local worker processes (default: every CPU; 1 runs in this process).
+        Local worker processes (1 runs in this process). The default is every
+        CPU, or 1 for a proof of at most :data:`SMALL_PROOF` vectors.
         Ignored with ``scheduler``.
     scheduler : str or None
         Address of a Dask scheduler (``tcp://host:port``): the ranges run on
@@ -295,7 +307,9 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     """
     from ..hw.unit import structure
     from ..hw.verilog import verilog_text
-    workers = (os.cpu_count() or 1) if workers is None else workers
+    if workers is None:
+        small = (spec.cfg.x.max_code + 1) * len(spec.rom) <= SMALL_PROOF
+        workers = 1 if small else (os.cpu_count() or 1)
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ConfigError(f"workers must be an integer >= 1, not {workers!r}")
     nm = len(spec.rom)
@@ -310,8 +324,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     t0 = time.perf_counter()
     _binary(job, vcd is not None)          # build here first: a broken build fails once, not per range
     build_seconds = time.perf_counter() - t0
-    ranges = code_ranges(spec.cfg.x.max_code, nm, 1 if scheduler is None and workers == 1 else workers,
-                         range_vectors)
+    ranges = code_ranges(spec.cfg.x.max_code, nm, workers if scheduler is None else 1, range_vectors)
     before = np.cumsum([0] + [(hi - lo) * nm for lo, hi in ranges])
     total = int(before[-1])
     submit, close, completed = _pool(workers, scheduler)
@@ -334,7 +347,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
         close()
     seconds = time.perf_counter() - t1
     return _merge(sorted(results, key=lambda r: r.lo), total, seconds, build_seconds,
-                  1 if scheduler is None and workers == 1 else workers, scheduler)
+                  None if scheduler else workers, scheduler)
 
 
 def _merge(results, total, seconds, build_seconds, workers, scheduler):

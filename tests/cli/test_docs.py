@@ -7,8 +7,8 @@ import pytest
 from cubispec.cli.main import build_parser
 
 
-def _readme_commands(root):
-    text = (root / "README.md").read_text()
+def _readme_commands(root, page="README.md"):
+    text = (root / page).read_text()
     blocks = re.findall(r"```sh\n(.*?)```", text, re.S)
     return [ln.split("#")[0].strip() for b in blocks for ln in b.splitlines() if ln.startswith("cubispec ")]
 
@@ -25,10 +25,11 @@ def test_readme_shows_both_make_commands(root):
     assert "make demo" in first_screen and "make test" in first_screen
 
 
-def test_readme_commands_exist_with_their_flags(root):
-    commands = _readme_commands(root)
+@pytest.mark.parametrize("page, least", [("README.md", 8), ("docs/proof.md", 3)])
+def test_readme_commands_exist_with_their_flags(root, page, least):
+    commands = _readme_commands(root, page)
     subs = _subparsers()
-    assert len(commands) >= 8
+    assert len(commands) >= least
     for cmd in commands:
         name = cmd.split()[1]
         assert name in subs, cmd
