@@ -4,7 +4,7 @@ For each input width, ``cubispec sim SCENE --exhaustive --json`` runs as a
 user would run it, on a one-material unit (the shifted form, n = 1000,
 multiplier_stages 4), while the peak resident memory of the whole process
 tree (the command, its worker processes and their harness runs) is sampled
-every 20 ms. At one width the proof also runs on 1 and on 2 worker processes,
+every 100 ms. At one width the proof also runs on 1 and on 2 worker processes,
 alternately, and the ratio of the median rates is printed: both measured in
 this run, on this machine. Optionally the width search (``cubispec widths``
 of a two-material budget scene) is timed at two input widths.
@@ -67,8 +67,14 @@ def tree_rss(proc):
     return total
 
 
-def run_measured(cmd):
-    """Run ``cmd``; returns (completed process, wall seconds, peak tree RSS in bytes)."""
+def run_measured(cmd, sample=True):
+    """Run ``cmd``; returns (completed process, wall seconds, peak tree RSS in
+    bytes, 0 without ``sample``: the sampler takes some of a core, which
+    the runs that time workers against each other must not lose)."""
+    if not sample:
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        return res, time.perf_counter() - t0, 0
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     ps = psutil.Process(proc.pid)
@@ -81,7 +87,7 @@ def run_measured(cmd):
                 peak[0] = max(peak[0], tree_rss(ps))
             except psutil.NoSuchProcess:
                 return
-            stop.wait(0.02)
+            stop.wait(0.1)
 
     t = threading.Thread(target=sample, daemon=True)
     t.start()
@@ -91,11 +97,11 @@ def run_measured(cmd):
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err), time.perf_counter() - t0, peak[0]
 
 
-def prove(scene, workers=None):
+def prove(scene, workers=None, sample=True):
     cmd = [sys.executable, "-m", "cubispec.cli", "sim", str(scene), "--exhaustive", "--json"]
     if workers:
         cmd += ["--workers", str(workers)]
-    res, wall, peak = run_measured(cmd)
+    res, wall, peak = run_measured(cmd, sample)
     if res.returncode != 0:
         raise SystemExit(f"bench_proof: {' '.join(cmd)} exited {res.returncode}: {res.stderr.strip()[-500:]}")
     d = json.loads(res.stdout)
@@ -112,6 +118,8 @@ def main(argv=None):
     ap.add_argument("--widths", default="", help="input widths to time the width search at (e.g. 20,24)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
+    if args.repeats < 1:
+        ap.error("--repeats must be >= 1")
     say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
     out = {"machine": {"cpus": psutil.cpu_count(), "memory_gb": round(psutil.virtual_memory().total / 2 ** 30, 1)}}
     with tempfile.TemporaryDirectory(prefix="bench-proof-") as tmp:
@@ -139,7 +147,7 @@ def main(argv=None):
         rates = {1: [], 2: []}
         for _ in range(args.repeats):
             for w in (1, 2):
-                rates[w].append(prove(scene(args.scaling_bits), workers=w)["rate"])
+                rates[w].append(prove(scene(args.scaling_bits), workers=w, sample=False)["rate"])
         one, two = statistics.median(rates[1]), statistics.median(rates[2])
         out["scaling"] = {"input_bits": args.scaling_bits, "rates_1": rates[1], "rates_2": rates[2],
                           "ratio": two / one}
