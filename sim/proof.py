@@ -247,7 +247,10 @@ def _accumulate(cfg, zones, codes, y):
 
 
 def _pool(workers, scheduler):
-    """``(submit, close)`` for the chosen place to run ranges."""
+    """``(submit, close, completed)`` for the chosen place to run ranges:
+    ``submit(job, index, lo, hi, first_vector)`` gives a future,
+    ``completed(futures)`` yields them as they finish; ``submit`` is
+    ``None`` when the ranges run in this process."""
     if scheduler is not None:
         try:
             from distributed import Client
@@ -257,7 +260,7 @@ def _pool(workers, scheduler):
             client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError, ValueError) as e:
             raise ConfigError(f"--scheduler {scheduler}: cannot reach a Dask scheduler there ({e})") from None
-        return (lambda *a: client.submit(run_range, *a, pure=False)), client.close, lambda fs: _dask_done(fs)
+        return (lambda *a: client.submit(run_range, *a, pure=False)), client.close, _dask_done
     if workers == 1:
         return None, (lambda: None), None
     # Workers come from a fork server, not a fork of this process: a fork
