@@ -107,7 +107,7 @@ def _stability_html(stab):
              + " The input floor is the largest change of x^n over one input step, 1 - (1 - 2^-w)^n at x = 1 "
                "(x^n - (x - h)^n grows with x); a round-to-nearest input halves the step. x2/x3 bits are measured "
                "with the golden model at the input width the floor needs (the fewest meeting the budget), next "
-               "to SUMMARY's estimate 2 log2 n + 8.</p>"]
+               "to the rule of thumb 2 log2 n + 8 + log2(1e-3 / budget).</p>"]
     parts.append("<ul>" + "".join(f"<li>{_esc(s)}</li>" for s in stab["breaks"]) + "</ul>")
     head = ["case", "coef rel err (normwise)", "componentwise", "cond", "max |a|,|b|,|c|", "k", "q1, q2, q3",
             "input floor", "input bits needed", "x2/x3 bits (measured / est.)", "scene widths: max |fixed - float|",
@@ -137,13 +137,13 @@ def _stability_html(stab):
     if stab.get("edges"):
         erows = []
         for e in stab["edges"]:
-            codes = ", ".join(f"{r['code']} ({_esc(r['what'])}) &rarr; {r['exact']}" for r in e["codes"])
+            codes = ", ".join(f"{r['code']} ({_esc(r['what'])}) \u2192 {r['exact']}" for r in e["codes"])
             erows.append([_esc(e["material"]), codes,
                           "exact only (numpy refuses)" if e["int64"] else "numpy = exact",
                           "<span class=\"good\">ok</span>" if e["ok"] else
                           "<span class=\"bad\">" + _esc("; ".join(e["problems"])) + "</span>"])
         parts.append("<h3>Edge input codes (the scene's unit)</h3>")
-        parts.append(_table(["material", "code &rarr; output", "paths", "verdict"], erows))
+        parts.append(_table(["material", "code \u2192 output", "paths", "verdict"], erows))
     if stab.get("plot"):
         parts.append(f"<p><img src=\"{_esc(stab['plot'])}\" alt=\"stability plots\"></p>")
     return "\n".join(parts)

@@ -143,7 +143,8 @@ def _plot_stability(stab, path):
     a1.grid(True, which="both", alpha=0.3)
     a2.semilogx(n, [c["input"]["frac_needed"] for c in grid], "o-", label="input fraction bits (floor <= budget)")
     a2.semilogx(n, [c["widths"]["x23_frac"] or np.nan for c in grid], "s-", label="x2/x3 fraction bits (measured)")
-    a2.semilogx(n, [c["widths"]["estimate"]["x23_frac"] for c in grid], "k:", label="2 log2 n + 8 (SUMMARY)")
+    a2.semilogx(n, [c["widths"]["estimate"]["x23_frac"] for c in grid], "k:",
+                label="estimate 2 log2 n + 8 + log2(1e-3 / budget)")
     a2.semilogx(n, [c["direct"]["int_bits"] for c in grid], "^-", label="coefficient integer bits, direct")
     a2.semilogx(n, [c["shifted"]["int_bits"] for c in grid], "v-", label="coefficient integer bits, shifted")
     a2.axhline(grid[0]["input"]["scene_frac"], color="gray", lw=0.8, ls="--", label="scene's input fraction bits")
