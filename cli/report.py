@@ -28,7 +28,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser("report", description="Write an HTML and JSON report of the scene: every method's error against its run time, the unit's cost, pictures, the stability study and the paper's claims.", help="HTML + JSON report: every method's error against run time, "
                                              "plots, rendered spheres, stability, the paper's claims")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
-    p.add_argument("-o", "--output", required=True, help="output directory (index.html, report.json, PNGs)")
+    p.add_argument("-o", "--output", required=True, help="output directory (index.html, its images inside it; report.json)")
     p.add_argument("--deltas", type=_int_list, default=DEFAULT_DELTAS,
                    help="fraction-bit offsets of the extra golden-model rows (default -4,4)")
     p.add_argument("--batch-log2", type=integer("--batch-log2", 4, 26), default=BATCH_LOG2,
@@ -60,7 +60,8 @@ def cmd_report(args):
                        budget=args.budget, claims=not args.no_claims, stability=not args.no_stability,
                        render=not args.no_render, fmax=fmax, progress=_progress)
     out = Path(args.output)
-    print(f"report: {out / 'index.html'} (numbers in {out / 'report.json'}, {len(rep['plots'])} plots)")
+    print(f"report: {out / 'index.html'} (one file, its {len(rep['plots'])} images inside; "
+          f"numbers in {out / 'report.json'})")
     for sec in rep["materials"]:
         front = ", ".join(next(r["label"] for r in sec["rows"] if r["id"] == i) for i in sec["pareto_front"])
         print(f"  {sec['name']:12} n = {sec['n']:<8g} Pareto front: {front}")

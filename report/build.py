@@ -1,9 +1,9 @@
 """The scene report: error against run time, side by side, with plots.
 
 ``cubispec report SCENE -o DIR`` (:func:`add_parser`) writes ``DIR/index.html``
-(self-contained: inline CSS, PNG plots beside it by relative name, no external
-reference of any kind) and ``DIR/report.json`` holding every number the page
-shows. :func:`build_report` is the same job as a function.
+(one self-contained file: inline CSS, its PNG plots inside it as data URIs, no
+external reference of any kind) and ``DIR/report.json`` holding every number the
+page shows. :func:`build_report` is the same job as a function.
 
 Per material, the methods side by side:
 
@@ -34,6 +34,7 @@ this unit (or ``--fmax`` / ``--synth-json`` give one), else the scene's
 ``hardware.clock_mhz``.
 """
 
+import io
 import json
 import math
 import statistics
@@ -50,7 +51,7 @@ from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, outpu
 from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
-from cubispec.report.html import render_html
+from cubispec.report.html import image_entries, render_html
 from cubispec.report.plots import _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 
 __all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front", "material_section", "cached_fmax", "build_report"]
@@ -408,19 +409,18 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         t, note = _time_golden(p.cfg, p.rom, batch, repeats, rng)
         width_plans.append((rid, label, p, None, t, note))
 
-    materials, plots = [], []
+    materials, images = [], {}
     fixed_cache = {}
     for i in range(len(plan.cubics)):
         sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress,
                                        measured)
         fixed = fixed_cache[i]
-        files = {"pareto": f"pareto_{i}.png", "curves": f"curves_{i}.png", "errors": f"errors_{i}.png"}
+        files = {"pareto": f"pareto_{i}", "curves": f"curves_{i}", "errors": f"errors_{i}"}
         progress(f"material {i + 1}/{len(plan.cubics)} {sec['name']}: plots")
-        _plot_pareto(sec, out / files["pareto"])
-        _plot_curves(sec, cubics, fixed, out / files["curves"])
-        _plot_errors(sec, cubics, fixed, out / files["errors"])
+        images[files["pareto"]] = _plot_pareto(sec)
+        images[files["curves"]] = _plot_curves(sec, cubics, fixed)
+        images[files["errors"]] = _plot_errors(sec, cubics, fixed)
         sec["plots"] = files
-        plots += list(files.values())
         materials.append(sec)
 
     report = {
@@ -433,27 +433,29 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     if render:
         from cubispec.report.render import render_scene
         progress("rendering spheres")
-        rr = render_scene(plan, out / "render.png")
-        rr["file"] = "render.png"
+        png = io.BytesIO()
+        rr = render_scene(plan, png)
+        images["render"] = png.getvalue()
+        rr["image"] = "render"
         report["render"] = rr
-        plots.append("render.png")
     if stability:
         from cubispec.analysis.stability import stability as run_stability
         stab = run_stability(plan.scene, plan, budget, progress=progress)
-        if _plot_stability(stab, out / "stability.png"):
-            stab["plot"] = "stability.png"
-            plots.append("stability.png")
+        png = _plot_stability(stab)
+        if png is not None:
+            stab["plot"] = "stability"
+            images["stability"] = png
         report["stability"] = stab
     if claims:
         from cubispec.analysis.claims import paper_claims
         progress("the paper's claims (n = 45, and the 17x search over n)")
         report["claims"] = paper_claims()
-    report["plots"] = plots
+    report["plots"] = image_entries(images)
     report["seconds"] = time.perf_counter() - t_start
     report = jsonable(report)
     text = json.dumps(report, indent=1, allow_nan=False)
     (out / "report.json").write_text(text + "\n", encoding="utf-8")
-    (out / "index.html").write_text(render_html(report), encoding="utf-8")
+    (out / "index.html").write_text(render_html(report, images), encoding="utf-8")
     progress(f"wrote {out / 'index.html'} and {out / 'report.json'} in {report['seconds']:.1f} s")
     return report
 

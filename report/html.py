@@ -1,10 +1,21 @@
 """The report page: one self-describing HTML file from :func:`cubispec.report.build.build_report`'s
-dictionary.
+dictionary, carrying its images inside it.
+
+The page has no reference to anything outside itself: the CSS is inline and
+every image is a PNG data URI, so the one file can be mailed, archived or
+opened with no network and nothing beside it. ``report.json`` lists the
+images (:func:`image_entries`) with their digests, and names them per
+section (``materials[i].plots``, ``render.image``, ``stability.plot``).
 """
 
+import base64
+import hashlib
 import html
+import struct
 
-__all__ = ["render_html"]
+from cubispec.report.plots import point_numbers
+
+__all__ = ["render_html", "image_entries"]
 
 
 _CSS = """
@@ -13,7 +24,7 @@ table { border-collapse: collapse; margin: 0.6em 0 1.2em; font-size: 0.85em; }
 th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; vertical-align: top; }
 th { background: #eee; } td.l, th.l { text-align: left; }
 tr.front td { background: #fff6d0; } tr.scene td { font-weight: bold; }
-img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
+img { max-width: 100%; height: auto; border: 1px solid #ddd; margin: 0.3em 0; }
 .note { color: #555; font-size: 0.85em; } code { background: #f4f4f4; padding: 0 2px; }
 .bad { color: #a00; } .good { color: #070; }
 """
@@ -21,6 +32,40 @@ img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
 
 def _esc(v):
     return html.escape(str(v), quote=True)
+
+
+def _png_size(png):
+    """``(width, height)`` from a PNG's header chunk."""
+    if png[:8] != b"\x89PNG\r\n\x1a\n" or png[12:16] != b"IHDR":
+        raise ValueError("not a PNG")
+    return struct.unpack(">II", png[16:24])
+
+
+def image_entries(images):
+    """What ``report.json`` says of each image the page carries: ``images`` maps a name to PNG bytes.
+
+    Returns
+    -------
+    list of dict
+        Per image ``name`` (the ``id`` of its ``img`` element is
+        ``img-<name>``), ``width`` and ``height`` in pixels, ``bytes`` and
+        ``sha256`` of the PNG, so that the data URI on the page can be checked
+        against it.
+    """
+    out = []
+    for name, png in images.items():
+        w, h = _png_size(png)
+        out.append({"name": name, "width": w, "height": h, "bytes": len(png),
+                    "sha256": hashlib.sha256(png).hexdigest()})
+    return out
+
+
+def _img(images, name, alt):
+    png = images[name]
+    w, h = _png_size(png)
+    data = base64.b64encode(png).decode("ascii")
+    return (f"<p><img id=\"img-{_esc(name)}\" width=\"{w}\" height=\"{h}\" alt=\"{_esc(alt)}\" "
+            f"src=\"data:image/png;base64,{data}\"></p>")
 
 
 def _num(v, fmt=".4g"):
@@ -51,13 +96,15 @@ def _table(head, rows, classes=None):
     return "\n".join(out)
 
 
-def _material_html(sec):
+def _material_html(sec, images):
     parts = [f"<h3 id=\"m{sec['index']}\">{_esc(sec['name'])}: n = {sec['n']:g}, variant {_esc(sec['variant'])}</h3>",
              f"<p>Zones: epicentre x &ge; r = {sec['zones']['r']:.6f}, blooming {sec['zones']['l']:.6f} &le; x &lt; r. "
              f"The scene's cubic: a = {sec['scene_cubic']['a']:.6g}, b = {sec['scene_cubic']['b']:.6g}, "
              f"c = {sec['scene_cubic']['c']:.6g}, 0 below x = {sec['scene_cubic']['cutoff']:.6f}. "
-             "Rows on the Pareto front (time, whole-range max abs) are highlighted.</p>"]
-    head = ["method", "whole max abs", "epicentre max rel", "blooming max abs", "mean abs", "time / result",
+             "Rows on the Pareto front (time, whole-range max abs) are highlighted; # is the row's number "
+             "in the Pareto plot.</p>"]
+    numbers = point_numbers(sec)
+    head = ["#", "method", "whole max abs", "epicentre max rel", "blooming max abs", "mean abs", "time / result",
             "front", "measured on", "notes"]
     rows, classes = [], []
     for row in sec["rows"]:
@@ -70,7 +117,7 @@ def _material_html(sec):
         if row["kind"] == "hardware":
             notes.append(f"{row['results_per_s'] / 1e6:.4g} M results/s, latency {row['latency_cycles']} cycles = "
                          f"{_time(row['latency_s'])}; clock: {row['clock_source']}")
-        rows.append([_esc(row["label"]), _num(e.get("total_abs")), _pct(e.get("epicentre_rel")),
+        rows.append([str(numbers.get(row["id"], "-")), _esc(row["label"]), _num(e.get("total_abs")), _pct(e.get("epicentre_rel")),
                      _num(e.get("blooming_abs")), _num(e.get("mean_abs")), _time(row["time_per_eval_s"]),
                      "yes" if row.get("on_front") else "", _esc(row.get("grid", "-")),
                      "<br>".join(_esc(s) for s in notes if s)])
@@ -78,9 +125,9 @@ def _material_html(sec):
                                             "scene" if row.get("scene_variant") else "") if c))
     parts.append(_table(head, rows, classes))
     p = sec["plots"]
-    parts += [f"<p><img src=\"{_esc(p['pareto'])}\" alt=\"Pareto plot of {_esc(sec['name'])}\"></p>",
-              f"<p><img src=\"{_esc(p['curves'])}\" alt=\"curves of {_esc(sec['name'])}\"></p>",
-              f"<p><img src=\"{_esc(p['errors'])}\" alt=\"error curves of {_esc(sec['name'])}\"></p>"]
+    parts += [_img(images, p["pareto"], f"Pareto plot of {sec['name']}: error against time per result"),
+              _img(images, p["curves"], f"curves of {sec['name']}: x^n and its substitutes"),
+              _img(images, p["errors"], f"error curves of {sec['name']}")]
     return "\n".join(parts)
 
 
@@ -97,7 +144,7 @@ def _structures_cell(case, budget):
     return "<br>".join(parts) or "-"
 
 
-def _stability_html(stab):
+def _stability_html(stab, images):
     parts = ["<h2 id=\"stability\">Stability</h2>",
              f"<p>Budget ({_esc(stab.get('budget_source', 'given'))}): {stab['budget']:g} whole-range absolute error on top of the float fit's error (the "
              "fixed-point unit may differ from the float unit by at most this on every input code), and the "
@@ -145,7 +192,7 @@ def _stability_html(stab):
         parts.append("<h3>Edge input codes (the scene's unit)</h3>")
         parts.append(_table(["material", "code \u2192 output", "paths", "verdict"], erows))
     if stab.get("plot"):
-        parts.append(f"<p><img src=\"{_esc(stab['plot'])}\" alt=\"stability plots\"></p>")
+        parts.append(_img(images, stab["plot"], "stability: coefficient magnitudes, conditioning and widths against n"))
     return "\n".join(parts)
 
 
@@ -198,8 +245,16 @@ def _claims_html(cl):
     return "\n".join(parts)
 
 
-def render_html(report):
-    """The report page (a string) from :func:`build_report`'s dictionary."""
+def render_html(report, images):
+    """The report page (a string) from :func:`build_report`'s dictionary.
+
+    Parameters
+    ----------
+    report : dict
+        What ``report.json`` holds; its image names refer to ``images``.
+    images : dict
+        PNG bytes by image name; each is put into the page as a data URI.
+    """
     hw = report["hardware"]
     title = f"cubispec report: {report['scene']}"
     mats = report["materials"]
@@ -234,21 +289,22 @@ def render_html(report):
             "scene's widths: the RTL is proven bit-equal to the golden model on every input code "
             "(<code>cubispec sim --exhaustive</code>, run by <code>cubispec demo</code>; not re-run here).</p>",
             "<h2>Materials</h2>"]
-    body += [_material_html(sec) for sec in mats]
+    body += [_material_html(sec, images) for sec in mats]
     if "render" in report:
         rr = report["render"]
         body.append("<h2 id=\"render\">Rendered spheres</h2>")
         body.append(f"<p>Blinn-Phong, {rr['size']}x{rr['size']} per sphere, orthographic view "
                     f"{_esc(tuple(round(v, 3) for v in rr['view']))}, light {_esc(tuple(round(v, 3) for v in rr['light']))}: "
                     "exact x^n on the float N.H; the golden model on the input codes of N.H (rounded to nearest); "
-                    "Schlick. The difference images are of the specular term, each scaled to its own maximum.</p>")
-        body.append(f"<p><img src=\"{_esc(rr['file'])}\" alt=\"rendered spheres\"></p>")
+                    "Schlick. The difference images are |substitute - exact| of the specular term, each on its own "
+                    "colour scale, read off the colour bar beside it.</p>")
+        body.append(_img(images, rr["image"], "rendered spheres and their differences from exact x^n"))
         body.append(_table(["material", "max |cubic - exact|", "max |Schlick - exact|", "mean |cubic - exact|",
                             "mean |Schlick - exact|"],
                            [[_esc(m["name"]), _num(m["max_diff_fixed"]), _num(m["max_diff_schlick"]),
                              _num(m["mean_diff_fixed"]), _num(m["mean_diff_schlick"])] for m in rr["materials"]]))
     if "stability" in report:
-        body.append(_stability_html(report["stability"]))
+        body.append(_stability_html(report["stability"], images))
     if "claims" in report:
         body.append(_claims_html(report["claims"]))
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"

@@ -7,14 +7,16 @@ light, ``x = N.H`` per pixel (:func:`sphere`). Per material:
 * **cubic (fixed point)**: the golden model of the scene's unit on the input
   codes of ``N.H`` (rounded to nearest, as a shader would feed the unit);
 * **Schlick**: ``x / (n - n x + x)`` on the float ``N.H``;
-* the absolute differences of the two substitutes from exact, each scaled so
-  that its own maximum is white, with the maximum and the scale printed under
-  it.
+* the absolute differences of the two substitutes from exact, each on its
+  own colour scale from 0 to its maximum, with a colour bar in the specular
+  term's units and the maximum printed under it.
 
 The shown spheres add a dim diffuse term for shape; the differences are of the
 specular term alone. Everything is deterministic: the same scene gives the
 same PNG bytes (matplotlib's default style, no ``Software`` metadata).
 """
+
+import os
 
 import numpy as np
 
@@ -22,7 +24,7 @@ from cubispec.model.baselines import exact, schlick
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import output_codes
 
-__all__ = ["SIZE", "LIGHT", "VIEW", "sphere", "specular_images", "render_scene", "png_metadata"]
+__all__ = ["SIZE", "LIGHT", "VIEW", "sphere", "specular_images", "render_figure", "render_scene", "png_metadata"]
 
 SIZE = 128
 """Pixels per side of each sphere image."""
@@ -106,27 +108,38 @@ def _shade(spec, ndotl, mask):
     return np.where(mask, np.clip(_AMBIENT + _DIFFUSE * ndotl + spec, 0.0, 1.0), 1.0)
 
 
-def render_scene(plan, path, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
-    """Render every material of ``plan`` into one PNG at ``path``.
+def _vec(v):
+    return "(" + ", ".join(f"{float(t):.3f}" for t in _unit(v)) + ")"
 
-    Rows are materials; columns exact, cubic (fixed point), Schlick,
-    |cubic - exact|, |Schlick - exact|.
+
+def render_figure(plan, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
+    """The figure of :func:`render_scene`, before it is drawn, and the images behind it.
 
     Returns
     -------
-    dict
-        ``file``, ``size``, ``light``, ``view`` and ``materials`` (per material
-        ``name``, ``n``, ``max_diff_fixed``, ``max_diff_schlick``,
-        ``mean_diff_fixed``, ``mean_diff_schlick`` over the sphere's pixels).
+    fig : matplotlib.figure.Figure
+        Rows are materials; columns exact, cubic (fixed point), Schlick,
+        |cubic - exact|, |Schlick - exact|, each difference with its own
+        colour bar in the specular term's units.
+    rows : list of dict
+        :func:`specular_images` of each material.
     """
     import matplotlib.style
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     rows = [specular_images(plan, i, size, light, view) for i in range(len(plan.cubics))]
     cols = ("exact x^n", "cubic, fixed point", "Schlick", "|cubic - exact|", "|Schlick - exact|")
+    height = 2.35 * len(rows) + 0.75
     with matplotlib.style.context("default"):
-        fig = Figure(figsize=(2.0 * len(cols), 2.35 * len(rows) + 0.6), dpi=dpi)
-        axes = fig.subplots(len(rows), len(cols), squeeze=False)
+        fig = Figure(figsize=(2.0 * len(cols) + 1.4, height), dpi=dpi)
+        FigureCanvasAgg(fig)    # the tests measure the figure's text before it is saved
+        # a narrow empty column keeps the first difference's colour bar clear of the second image
+        grid = fig.subplots(len(rows), len(cols) + 1, squeeze=False,
+                            gridspec_kw={"width_ratios": (1, 1, 1, 1, 0.22, 1)})
+        for r in range(len(rows)):
+            grid[r][4].set_axis_off()
+        axes = [[line[c] for c in (0, 1, 2, 3, 5)] for line in grid]
         for r, im in enumerate(rows):
             shown = [_shade(im["exact"], im["ndotl"], im["mask"]), _shade(im["fixed"], im["ndotl"], im["mask"]),
                      _shade(im["schlick"], im["ndotl"], im["mask"])]
@@ -138,10 +151,14 @@ def render_scene(plan, path, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
                 ax = axes[r][c]
                 d = im[key]
                 top = float(d.max())
-                scale = 1.0 / top if top > 0 else 1.0
-                ax.imshow(np.where(im["mask"], d * scale, 0.0), cmap="magma", vmin=0.0, vmax=1.0,
-                          interpolation="nearest")
-                ax.set_xlabel(f"max {top:.3g}" + (f" (shown x{scale:.3g})" if top > 0 else ""), fontsize=8)
+                # each difference keeps its own scale: the cubic's is many times smaller than
+                # Schlick's, and one shared scale would show it black
+                shown_d = ax.imshow(np.where(im["mask"], d, 0.0), cmap="magma", vmin=0.0,
+                                    vmax=top if top > 0 else 1.0, interpolation="nearest")
+                bar = fig.colorbar(shown_d, cax=ax.inset_axes((1.04, 0.0, 0.07, 1.0)))
+                bar.ax.tick_params(labelsize=7)
+                bar.ax.yaxis.get_offset_text().set_fontsize(7)
+                ax.set_xlabel(f"max {top:.3g}", fontsize=8)
             for c in range(len(cols)):
                 ax = axes[r][c]
                 ax.set_xticks([])
@@ -149,13 +166,32 @@ def render_scene(plan, path, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
                 if r == 0:
                     ax.set_title(cols[c], fontsize=9)
             axes[r][0].set_ylabel(f"{im['name']}\nn = {im['n']:g}", fontsize=9)
-        def vec(v):
-            return "(" + ", ".join(f"{float(t):.3f}" for t in _unit(v)) + ")"
-        fig.suptitle(f"Blinn-Phong, {size}x{size} per sphere, light {vec(light)}, view {vec(view)}\n"
-                     "differences: of the specular term, each scaled to its own max", fontsize=9)
-        fig.subplots_adjust(left=0.06, right=0.99, bottom=0.03, top=1.0 - 0.75 / (2.35 * len(rows) + 0.6),
-                            wspace=0.08, hspace=0.22)
-        fig.savefig(path, dpi=dpi, metadata=png_metadata())
+        fig.suptitle(f"Blinn-Phong, {size}x{size} per sphere, light {_vec(light)}, view {_vec(view)}\n"
+                     "differences: |substitute - exact| of the specular term (0 .. 1), each with its own "
+                     "colour bar", fontsize=9)
+        fig.subplots_adjust(left=0.5 / fig.get_figwidth(), right=1.0 - 0.75 / fig.get_figwidth(),
+                            bottom=0.25 / height, top=1.0 - 0.85 / height, wspace=0.12, hspace=0.22)
+    return fig, rows
+
+
+def render_scene(plan, out, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
+    """Render every material of ``plan`` into one PNG, written to ``out`` (a path or a binary file).
+
+    Rows are materials; columns exact, cubic (fixed point), Schlick,
+    |cubic - exact|, |Schlick - exact| (:func:`render_figure`).
+
+    Returns
+    -------
+    dict
+        ``size``, ``light``, ``view``, ``half_vector``, ``materials`` (per
+        material ``name``, ``n``, ``max_diff_fixed``, ``max_diff_schlick``,
+        ``mean_diff_fixed``, ``mean_diff_schlick`` over the sphere's pixels)
+        and ``highlight_pixels``; ``file`` too when ``out`` is a path.
+    """
+    import matplotlib.style
+    fig, rows = render_figure(plan, size, light, view, dpi)
+    with matplotlib.style.context("default"):
+        fig.savefig(out, format="png", dpi=dpi, metadata=png_metadata())
     mats = []
     for im in rows:
         m = im["mask"]
@@ -164,7 +200,9 @@ def render_scene(plan, path, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
                      "mean_diff_fixed": float(im["diff_fixed"][m].mean()),
                      "mean_diff_schlick": float(im["diff_schlick"][m].mean())})
     L, V = _unit(light), _unit(view)
-    return {"file": str(path), "size": size, "light": [float(v) for v in L], "view": [float(v) for v in V],
-            "half_vector": [float(v) for v in _unit(L + V)], "materials": mats,
-            "highlight_pixels": {im["name"]: int(np.count_nonzero(im["exact"] > 0.5 / 255)) for im in rows}}
-
+    res = {"size": size, "light": [float(v) for v in L], "view": [float(v) for v in V],
+           "half_vector": [float(v) for v in _unit(L + V)], "materials": mats,
+           "highlight_pixels": {im["name"]: int(np.count_nonzero(im["exact"] > 0.5 / 255)) for im in rows}}
+    if isinstance(out, (str, os.PathLike)):
+        res["file"] = str(out)
+    return res

@@ -1,5 +1,9 @@
 """``cubispec report`` end to end on a small scene, and the rendered spheres."""
 
+import base64
+import hashlib
+import html
+import io
 import json
 from importlib import metadata
 import re
@@ -79,15 +83,28 @@ def _row(section, rid):
     return r
 
 
+IMAGE = re.compile(r'<img id="img-([^"]+)"[^>]*src="data:image/png;base64,([^"]+)"')
+
+
+def _images(run):
+    """The PNGs inside the page, by name."""
+    text = (run["out"] / "index.html").read_text(encoding="utf-8")
+    return {name: base64.b64decode(data, validate=True) for name, data in IMAGE.findall(text)}
+
+
 def test_files_exist(run):
     assert run["rc"] == 0, run["stderr"]
     out = run["out"]
-    assert (out / "index.html").is_file() and (out / "report.json").is_file()
-    plots = run["json"]["plots"]
+    # the page carries its images: nothing else lies beside it
+    assert sorted(p.name for p in out.iterdir()) == ["index.html", "report.json"]
+    data = run["json"]
     # per material a Pareto plot, curves and error curves; the spheres; the stability plot
-    assert len(plots) == 3 * 2 + 2
-    for name in plots:
-        assert (out / name).is_file(), name
+    assert sorted(e["name"] for e in data["plots"]) == sorted(
+        [f"{k}_{i}" for i in range(2) for k in ("pareto", "curves", "errors")] + ["render", "stability"])
+    for i, sec in enumerate(data["materials"]):
+        assert sec["plots"] == {k: f"{k}_{i}" for k in ("pareto", "curves", "errors")}
+    assert data["render"]["image"] == "render" and "file" not in data["render"]
+    assert data["stability"]["plot"] == "stability"
     # progress went to stderr
     assert "[cubispec] material 1/2 matte" in run["stderr"]
     assert "[cubispec] stability" in run["stderr"]
@@ -99,25 +116,43 @@ def test_files_exist(run):
 
 def test_pngs_decode_and_are_not_blank(run):
     import matplotlib.image as mpimg
-    for name in run["json"]["plots"]:
-        img = mpimg.imread(run["out"] / name)
-        assert img.ndim == 3 and img.shape[0] > 100 and img.shape[1] > 100, name
-        assert float(np.var(img[..., :3])) > 0.0, f"{name} is blank"
+    images = _images(run)
+    for e in run["json"]["plots"]:
+        png = images[e["name"]]
+        assert len(png) == e["bytes"] and hashlib.sha256(png).hexdigest() == e["sha256"], e["name"]
+        img = mpimg.imread(io.BytesIO(png), format="png")
+        assert img.shape[:2] == (e["height"], e["width"]), e["name"]
+        assert img.ndim == 3 and img.shape[0] > 100 and img.shape[1] > 100, e["name"]
+        assert float(np.var(img[..., :3])) > 0.0, f"{e['name']} is blank"
+        # a tick label or key cut off by the figure's edge leaves ink on the edge
+        rgb = img[..., :3]
+        frame = np.concatenate([rgb[:2].reshape(-1, 3), rgb[-2:].reshape(-1, 3),
+                                rgb[:, :2].reshape(-1, 3), rgb[:, -2:].reshape(-1, 3)])
+        assert np.all(frame == 1.0), f"{e['name']}: something is drawn on the figure's edge"
 
 
 def test_html_is_self_contained(run):
     text = (run["out"] / "index.html").read_text(encoding="utf-8")
-    assert "http" not in text.lower()
-    assert not re.search(r"""(src|href)\s*=\s*["']?//""", text)
-    assert "<link" not in text and "@import" not in text and "url(" not in text and "<script" not in text
-    srcs = re.findall(r'<img src="([^"]+)"', text)
-    assert sorted(srcs) == sorted(run["json"]["plots"])
-    for s in srcs:
-        assert "/" not in s and (run["out"] / s).is_file()
+    srcs = re.findall(r'<img [^>]*src="([^"]+)"', text)
+    assert len(srcs) == len(run["json"]["plots"])
+    assert all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert sorted(_images(run)) == sorted(e["name"] for e in run["json"]["plots"])
+    # base64 may spell "http" by chance: the checks read the page without its images
+    bare = IMAGE.sub("", text)
+    assert "http" not in bare.lower()
+    assert not re.search(r"""(src|href)\s*=\s*["']?//""", bare)
+    assert "<link" not in bare and "@import" not in bare and "url(" not in bare and "<script" not in bare
     # the page shows the numbers of the JSON
     sec = run["json"]["materials"][1]
     assert f"{_row(sec, 'cubic-interp')['errors']['total_abs']:.4g}" in text
     assert "the RTL is proven bit-equal" in text
+    # the Pareto plot's numbers stand beside the methods in the table, in the rows' order
+    shown = re.findall(r'<tr[^>]*><td class="l">([0-9]+|-)</td><td>([^<]+)</td>', bare)
+    for sec in run["json"]["materials"]:
+        drawn = [r for r in sec["rows"] if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
+        for k, r in enumerate(drawn, 1):
+            assert (str(k), html.escape(r["label"])) in shown, r["label"]
+    assert "SUMMARY" not in bare and "&amp;rarr;" not in bare
 
 
 def test_json_agrees_with_the_model(run, small_plan):
