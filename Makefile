@@ -30,16 +30,18 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(PY) -m pip check
 	@touch $(STAMP)
 
-# Debian tools the tests run besides the venv's: Icarus Verilog runs the
-# written testbench (docs/integration.md). Installed only when missing.
-DEBIAN_TOOLS := iverilog
+# Debian tools the tests run besides the venv's, as command:package: Icarus
+# Verilog runs the written testbench (docs/integration.md); Chromium, driven by
+# its chromedriver through selenium, opens the report page
+# (tests/report/test_page.py). Installed only when missing.
+DEBIAN_TOOLS := iverilog:iverilog chromium:chromium chromedriver:chromium-driver
 system:
-	@missing=""; for t in $(DEBIAN_TOOLS); do command -v $$t >/dev/null || missing="$$missing $$t"; done; \
+	@missing=""; for t in $(DEBIAN_TOOLS); do command -v $${t%%:*} >/dev/null || missing="$$missing $${t#*:}"; done; \
 	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	    echo "installing Debian packages:$$missing"; \
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
-	  else echo "make: the tests need$$missing (Debian:$$missing); install it, or run as root with apt-get" >&2; exit 1; fi; \
+	  else echo "make: the tests need the Debian packages$$missing; install them, or run as root with apt-get" >&2; exit 1; fi; \
 	fi
 
 demo: setup

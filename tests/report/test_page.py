@@ -1,0 +1,173 @@
+"""The report page as a reader gets it: opened in headless Chromium.
+
+Debian's ``chromium``, driven by its ``chromedriver`` through selenium (both
+installed by ``make system``, selenium by ``make setup``). Selenium is used for
+what a saved DOM cannot tell: whether each image decoded, and what the console
+said while the page loaded. A browser that cannot be started fails these tests
+with a message saying how to install it; it never skips them.
+"""
+
+import hashlib
+import base64
+import re
+import shutil
+
+import pytest
+
+from cubispec.model.scene import load_scene, plan as make_plan
+from cubispec.report.build import build_report
+
+# 12 bits keep every golden-model row cheap; n = 1000 gives the x axis three
+# decimals ("1.000" at its right end), where a narrow margin used to clip it.
+SCENE = """
+[datapath]
+input_bits = 12
+output_bits = 12
+coef_frac = 10
+x2_frac = 22
+x3_frac = 22
+product_frac = 16
+
+[hardware]
+multiplier_stages = 1
+clock_mhz = 125
+
+[[material]]
+name = "matte"
+n = 8
+
+[[material]]
+name = "chrome"
+n = 1000
+"""
+
+# Without the background-networking flags Chromium keeps reaching for the
+# network, which this machine's closed network refuses.
+CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync")
+
+ENTITY = re.compile(r"&(?:[A-Za-z][A-Za-z0-9]*|#[0-9]+|#[xX][0-9A-Fa-f]+);")
+
+_INSPECT = """
+return {
+  images: Array.from(document.images, im => ({
+    id: im.id, complete: im.complete, width: im.naturalWidth, height: im.naturalHeight,
+    data: im.getAttribute("src").startsWith("data:image/png;base64,")})),
+  text: document.body.innerText,
+};
+"""
+
+
+def _chrome(profile):
+    """A headless Chromium under chromedriver, with a fresh profile in ``profile``; fails the test if none starts."""
+    try:
+        from selenium import webdriver
+        from selenium.common.exceptions import WebDriverException
+        from selenium.webdriver.chrome.service import Service
+    except ImportError as e:
+        pytest.fail(f"selenium is not installed ({e}): 'make setup' installs it from requirements.lock",
+                    pytrace=False)
+    browser, driver = shutil.which("chromium"), shutil.which("chromedriver")
+    if browser is None or driver is None:
+        missing = [p for p, w in (("chromium", browser), ("chromium-driver", driver)) if w is None]
+        pytest.fail(f"no headless browser: Debian's {' and '.join(missing)} {'are' if len(missing) > 1 else 'is'} "
+                    "not installed; 'make system' (as root) installs it", pytrace=False)
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = browser
+    for flag in CHROMIUM_FLAGS:
+        opts.add_argument(flag)
+    opts.add_argument(f"--user-data-dir={profile}")
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    try:
+        # an explicit driver path keeps Selenium Manager, which would look for drivers on the network, out
+        chrome = webdriver.Chrome(options=opts, service=Service(driver))
+    except WebDriverException as e:
+        why = e.msg
+    else:
+        chrome.set_page_load_timeout(60)
+        return chrome
+    # outside the except block, so that the failure is this one line and not selenium's traceback too
+    pytest.fail(f"headless Chromium ({browser}, driven by {driver}) did not start: {why}", pytrace=False)
+
+
+def inspect(page, profile):
+    """Open ``page`` (a path) in headless Chromium and report what a reader would meet.
+
+    Returns
+    -------
+    dict
+        ``images``: per ``img`` its ``id``, ``complete``, natural ``width``
+        and ``height`` and whether its source is a PNG data URI; ``console``:
+        the console's error entries; ``entities``: entity text that shows
+        literally in the rendered text.
+    """
+    chrome = _chrome(profile)
+    try:
+        chrome.get(page.resolve().as_uri())
+        seen = chrome.execute_script(_INSPECT)
+        console = [e for e in chrome.get_log("browser") if e["level"] == "SEVERE"]
+    finally:
+        chrome.quit()
+    return {"images": seen["images"], "console": console,
+            "entities": sorted(set(ENTITY.findall(seen["text"])))}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """A small report with every section but the claims; the stability study on three cases."""
+    import cubispec.analysis.stability as stability
+    d = tmp_path_factory.mktemp("page")
+    (d / "scene.toml").write_text(SCENE)
+    plan = make_plan(load_scene(d / "scene.toml"))
+    with pytest.MonkeyPatch.context() as mp:
+        # the default cases reach n = 1e5 and cost minutes; three cases still draw the plot and the tables
+        mp.setattr(stability, "default_cases",
+                   lambda scene=None: [stability.Case(f"n = {n:g}", n) for n in (8.0, 45.0, 1000.0)])
+        data = build_report(plan, d / "out", batch_log2=8, repeats=1, claims=False,
+                            fmax={"fmax_mhz": 100.0, "source": "test"})
+    return {"out": d / "out", "json": data}
+
+
+def test_page_in_chromium(report, tmp_path):
+    out = report["out"]
+    assert sorted(p.name for p in out.iterdir()) == ["index.html", "report.json"]   # one file, and its numbers
+    seen = inspect(out / "index.html", tmp_path / "profile")
+    entries = {e["name"]: e for e in report["json"]["plots"]}
+    # every image decoded, at the size report.json gives for it
+    assert len(seen["images"]) == len(entries) == 3 * 2 + 2
+    for im in seen["images"]:
+        name = im["id"].removeprefix("img-")
+        assert im["data"] and im["complete"] and im["width"] > 0 and im["height"] > 0, im
+        assert (im["width"], im["height"]) == (entries[name]["width"], entries[name]["height"]), im
+    assert seen["console"] == []
+    assert seen["entities"] == []
+
+
+def test_the_checks_catch_a_broken_page(report, tmp_path):
+    """Each check fails on a page with the defect it looks for."""
+    text = (report["out"] / "index.html").read_text(encoding="utf-8")
+    first = re.search(r'src="data:image/png;base64,([^"]+)"', text)
+    broken = text[:first.start(1)] + "iVBORw0KGgoAAAAbroken" + text[first.end(1):]
+    broken = broken.replace("code \u2192 output", "code &amp;rarr; output")
+    # the old page's images were files beside it: one that is there, one that is not
+    broken = broken.replace("</body>", '<p><img id="img-beside" src="beside.png" alt="">'
+                                       '<img id="img-gone" src="gone.png" alt=""></p>\n</body>')
+    page = tmp_path / "broken.html"
+    page.write_text(broken, encoding="utf-8")
+    (tmp_path / "beside.png").write_bytes(base64.b64decode(re.findall(r"base64,([^\"]+)", text)[1]))
+    seen = inspect(page, tmp_path / "profile")
+    bad = [im["id"] for im in seen["images"] if not im["width"]]
+    assert bad == ["img-pareto_0", "img-gone"]
+    assert any("gone.png" in e["message"] for e in seen["console"]), seen["console"]
+    assert seen["entities"] == ["&rarr;"]
+    assert [im["id"] for im in seen["images"] if not im["data"]] == ["img-beside", "img-gone"]
+
+
+def test_data_uris_are_the_images_report_json_lists(report):
+    text = (report["out"] / "index.html").read_text(encoding="utf-8")
+    found = dict(re.findall(r'<img id="img-([^"]+)"[^>]*src="data:image/png;base64,([^"]+)"', text))
+    entries = report["json"]["plots"]
+    assert sorted(found) == sorted(e["name"] for e in entries)
+    for e in entries:
+        png = base64.b64decode(found[e["name"]], validate=True)
+        assert len(png) == e["bytes"] and hashlib.sha256(png).hexdigest() == e["sha256"], e["name"]
