@@ -7,7 +7,7 @@ from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
-from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, REPEATS, build_report, fmax_from_json
+from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, MIN_MEASUREMENT_S, REPEATS, build_report, fmax_from_json
 from cubispec.hw.cost import plan_scene
 
 __all__ = ["add_parser"]
@@ -34,7 +34,10 @@ def add_parser(subparsers):
     p.add_argument("--batch-log2", type=integer("--batch-log2", 4, 26), default=BATCH_LOG2,
                    help="timing batch 2^K inputs (default 20)")
     p.add_argument("--repeats", type=integer("--repeats", 1, 100), default=REPEATS,
-                   help="timed runs per row, the median is reported (default 5)")
+                   help="measurements per row: their median, least and greatest are reported (default 5)")
+    p.add_argument("--min-seconds", type=number("--min-seconds", 0, 10), default=MIN_MEASUREMENT_S,
+                   help="the least time of one measurement: the batch is run as many times over as that takes "
+                        f"(default {MIN_MEASUREMENT_S:g})")
     p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None, help="stability budget (default 1e-3)")
     p.add_argument("--fmax", type=number("--fmax", lo=0, lo_open=True, unit="of MHz"), default=None, help="the hardware row's clock in MHz (a measured Fmax)")
     p.add_argument("--synth-json", default=None, help="read the Fmax from 'cubispec synth --json' output")
@@ -58,7 +61,7 @@ def cmd_report(args):
         fmax = fmax_from_json(args.synth_json)
     rep = build_report(p, args.output, deltas=args.deltas, batch_log2=args.batch_log2, repeats=args.repeats,
                        budget=args.budget, claims=not args.no_claims, stability=not args.no_stability,
-                       render=not args.no_render, fmax=fmax, progress=_progress)
+                       render=not args.no_render, fmax=fmax, progress=_progress, min_seconds=args.min_seconds)
     out = Path(args.output)
     print(f"report: {out / 'index.html'} (one file, its {len(rep['plots'])} images inside; "
           f"numbers in {out / 'report.json'})")

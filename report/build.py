@@ -24,9 +24,13 @@ paper's 0.5 and 1/18 unless the scene gives others): whole-range max abs,
 epicentre max rel, blooming max abs, mean abs; on ``metrics.dense_grid`` for
 the float rows, on every input code 0 .. 1.0 for the fixed-point rows.
 
-Run time: the software rows are timed on this machine, the median of
-``repeats`` runs over a batch of ``2^batch_log2`` inputs, divided by the
-batch (numpy, vectorised: a time per evaluation, not a latency). The hardware
+Run time: the software rows are timed on this machine (:func:`machine`):
+``repeats`` measurements, each of a batch of ``2^batch_log2`` inputs run as
+many times over as it takes to last ``min_seconds`` (0.2 s), divided by the
+evaluations (numpy, vectorised: a time per evaluation, not a latency); the
+median is kept with the least and greatest measurement. A row dominates
+another only if it is at least as accurate and faster beyond both spreads
+(:func:`pareto_front`); rows that would otherwise dominate tie. The hardware
 row is a pipelined unit with one result per clock: time per result
 ``1 / clock``, latency in cycles from ``hw.unit.structure``. The clock is the
 measured median Fmax where ``tools/ecp5.py`` has cached results for exactly
@@ -54,7 +58,8 @@ from cubispec.tools.versions import versions
 from cubispec.report.html import image_entries, render_html
 from cubispec.report.plots import _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 
-__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "ERROR_KEYS", "fixed_outputs", "time_per_eval", "pareto_front", "material_section", "cached_fmax", "build_report"]
+__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
+           "time_per_eval", "dominates", "pareto_front", "machine", "material_section", "cached_fmax", "build_report"]
 
 
 DEFAULT_DELTAS = (-4, 4)
@@ -108,30 +113,101 @@ def fixed_outputs(cfg, rom, index, most=PLOT_CODES):
     return codes / one, y / cfg.out.one, golden_path(cfg)
 
 
-def time_per_eval(fn, batch, repeats):
-    """Median over ``repeats`` timed runs of ``fn()`` (one untimed warm-up), divided by ``batch``."""
+#: The least time one measurement of a software method lasts: its batch is
+#: run as many times over as that takes, so that the timer's resolution and
+#: a busy machine's short interruptions are small against it.
+MIN_MEASUREMENT_S = 0.2
+
+
+def time_per_eval(fn, batch, repeats, min_seconds=MIN_MEASUREMENT_S):
+    """Time ``fn()``, which evaluates ``batch`` inputs, per evaluation.
+
+    One untimed warm-up, then ``repeats`` measurements, each of ``fn()`` run
+    as many times over as it takes to last at least ``min_seconds``.
+
+    Returns
+    -------
+    dict
+        ``median``, ``lo`` and ``hi`` (the median, least and greatest of the
+        measurements, seconds per evaluation), ``runs`` (``fn()`` calls per
+        measurement), ``repeats`` and ``batch``.
+    """
     fn()
+    t0 = time.perf_counter()
+    fn()
+    once = time.perf_counter() - t0
+    runs = max(1, math.ceil(min_seconds / once)) if once > 0 else 1
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) / batch
+        for _ in range(runs):
+            fn()
+        times.append((time.perf_counter() - t0) / (runs * batch))
+    return {"median": statistics.median(times), "lo": min(times), "hi": max(times), "runs": runs,
+            "repeats": repeats, "batch": batch}
+
+
+def machine():
+    """What the software rows were timed on: CPU, cores, Python and numpy,
+    and the threads a numpy elementwise function uses (one: ufuncs do not
+    split their loops over threads)."""
+    import os
+    import platform
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"cpu": cpu, "cpus": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+            "threads": 1}
+
+
+def _timed(timing):
+    """The row keys of a :func:`time_per_eval` result (or of an exact time)."""
+    if timing is None:
+        return {"time_per_eval_s": None, "time_spread_s": None}
+    if isinstance(timing, (int, float)):
+        return {"time_per_eval_s": float(timing), "time_spread_s": [float(timing), float(timing)]}
+    return {"time_per_eval_s": timing["median"], "time_spread_s": [timing["lo"], timing["hi"]]}
+
+
+def dominates(a, b):
+    """Whether row ``a`` dominates row ``b`` in (time, error): at least as
+    accurate, and faster beyond both spreads (``a``'s slowest measurement
+    faster than ``b``'s fastest), or more accurate with the spreads at most
+    touching (so that exact times, a spread of 0, compare as usual). Rows
+    are ``(time_lo, time_hi, error)``."""
+    return a[2] <= b[2] and a[1] <= b[0] and (a[2] < b[2] or a[1] < b[0])
 
 
 def pareto_front(points):
-    """Ids of the points not dominated in (time, error): ``points`` is ``[(id, time, error), ...]``.
+    """The front and its ties in (time, error).
 
-    A point is dominated when another is no worse in both and better in one.
-    Points with a missing time or error are left out.
+    ``points`` is ``[(id, (time_lo, time_hi) or None, error), ...]``. A point
+    is on the front unless another :func:`dominates` it. Two points **tie**
+    when one is at least as accurate and the middle of its time spread is
+    faster, but the spreads overlap: neither dominates, so both stay on the
+    front (unless a third dominates them). Points
+    with a missing time or error are left out.
+
+    Returns
+    -------
+    (list, dict)
+        The ids on the front, in the given order, and for each id the ids
+        that tie with it (only those that have any).
     """
-    pts = [(t, e, i) for i, t, e in points if t is not None and e is not None
-           and math.isfinite(t) and math.isfinite(e)]
-    front = []
-    for t, e, i in pts:
-        if not any((t2 <= t and e2 <= e) and (t2 < t or e2 < e) for t2, e2, _ in pts):
-            front.append(i)
-    return front
+    pts = [(i, (float(s[0]), float(s[1]), float(e))) for i, s, e in points
+           if s is not None and e is not None and all(math.isfinite(v) for v in (*s, e))]
+    front = [i for i, p in pts if not any(dominates(q, p) for j, q in pts if j != i)]
+    ties = {}
+    for i, p in pts:
+        for j, q in pts:
+            mid_q, mid_p = (q[0] + q[1]) / 2, (p[0] + p[1]) / 2
+            if j != i and q[2] <= p[2] and mid_q < mid_p and not dominates(q, p):
+                ties.setdefault(i, []).append(j)
+                ties.setdefault(j, []).append(i)
+    return front, {i: sorted(set(v)) for i, v in ties.items()}
 
 
 def _errors(x, y, n, r, l, weighted=False):
@@ -139,7 +215,7 @@ def _errors(x, y, n, r, l, weighted=False):
     return zone_errors(x, y, n, r, l, weights=interval_weights(x) if weighted else None).as_dict()
 
 
-def _float_rows(spec, r, l, batch, repeats, rng):
+def _float_rows(spec, r, l, batch, repeats, rng, min_seconds):
     """The float rows of one material and the cubics behind them.
 
     Errors on ``dense_grid``; its means are weighted by ``interval_weights``
@@ -156,7 +232,7 @@ def _float_rows(spec, r, l, batch, repeats, rng):
     rounding = float(np.max(np.abs(ref.astype(np.longdouble) - ld)))
     rows.append({"id": "exact", "label": "exact x^n (float64 pow)", "kind": "reference",
                  "errors": _errors(x, ref, n, r, l, True), "grid": f"dense grid ({x.size} points)",
-                 "time_per_eval_s": time_per_eval(lambda: exact(xs, n), batch, repeats),
+                 **_timed(time_per_eval(lambda: exact(xs, n), batch, repeats, min_seconds)),
                  "pareto_error": rounding,
                  "note": f"the reference itself: its errors are 0 by definition; on the Pareto plot it sits at "
                          f"its float64 rounding error against long-double pow, {rounding:.2g}"})
@@ -164,7 +240,7 @@ def _float_rows(spec, r, l, batch, repeats, rng):
     err = _errors(x, y, n, r, l, True)
     rows.append({"id": "schlick", "label": "Schlick x/(n - n x + x) (float64)", "kind": "float",
                  "errors": err, "grid": f"dense grid ({x.size} points)",
-                 "time_per_eval_s": time_per_eval(lambda: schlick(xs, n), batch, repeats),
+                 **_timed(time_per_eval(lambda: schlick(xs, n), batch, repeats, min_seconds)),
                  "pareto_error": err["total_abs"], "note": "clamped to [0, 1], no cutoff"})
     for v in VARIANTS:
         if v == "tuned":
@@ -177,7 +253,7 @@ def _float_rows(spec, r, l, batch, repeats, rng):
         rows.append({"id": f"cubic-{v}", "label": f"cubic {v} (float64)", "kind": "float", "variant": v,
                      "scene_variant": v == spec.variant, "errors": err,
                      "grid": f"dense grid ({xg.size} points)",
-                     "time_per_eval_s": time_per_eval(lambda cu=cu: cu.unit(xs), batch, repeats),
+                     **_timed(time_per_eval(lambda cu=cu: cu.unit(xs), batch, repeats, min_seconds)),
                      "pareto_error": err["total_abs"],
                      "coefficients": {"a": cu.a, "b": cu.b, "c": cu.c, "cutoff": cu.cutoff, "q": cu.q, "g": cu.g},
                      "note": "the scene's variant" if v == spec.variant else ""})
@@ -223,20 +299,21 @@ def _widths_text(cfg):
             f"c {cfg.c!r}, products {cfg.pa.frac_bits} frac, y {cfg.out!r}")
 
 
-def _time_golden(cfg, rom, batch, repeats, rng):
+def _time_golden(cfg, rom, batch, repeats, rng, min_seconds):
     one = cfg.x_sat.one
     if numpy_refusal(cfg) is None:
         codes = rng.integers(0, one + 1, batch)
         mats = rng.integers(0, len(rom), batch)
-        t = time_per_eval(lambda: evaluate(cfg, rom, mats, codes), batch, repeats)
-        return t, f"numpy int64 path, batch {batch}, median of {repeats}"
+        t = time_per_eval(lambda: evaluate(cfg, rom, mats, codes), batch, repeats, min_seconds)
+        return t, f"numpy int64 path, batch {batch} x {t['runs']} per measurement, median of {repeats}"
     else:
         b = min(batch, EXACT_PATH_BATCH)
         codes = rng.integers(0, one + 1, b).tolist()
         mats = rng.integers(0, len(rom), b).tolist()
         r = min(repeats, 3)
-        t = time_per_eval(lambda: evaluate_exact(cfg, rom, mats, codes), b, r)
-        return t, f"exact Python-int path (numpy refuses these widths), batch {b}, median of {r}"
+        t = time_per_eval(lambda: evaluate_exact(cfg, rom, mats, codes), b, r, min_seconds)
+        return t, (f"exact Python-int path (numpy refuses these widths), batch {b} x {t['runs']} per "
+                   f"measurement, median of {r}")
 
 
 def _hardware(plan, fmax=None):
@@ -282,7 +359,8 @@ def fmax_from_json(path):
     return {"fmax_mhz": v, "source": f"measured Fmax from {path}"}
 
 
-def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet, measured=None):
+def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet, measured=None,
+                     min_seconds=MIN_MEASUREMENT_S):
     """One material's rows, Pareto front and plot data.
 
     ``fixed_cache`` maps a material's index to the scene's golden outputs
@@ -295,12 +373,12 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
     r, l, _, _ = zone_bounds(n, spec.q, spec.g)
     rng = np.random.default_rng(_SEED + index)
     progress(f"material {index + 1}/{len(plan.cubics)} {name} (n = {n:g}): float rows, timing")
-    rows, cubics = _float_rows(spec, r, l, batch, repeats, rng)
+    rows, cubics = _float_rows(spec, r, l, batch, repeats, rng, min_seconds)
     progress(f"material {index + 1}/{len(plan.cubics)} {name}: golden model on every input code")
     for rid, label, p, refused, t, tnote in width_plans:
         if p is None:
             rows.append({"id": rid, "label": label, "kind": "fixed", "errors": None,
-                         "time_per_eval_s": None, "pareto_error": None, "refused": refused,
+                         **_timed(None), "pareto_error": None, "refused": refused,
                          "note": f"refused: {refused}"})
             continue
         if rid == "fixed-scene" and index not in fixed_cache:
@@ -310,7 +388,7 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
         codes = p.rom.codes(index)
         rows.append({"id": rid, "label": label, "kind": "fixed", "structure": p.cfg.structure, "errors": err,
                      "grid": f"every input code ({p.cfg.x_sat.one + 1} codes)", "golden_path": path,
-                     "time_per_eval_s": t, "time_note": tnote, "pareto_error": err["total_abs"],
+                     **_timed(t), "time_note": tnote, "pareto_error": err["total_abs"],
                      "widths": _widths_text(p.cfg), "datapath": p.cfg.describe(),
                      "codes": {"a": codes.a, "b": codes.b, "c": codes.c, "cutoff": codes.cutoff,
                                "adjust": codes.adjust},
@@ -328,23 +406,24 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
                   "proof), " + ("equal to the golden model's" if mine["equal"] else "NOT equal to the golden model's"))
     rows.append({"id": "hardware", "label": f"hardware unit ({hardware['clock_mhz']:g} MHz)", "kind": "hardware",
                  "errors": hw_errors, "grid": scene_fixed["grid"], "errors_measured_on_rtl": measured is not None,
-                 "time_per_eval_s": hardware["time_per_result_s"], "pareto_error": hw_errors["total_abs"],
+                 **_timed(hardware["time_per_result_s"]), "pareto_error": hw_errors["total_abs"],
                  "latency_cycles": hardware["latency_cycles"], "latency_s": hardware["latency_s"],
                  "results_per_s": hardware["results_per_s"], "clock_mhz": hardware["clock_mhz"],
                  "clock_source": hardware["clock_source"],
                  "note": f"{source}; time per result = 1 / clock, "
                          f"one result per clock, latency {hardware['latency_cycles']} cycles"})
-    front = pareto_front([(row["id"], row["time_per_eval_s"], row["pareto_error"]) for row in rows])
+    front, ties = pareto_front([(row["id"], row["time_spread_s"], row["pareto_error"]) for row in rows])
     for row in rows:
         row["on_front"] = row["id"] in front
+        row["ties_with"] = ties.get(row["id"], [])
     return {"index": index, "name": name, "n": n, "variant": spec.variant, "q": spec.q, "g": spec.g,
-            "zones": {"r": r, "l": l}, "rows": rows, "pareto_front": front,
+            "zones": {"r": r, "l": l}, "rows": rows, "pareto_front": front, "pareto_ties": ties,
             "scene_cubic": {"a": cubic.a, "b": cubic.b, "c": cubic.c, "cutoff": cubic.cutoff}}, cubics
 
 
 def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
                  claims=True, stability=True, render=True, fmax=None, progress=None, structures=None,
-                 measured=None):
+                 measured=None, min_seconds=MIN_MEASUREMENT_S):
     """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
 
     Parameters
@@ -359,7 +438,10 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         Other evaluation structures to add golden-model rows for, at the
         scene's widths (default: every one ``model.datapath.STRUCTURES`` has).
     batch_log2, repeats : int
-        Timing batch ``2^batch_log2`` and the number of timed runs (median).
+        Timing batch ``2^batch_log2`` and the number of measurements (their
+        median, least and greatest are kept).
+    min_seconds : float
+        The least time of one measurement (:func:`time_per_eval`).
     budget : float, optional
         The stability section's error budget (default 1e-3).
     claims, stability, render : bool
@@ -406,14 +488,14 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         if p is None:
             width_plans.append((rid, label, None, refused, None, None))
             continue
-        t, note = _time_golden(p.cfg, p.rom, batch, repeats, rng)
+        t, note = _time_golden(p.cfg, p.rom, batch, repeats, rng, min_seconds)
         width_plans.append((rid, label, p, None, t, note))
 
     materials, images = [], {}
     fixed_cache = {}
     for i in range(len(plan.cubics)):
         sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress,
-                                       measured)
+                                       measured, min_seconds)
         fixed = fixed_cache[i]
         files = {"pareto": f"pareto_{i}", "curves": f"curves_{i}", "errors": f"errors_{i}"}
         progress(f"material {i + 1}/{len(plan.cubics)} {sec['name']}: plots")
@@ -426,7 +508,12 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     report = {
         "scene": plan.scene.path, "generator": "cubispec report", "tools": versions(),
         "datapath": plan.cfg.describe(), "widths": _widths_text(plan.cfg), "hardware": hardware,
-        "timing": {"batch": batch, "repeats": repeats, "statistic": "median time of one batch / batch size",
+        "timing": {"batch": batch, "repeats": repeats, "min_measurement_s": min_seconds,
+                   "statistic": ("per method, the median, least and greatest of the measurements, each the "
+                                 "time of runs x batch evaluations / (runs x batch); a method dominates another "
+                                 "only if it is at least as accurate and its slowest measurement is faster than "
+                                 "the other's fastest, else the two tie"),
+                   "machine": machine(),
                    "exact_path_batch": EXACT_PATH_BATCH},
         "deltas": list(deltas), "structures": list(structures), "materials": materials,
     }

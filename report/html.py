@@ -85,6 +85,18 @@ def _time(s):
     return f"{s / 1e-12:.3g} ps"
 
 
+def _machine_text(m):
+    return (f"{m['cpu']}, {m['cpus']} CPU(s), Python {m['python']}, numpy {m['numpy']}, "
+            f"{m['threads']} thread per numpy function")
+
+
+def _time_spread(row):
+    t, spread = row["time_per_eval_s"], row.get("time_spread_s")
+    if t is None or not spread or spread[0] == spread[1]:
+        return _time(t)
+    return f"{_time(t)}<br><span class=\"note\">{_time(spread[0])} .. {_time(spread[1])}</span>"
+
+
 def _table(head, rows, classes=None):
     out = ["<table><tr>" + "".join(f"<th class=\"l\">{_esc(h)}</th>" if i == 0 else f"<th>{_esc(h)}</th>"
                                    for i, h in enumerate(head)) + "</tr>"]
@@ -102,7 +114,10 @@ def _material_html(sec, images):
              f"The scene's cubic: a = {sec['scene_cubic']['a']:.6g}, b = {sec['scene_cubic']['b']:.6g}, "
              f"c = {sec['scene_cubic']['c']:.6g}, 0 below x = {sec['scene_cubic']['cutoff']:.6f}. "
              "Rows on the Pareto front (time, whole-range max abs) are highlighted; # is the row's number "
-             "in the Pareto plot.</p>"]
+             "in the Pareto plot. A time is the median of its measurements, with the least and the greatest "
+             "below it. A row dominates another only if it is at least as accurate and faster beyond both "
+             "spreads (or more accurate with the spreads at most touching); where it is at least as accurate "
+             "and faster only within them, the two tie and both stay on the front.</p>"]
     numbers = point_numbers(sec)
     head = ["#", "method", "whole max abs", "epicentre max rel", "blooming max abs", "mean abs", "time / result",
             "front", "measured on", "notes"]
@@ -117,9 +132,11 @@ def _material_html(sec, images):
         if row["kind"] == "hardware":
             notes.append(f"{row['results_per_s'] / 1e6:.4g} M results/s, latency {row['latency_cycles']} cycles = "
                          f"{_time(row['latency_s'])}; clock: {row['clock_source']}")
+        ties = [str(numbers.get(t, t)) for t in row.get("ties_with", [])]
+        front = ("yes" if row.get("on_front") else "") + (f" (ties with #{', #'.join(ties)})" if ties else "")
         rows.append([str(numbers.get(row["id"], "-")), _esc(row["label"]), _num(e.get("total_abs")), _pct(e.get("epicentre_rel")),
-                     _num(e.get("blooming_abs")), _num(e.get("mean_abs")), _time(row["time_per_eval_s"]),
-                     "yes" if row.get("on_front") else "", _esc(row.get("grid", "-")),
+                     _num(e.get("blooming_abs")), _num(e.get("mean_abs")), _time_spread(row),
+                     _esc(front), _esc(row.get("grid", "-")),
                      "<br>".join(_esc(s) for s in notes if s)])
         classes.append(" ".join(c for c in ("front" if row.get("on_front") else "",
                                             "scene" if row.get("scene_variant") else "") if c))
@@ -282,10 +299,13 @@ def render_html(report, images):
             "the golden-model rows on every input code from 0 to 1.0 (each code weighing the same). The "
             "exact row's errors are 0 by definition; the Pareto plot places it at its float64 rounding error against "
             "long-double pow.</p>",
-            f"<p>Run time: software rows timed on this machine, the median of {report['timing']['repeats']} runs "
-            f"over a batch of {report['timing']['batch']} inputs divided by the batch (numpy, vectorised; the exact "
-            f"Python-int golden path, used where int64 cannot hold the widths, on {report['timing']['exact_path_batch']} "
-            "inputs). The hardware row: time per result = 1 / clock. Its errors are the golden model's at the "
+            f"<p>Run time: software rows timed on {_esc(_machine_text(report['timing']['machine']))}: "
+            f"{report['timing']['repeats']} measurements per row, each of a batch of {report['timing']['batch']} "
+            f"inputs run as many times over as it takes to last at least {report['timing']['min_measurement_s']:g} s, "
+            "divided by the evaluations (numpy, vectorised; the exact Python-int golden path, used where int64 "
+            f"cannot hold the widths, on {report['timing']['exact_path_batch']} inputs). The tables give the median "
+            "and, below it, the least and greatest measurement; the Pareto plot draws them as error bars. "
+            "The hardware row: time per result = 1 / clock. Its errors are the golden model's at the "
             "scene's widths: the RTL is proven bit-equal to the golden model on every input code "
             "(<code>cubispec sim --exhaustive</code>, run by <code>cubispec demo</code>; not re-run here).</p>",
             "<h2>Materials</h2>"]

@@ -276,6 +276,10 @@ def pareto_figure(sec):
         ts = [row["time_per_eval_s"] for row in shown]
         for row, t, y in zip(shown, ts, ys):
             st = _style(row["id"])
+            lo, hi = row.get("time_spread_s") or (t, t)
+            if hi > lo:
+                ax.errorbar(t, y, xerr=[[t - lo], [hi - t]], fmt="none", ecolor=st["color"], elinewidth=1.2,
+                            capsize=3, zorder=2)
             ax.scatter(t, y, s=90 if st["marker"] == "*" else 42, color=st["color"], marker=st["marker"],
                        edgecolors=OKABE_ITO["black"], linewidths=0.6, zorder=3)
             if row["on_front"]:
@@ -286,7 +290,8 @@ def pareto_figure(sec):
                     where="post", color=OKABE_ITO["black"], ls="--", lw=0.9, zorder=2)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlim(*_log_limits(ts, 0.25))
+        spans = [v for row in shown for v in (row.get("time_spread_s") or ())]
+        ax.set_xlim(*_log_limits(ts + spans, 0.25))
         ax.set_ylim(*_log_limits(ys, 0.35 if k == 0 else 0.12))
         ax.set_xlabel("time per result (s): software measured here, hardware 1 / clock")
         ax.set_ylabel(r"whole-range max abs error $\max|y - x^n|$")

@@ -13,6 +13,31 @@ from cubispec.tools.versions import stale
 
 ROOT = Path(__file__).resolve().parent.parent
 
+# A report's scene: 12 bits keep every golden-model row cheap; n = 1000 gives
+# the x axis three decimals ("1.000" at its right end), where a narrow margin
+# used to clip it.
+REPORT_SCENE = """
+[datapath]
+input_bits = 12
+output_bits = 12
+coef_frac = 10
+x2_frac = 22
+x3_frac = 22
+product_frac = 16
+
+[hardware]
+multiplier_stages = 1
+clock_mhz = 125
+
+[[material]]
+name = "matte"
+n = 8
+
+[[material]]
+name = "chrome"
+n = 1000
+"""
+
 
 def check_generated(rel, regenerate=None):
     """Fail unless the generated page ``rel`` (relative to the repository) was

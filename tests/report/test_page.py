@@ -16,30 +16,7 @@ import pytest
 
 from cubispec.model.scene import load_scene, plan as make_plan
 from cubispec.report.build import build_report
-
-# 12 bits keep every golden-model row cheap; n = 1000 gives the x axis three
-# decimals ("1.000" at its right end), where a narrow margin used to clip it.
-SCENE = """
-[datapath]
-input_bits = 12
-output_bits = 12
-coef_frac = 10
-x2_frac = 22
-x3_frac = 22
-product_frac = 16
-
-[hardware]
-multiplier_stages = 1
-clock_mhz = 125
-
-[[material]]
-name = "matte"
-n = 8
-
-[[material]]
-name = "chrome"
-n = 1000
-"""
+from util import REPORT_SCENE
 
 # Without the background-networking flags Chromium keeps reaching for the
 # network, which this machine's closed network refuses.
@@ -117,7 +94,7 @@ def report(tmp_path_factory):
     """A small report with every section but the claims; the stability study on three cases."""
     import cubispec.analysis.stability as stability
     d = tmp_path_factory.mktemp("page")
-    (d / "scene.toml").write_text(SCENE)
+    (d / "scene.toml").write_text(REPORT_SCENE)
     plan = make_plan(load_scene(d / "scene.toml"))
     with pytest.MonkeyPatch.context() as mp:
         # the default cases reach n = 1e5 and cost minutes; three cases still draw the plot and the tables

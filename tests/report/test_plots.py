@@ -12,28 +12,8 @@ from cubispec.model.scene import load_scene, plan as make_plan
 from cubispec.report import plots
 from cubispec.report.build import fixed_outputs
 from cubispec.report.render import render_figure
+from util import REPORT_SCENE
 
-SCENE = """
-[datapath]
-input_bits = 12
-output_bits = 12
-coef_frac = 10
-x2_frac = 22
-x3_frac = 22
-product_frac = 16
-
-[hardware]
-multiplier_stages = 1
-clock_mhz = 125
-
-[[material]]
-name = "matte"
-n = 8
-
-[[material]]
-name = "chrome"
-n = 1000
-"""
 
 PALETTE = {c.lower() for c in plots.OKABE_ITO.values()}
 
@@ -93,7 +73,7 @@ def _colours(ax):
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory):
     p = tmp_path_factory.mktemp("plots") / "scene.toml"
-    p.write_text(SCENE)
+    p.write_text(REPORT_SCENE)
     return make_plan(load_scene(p))
 
 

@@ -204,21 +204,49 @@ def test_json_agrees_with_the_model(run, small_plan):
 
 
 def test_pareto_front_is_the_non_dominated_set(run):
+    assert run["json"]["timing"]["machine"]["numpy"] == np.__version__
     for sec in run["json"]["materials"]:
-        pts = [(r["id"], r["time_per_eval_s"], r["pareto_error"]) for r in sec["rows"]
+        pts = [(r["id"], r["time_spread_s"], r["pareto_error"]) for r in sec["rows"]
                if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
         front = set(sec["pareto_front"])
         assert front, "an empty front"
-        for i, t, e in pts:
-            dominated = any(t2 <= t and e2 <= e and (t2 < t or e2 < e) for _, t2, e2 in pts)
+        for i, (lo, hi), e in pts:
+            assert lo <= _row(sec, i)["time_per_eval_s"] <= hi
+            # dominated: another at least as accurate whose slowest measurement beats this one's fastest
+            dominated = any(e2 <= e and hi2 <= lo and (e2 < e or hi2 < lo) for j, (lo2, hi2), e2 in pts if j != i)
             assert (i in front) == (not dominated), i
         assert {r["id"] for r in sec["rows"] if r["on_front"]} == front
 
 
 def test_pareto_front_function():
-    pts = [("a", 1.0, 1.0), ("b", 2.0, 0.5), ("c", 2.0, 0.7), ("d", 3.0, 0.5), ("e", 0.5, 2.0),
-           ("f", None, 0.1), ("g", 4.0, 0.1)]
-    assert rep.pareto_front(pts) == ["a", "b", "e", "g"]
+    # (id, (fastest, slowest), error)
+    pts = [("a", (1.0, 1.0), 1.0), ("b", (2.0, 2.0), 0.5), ("c", (2.0, 2.0), 0.7), ("d", (3.0, 3.0), 0.5),
+           ("e", (0.5, 0.5), 2.0), ("f", None, 0.1), ("g", (4.0, 4.0), 0.1)]
+    front, ties = rep.pareto_front(pts)
+    assert front == ["a", "b", "e", "g"] and ties == {}
+    # c's times overlap b's: b is more accurate but not faster beyond both spreads, so they tie
+    pts[2] = ("c", (1.9, 2.6), 0.7)
+    pts[1] = ("b", (1.5, 2.1), 0.5)
+    front, ties = rep.pareto_front(pts)
+    assert front == ["a", "b", "c", "e", "g"] and ties == {"b": ["c"], "c": ["b"]}
+    # an equal error and an overlapping time tie too; a faster one beyond the spread dominates
+    assert rep.pareto_front([("x", (1.0, 2.0), 0.3), ("y", (1.5, 3.0), 0.3)]) == (["x", "y"], {"x": ["y"], "y": ["x"]})
+    assert rep.pareto_front([("x", (1.0, 1.4), 0.3), ("y", (1.5, 3.0), 0.3)]) == (["x"], {})
+
+
+def test_time_per_eval_runs_the_batch_until_a_measurement_lasts_long_enough(monkeypatch):
+    now = [0.0]
+    monkeypatch.setattr(rep.time, "perf_counter", lambda: now[0])
+    steps = iter([0.01, 0.01] + [0.01] * 20 + [0.012] * 20 + [0.011] * 20)
+
+    def fn():
+        now[0] += next(steps)
+
+    t = rep.time_per_eval(fn, 1000, 3, min_seconds=0.2)
+    # warm-up, one call to size the runs: 0.2 s / 0.01 s = 20 calls per measurement
+    assert t["runs"] == 20 and t["repeats"] == 3 and t["batch"] == 1000
+    assert t["lo"] == pytest.approx(0.01 / 1000) and t["hi"] == pytest.approx(0.012 / 1000)
+    assert t["median"] == pytest.approx(0.011 / 1000)
 
 
 def test_claims_section(run):
