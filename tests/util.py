@@ -1,7 +1,13 @@
-"""Helpers shared by the test modules: generated pages, and the one stream driver of the RTL
-in Amaranth's simulator."""
+"""Helpers shared by the test modules: generated pages, the command line run in
+this process, and the one stream driver of the RTL in Amaranth's simulator."""
 
+import contextlib
+import io
 import random
+import sys
+import traceback
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -29,6 +35,51 @@ def check_generated(rel, regenerate=None):
         pytest.fail(why, pytrace=False)
     if regenerate is not None:
         assert text == regenerate(), f"{rel} is not its generator's output: regenerate it with 'make docs'"
+
+
+# -- the command line in this process ----------------------------------------------
+
+@dataclass(frozen=True)
+class MainResult:
+    """What :func:`run_main` saw: the exit status, both streams, and the
+    traceback of an exception that escaped ``main`` (``None`` if none did)."""
+
+    returncode: int | None
+    stdout: str
+    stderr: str
+    escaped: str | None
+
+    def error_lines(self):
+        """The non-empty lines of stderr that are not ``[cubispec] `` progress."""
+        return [ln for ln in self.stderr.splitlines() if ln.strip() and not ln.startswith("[cubispec] ")]
+
+
+def run_main(argv, stdin=""):
+    """``cubispec.cli.main.main(argv)`` in this process, without a fresh
+    interpreter's second of start-up: stdout, stderr and stdin replaced, every
+    warning shown on the captured stderr as a user would see it, and an
+    exception that escapes ``main`` (a traceback for a user) caught and
+    returned instead of raised."""
+    from cubispec.cli.main import main
+    out, err = io.StringIO(), io.StringIO()
+    escaped, rc = None, None
+    old_stdin = sys.stdin
+    sys.stdin = io.StringIO(stdin)
+    try:
+        with warnings.catch_warnings(record=True) as caught, \
+                contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            warnings.simplefilter("always")
+            try:
+                rc = main([str(a) for a in argv])
+            except SystemExit as e:        # argparse's --help and --version
+                rc = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+            except Exception:              # a user would see its traceback
+                escaped = traceback.format_exc()
+    finally:
+        sys.stdin = old_stdin
+    text = err.getvalue() + "".join(warnings.formatwarning(w.message, w.category, w.filename, w.lineno)
+                                    for w in caught)
+    return MainResult(rc, out.getvalue(), text, escaped)
 
 
 # -- the stream driver ------------------------------------------------------------
