@@ -20,7 +20,7 @@ from .quantize import build_rom, coefficient_formats, resolve_structure
 from .unit import MAX_USER_BITS, TIMED_STAGES, UnitSpec
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
-           "DEFAULTS"]
+           "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
 
 
 class SceneError(ConfigError):
@@ -65,6 +65,19 @@ DEFAULTS = {
 MATERIAL_KEYS = {"name", "n", "variant", "q", "g"}
 STEP_NAMES = ("x2", "x3", "pa", "pb", "pc", "out")
 MAX_BITS = 64
+#: The widest input a scene may have (``[datapath] input_bits``).
+MAX_INPUT_BITS = 32
+
+#: The fewest input codes each zone of each material must hold
+#: (:func:`zone_codes`) for the zone's error metric to mean something. Each
+#: zone is bounded by points where the paper's cubic meets ``x**n`` exactly
+#: (``r`` and ``l`` are its interpolation nodes, and at 1.0 every unit gives
+#: full scale), so the code nearest each end of a zone lies within one step of
+#: a zero of the error whatever the datapath does. Four codes leave at least
+#: two inside the zone for its maximum to be taken over; with fewer, the
+#: metric is NaN (no code) or looks excellent only because the few codes
+#: checked sit next to the nodes.
+MIN_ZONE_CODES = 4
 
 
 @dataclass(frozen=True)
@@ -156,7 +169,7 @@ def parse_scene(text, path="<scene>"):
             raise bad(key, f"must be one of {', '.join(map(repr, choices))}, not {value!r}")
 
     roundings = [r.value for r in Rounding]
-    integer("datapath", "input_bits", 2, 32)
+    integer("datapath", "input_bits", 2, MAX_INPUT_BITS)
     integer("datapath", "output_bits", 1, 32)
     for key in ("x2_frac", "x3_frac", "coef_frac", "product_frac"):
         integer("datapath", key, 0, MAX_BITS)
@@ -263,6 +276,68 @@ def datapath_config(scene, cubics):
         raise SceneError(f"{scene.path}: datapath: {e}") from None
 
 
+def zone_codes(cubic, frac_bits):
+    """How many input codes ``0 .. 1.0`` of a ``UQ1.frac_bits`` input lie in
+    each zone of ``cubic``, as :func:`cubispec.model.metrics.zone_errors`
+    counts them on every code.
+
+    Parameters
+    ----------
+    cubic : Cubic
+        Its ``r`` and ``l`` bound the zones: epicentre ``x >= r``, blooming
+        ``l <= x < r``.
+    frac_bits : int
+        Fractional bits of the input (``input_bits - 1``).
+
+    Returns
+    -------
+    dict
+        ``{"epicentre": int, "blooming": int}``.
+    """
+    one = 1 << frac_bits
+    # code / one >= r exactly when code >= r * one: one is a power of two, so
+    # the product is exact and ceil gives the first code of the zone.
+    first_epicentre = math.ceil(cubic.r * one)
+    first_blooming = math.ceil(cubic.l * one)
+    return {"epicentre": one + 1 - first_epicentre, "blooming": first_epicentre - first_blooming}
+
+
+def _bound_text(v):
+    # Zone bounds of a large n crowd 1.0: "1 - 6.93e-10" says where, "1" would not.
+    text = f"{v:.6g}"
+    return text if float(text) != 1.0 or v == 1.0 else f"1 - {1.0 - v:.3g}"
+
+
+def check_zone_codes(scene, cubics):
+    """A :class:`SceneError` unless every zone of every material of ``cubics``
+    (``(name, Cubic)`` pairs) holds at least :data:`MIN_ZONE_CODES` input
+    codes at the scene's ``input_bits``; the message names the material, the
+    zone, its count and the smallest ``input_bits`` that gives every zone of
+    the material enough."""
+    bits = scene.datapath["input_bits"]
+    for name, cu in cubics:
+        counts = zone_codes(cu, bits - 1)
+        zone = min(counts, key=counts.get)
+        if counts[zone] >= MIN_ZONE_CODES:
+            continue
+        # The counts never fall as the input widens (each step splits every
+        # code interval in two), so the first width that suffices is the fix.
+        need = next((w for w in range(bits + 1, MAX_INPUT_BITS + 1)
+                     if min(zone_codes(cu, w - 1).values()) >= MIN_ZONE_CODES), None)
+        if need is not None:
+            fix = f"input_bits >= {need}"
+        else:
+            widest = zone_codes(cu, MAX_INPUT_BITS - 1)
+            poorest = min(widest, key=widest.get)
+            fix = (f"a smaller n (at input_bits = {MAX_INPUT_BITS}, the widest a scene may have, its {poorest} "
+                   f"zone holds {widest[poorest]})")
+        r, l = _bound_text(cu.r), _bound_text(cu.l)
+        span = f"x >= {r}" if zone == "epicentre" else f"{l} <= x < {r}"
+        raise SceneError(f"{scene.path}: datapath.input_bits: material {name!r} (n = {cu.n:g}): the {zone} zone "
+                         f"({span}) must hold at least {MIN_ZONE_CODES} input codes for its error to mean "
+                         f"something, not {counts[zone]} at input_bits = {bits}; fix: {fix}")
+
+
 def plan(scene, cost=None, progress=None):
     """Fit, size and quantize a scene: a :class:`Plan`, or a :class:`SceneError`.
 
@@ -291,6 +366,7 @@ def plan_widths(scene):
             cubics.append((m.name, fit(m.n, m.variant, q=m.q, g=m.g)))
         except ConfigError as e:
             raise SceneError(f"{scene.path}: material[{i}]: {e}") from None
+    check_zone_codes(scene, cubics)
     cfg = datapath_config(scene, [cu for _, cu in cubics])
     try:
         rom = build_rom(cfg, cubics)

@@ -39,14 +39,12 @@ from .fit import VARIANTS, fit
 from .golden import check_int64, evaluate
 from .metrics import zone_errors
 from .quantize import build_rom
-from .scene import DEFAULTS, Plan, SceneError, datapath_config
+from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config
 from .scene import plan_widths as plan_scene
 
 __all__ = ["Requirement", "Drop", "StructureOutcome", "WidthChoice", "requirements", "input_floor",
            "measure", "violations", "search", "MAX_INPUT_BITS", "WIDTH_CAP"]
 
-#: The widest input a scene may have (``[datapath] input_bits``).
-MAX_INPUT_BITS = 32
 #: No searched key goes above this many bits.
 WIDTH_CAP = 48
 
@@ -525,15 +523,19 @@ def search(scene, cost, structures=None, progress=None):
     Raises
     ------
     SceneError
-        No budget, or an infeasible one (the message names the material,
-        the floor and the fix).
+        A scene :func:`~cubispec.model.scene.plan_widths` refuses at its own
+        widths (such as an input too narrow for a zone's codes: the search
+        never changes ``input_bits``), no budget, or an infeasible one (the
+        message names the material, the floor and the fix).
     """
+    # The scene's own plan first: a scene it refuses (too few input codes in
+    # a zone, say) gets the refusal every other command gives it.
+    base_plan = plan_scene(scene)
     terms = parse_budget(scene.budget or {})
     if not terms:
         raise SceneError(f"{scene.path}: budget: the scene gives no [budget] bound")
     keys = searched_keys(DEFAULTS["datapath"])
     structures = tuple(STRUCTURES if structures is None else structures)
-    base_plan = plan_scene(scene)
     reqs = requirements(base_plan, terms)
     _precheck(scene, base_plan, reqs)
 

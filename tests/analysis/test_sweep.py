@@ -175,9 +175,9 @@ def test_repeated_and_conflicting_vary(tiny, capsys):
 
 
 def test_x_frac_alias_and_rounding(tiny):
-    points = sweep.grid(tiny / "tiny.toml", ["x_frac=7,8", "rounding=floor,half_even"])
+    points = sweep.grid(tiny / "tiny.toml", ["x_frac=8,9", "rounding=floor,half_even"])
     assert len(points) == 4
-    assert [p.cfg.x.frac_bits for _, p in points] == [7, 7, 8, 8]
+    assert [p.cfg.x.frac_bits for _, p in points] == [8, 8, 9, 9]
     assert {p.cfg.pa.rounding.value for _, p in points} == {"floor", "half_even"}
 
 

@@ -156,21 +156,23 @@ def test_budget_below_the_fit_is_refused(tmp_path, capsys):
 
 
 def test_budget_below_the_input_floor_is_refused(tmp_path, capsys):
-    # n = 1000 with 8 fractional input bits: one code step at x = 1 changes x^n by ~0.98.
-    mats = '[[material]]\nname = "chrome"\nn = 1000\n'
+    # n = 5 with 5 fractional input bits (the fewest its zones allow): one code
+    # step at x = 1 changes x^n by ~0.15, its half more than the fit's own 0.042.
+    head = HEAD.replace("input_bits = 9", "input_bits = 6")
+    mats = '[[material]]\nname = "rubber"\nn = 5\n'
     f = tmp_path / "floor.toml"
-    f.write_text(HEAD + "[budget]\ntotal_abs = \"fit + 0.02\"\n" + mats)
+    f.write_text(head + "[budget]\ntotal_abs = \"fit + 0.02\"\n" + mats)
     assert cli_main(["widths", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert "'chrome'" in err and "floor" in err and "input_bits >=" in err
+    assert "'rubber'" in err and "floor" in err and "input_bits >=" in err
     wanted = int(err.split("input_bits >= ")[1].split()[0])
-    fit_err = plan(parse_scene(HEAD + mats, "f.toml")).cubics[0][1]
-    x = np.arange(257) / 256
-    bound = np.abs(fit_err.unit(x) - x ** 1000).max() + 0.02
+    fit_err = plan(parse_scene(head + mats, "f.toml")).cubics[0][1]
+    x = np.arange(33) / 32
+    bound = np.abs(fit_err.unit(x) - x ** 5).max() + 0.02
 
     def floor(w):   # half the change of x^n over one code step at x = 1
-        return (1 - (1 - 2.0 ** -(w - 1)) ** 1000) / 2
+        return (1 - (1 - 2.0 ** -(w - 1)) ** 5) / 2
     assert floor(wanted) <= bound < floor(wanted - 1)
 
 

@@ -138,7 +138,9 @@ def test_generate_bad_flags(cli, tmp_path, args, needle):
 
 def test_generate_budget_no_widths_meet(cli, tmp_path):
     out = tmp_path / "gen"
-    line = one_line_error(cli("generate", "--n", "1000", "--input-bits", "8", "--budget", "epicentre_rel=0.01 %",
+    # 14 input bits: the fewest that give n = 1000's zones enough codes, and
+    # still far too coarse for a 0.01 % epicentre.
+    line = one_line_error(cli("generate", "--n", "1000", "--input-bits", "14", "--budget", "epicentre_rel=0.01 %",
                               "-o", out))
     assert "budget" in line and not out.exists()
 

@@ -33,20 +33,22 @@ name = "a"
 n = 5
 {more}
 """
+# n <= 58 at 9 input bits: a larger n leaves its epicentre fewer codes than a
+# scene may have (model.scene.MIN_ZONE_CODES).
 MORE = """
 [[material]]
 name = "b"
 n = 45
 [[material]]
 name = "c"
-n = 1000
+n = 30
 """
 
 
 def unit(k=1, user=0, materials=3, structure=None, exact=False):
     text = SMALL.format(k=k, user=user, more=MORE if materials > 1 else "")
     if exact:        # n = 1 and 2: the exact structure (y = x, y = x*x)
-        text = text.replace("n = 5", "n = 1").replace("n = 45", "n = 2").replace("n = 1000", "n = 2.0\nq = 0.4")
+        text = text.replace("n = 5", "n = 1").replace("n = 45", "n = 2").replace("n = 30", "n = 2.0\nq = 0.4")
     if structure:
         text = text.replace("[hardware]", f'structure = "{structure}"\n[hardware]')
     return plan(parse_scene(text, "t.toml")).unit

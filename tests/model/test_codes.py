@@ -7,14 +7,16 @@ from cubispec.model.codes import EDGE_ABOVE_ONE, edge_codes
 from cubispec.model.scene import parse_scene, plan
 
 
-def _plan(input_bits):
-    return plan(parse_scene(f'[datapath]\ninput_bits = {input_bits}\n[[material]]\nname = "a"\nn = 45\n'
+def _plan(input_bits, n=45):
+    return plan(parse_scene(f'[datapath]\ninput_bits = {input_bits}\n[[material]]\nname = "a"\nn = {n}\n'
                             '[[material]]\nname = "b"\nn = 1\n', "edges.toml"))
 
 
-@pytest.mark.parametrize("input_bits", [4, 9, 16])
-def test_edges_of_every_material(input_bits):
-    p = _plan(input_bits)
+# At 6 bits every code above 1.0 is an edge code; n = 5 because n = 45 needs
+# 9 input bits for its zones to hold enough codes (model.scene.MIN_ZONE_CODES).
+@pytest.mark.parametrize("input_bits,n", [(6, 5), (9, 45), (16, 45)])
+def test_edges_of_every_material(input_bits, n):
+    p = _plan(input_bits, n)
     cfg, rom = p.cfg, p.rom
     one, top = 1 << (input_bits - 1), (1 << input_bits) - 1      # UQ1.(bits-1): 1.0 and the largest code
     for m in range(len(rom)):

@@ -6,7 +6,8 @@ import pytest
 from cubispec.model.errors import ConfigError
 from cubispec.model.scene import parse_scene, plan
 
-SCENE = ('[datapath]\ninput_bits = 12\n[[material]]\nname = "a"\nn = 45\n[[material]]\nname = "b"\nn = 1000\n'
+# 14 input bits: the fewest that give n = 1000's zones enough codes (model.scene.MIN_ZONE_CODES).
+SCENE = ('[datapath]\ninput_bits = 14\n[[material]]\nname = "a"\nn = 45\n[[material]]\nname = "b"\nn = 1000\n'
          '[[material]]\nname = "c"\nn = 5\n')
 
 

@@ -3,10 +3,14 @@
 import re
 import tomllib
 
+import numpy as np
 import pytest
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.scene import DEFAULTS, SceneError, load_scene, parse_scene, plan
+from cubispec.model.fit import fit
+from cubispec.model.golden import output_codes
+from cubispec.model.metrics import zone_errors
+from cubispec.model.scene import DEFAULTS, MIN_ZONE_CODES, SceneError, load_scene, parse_scene, plan, zone_codes
 
 GOOD = """
 [[material]]
@@ -139,3 +143,78 @@ def test_step_rounding_override():
     cfg = plan(s).cfg
     assert cfg.x2.rounding.value == "floor" and cfg.pa.rounding.value == "floor"
     assert cfg.out_rounding.value == "half_even"
+
+
+# -- enough input codes in every zone ------------------------------------------
+
+def _zone_counts(cubic, input_bits):
+    # What zone_errors measures on: every code 0 .. 1.0, as floats.
+    one = 1 << (input_bits - 1)
+    x = np.arange(one + 1) / one
+    epi = x >= cubic.r
+    return int(epi.sum()), int(((x >= cubic.l) & ~epi).sum())
+
+
+def _one(n, input_bits, extra=""):
+    return f'[datapath]\ninput_bits = {input_bits}\n[[material]]\nname = "a"\nn = {n}\n{extra}'
+
+
+@pytest.mark.parametrize("n,variant", [(1, "interp"), (2, "interp"), (5, "interp"), (45, "tuned"),
+                                       (120.5, "minimax"), (1000, "minzero"), (1e4, "interp")])
+def test_zone_codes_count_what_the_metrics_measure(n, variant):
+    cu = fit(n, variant)
+    for bits in (2, 5, 9, 14, 17, 20):
+        counts = zone_codes(cu, bits - 1)
+        assert (counts["epicentre"], counts["blooming"]) == _zone_counts(cu, bits), bits
+
+
+@pytest.mark.parametrize("n,extra", [(1, ""), (5, ""), (45, ""), (45, 'variant = "tuned"\n'), (1000, ""),
+                                     (1e4, ""), (60, "q = 0.9\ng = 0.8\n")])
+def test_too_few_zone_codes_refused_with_the_fewest_input_bits(n, extra):
+    cu = plan(parse_scene(_one(n, 32, extra), "z.toml")).cubics[0][1]
+    fewest = next(b for b in range(2, 33) if min(_zone_counts(cu, b)) >= MIN_ZONE_CODES)
+    p = plan(parse_scene(_one(n, fewest, extra), "z.toml"))
+    codes = np.arange(p.cfg.x_sat.one + 1)
+    y = output_codes(p.cfg, p.rom, np.zeros_like(codes), codes) / p.cfg.out.one
+    errors = zone_errors(codes / p.cfg.x_sat.one, y, cu.n, cu.r, cu.l).as_dict()
+    assert all(np.isfinite(v) for v in errors.values()), errors
+    assert fewest > 2
+    epi, bloom = _zone_counts(cu, fewest - 1)
+    zone, count = ("epicentre", epi) if epi <= bloom else ("blooming", bloom)
+    with pytest.raises(SceneError) as e:
+        plan(parse_scene(_one(n, fewest - 1, extra), "z.toml"))
+    msg = str(e.value)
+    assert msg.startswith("z.toml: datapath.input_bits: material 'a' "), msg
+    assert f"the {zone} zone" in msg and f"at least {MIN_ZONE_CODES} input codes" in msg, msg
+    assert f"not {count} at input_bits = {fewest - 1};" in msg and msg.endswith(f"fix: input_bits >= {fewest}")
+
+
+def test_zone_rule_names_the_first_material_short_of_codes():
+    text = ('[datapath]\ninput_bits = 9\n[[material]]\nname = "rubber"\nn = 5\n'
+            '[[material]]\nname = "chrome"\nn = 1000\n[[material]]\nname = "mirror"\nn = 10000\n')
+    with pytest.raises(SceneError, match=r"material 'chrome' \(n = 1000\).*input_bits >= 14$"):
+        plan(parse_scene(text, "z.toml"))
+
+
+def test_zone_rule_without_a_wide_enough_input():
+    # n = 1e9: even 32 input bits leave its epicentre two codes.
+    with pytest.raises(SceneError) as e:
+        plan(parse_scene(_one(1e9, 16), "z.toml"))
+    assert "1 - 2.89e-09 <= x < 1 - 6.93e-10" in str(e.value)
+    assert str(e.value).endswith("fix: a smaller n (at input_bits = 32, the widest a scene may have, "
+                                 "its epicentre zone holds 2)")
+
+
+def test_zone_rule_documented(root):
+    doc = (root / "docs" / "scenes.md").read_text()
+    example = re.search(r"^`(scenes/coarse\.toml: datapath\.input_bits: [^`]*)`", doc, re.M).group(1)
+    with pytest.raises(SceneError) as e:
+        plan(parse_scene(_one(5, 2), "scenes/coarse.toml"))
+    assert str(e.value) == example
+    assert f"fewer than {MIN_ZONE_CODES} codes" in doc
+    head, counts = re.search(r"^\| `n` \|(.*)\|\n\|[-| ]*\|\n\| fewest `input_bits` \|(.*)\|$", doc, re.M).groups()
+    for n, bits in zip(head.split("|"), counts.split("|")):
+        n = float(n.strip().replace("10^4", "1e4"))
+        plan(parse_scene(_one(n, int(bits)), "z.toml"))
+        with pytest.raises(SceneError, match="datapath.input_bits"):
+            plan(parse_scene(_one(n, int(bits) - 1), "z.toml"))
