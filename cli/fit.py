@@ -26,9 +26,10 @@ def cmd_fit(args):
 
 def add_parser(sub):
     """Add ``fit`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    from cubispec.model.fit import VARIANTS
+    from cubispec.model.fit import MAX_N, VARIANTS
     p = sub.add_parser("fit", description="Fit the cubic a x^3 + b x^2 + c x to x^n for one exponent n (the paper's fit, or a variant), and print its zone errors next to x^n's and Schlick's approximation.", help="fit the cubic for one n and compare it with x^n and Schlick")
-    p.add_argument("--n", required=True, type=number("--n", lo=1), help="shininess exponent, real >= 1")
+    p.add_argument("--n", required=True, type=number("--n", lo=1, hi=MAX_N),
+                   help=f"shininess exponent, real in [1, {MAX_N}]")
     p.add_argument("--variant", default="interp", choices=VARIANTS,
                    help="how the cubic is fitted (docs/fitting.md; default interp, the paper's)")
     p.add_argument("--q", type=number("--q", 0, 1, lo_open=True, hi_open=True), default=None,

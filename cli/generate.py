@@ -131,8 +131,9 @@ def add_parser(sub):
                                    "structure for --budget and a depth for --clock, and write the unit as "
                                    "`cubispec verilog` does, with summary.md. Example: cubispec generate --n 5 "
                                    "--n 45 --n 1000 --budget 'fit + 4 ulp' --testbench -o unit")
-    p.add_argument("--n", type=number("--n", lo=1), action="append", required=True, metavar="N",
-                   help="a material's shininess exponent (>= 1); repeat for more materials")
+    from cubispec.model.fit import MAX_N
+    p.add_argument("--n", type=number("--n", lo=1, hi=MAX_N), action="append", required=True, metavar="N",
+                   help=f"a material's shininess exponent (in [1, {MAX_N}]); repeat for more materials")
     p.add_argument("--input-bits", type=integer("--input-bits", 2, 32), default=None,
                    help="x = cos(gamma) as UQ1.(bits - 1) (default 16; the width search's choice with --budget)")
     p.add_argument("--output-bits", type=integer("--output-bits", 1, 32), default=None,

@@ -30,6 +30,7 @@ from .errors import ConfigError
 __all__ = [
     "DEFAULT_Q",
     "DEFAULT_G",
+    "MAX_N",
     "VARIANTS",
     "fit",
     "fit_interp",
@@ -45,6 +46,12 @@ DEFAULT_Q = 0.5
 DEFAULT_G = 1.0 / 18.0
 """The paper's level near zero, ``x**n = G`` at ``x = l``."""
 
+MAX_N = 10 ** 6
+"""The largest ``n`` the fits take. Up to 1e6 every variant's error is its
+large-``n`` limit to three digits; at 1e7 float64 already shows (``interp``
+0.112 against 0.109 whole-range), by 1e8 the fits fall apart (0.3 .. 0.7) and
+past 1e15 they fail outright (``l`` rounds to 1.0)."""
+
 VARIANTS = ("interp", "minzero", "tuned", "minimax")
 """The fitting variants :func:`fit` accepts."""
 
@@ -59,13 +66,15 @@ def _is_real(value):
 
 
 def _check_n(n):
-    if not _is_real(n) or not math.isfinite(float(n)) or float(n) < 1.0:
-        raise ConfigError(f"n must be a finite number >= 1, not {n!r}")
+    # Compared as it is, not through float(): an int too large for a float is
+    # refused, not an OverflowError; NaN fails both comparisons.
+    if not _is_real(n) or not 1 <= n <= MAX_N:
+        raise ConfigError(f"n must be a finite number in [1, {MAX_N}], not {n!r}")
     return float(n)
 
 
 def _check_level(name, value):
-    if not _is_real(value) or not math.isfinite(float(value)) or not 0.0 < float(value) < 1.0:
+    if not _is_real(value) or not 0.0 < value < 1.0:     # as it is: see _check_n
         raise ConfigError(f"{name} must be a finite number in (0, 1), not {value!r}")
     return float(value)
 

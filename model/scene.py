@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .datapath import STRUCTURES, DatapathConfig, Step
 from .errors import ConfigError
-from .fit import VARIANTS, fit
+from .fit import MAX_N, VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .quantize import build_rom, coefficient_formats, resolve_structure
 from .unit import MAX_USER_BITS, TIMED_STAGES, UnitSpec
@@ -190,7 +190,7 @@ def parse_scene(text, path="<scene>"):
     integer("hardware", "multiplier_stages", 0, TIMED_STAGES)
     integer("hardware", "user_bits", 0, MAX_USER_BITS)
     clock = hw["clock_mhz"]
-    if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
+    if _finite(clock) is None or clock <= 0:
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
     if not isinstance(hw["target"], str):
         raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
@@ -218,14 +218,13 @@ def parse_scene(text, path="<scene>"):
         n = m.get("n")
         if n is None:
             raise bad(f"{where}.n", "missing: every material needs its shininess exponent n")
-        if isinstance(n, bool) or not isinstance(n, (int, float)) or not math.isfinite(n) or n < 1:
-            raise bad(f"{where}.n", f"must be a finite number >= 1, not {n!r}")
+        if _finite(n) is None or not 1 <= n <= MAX_N:
+            raise bad(f"{where}.n", f"must be a finite number in [1, {MAX_N}], not {n!r}")
         variant = m.get("variant", "interp")
         choice(f"{where}.variant", variant, VARIANTS)
         q, g = m.get("q"), m.get("g")
         for key, v in (("q", q), ("g", g)):
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
-                                  or not math.isfinite(v) or not 0 < v < 1):
+            if v is not None and (_finite(v) is None or not 0 < v < 1):
                 raise bad(f"{where}.{key}", f"must be a number in (0, 1), not {v!r}")
         qq = 0.5 if q is None else q
         gg = 1 / 18 if g is None else g
@@ -233,6 +232,17 @@ def parse_scene(text, path="<scene>"):
             raise bad(f"{where}.q", f"Q must be greater than G, not Q = {qq!r} <= G = {gg!r}")
         materials.append(MaterialSpec(name, float(n), variant, q, g))
     return Scene(path, tuple(materials), dp, hw, tables["budget"])
+
+
+def _finite(v):
+    """``v`` as a float if it is a number (not a bool) that a float holds, finite; else ``None``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        v = float(v)
+    except OverflowError:      # an integer past the float range: TOML integers have no bound
+        return None
+    return v if math.isfinite(v) else None
 
 
 def _check_budget(budget, given_datapath, bad):
@@ -302,12 +312,6 @@ def zone_codes(cubic, frac_bits):
     return {"epicentre": one + 1 - first_epicentre, "blooming": first_epicentre - first_blooming}
 
 
-def _bound_text(v):
-    # Zone bounds of a large n crowd 1.0: "1 - 6.93e-10" says where, "1" would not.
-    text = f"{v:.6g}"
-    return text if float(text) != 1.0 or v == 1.0 else f"1 - {1.0 - v:.3g}"
-
-
 def check_zone_codes(scene, cubics):
     """A :class:`SceneError` unless every zone of every material of ``cubics``
     (``(name, Cubic)`` pairs) holds at least :data:`MIN_ZONE_CODES` input
@@ -321,21 +325,14 @@ def check_zone_codes(scene, cubics):
         if counts[zone] >= MIN_ZONE_CODES:
             continue
         # The counts never fall as the input widens (each step splits every
-        # code interval in two), so the first width that suffices is the fix.
-        need = next((w for w in range(bits + 1, MAX_INPUT_BITS + 1)
-                     if min(zone_codes(cu, w - 1).values()) >= MIN_ZONE_CODES), None)
-        if need is not None:
-            fix = f"input_bits >= {need}"
-        else:
-            widest = zone_codes(cu, MAX_INPUT_BITS - 1)
-            poorest = min(widest, key=widest.get)
-            fix = (f"a smaller n (at input_bits = {MAX_INPUT_BITS}, the widest a scene may have, its {poorest} "
-                   f"zone holds {widest[poorest]})")
-        r, l = _bound_text(cu.r), _bound_text(cu.l)
-        span = f"x >= {r}" if zone == "epicentre" else f"{l} <= x < {r}"
+        # code interval in two), so the first width that suffices is the fix;
+        # there is one: n = MAX_N needs 24 bits.
+        need = next(w for w in range(bits + 1, MAX_INPUT_BITS + 1)
+                    if min(zone_codes(cu, w - 1).values()) >= MIN_ZONE_CODES)
+        span = f"x >= {cu.r:.6g}" if zone == "epicentre" else f"{cu.l:.6g} <= x < {cu.r:.6g}"
         raise SceneError(f"{scene.path}: datapath.input_bits: material {name!r} (n = {cu.n:g}): the {zone} zone "
                          f"({span}) must hold at least {MIN_ZONE_CODES} input codes for its error to mean "
-                         f"something, not {counts[zone]} at input_bits = {bits}; fix: {fix}")
+                         f"something, not {counts[zone]} at input_bits = {bits}; fix: input_bits >= {need}")
 
 
 def plan(scene, cost=None, progress=None):

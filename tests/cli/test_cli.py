@@ -40,7 +40,8 @@ def test_fit_text(cli):
 
 
 @pytest.mark.parametrize("args, needle", [
-    (("fit", "--n", "0.5"), "--n must be a finite number >= 1"),
+    (("fit", "--n", "0.5"), "--n must be a finite number in [1, 1000000]"),
+    (("fit", "--n", "1e300"), "--n must be a finite number in [1, 1000000]"),
     (("fit", "--n", "nan"), "--n must be a finite number"),
     (("fit", "--n", "abc"), "--n must be a number"),
     (("fit",), "--n"),

@@ -121,7 +121,7 @@ def test_generate_without_a_scene_file(cli, tmp_path):
 
 @pytest.mark.parametrize("args, needle", [
     (("--n", "5", "--n", "5"), "--n 5 is given twice"),
-    (("--n", "0.5"), "--n must be a finite number >= 1"),
+    (("--n", "0.5"), "--n must be a finite number in [1, 1000000]"),
     (("--n", "5", "--budget", "fit + 4 potatoes"), "--budget"),
     (("--n", "5", "--budget", "fit + 4 ulp", "--structure", "horner"), "--structure cannot be given with --budget"),
     (("--n", "5", "--input-bits", "40"), "--input-bits must be an integer in 2 .. 32"),

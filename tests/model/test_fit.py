@@ -280,11 +280,11 @@ def test_minimax_deterministic():
 # ---------------------------------------------------------------- arguments
 
 @pytest.mark.parametrize("n", [True, False, np.bool_(True), math.nan, math.inf, -math.inf,
-                               0.999, 0, -3, "45", None, 1 + 2j])
+                               0.999, 0, -3, "45", None, 1 + 2j, 1e6 + 1, 10 ** 400, -(10 ** 400)])
 def test_bad_n(n):
     for call in (lambda: fit(n), lambda: fit(n, "tuned"), lambda: fit_minimax(n),
                  lambda: fit_minzero(n), lambda: fit_interp(n), lambda: zone_bounds(n)):
-        with pytest.raises(ConfigError, match=r"^n must be a finite number >= 1, not "):
+        with pytest.raises(ConfigError, match=r"^n must be a finite number in \[1, 1000000\], not "):
             call()
 
 

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.fit import fit
+from cubispec.model.fit import MAX_N, VARIANTS, fit
 from cubispec.model.golden import output_codes
 from cubispec.model.metrics import zone_errors
-from cubispec.model.scene import DEFAULTS, MIN_ZONE_CODES, SceneError, load_scene, parse_scene, plan, zone_codes
+from cubispec.model.scene import (DEFAULTS, MAX_INPUT_BITS, MIN_ZONE_CODES, SceneError, load_scene, parse_scene, plan,
+                                  zone_codes)
 
 GOOD = """
 [[material]]
@@ -67,7 +68,11 @@ BAD = {
     "missing n": ('[[material]]\nname = "a"\n', "material[0].n", "missing"),
     "nan n": ('[[material]]\nname = "a"\nn = nan\n', "material[0].n", "finite"),
     "inf n": ('[[material]]\nname = "a"\nn = inf\n', "material[0].n", "finite"),
-    "n below 1": ('[[material]]\nname = "a"\nn = 0.5\n', "material[0].n", ">= 1"),
+    "n below 1": ('[[material]]\nname = "a"\nn = 0.5\n', "material[0].n", "in [1, 1000000]"),
+    "n above 1e6": ('[[material]]\nname = "a"\nn = 1e7\n', "material[0].n", "in [1, 1000000]"),
+    "n past float": ('[[material]]\nname = "a"\nn = 1' + "0" * 400 + '\n', "material[0].n", "in [1, 1000000]"),
+    "q past float": ('[[material]]\nname = "a"\nn = 9\nq = 1' + "0" * 400 + '\n', "material[0].q", "(0, 1)"),
+    "clock past float": ("[hardware]\nclock_mhz = 1" + "0" * 400 + "\n" + GOOD, "hardware.clock_mhz", "positive"),
     "string n": ('[[material]]\nname = "a"\nn = "45"\n', "material[0].n", "finite"),
     "bool n": ('[[material]]\nname = "a"\nn = true\n', "material[0].n", "finite"),
     "q above 1": ('[[material]]\nname = "a"\nn = 9\nq = 1.5\n', "material[0].q", "(0, 1)"),
@@ -196,13 +201,14 @@ def test_zone_rule_names_the_first_material_short_of_codes():
         plan(parse_scene(text, "z.toml"))
 
 
-def test_zone_rule_without_a_wide_enough_input():
-    # n = 1e9: even 32 input bits leave its epicentre two codes.
-    with pytest.raises(SceneError) as e:
-        plan(parse_scene(_one(1e9, 16), "z.toml"))
-    assert "1 - 2.89e-09 <= x < 1 - 6.93e-10" in str(e.value)
-    assert str(e.value).endswith("fix: a smaller n (at input_bits = 32, the widest a scene may have, "
-                                 "its epicentre zone holds 2)")
+def test_zone_rule_always_has_a_fix():
+    # The largest n a fit takes still has enough codes at the widest input.
+    for variant in VARIANTS:
+        cu = fit(MAX_N, variant)
+        assert min(zone_codes(cu, MAX_INPUT_BITS - 1).values()) >= MIN_ZONE_CODES, variant
+    with pytest.raises(SceneError, match=r"\(n = 1e\+06\): the epicentre zone \(x >= 0.999999\) .* "
+                                         r"fix: input_bits >= 24$"):
+        plan(parse_scene(_one(MAX_N, 23), "z.toml"))
 
 
 def test_zone_rule_documented(root):
