@@ -204,16 +204,12 @@ def toml_text(data):
 
 
 def _raw_scene(path):
-    try:
-        text = Path(path).read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such scene file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read the scene file ({e})") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML ({e})") from None
+    """The scene file as TOML data, once it has passed as a scene whole: a
+    bad scene is refused with its own key and reason (an unknown key, a
+    ``[datapath]`` that is not a table, a NaN), not as a grid point's."""
+    from cubispec.model.scene import load_scene
+    load_scene(path)
+    return tomllib.loads(Path(path).read_bytes().decode("utf-8"))
 
 
 def _apply(raw, assignment, params):

@@ -165,6 +165,27 @@ def test_bad_vary_is_one_line_and_writes_nothing(tiny, capsys, vary, words):
     assert not out.exists()
 
 
+# Found by tests/cli/test_fuzz.py: the sweep set its values in the raw TOML
+# first, so `datapath = 5` was a TypeError, an unknown key in the [budget] it
+# drops was accepted, and a NaN or a date came out as "cannot write as TOML".
+@pytest.mark.parametrize("text, reason", [
+    ("datapath = 5\n", "datapath: must be a table, not 5"),
+    ("[budget]\ncolour = 1\n", "budget.colour: unknown key"),
+    ('[budget]\ntotal_abs = "potato"\n', "budget.total_abs: "),
+    ("[[material]]\nname = \"c\"\nn = nan\n", "material[2].n: must be a finite number"),
+    ("[[material]]\nname = \"c\"\nn = 5\nwhen = 1979-05-27\n", "material[2].when: unknown key"),
+])
+def test_bad_scene_is_refused_as_a_scene(tiny, capsys, text, reason):
+    bad = tiny / "bad-scene.toml"
+    mats = TINY[TINY.index("[[material]]"):]
+    bad.write_text(mats + text if text.startswith("[[") else text + mats)
+    out = tiny / "bad-scene-out"
+    assert cli_main(["sweep", str(bad), "--vary", "coef_frac=5,6", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"cubispec: {bad}: {reason}") and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
 def test_repeated_and_conflicting_vary(tiny, capsys):
     out = tiny / "bad2"
     for args in (["--vary", "coef_frac=4", "--vary", "coef_frac=5"],
