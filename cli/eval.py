@@ -42,12 +42,17 @@ def cmd_eval(args):
     from cubispec.model.golden import output_codes
     p = plan_of(args.scene)
     if args.codes is None or args.codes == "-":
-        text, source = sys.stdin.read(), "<stdin>"
+        data, source = sys.stdin.buffer.read(), "<stdin>"
     else:
         try:
-            text, source = Path(args.codes).read_text(), args.codes
+            data, source = Path(args.codes).read_bytes(), args.codes
         except OSError as e:
             raise ConfigError(f"--codes: cannot read {args.codes!r} ({e.strerror})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{source}: the codes must be UTF-8 text, not bytes like {data[e.start:e.start + 4]!r} "
+                          f"at byte {e.start}") from None
     material, x = _read_codes(text, source, len(p.rom), p.cfg.x.max_code)
     y = output_codes(p.cfg, p.rom, material, x).tolist()
     if y:

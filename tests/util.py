@@ -54,17 +54,18 @@ class MainResult:
         return [ln for ln in self.stderr.splitlines() if ln.strip() and not ln.startswith("[cubispec] ")]
 
 
-def run_main(argv, stdin=""):
+def run_main(argv, stdin=b""):
     """``cubispec.cli.main.main(argv)`` in this process, without a fresh
     interpreter's second of start-up: stdout, stderr and stdin replaced, every
     warning shown on the captured stderr as a user would see it, and an
     exception that escapes ``main`` (a traceback for a user) caught and
-    returned instead of raised."""
+    returned instead of raised. ``stdin``: bytes (or text, as UTF-8), read
+    through ``sys.stdin`` or its ``buffer`` as from a pipe."""
     from cubispec.cli.main import main
     out, err = io.StringIO(), io.StringIO()
     escaped, rc = None, None
     old_stdin = sys.stdin
-    sys.stdin = io.StringIO(stdin)
+    sys.stdin = io.TextIOWrapper(io.BytesIO(stdin.encode() if isinstance(stdin, str) else stdin), encoding="utf-8")
     try:
         with warnings.catch_warnings(record=True) as caught, \
                 contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):

@@ -8,6 +8,7 @@ import pytest
 
 from cubispec.model.golden import evaluate_exact
 from cubispec.model.scene import load_scene, plan
+from util import run_main
 
 SCENE = "scenes/default.toml"
 
@@ -136,6 +137,21 @@ def test_eval_bad_input(cli, root, text, needle):
 def test_eval_missing_codes_file(cli, root):
     line = one_line_error(cli("eval", SCENE, "--codes", "/nonexistent/codes", cwd=root))
     assert "--codes" in line
+
+
+@pytest.mark.parametrize("source", ["file", "stdin"])
+def test_eval_codes_not_utf8(root, tmp_path, source):
+    # A UnicodeDecodeError escaped before (found by tests/cli/test_fuzz.py); a
+    # pipe in a UTF-8 locale other than C.UTF-8 decodes strictly, so stdin too.
+    data = b"0 1\n0 \xff\xfe\n"
+    codes = tmp_path / "codes.txt"
+    codes.write_bytes(data)
+    args = ["--codes", codes] if source == "file" else []
+    res = run_main(["eval", root / SCENE, *args], stdin=data)
+    name = str(codes) if source == "file" else "<stdin>"
+    assert res.escaped is None and res.returncode == 2, res
+    assert res.error_lines() == [f"cubispec: {name}: the codes must be UTF-8 text, not bytes like b'\\xff\\xfe\\n' "
+                                 "at byte 6"], res.stderr
 
 
 SMALL = '[datapath]\ninput_bits = 10\noutput_bits = 10\n[[material]]\nname = "a"\nn = 45\n' \
