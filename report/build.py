@@ -262,7 +262,7 @@ def fmax_from_json(path):
     try:
         data = json.loads(Path(path).read_text())
         v = float(data["unit"]["fmax_mhz"]["median"])
-    except (OSError, ValueError, KeyError, TypeError) as e:
+    except (OSError, ValueError, KeyError, TypeError, OverflowError) as e:   # Overflow: an int past float
         raise ConfigError(f"--synth-json: cannot read a median Fmax from {str(path)!r} "
                           f"(expected the output of 'cubispec synth --json': {e})") from None
     if not math.isfinite(v) or v <= 0:

@@ -249,6 +249,15 @@ def test_bad_options(small_scene, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("median", ["9" * 400, "0", '"fast"', "[1]", "NaN"])
+def test_bad_synth_json_is_a_config_error(tmp_path, median):
+    # 9 * 400: an integer past the float range, an OverflowError before (found by tests/cli/test_fuzz.py)
+    synth = tmp_path / "synth.json"
+    synth.write_text('{"unit": {"fmax_mhz": {"median": ' + median + "}}}")
+    with pytest.raises(ConfigError, match="^--synth-json: "):
+        rep.fmax_from_json(synth)
+
+
 def test_hardware_row_uses_a_given_fmax(small_plan, tmp_path):
     hw = rep._hardware(small_plan, {"fmax_mhz": 250.0, "source": "test"})
     assert hw["clock_mhz"] == 250.0 and hw["time_per_result_s"] == pytest.approx(4e-9)
