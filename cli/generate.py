@@ -41,7 +41,8 @@ def _toml(value):
 
 
 def _material_name(n):
-    return "n" + f"{n:g}".replace(".", "_").replace("+", "")
+    # every digit of n (repr): two exponents apart in the 7th digit are two names
+    return "n" + (str(int(n)) if n.is_integer() else repr(n)).replace(".", "_").replace("+", "")
 
 
 def scene_text(args, stages=None, chosen=None):

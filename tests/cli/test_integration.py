@@ -13,6 +13,7 @@ from cubispec.cli.main import build_parser
 from cubispec.hw.cost import plan_scene
 from cubispec.hw.unit import structure
 from cubispec.model.scene import load_scene, plan
+from util import run_main
 
 SMALL = """
 [datapath]
@@ -61,6 +62,15 @@ def test_verilog_name_ports_testbench(cli, tmp_path):
     res = cli("verilog", scene, "-o", out, "--name", "shade")
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in out.iterdir()) == ["shade.json", "shade.v"]
+
+
+def test_generate_names_exponents_apart_in_the_seventh_digit(tmp_path):
+    # Both were "n45", and the written scene refused its own duplicate name
+    # (found by tests/cli/test_fuzz.py).
+    out = tmp_path / "gen"
+    res = run_main(["generate", "--n", "45", "--n", "45.0000001", "--n", "60.5", "--input-bits", "10", "-o", out])
+    assert res.returncode == 0, res.stderr
+    assert [m.name for m in load_scene(out / "scene.toml").materials] == ["n45", "n45_0000001", "n60_5"]
 
 
 @pytest.mark.parametrize("args, needle", [
