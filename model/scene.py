@@ -14,13 +14,13 @@ from pathlib import Path
 
 from .datapath import STRUCTURES, DatapathConfig, Step
 from .errors import ConfigError
-from .fit import VARIANTS, fit
+from .fit import MAX_N, VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .quantize import build_rom, coefficient_formats, resolve_structure
 from .unit import MAX_USER_BITS, TIMED_STAGES, UnitSpec
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
-           "DEFAULTS"]
+           "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
 
 
 class SceneError(ConfigError):
@@ -65,6 +65,19 @@ DEFAULTS = {
 MATERIAL_KEYS = {"name", "n", "variant", "q", "g"}
 STEP_NAMES = ("x2", "x3", "pa", "pb", "pc", "out")
 MAX_BITS = 64
+#: The widest input a scene may have (``[datapath] input_bits``).
+MAX_INPUT_BITS = 32
+
+#: The fewest input codes each zone of each material must hold
+#: (:func:`zone_codes`) for the zone's error metric to mean something. Each
+#: zone is bounded by points where the paper's cubic meets ``x**n`` exactly
+#: (``r`` and ``l`` are its interpolation nodes, and at 1.0 every unit gives
+#: full scale), so the code nearest each end of a zone lies within one step of
+#: a zero of the error whatever the datapath does. Four codes leave at least
+#: two inside the zone for its maximum to be taken over; with fewer, the
+#: metric is NaN (no code) or looks excellent only because the few codes
+#: checked sit next to the nodes.
+MIN_ZONE_CODES = 4
 
 
 @dataclass(frozen=True)
@@ -156,7 +169,7 @@ def parse_scene(text, path="<scene>"):
             raise bad(key, f"must be one of {', '.join(map(repr, choices))}, not {value!r}")
 
     roundings = [r.value for r in Rounding]
-    integer("datapath", "input_bits", 2, 32)
+    integer("datapath", "input_bits", 2, MAX_INPUT_BITS)
     integer("datapath", "output_bits", 1, 32)
     for key in ("x2_frac", "x3_frac", "coef_frac", "product_frac"):
         integer("datapath", key, 0, MAX_BITS)
@@ -177,7 +190,7 @@ def parse_scene(text, path="<scene>"):
     integer("hardware", "multiplier_stages", 0, TIMED_STAGES)
     integer("hardware", "user_bits", 0, MAX_USER_BITS)
     clock = hw["clock_mhz"]
-    if isinstance(clock, bool) or not isinstance(clock, (int, float)) or not math.isfinite(clock) or clock <= 0:
+    if _finite(clock) is None or clock <= 0:
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
     if not isinstance(hw["target"], str):
         raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
@@ -205,14 +218,13 @@ def parse_scene(text, path="<scene>"):
         n = m.get("n")
         if n is None:
             raise bad(f"{where}.n", "missing: every material needs its shininess exponent n")
-        if isinstance(n, bool) or not isinstance(n, (int, float)) or not math.isfinite(n) or n < 1:
-            raise bad(f"{where}.n", f"must be a finite number >= 1, not {n!r}")
+        if _finite(n) is None or not 1 <= n <= MAX_N:
+            raise bad(f"{where}.n", f"must be a finite number in [1, {MAX_N}], not {n!r}")
         variant = m.get("variant", "interp")
         choice(f"{where}.variant", variant, VARIANTS)
         q, g = m.get("q"), m.get("g")
         for key, v in (("q", q), ("g", g)):
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
-                                  or not math.isfinite(v) or not 0 < v < 1):
+            if v is not None and (_finite(v) is None or not 0 < v < 1):
                 raise bad(f"{where}.{key}", f"must be a number in (0, 1), not {v!r}")
         qq = 0.5 if q is None else q
         gg = 1 / 18 if g is None else g
@@ -220,6 +232,17 @@ def parse_scene(text, path="<scene>"):
             raise bad(f"{where}.q", f"Q must be greater than G, not Q = {qq!r} <= G = {gg!r}")
         materials.append(MaterialSpec(name, float(n), variant, q, g))
     return Scene(path, tuple(materials), dp, hw, tables["budget"])
+
+
+def _finite(v):
+    """``v`` as a float if it is a number (not a bool) that a float holds, finite; else ``None``."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        v = float(v)
+    except OverflowError:      # an integer past the float range: TOML integers have no bound
+        return None
+    return v if math.isfinite(v) else None
 
 
 def _check_budget(budget, given_datapath, bad):
@@ -263,6 +286,55 @@ def datapath_config(scene, cubics):
         raise SceneError(f"{scene.path}: datapath: {e}") from None
 
 
+def zone_codes(cubic, frac_bits):
+    """How many input codes ``0 .. 1.0`` of a ``UQ1.frac_bits`` input lie in
+    each zone of ``cubic``, as :func:`cubispec.model.metrics.zone_errors`
+    counts them on every code.
+
+    Parameters
+    ----------
+    cubic : Cubic
+        Its ``r`` and ``l`` bound the zones: epicentre ``x >= r``, blooming
+        ``l <= x < r``.
+    frac_bits : int
+        Fractional bits of the input (``input_bits - 1``).
+
+    Returns
+    -------
+    dict
+        ``{"epicentre": int, "blooming": int}``.
+    """
+    one = 1 << frac_bits
+    # code / one >= r exactly when code >= r * one: one is a power of two, so
+    # the product is exact and ceil gives the first code of the zone.
+    first_epicentre = math.ceil(cubic.r * one)
+    first_blooming = math.ceil(cubic.l * one)
+    return {"epicentre": one + 1 - first_epicentre, "blooming": first_epicentre - first_blooming}
+
+
+def check_zone_codes(scene, cubics):
+    """A :class:`SceneError` unless every zone of every material of ``cubics``
+    (``(name, Cubic)`` pairs) holds at least :data:`MIN_ZONE_CODES` input
+    codes at the scene's ``input_bits``; the message names the material, the
+    zone, its count and the smallest ``input_bits`` that gives every zone of
+    the material enough."""
+    bits = scene.datapath["input_bits"]
+    for name, cu in cubics:
+        counts = zone_codes(cu, bits - 1)
+        zone = min(counts, key=counts.get)
+        if counts[zone] >= MIN_ZONE_CODES:
+            continue
+        # The counts never fall as the input widens (each step splits every
+        # code interval in two), so the first width that suffices is the fix;
+        # there is one: n = MAX_N needs 24 bits.
+        need = next(w for w in range(bits + 1, MAX_INPUT_BITS + 1)
+                    if min(zone_codes(cu, w - 1).values()) >= MIN_ZONE_CODES)
+        span = f"x >= {cu.r:.6g}" if zone == "epicentre" else f"{cu.l:.6g} <= x < {cu.r:.6g}"
+        raise SceneError(f"{scene.path}: datapath.input_bits: material {name!r} (n = {cu.n:g}): the {zone} zone "
+                         f"({span}) must hold at least {MIN_ZONE_CODES} input codes for its error to mean "
+                         f"something, not {counts[zone]} at input_bits = {bits}; fix: input_bits >= {need}")
+
+
 def plan(scene, cost=None, progress=None):
     """Fit, size and quantize a scene: a :class:`Plan`, or a :class:`SceneError`.
 
@@ -291,6 +363,7 @@ def plan_widths(scene):
             cubics.append((m.name, fit(m.n, m.variant, q=m.q, g=m.g)))
         except ConfigError as e:
             raise SceneError(f"{scene.path}: material[{i}]: {e}") from None
+    check_zone_codes(scene, cubics)
     cfg = datapath_config(scene, [cu for _, cu in cubics])
     try:
         rom = build_rom(cfg, cubics)

@@ -13,6 +13,7 @@ from cubispec.cli.main import build_parser
 from cubispec.hw.cost import plan_scene
 from cubispec.hw.unit import structure
 from cubispec.model.scene import load_scene, plan
+from util import run_main
 
 SMALL = """
 [datapath]
@@ -61,6 +62,15 @@ def test_verilog_name_ports_testbench(cli, tmp_path):
     res = cli("verilog", scene, "-o", out, "--name", "shade")
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in out.iterdir()) == ["shade.json", "shade.v"]
+
+
+def test_generate_names_exponents_apart_in_the_seventh_digit(tmp_path):
+    # Both were "n45", and the written scene refused its own duplicate name
+    # (found by tests/cli/test_fuzz.py).
+    out = tmp_path / "gen"
+    res = run_main(["generate", "--n", "45", "--n", "45.0000001", "--n", "60.5", "--input-bits", "10", "-o", out])
+    assert res.returncode == 0, res.stderr
+    assert [m.name for m in load_scene(out / "scene.toml").materials] == ["n45", "n45_0000001", "n60_5"]
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -121,7 +131,7 @@ def test_generate_without_a_scene_file(cli, tmp_path):
 
 @pytest.mark.parametrize("args, needle", [
     (("--n", "5", "--n", "5"), "--n 5 is given twice"),
-    (("--n", "0.5"), "--n must be a finite number >= 1"),
+    (("--n", "0.5"), "--n must be a finite number in [1, 1000000]"),
     (("--n", "5", "--budget", "fit + 4 potatoes"), "--budget"),
     (("--n", "5", "--budget", "fit + 4 ulp", "--structure", "horner"), "--structure cannot be given with --budget"),
     (("--n", "5", "--input-bits", "40"), "--input-bits must be an integer in 2 .. 32"),
@@ -138,7 +148,9 @@ def test_generate_bad_flags(cli, tmp_path, args, needle):
 
 def test_generate_budget_no_widths_meet(cli, tmp_path):
     out = tmp_path / "gen"
-    line = one_line_error(cli("generate", "--n", "1000", "--input-bits", "8", "--budget", "epicentre_rel=0.01 %",
+    # 14 input bits: the fewest that give n = 1000's zones enough codes, and
+    # still far too coarse for a 0.01 % epicentre.
+    line = one_line_error(cli("generate", "--n", "1000", "--input-bits", "14", "--budget", "epicentre_rel=0.01 %",
                               "-o", out))
     assert "budget" in line and not out.exists()
 
