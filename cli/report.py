@@ -30,7 +30,8 @@ def add_parser(subparsers):
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     p.add_argument("-o", "--output", required=True, help="output directory (index.html, report.json, PNGs)")
     p.add_argument("--deltas", type=_int_list, default=DEFAULT_DELTAS,
-                   help="fraction-bit offsets of the extra golden-model rows (default -4,4)")
+                   help="fraction-bit offsets of the extra golden-model rows (default -4,4; a list that starts "
+                        "with a minus needs '=', as argparse takes -4,4 for an option: --deltas=-4,4)")
     p.add_argument("--batch-log2", type=integer("--batch-log2", 4, 26), default=BATCH_LOG2,
                    help="timing batch 2^K inputs (default 20)")
     p.add_argument("--repeats", type=integer("--repeats", 1, 100), default=REPEATS,

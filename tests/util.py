@@ -57,7 +57,7 @@ class MainResult:
 def run_main(argv, stdin=b""):
     """``cubispec.cli.main.main(argv)`` in this process, without a fresh
     interpreter's second of start-up: stdout, stderr and stdin replaced, every
-    warning shown on the captured stderr as a user would see it, and an
+    warning a user would see shown on the captured stderr, and an
     exception that escapes ``main`` (a traceback for a user) caught and
     returned instead of raised. ``stdin``: bytes (or text, as UTF-8), read
     through ``sys.stdin`` or its ``buffer`` as from a pipe."""
@@ -70,6 +70,9 @@ def run_main(argv, stdin=b""):
         with warnings.catch_warnings(record=True) as caught, \
                 contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             warnings.simplefilter("always")
+            # hidden by the interpreter's default filters: a user never sees these
+            for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+                warnings.filterwarnings("ignore", category=category)
             try:
                 rc = main([str(a) for a in argv])
             except SystemExit as e:        # argparse's --help and --version
