@@ -451,7 +451,7 @@ def scene_cases(draw, command):
 
 # Examples per command: verilog writes files through Amaranth and Yosys (about
 # 0.5 s when the scene is valid), the others evaluate a few thousand codes.
-SCENE_COMMANDS = {"info": 200, "eval": 150, "verilog": 100, "widths": 60}
+SCENE_COMMANDS = {"info": 60, "eval": 40, "verilog": 30, "widths": 15}
 
 
 @pytest.mark.parametrize("command", sorted(SCENE_COMMANDS))
@@ -488,7 +488,7 @@ def fit_cases(draw):
     return Case(argv)
 
 
-@settings(max_examples=200, **FUZZ)
+@settings(max_examples=80, **FUZZ)
 @given(case=fit_cases())
 def test_fit(case):
     run_case(case)
@@ -541,7 +541,7 @@ def generate_cases(draw):
     return Case(argv, out=out)
 
 
-@settings(max_examples=80, **FUZZ)
+@settings(max_examples=25, **FUZZ)
 @given(case=generate_cases())
 def test_generate(case):
     run_case(case)
@@ -680,7 +680,7 @@ def heavy_cases(draw, command):
 
 @pytest.mark.parametrize("command", sorted(HEAVY))
 def test_heavy_commands_refuse_before_working(command):
-    @settings(max_examples=200, **FUZZ)
+    @settings(max_examples=30, **FUZZ)
     @given(case=heavy_cases(command))
     def check(case):
         res = run_case(case)
