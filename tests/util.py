@@ -19,12 +19,13 @@ from cubispec.tools.versions import stale
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# A report's scene: 12 bits keep every golden-model row cheap; n = 1000 gives
-# the x axis three decimals ("1.000" at its right end), where a narrow margin
-# used to clip it.
+# A report's scene: 14 bits keep every golden-model row cheap and are the
+# fewest that give n = 1000's epicentre its 4 codes (model.scene.MIN_ZONE_CODES);
+# n = 1000 gives the x axis three decimals ("1.000" at its right end), where a
+# narrow margin used to clip it.
 REPORT_SCENE = """
 [datapath]
-input_bits = 12
+input_bits = 14
 output_bits = 12
 coef_frac = 10
 x2_frac = 22
