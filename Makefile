@@ -17,7 +17,7 @@ OUT    ?= out
 PYTEST_ARGS ?=
 LOCK_VENV := build/lock-venv
 
-.PHONY: setup system demo test bench bench-proof bench-formal lint docs lock clean
+.PHONY: setup system demo test bench bench-proof bench-formal bench-fronts lint docs lock clean
 
 setup: $(STAMP)
 
@@ -63,6 +63,11 @@ bench-proof: setup
 # solvers): seconds per check (docs/formal.md; about 15 minutes).
 bench-formal: setup
 	$(PY) benchmarks/bench_formal.py
+
+# The report's run-time fronts, three runs in a row per scene: the same or not,
+# and how near each run came to changing one (minutes).
+bench-fronts: setup
+	$(PY) benchmarks/bench_fronts.py scenes/default.toml scenes/one-material.toml scenes/shifted.toml
 
 lint: setup
 	$(PY) -m pyflakes model tools hw sim analysis report cli tests benchmarks

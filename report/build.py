@@ -28,9 +28,12 @@ Run time: the software rows are timed on this machine (:func:`machine`):
 ``repeats`` measurements, each of a batch of ``2^batch_log2`` inputs run as
 many times over as it takes to last ``min_seconds`` (0.2 s), divided by the
 evaluations (numpy, vectorised: a time per evaluation, not a latency); the
-median is kept with the least and greatest measurement. A row dominates
-another only if it is at least as accurate and faster beyond both spreads
-(:func:`pareto_front`); rows that would otherwise dominate tie. The hardware
+median is kept with the least and greatest measurement. Every method of the
+report is measured once per round, in turn (:func:`time_methods`), so that
+the machine's busy spells fall on all of them alike. A row dominates
+another only if it is at least as accurate and faster beyond both spreads,
+by at least :data:`~cubispec.report.front.TIME_RESOLUTION` in the medians
+(:func:`~cubispec.report.front.pareto_front`); else the two tie. The hardware
 row is a pipelined unit with one result per clock: time per result
 ``1 / clock``, latency in cycles from ``hw.unit.structure``. The clock is the
 measured median Fmax of this unit (``cubispec report`` synthesises it, with
@@ -57,11 +60,12 @@ from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, outpu
 from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
+from cubispec.report.front import TIME_RESOLUTION, dominates, pareto_front
 from cubispec.report.html import image_entries, render_html
-from cubispec.report.plots import _plot_curves, _plot_errors, _plot_pareto, _plot_stability
+from cubispec.report.plots import _plot_cost, _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 
-__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
-           "time_per_eval", "dominates", "pareto_front", "machine", "material_section", "cached_fmax",
+__all__ = ["DEFAULT_DELTAS", "TIME_RESOLUTION", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
+           "time_methods", "time_section", "dominates", "pareto_front", "machine", "material_section", "cached_fmax",
            "synthesized_fmax", "build_report"]
 
 
@@ -69,7 +73,11 @@ DEFAULT_DELTAS = (-4, 4)
 """Fraction-bit offsets of the narrower and wider golden-model rows."""
 
 
-BATCH_LOG2 = 20
+#: Inputs per call of a timed software method. 2^16 float64 values (512 KiB)
+#: stay in the cache: at 2^20, each of numpy's temporaries was a fresh
+#: mapping whose page faults made the times of one expression differ 1.5x
+#: from material to material in one run.
+BATCH_LOG2 = 16
 
 
 REPEATS = 5
@@ -122,32 +130,43 @@ def fixed_outputs(cfg, rom, index, most=PLOT_CODES):
 MIN_MEASUREMENT_S = 0.2
 
 
-def time_per_eval(fn, batch, repeats, min_seconds=MIN_MEASUREMENT_S):
-    """Time ``fn()``, which evaluates ``batch`` inputs, per evaluation.
+def time_methods(timers, repeats, min_seconds=MIN_MEASUREMENT_S, progress=_quiet):
+    """Time every method of ``timers`` per evaluation, the methods interleaved.
 
-    One untimed warm-up, then ``repeats`` measurements, each of ``fn()`` run
-    as many times over as it takes to last at least ``min_seconds``.
+    ``timers`` maps a key to ``(fn, batch)``, where ``fn()`` evaluates
+    ``batch`` inputs. Each method gets one untimed warm-up and one call that
+    sizes its measurement: ``fn()`` run as many times over as it takes to
+    last at least ``min_seconds``. Then ``repeats`` rounds each measure
+    every method once, starting one method further on each round. A busy
+    stretch of the machine so falls on every method alike, where timing one
+    method after the other would put it on one of them alone.
 
     Returns
     -------
     dict
-        ``median``, ``lo`` and ``hi`` (the median, least and greatest of the
-        measurements, seconds per evaluation), ``runs`` (``fn()`` calls per
-        measurement), ``repeats`` and ``batch``.
+        Per key ``median``, ``lo`` and ``hi`` (the median, least and greatest
+        of the measurements, seconds per evaluation), ``runs`` (``fn()`` calls
+        per measurement), ``repeats`` and ``batch``.
     """
-    fn()
-    t0 = time.perf_counter()
-    fn()
-    once = time.perf_counter() - t0
-    runs = max(1, math.ceil(min_seconds / once)) if once > 0 else 1
-    times = []
-    for _ in range(repeats):
+    runs = {}
+    for key, (fn, _) in timers.items():
+        fn()
         t0 = time.perf_counter()
-        for _ in range(runs):
-            fn()
-        times.append((time.perf_counter() - t0) / (runs * batch))
-    return {"median": statistics.median(times), "lo": min(times), "hi": max(times), "runs": runs,
-            "repeats": repeats, "batch": batch}
+        fn()
+        once = time.perf_counter() - t0
+        runs[key] = max(1, math.ceil(min_seconds / once)) if once > 0 else 1
+    keys = list(timers)
+    times = {key: [] for key in keys}
+    for k in range(repeats):
+        progress(f"timing round {k + 1}/{repeats}: {len(keys)} methods")
+        for key in keys[k % len(keys):] + keys[:k % len(keys)] if keys else ():
+            fn, batch = timers[key]
+            t0 = time.perf_counter()
+            for _ in range(runs[key]):
+                fn()
+            times[key].append((time.perf_counter() - t0) / (runs[key] * batch))
+    return {key: {"median": statistics.median(v), "lo": min(v), "hi": max(v), "runs": runs[key],
+                  "repeats": repeats, "batch": timers[key][1]} for key, v in times.items()}
 
 
 def machine():
@@ -167,7 +186,7 @@ def machine():
 
 
 def _timed(timing):
-    """The row keys of a :func:`time_per_eval` result (or of an exact time)."""
+    """The row keys of a :func:`time_methods` result (or of an exact time)."""
     if timing is None:
         return {"time_per_eval_s": None, "time_spread_s": None}
     if isinstance(timing, (int, float)):
@@ -175,58 +194,21 @@ def _timed(timing):
     return {"time_per_eval_s": timing["median"], "time_spread_s": [timing["lo"], timing["hi"]]}
 
 
-def dominates(a, b):
-    """Whether row ``a`` dominates row ``b`` in (time, error): at least as
-    accurate, and faster beyond both spreads (``a``'s slowest measurement
-    faster than ``b``'s fastest), or more accurate with the spreads at most
-    touching (so that exact times, a spread of 0, compare as usual). Rows
-    are ``(time_lo, time_hi, error)``."""
-    return a[2] <= b[2] and a[1] <= b[0] and (a[2] < b[2] or a[1] < b[0])
-
-
-def pareto_front(points):
-    """The front and its ties in (time, error).
-
-    ``points`` is ``[(id, (time_lo, time_hi) or None, error), ...]``. A point
-    is on the front unless another :func:`dominates` it. Two points **tie**
-    when one is at least as accurate and the middle of its time spread is
-    faster, but the spreads overlap: neither dominates, so both stay on the
-    front (unless a third dominates them). Points
-    with a missing time or error are left out.
-
-    Returns
-    -------
-    (list, dict)
-        The ids on the front, in the given order, and for each id the ids
-        that tie with it (only those that have any).
-    """
-    pts = [(i, (float(s[0]), float(s[1]), float(e))) for i, s, e in points
-           if s is not None and e is not None and all(math.isfinite(v) for v in (*s, e))]
-    front = [i for i, p in pts if not any(dominates(q, p) for j, q in pts if j != i)]
-    ties = {}
-    for i, p in pts:
-        for j, q in pts:
-            mid_q, mid_p = (q[0] + q[1]) / 2, (p[0] + p[1]) / 2
-            if j != i and q[2] <= p[2] and mid_q < mid_p and not dominates(q, p):
-                ties.setdefault(i, []).append(j)
-                ties.setdefault(j, []).append(i)
-    return front, {i: sorted(set(v)) for i, v in ties.items()}
-
-
 def _errors(x, y, n, r, l, weighted=False):
     """``zone_errors`` as a dict; ``weighted``: means over [0, 1] (``interval_weights``), for dense grids."""
     return zone_errors(x, y, n, r, l, weights=interval_weights(x) if weighted else None).as_dict()
 
 
-def _float_rows(spec, r, l, batch, repeats, rng, min_seconds):
-    """The float rows of one material and the cubics behind them.
+def _float_rows(spec, r, l, batch, rng):
+    """The float rows of one material (untimed), the cubics behind them, and
+    the rows' timers for :func:`time_methods`, by row id.
 
     Errors on ``dense_grid``; its means are weighted by ``interval_weights``
     (means over [0, 1], as ``metrics.compare`` does), so that they compare
     with the fixed-point rows' means over the equally spaced input codes.
     """
     n = spec.n
-    rows, cubics = [], {}
+    rows, cubics, timers = [], {}, {}
     xs = rng.random(batch)
 
     x = dense_grid(n, l)
@@ -235,16 +217,16 @@ def _float_rows(spec, r, l, batch, repeats, rng, min_seconds):
     rounding = float(np.max(np.abs(ref.astype(np.longdouble) - ld)))
     rows.append({"id": "exact", "label": "exact x^n (float64 pow)", "kind": "reference",
                  "errors": _errors(x, ref, n, r, l, True), "grid": f"dense grid ({x.size} points)",
-                 **_timed(time_per_eval(lambda: exact(xs, n), batch, repeats, min_seconds)),
                  "pareto_error": rounding,
                  "note": f"the reference itself: its errors are 0 by definition; on the Pareto plot it sits at "
                          f"its float64 rounding error against long-double pow, {rounding:.2g}"})
+    timers["exact"] = (lambda: exact(xs, n), batch)
     y = np.clip(schlick(x, n), 0.0, 1.0)
     err = _errors(x, y, n, r, l, True)
     rows.append({"id": "schlick", "label": "Schlick x/(n - n x + x) (float64)", "kind": "float",
                  "errors": err, "grid": f"dense grid ({x.size} points)",
-                 **_timed(time_per_eval(lambda: schlick(xs, n), batch, repeats, min_seconds)),
                  "pareto_error": err["total_abs"], "note": "clamped to [0, 1], no cutoff"})
+    timers["schlick"] = (lambda: schlick(xs, n), batch)
     for v in VARIANTS:
         if v == "tuned":
             cu = fit(n, v)
@@ -256,11 +238,11 @@ def _float_rows(spec, r, l, batch, repeats, rng, min_seconds):
         rows.append({"id": f"cubic-{v}", "label": f"cubic {v} (float64)", "kind": "float", "variant": v,
                      "scene_variant": v == spec.variant, "errors": err,
                      "grid": f"dense grid ({xg.size} points)",
-                     **_timed(time_per_eval(lambda cu=cu: cu.unit(xs), batch, repeats, min_seconds)),
                      "pareto_error": err["total_abs"],
                      "coefficients": {"a": cu.a, "b": cu.b, "c": cu.c, "cutoff": cu.cutoff, "q": cu.q, "g": cu.g},
                      "note": "the scene's variant" if v == spec.variant else ""})
-    return rows, cubics
+        timers[f"cubic-{v}"] = (lambda cu=cu: cu.unit(xs), batch)
+    return rows, cubics, timers
 
 
 def _width_plans(plan, deltas, structures, progress):
@@ -302,21 +284,22 @@ def _widths_text(cfg):
             f"c {cfg.c!r}, products {cfg.pa.frac_bits} frac, y {cfg.out!r}")
 
 
-def _time_golden(cfg, rom, batch, repeats, rng, min_seconds):
+def _golden_timer(cfg, rom, batch, rng):
+    """The golden model's timer at ``cfg``'s widths for :func:`time_methods`,
+    and what its note says of the path it takes."""
     one = cfg.x_sat.one
     if numpy_refusal(cfg) is None:
         codes = rng.integers(0, one + 1, batch)
         mats = rng.integers(0, len(rom), batch)
-        t = time_per_eval(lambda: evaluate(cfg, rom, mats, codes), batch, repeats, min_seconds)
-        return t, f"numpy int64 path, batch {batch} x {t['runs']} per measurement, median of {repeats}"
-    else:
-        b = min(batch, EXACT_PATH_BATCH)
-        codes = rng.integers(0, one + 1, b).tolist()
-        mats = rng.integers(0, len(rom), b).tolist()
-        r = min(repeats, 3)
-        t = time_per_eval(lambda: evaluate_exact(cfg, rom, mats, codes), b, r, min_seconds)
-        return t, (f"exact Python-int path (numpy refuses these widths), batch {b} x {t['runs']} per "
-                   f"measurement, median of {r}")
+        return (lambda: evaluate(cfg, rom, mats, codes), batch), "numpy int64 path"
+    b = min(batch, EXACT_PATH_BATCH)
+    codes = rng.integers(0, one + 1, b).tolist()
+    mats = rng.integers(0, len(rom), b).tolist()
+    return (lambda: evaluate_exact(cfg, rom, mats, codes), b), "exact Python-int path (numpy refuses these widths)"
+
+
+def _time_note(path, t):
+    return f"{path}, batch {t['batch']} x {t['runs']} per measurement, median of {t['repeats']}"
 
 
 def _hardware(plan, fmax=None):
@@ -387,23 +370,26 @@ def fmax_from_json(path):
     return {"fmax_mhz": v, "source": f"measured Fmax from {path}"}
 
 
-def material_section(plan, index, width_plans, fixed_cache, hardware, batch, repeats, progress=_quiet, measured=None,
-                     min_seconds=MIN_MEASUREMENT_S):
-    """One material's rows, Pareto front and plot data.
+def material_section(plan, index, width_plans, fixed_cache, hardware, batch, progress=_quiet, measured=None):
+    """One material's rows and plot data, not yet timed.
 
     ``fixed_cache`` maps a material's index to the scene's golden outputs
-    for its plots (:func:`fixed_outputs`) and is filled here; ``width_plans`` comes from :func:`_width_plans` with each
-    entry's golden time per evaluation and its note appended.
+    for its plots (:func:`fixed_outputs`) and is filled here; ``width_plans``
+    comes from :func:`_width_plans`.
+
+    Returns ``(section, cubics, timers)``: ``timers`` holds the float rows'
+    timers by row id, for :func:`time_methods`; :func:`time_section` then
+    gives the rows their times and the section its front.
     """
     spec = plan.scene.materials[index]
     name, cubic = plan.cubics[index]
     n = spec.n
     r, l, _, _ = zone_bounds(n, spec.q, spec.g)
     rng = np.random.default_rng(_SEED + index)
-    progress(f"material {index + 1}/{len(plan.cubics)} {name} (n = {n:g}): float rows, timing")
-    rows, cubics = _float_rows(spec, r, l, batch, repeats, rng, min_seconds)
+    progress(f"material {index + 1}/{len(plan.cubics)} {name} (n = {n:g}): float rows")
+    rows, cubics, timers = _float_rows(spec, r, l, batch, rng)
     progress(f"material {index + 1}/{len(plan.cubics)} {name}: golden model on every input code")
-    for rid, label, p, refused, t, tnote in width_plans:
+    for rid, label, p, refused in width_plans:
         if p is None:
             rows.append({"id": rid, "label": label, "kind": "fixed", "errors": None,
                          **_timed(None), "pareto_error": None, "refused": refused,
@@ -416,7 +402,7 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
         codes = p.rom.codes(index)
         rows.append({"id": rid, "label": label, "kind": "fixed", "structure": p.cfg.structure, "errors": err,
                      "grid": f"every input code ({p.cfg.x_sat.one + 1} codes)", "golden_path": path,
-                     **_timed(t), "time_note": tnote, "pareto_error": err["total_abs"],
+                     "pareto_error": err["total_abs"],
                      "widths": _widths_text(p.cfg), "datapath": p.cfg.describe(),
                      "codes": {"a": codes.a, "b": codes.b, "c": codes.c, "cutoff": codes.cutoff,
                                "adjust": codes.adjust},
@@ -440,13 +426,34 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, rep
                  "clock_source": hardware["clock_source"],
                  "note": f"{source}; time per result = 1 / clock, "
                          f"one result per clock, latency {hardware['latency_cycles']} cycles"})
-    front, ties = pareto_front([(row["id"], row["time_spread_s"], row["pareto_error"]) for row in rows])
-    for row in rows:
+    return {"index": index, "name": name, "n": n, "variant": spec.variant, "q": spec.q, "g": spec.g,
+            "zones": {"r": r, "l": l}, "rows": rows,
+            "scene_cubic": {"a": cubic.a, "b": cubic.b, "c": cubic.c, "cutoff": cubic.cutoff}}, cubics, timers
+
+
+def time_section(sec, own, golden):
+    """Give ``sec``'s rows their times and the section its Pareto front and ties.
+
+    ``own`` maps the float rows' ids to their :func:`time_methods` results;
+    ``golden`` maps each golden-model row's id to ``(result, path)``, shared
+    by every material (one timing per width set). Refused widths' rows have
+    no time, and the hardware row's is exact: both come from
+    :func:`material_section`.
+    """
+    for row in sec["rows"]:
+        if row["id"] in own:
+            row.update(_timed(own[row["id"]]))
+        elif row["id"] in golden:
+            t, path = golden[row["id"]]
+            row.update(_timed(t), time_note=_time_note(path, t))
+    front, ties = pareto_front([(row["id"], None if row["time_spread_s"] is None else
+                                 (row["time_spread_s"][0], row["time_per_eval_s"], row["time_spread_s"][1]),
+                                 row["pareto_error"]) for row in sec["rows"]])
+    for row in sec["rows"]:
         row["on_front"] = row["id"] in front
         row["ties_with"] = ties.get(row["id"], [])
-    return {"index": index, "name": name, "n": n, "variant": spec.variant, "q": spec.q, "g": spec.g,
-            "zones": {"r": r, "l": l}, "rows": rows, "pareto_front": front, "pareto_ties": ties,
-            "scene_cubic": {"a": cubic.a, "b": cubic.b, "c": cubic.c, "cutoff": cubic.cutoff}}, cubics
+    sec.update(pareto_front=front, pareto_ties=ties)
+    return sec
 
 
 def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
@@ -469,7 +476,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         Timing batch ``2^batch_log2`` and the number of measurements (their
         median, least and greatest are kept).
     min_seconds : float
-        The least time of one measurement (:func:`time_per_eval`).
+        The least time of one measurement (:func:`time_methods`).
     budget : float, optional
         The stability section's error budget (default 1e-3).
     claims, stability, render : bool
@@ -523,21 +530,25 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         fmax = synthesized_fmax(plan, progress)
     hardware = _hardware(plan, fmax)
 
-    progress("golden model: timing each width set")
-    width_plans = []
+    width_plans = _width_plans(plan, deltas, structures, progress)
     rng = np.random.default_rng(_SEED)
-    for rid, label, p, refused in _width_plans(plan, deltas, structures, progress):
-        if p is None:
-            width_plans.append((rid, label, None, refused, None, None))
-            continue
-        t, note = _time_golden(p.cfg, p.rom, batch, repeats, rng, min_seconds)
-        width_plans.append((rid, label, p, None, t, note))
+    timers, paths = {}, {}
+    for rid, _, p, _ in width_plans:
+        if p is not None:
+            timers[("golden", rid)], paths[rid] = _golden_timer(p.cfg, p.rom, batch, rng)
+    fixed_cache, sections = {}, []
+    for i in range(len(plan.cubics)):
+        sec, cubics, own = material_section(plan, i, width_plans, fixed_cache, hardware, batch, progress, measured)
+        timers.update({(i, rid): t for rid, t in own.items()})
+        sections.append((sec, cubics))
+    progress(f"timing {len(timers)} software methods, interleaved: {repeats} rounds of at least "
+             f"{min_seconds:g} s each per method")
+    timed = time_methods(timers, repeats, min_seconds, progress)
+    golden = {rid: (timed[("golden", rid)], paths[rid]) for rid in paths}
 
     materials, images = [], {}
-    fixed_cache = {}
-    for i in range(len(plan.cubics)):
-        sec, cubics = material_section(plan, i, width_plans, fixed_cache, hardware, batch, repeats, progress,
-                                       measured, min_seconds)
+    for i, (sec, cubics) in enumerate(sections):
+        time_section(sec, {rid: t for (k, rid), t in timed.items() if k == i}, golden)
         fixed = fixed_cache[i]
         files = {"pareto": f"pareto_{i}", "curves": f"curves_{i}", "errors": f"errors_{i}"}
         progress(f"material {i + 1}/{len(plan.cubics)} {sec['name']}: plots")
@@ -547,17 +558,28 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         sec["plots"] = files
         materials.append(sec)
 
+    from cubispec.report.cost import unit_costs
+    progress("hardware cost of each width set: Yosys resources" + {True: " (cached)", "cached": " from the cache",
+                                                                   False: ": not synthesised (--no-synth)"}[synth])
+    cost = unit_costs(width_plans, materials, synth, scene_resources=hardware["resources"], progress=progress)
+    png = _plot_cost(cost)
+    if png is not None:
+        cost["plot"] = "cost"
+        images["cost"] = png
+
     report = {
         "scene": plan.scene.path, "generator": "cubispec report", "tools": versions(),
         "datapath": plan.cfg.describe(), "widths": _widths_text(plan.cfg), "hardware": hardware,
         "timing": {"batch": batch, "repeats": repeats, "min_measurement_s": min_seconds,
                    "statistic": ("per method, the median, least and greatest of the measurements, each the "
-                                 "time of runs x batch evaluations / (runs x batch); a method dominates another "
-                                 "only if it is at least as accurate and its slowest measurement is faster than "
-                                 "the other's fastest, else the two tie"),
+                                 "time of runs x batch evaluations / (runs x batch); the methods measured "
+                                 "in turn, once per round; a method dominates another only if it is at least "
+                                 "as accurate, its slowest measurement is faster than the other's fastest, and "
+                                 f"its median {TIME_RESOLUTION:g}x faster or more, else the two tie"),
+                   "time_resolution": TIME_RESOLUTION,
                    "machine": machine(),
                    "exact_path_batch": EXACT_PATH_BATCH},
-        "deltas": list(deltas), "structures": list(structures), "materials": materials,
+        "deltas": list(deltas), "structures": list(structures), "materials": materials, "cost": cost,
         "formal": None if formal is None else {k: formal[k] for k in ("verdict", "passed", "solver", "checks")},
     }
     if render:

@@ -20,7 +20,7 @@ import numpy as np
 from cubispec.model.baselines import exact, schlick
 
 __all__ = ["OKABE_ITO", "METHOD_STYLE", "point_numbers", "png_bytes", "pareto_figure", "curves_figure",
-           "errors_figure", "stability_figure"]
+           "errors_figure", "cost_figure", "stability_figure"]
 
 
 OKABE_ITO = {"black": "#000000", "orange": "#E69F00", "sky blue": "#56B4E9", "bluish green": "#009E73",
@@ -313,6 +313,63 @@ def pareto_figure(sec):
     return fig
 
 
+#: Colour and marker of each evaluation structure in the cost chart.
+STRUCTURE_STYLE = {"direct": {"color": OKABE_ITO["blue"], "marker": "o"},
+                   "horner": {"color": OKABE_ITO["vermillion"], "marker": "s"},
+                   "shifted": {"color": OKABE_ITO["bluish green"], "marker": "^"},
+                   "exact": {"color": OKABE_ITO["black"], "marker": "*"}}
+
+
+def cost_figure(cost):
+    """Worst error against each hardware cost (:data:`cubispec.report.cost.AXES`), every unit a
+    numbered point, each axis's front ringed; ``None`` without points."""
+    from matplotlib.lines import Line2D
+    from cubispec.report.cost import AXES
+    pts = cost["points"]
+    if not pts:
+        return None
+    key = 3.3
+    fig = _figure(14.4 + key, 4.6, right=key + 0.4, wspace=0.32)
+    numbers = {pt["id"]: k for k, pt in enumerate(pts, 1)}
+    for ax, (axis, title) in zip(fig.subplots(1, 3), AXES):
+        shown = [pt for pt in pts if pt[axis] is not None]
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_xlabel(title if axis != "dsp" or cost["measured"] else "DSP blocks (18x18, by the tiling rule)")
+        ax.set_ylabel(r"worst max abs error $\max|y - x^n|$")
+        if not shown:
+            ax.text(0.5, 0.5, "not synthesised\n(--no-synth)", transform=ax.transAxes, ha="center", va="center")
+            continue
+        for pt in shown:
+            st = STRUCTURE_STYLE.get(pt["structure"], STRUCTURE_STYLE["direct"])
+            ax.scatter(pt[axis], pt["error"], s=48, color=st["color"], marker=st["marker"],
+                       edgecolors=OKABE_ITO["black"], linewidths=0.6, zorder=3)
+            if pt["id"] in cost["fronts"][axis]:
+                ax.scatter(pt[axis], pt["error"], s=190, facecolors="none", edgecolors=OKABE_ITO["black"],
+                           linewidths=1.1, zorder=3)
+        front = sorted((pt for pt in shown if pt["id"] in cost["fronts"][axis]), key=lambda pt: pt[axis])
+        ax.step([pt[axis] for pt in front], [pt["error"] for pt in front], where="post", color=OKABE_ITO["black"],
+                ls="--", lw=0.9, zorder=2)
+        xs = [pt[axis] for pt in shown]
+        lo, hi = min(xs), max(xs)
+        pad = max(1.0, 0.12 * (hi - lo))
+        ax.set_xlim(max(0.0, lo - pad), hi + pad)
+        ax.set_ylim(*_log_limits([pt["error"] for pt in shown], 0.3))
+        ax.set_title(f"error against {title.split(' (')[0].split(':')[0]}")
+        _label_points(ax, [(numbers[pt["id"]], pt[axis], pt["error"]) for pt in shown])
+    handles = []
+    for pt in pts:
+        st = STRUCTURE_STYLE.get(pt["structure"], STRUCTURE_STYLE["direct"])
+        handles.append(Line2D([], [], ls="none", marker=st["marker"], color=st["color"],
+                              markeredgecolor=OKABE_ITO["black"], markeredgewidth=0.6, markersize=6.5,
+                              label=f"{numbers[pt['id']]}  {pt['label']}"))
+    handles.append(Line2D([], [], ls="--", color=OKABE_ITO["black"], lw=0.9, marker="o", markersize=10,
+                          markerfacecolor="none", markeredgecolor=OKABE_ITO["black"],
+                          label="ringed: on that cost's front"))
+    _side_key(fig, handles, width=key, title="key: the number beside each point", title_fontsize=8)
+    return fig
+
+
 def stability_figure(stab):
     """Coefficient magnitudes and conditioning, and the widths a budget needs, against ``n``;
     ``None`` without cases on the ``n`` grid."""
@@ -365,6 +422,11 @@ def _plot_curves(sec, cubics, fixed):
 
 def _plot_errors(sec, cubics, fixed):
     return png_bytes(errors_figure(sec, cubics, fixed))
+
+
+def _plot_cost(cost):
+    fig = cost_figure(cost)
+    return None if fig is None else png_bytes(fig)
 
 
 def _plot_stability(stab):

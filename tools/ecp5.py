@@ -23,7 +23,7 @@ from cubispec.tools.files import cache_root, content_key, write_atomic
 from cubispec.tools.output import progress as _progress
 from cubispec.tools.yowasp import ToolError, run_tool, tool_versions
 
-__all__ = ["SynthError", "SynthResult", "synthesize", "synthesize_baseline", "synthesize_dsp_baseline", "dsp_registered_multiplier_verilog", "wrapper_verilog", "bare_multiplier_verilog", "parse_ports", "tool_versions", "default_cache_dir", "path_text", "DEVICES", "PACKAGES", "TARGET_MHZ"]
+__all__ = ["SynthError", "SynthResult", "synthesize", "unit_resources", "synthesize_baseline", "synthesize_dsp_baseline", "dsp_registered_multiplier_verilog", "wrapper_verilog", "bare_multiplier_verilog", "parse_ports", "tool_versions", "default_cache_dir", "path_text", "DEVICES", "PACKAGES", "TARGET_MHZ"]
 
 
 #: nextpnr-ecp5 device flags (``--25k`` ...).
@@ -426,6 +426,62 @@ def check_options(device, package, seeds, clock_mhz, target_mhz):
     return seeds
 
 
+def _yosys(verilog_text, top, wrapper, facts, tools, cache_dir, cached_only, progress, label, work):
+    """Yosys ``synth_ecp5`` of the unit alone (its resources) and of the wrapped
+    design (the netlist to place), cached. Returns ``(data, netlist path,
+    cached)``, or ``None`` when ``cached_only`` and the cache lacks it."""
+    ykey = content_key({"flow": FLOW_VERSION, "yosys": tools["yosys"], "verilog": verilog_text,
+                        "wrapper": wrapper, "top": top})
+    ydata = _cache_get(cache_dir, "yosys", ykey)
+    netlist_path = None if cache_dir is None else Path(cache_dir) / f"netlist-{ykey}.json"
+    if ydata is not None and netlist_path is not None and netlist_path.is_file():
+        return ydata, netlist_path, True
+    if cached_only:
+        return None
+    progress(f"yosys synth_ecp5: {label}")
+    (work / "unit.v").write_text(verilog_text)
+    (work / "wrapper.v").write_text(wrapper)
+    script = "\n".join([
+        "read_verilog -sv unit.v",
+        f"synth_ecp5 -top {top}",
+        "tee -q -o unit_stat.json stat -json",
+        "design -reset",
+        "read_verilog -sv unit.v wrapper.v",
+        f"synth_ecp5 -top {WRAPPER} -json netlist.json",
+        "tee -q -o top_stat.json stat -json",
+    ]) + "\n"
+    (work / "synth.ys").write_text(script)
+    run_tool("yosys", ["-q", "-l", "yosys.log", "-s", "synth.ys"], work, "yosys.out", "yosys.log")
+    wrapped = _parse_stat(work / "top_stat.json", WRAPPER)
+    wrapped["wrapper_ff"] = facts["ff"]
+    ydata = {"resources": _parse_stat(work / "unit_stat.json", top), "wrapped": wrapped}
+    if cache_dir is None:
+        return ydata, work / "netlist.json", False
+    Path(cache_dir).mkdir(parents=True, exist_ok=True)
+    os.replace(work / "netlist.json", netlist_path)
+    _cache_put(cache_dir, "yosys", ykey, ydata)
+    return ydata, netlist_path, False
+
+
+def unit_resources(verilog_text, top, cache_dir=..., progress=None, label=None, cached_only=False, clock="clk"):
+    """The resources of module ``top`` after Yosys ``synth_ecp5``, without
+    placement: LUT4, CCU2C, FF, MULT18X18D, DP16KD (:func:`resources_text`).
+
+    The same Yosys run (and cache entry) as :func:`synthesize`'s, so that a
+    later :func:`synthesize` of the unit reuses it. Resources do not depend
+    on the placement seed. ``None`` when ``cached_only`` and not cached.
+    """
+    if progress is None:
+        progress = _progress
+    if cache_dir is ...:
+        cache_dir = default_cache_dir()
+    wrapper, facts = wrapper_verilog(top, parse_ports(verilog_text, top), clock=clock)
+    with tempfile.TemporaryDirectory(prefix="cubispec-synth-") as work:
+        step = _yosys(verilog_text, top, wrapper, facts, tool_versions(), cache_dir, cached_only, progress,
+                      label or top, Path(work))
+    return None if step is None else dict(step[0]["resources"])
+
+
 def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=None, seeds=(1, 2, 3),
                cache_dir=..., progress=None, latency=None, target_mhz=TARGET_MHZ, clock="clk",
                label=None, cached_only=False):
@@ -484,42 +540,14 @@ def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=No
     tools = tool_versions()
     ports = parse_ports(verilog_text, top)
     wrapper, facts = wrapper_verilog(top, ports, clock=clock)
-    all_cached = True
 
-    # Yosys: the unit alone (its resources), then the wrapped design (the netlist to place).
-    ykey = content_key({"flow": FLOW_VERSION, "yosys": tools["yosys"], "verilog": verilog_text,
-                 "wrapper": wrapper, "top": top})
-    ydata = _cache_get(cache_dir, "yosys", ykey)
-    netlist_path = None if cache_dir is None else Path(cache_dir) / f"netlist-{ykey}.json"
     with tempfile.TemporaryDirectory(prefix="cubispec-synth-") as work:
         work = Path(work)
-        if ydata is None or netlist_path is None or not netlist_path.is_file():
-            if cached_only:
-                return None
-            all_cached = False
-            progress(f"yosys synth_ecp5: {label}")
-            (work / "unit.v").write_text(verilog_text)
-            (work / "wrapper.v").write_text(wrapper)
-            script = "\n".join([
-                "read_verilog -sv unit.v",
-                f"synth_ecp5 -top {top}",
-                "tee -q -o unit_stat.json stat -json",
-                "design -reset",
-                "read_verilog -sv unit.v wrapper.v",
-                f"synth_ecp5 -top {WRAPPER} -json netlist.json",
-                "tee -q -o top_stat.json stat -json",
-            ]) + "\n"
-            (work / "synth.ys").write_text(script)
-            run_tool("yosys", ["-q", "-l", "yosys.log", "-s", "synth.ys"], work, "yosys.out", "yosys.log")
-            wrapped = _parse_stat(work / "top_stat.json", WRAPPER)
-            wrapped["wrapper_ff"] = facts["ff"]
-            ydata = {"resources": _parse_stat(work / "unit_stat.json", top), "wrapped": wrapped}
-            if cache_dir is not None:
-                Path(cache_dir).mkdir(parents=True, exist_ok=True)
-                os.replace(work / "netlist.json", netlist_path)
-                _cache_put(cache_dir, "yosys", ykey, ydata)
-            else:
-                netlist_path = work / "netlist.json"
+        step = _yosys(verilog_text, top, wrapper, facts, tools, cache_dir, cached_only, progress, label, work)
+        if step is None:
+            return None
+        ydata, netlist_path, yosys_cached = step
+        all_cached = yosys_cached
         netlist = netlist_path.read_bytes()
         nhash = hashlib.sha256(netlist).hexdigest()
         # Which seeds the cache holds for this netlist on this device: a later

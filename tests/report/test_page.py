@@ -111,7 +111,8 @@ def test_page_in_chromium(report, tmp_path):
     seen = inspect(out / "index.html", tmp_path / "profile")
     entries = {e["name"]: e for e in report["json"]["plots"]}
     # every image decoded, at the size report.json gives for it
-    assert len(seen["images"]) == len(entries) == 3 * 2 + 2
+    # (three per material, the spheres, stability, the cost chart)
+    assert len(seen["images"]) == len(entries) == 3 * 2 + 3
     for im in seen["images"]:
         name = im["id"].removeprefix("img-")
         assert im["data"] and im["complete"] and im["width"] > 0 and im["height"] > 0, im

@@ -99,9 +99,9 @@ def test_files_exist(run):
     # the page carries its images: nothing else lies beside it
     assert sorted(p.name for p in out.iterdir()) == ["index.html", "report.json"]
     data = run["json"]
-    # per material a Pareto plot, curves and error curves; the spheres; the stability plot
+    # per material a Pareto plot, curves and error curves; the spheres; the stability plot; the cost chart
     assert sorted(e["name"] for e in data["plots"]) == sorted(
-        [f"{k}_{i}" for i in range(2) for k in ("pareto", "curves", "errors")] + ["render", "stability"])
+        [f"{k}_{i}" for i in range(2) for k in ("pareto", "curves", "errors")] + ["render", "stability", "cost"])
     for i, sec in enumerate(data["materials"]):
         assert sec["plots"] == {k: f"{k}_{i}" for k in ("pareto", "curves", "errors")}
     assert data["render"]["image"] == "render" and "file" not in data["render"]
@@ -206,48 +206,70 @@ def test_json_agrees_with_the_model(run, small_plan):
 
 def test_pareto_front_is_the_non_dominated_set(run):
     assert run["json"]["timing"]["machine"]["numpy"] == np.__version__
+    res = run["json"]["timing"]["time_resolution"]
     for sec in run["json"]["materials"]:
-        pts = [(r["id"], r["time_spread_s"], r["pareto_error"]) for r in sec["rows"]
+        pts = [(r["id"], r["time_spread_s"], r["time_per_eval_s"], r["pareto_error"]) for r in sec["rows"]
                if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
         front = set(sec["pareto_front"])
         assert front, "an empty front"
-        for i, (lo, hi), e in pts:
-            assert lo <= _row(sec, i)["time_per_eval_s"] <= hi
-            # dominated: another at least as accurate whose slowest measurement beats this one's fastest
-            dominated = any(e2 <= e and hi2 <= lo and (e2 < e or hi2 < lo) for j, (lo2, hi2), e2 in pts if j != i)
+        for i, (lo, hi), t, e in pts:
+            assert lo <= t <= hi
+            # dominated: another at least as accurate, exact times both and one better; or its slowest
+            # measurement beats this one's fastest with the medians res apart
+            dominated = any(e2 <= e and ((lo2 == hi2 and lo == hi and (t2 < t or e2 < e) and t2 <= t)
+                                         or (not (lo2 == hi2 and lo == hi) and hi2 < lo and t >= res * t2))
+                            for j, (lo2, hi2), t2, e2 in pts if j != i)
             assert (i in front) == (not dominated), i
         assert {r["id"] for r in sec["rows"] if r["on_front"]} == front
 
 
 def test_pareto_front_function():
-    # (id, (fastest, slowest), error)
-    pts = [("a", (1.0, 1.0), 1.0), ("b", (2.0, 2.0), 0.5), ("c", (2.0, 2.0), 0.7), ("d", (3.0, 3.0), 0.5),
-           ("e", (0.5, 0.5), 2.0), ("f", None, 0.1), ("g", (4.0, 4.0), 0.1)]
+    # (id, (fastest, median, slowest), error)
+    pts = [("a", (1.0,) * 3, 1.0), ("b", (2.0,) * 3, 0.5), ("c", (2.0,) * 3, 0.7), ("d", (3.0,) * 3, 0.5),
+           ("e", (0.5,) * 3, 2.0), ("f", None, 0.1), ("g", (4.0,) * 3, 0.1)]
     front, ties = rep.pareto_front(pts)
     assert front == ["a", "b", "e", "g"] and ties == {}
     # c's times overlap b's: b is more accurate but not faster beyond both spreads, so they tie
-    pts[2] = ("c", (1.9, 2.6), 0.7)
-    pts[1] = ("b", (1.5, 2.1), 0.5)
+    pts[2] = ("c", (1.9, 2.2, 2.6), 0.7)
+    pts[1] = ("b", (1.5, 1.8, 2.1), 0.5)
     front, ties = rep.pareto_front(pts)
     assert front == ["a", "b", "c", "e", "g"] and ties == {"b": ["c"], "c": ["b"]}
     # an equal error and an overlapping time tie too; a faster one beyond the spread dominates
-    assert rep.pareto_front([("x", (1.0, 2.0), 0.3), ("y", (1.5, 3.0), 0.3)]) == (["x", "y"], {"x": ["y"], "y": ["x"]})
-    assert rep.pareto_front([("x", (1.0, 1.4), 0.3), ("y", (1.5, 3.0), 0.3)]) == (["x"], {})
+    assert rep.pareto_front([("x", (1.0, 1.5, 2.0), 0.3), ("y", (1.5, 2, 3.0), 0.3)]) == (["x", "y"], {"x": ["y"], "y": ["x"]})
+    assert rep.pareto_front([("x", (1.0, 1.2, 1.4), 0.3), ("y", (1.5, 2, 3.0), 0.3)]) == (["x"], {})
+    # beyond both spreads, but the medians closer than the resolution (1.25x): a tie
+    close = [("x", (1.0, 1.1, 1.2), 0.3), ("y", (1.25, 1.3, 1.4), 0.4)]
+    assert 1.3 / 1.1 < rep.TIME_RESOLUTION and rep.pareto_front(close) == (["x", "y"], {"x": ["y"], "y": ["x"]})
+    # an exact time (the hardware row's) against a measured one obeys the same rule
+    assert rep.pareto_front([("hw", (7.7,) * 3, 0.05), ("sw", (4.0, 5.0, 6.0), 0.04)])[0] == ["sw"]
+    assert rep.pareto_front([("hw", (7.7,) * 3, 0.05), ("sw", (6.5, 7.0, 7.5), 0.04)])[0] == ["hw", "sw"]
 
 
-def test_time_per_eval_runs_the_batch_until_a_measurement_lasts_long_enough(monkeypatch):
+def test_time_methods_sizes_each_measurement_and_interleaves_the_methods(monkeypatch):
     now = [0.0]
     monkeypatch.setattr(rep.time, "perf_counter", lambda: now[0])
-    steps = iter([0.01, 0.01] + [0.01] * 20 + [0.012] * 20 + [0.011] * 20)
+    calls = []
+    # a's calls take 0.01 s, b's 0.05 s; every call of round 2 takes 20 % longer (a busy spell)
+    slow = {"on": False}
 
-    def fn():
-        now[0] += next(steps)
+    def method(name, seconds):
+        def fn():
+            calls.append(name)
+            now[0] += seconds * (1.2 if slow["on"] else 1.0)
+        return fn
 
-    t = rep.time_per_eval(fn, 1000, 3, min_seconds=0.2)
-    # warm-up, one call to size the runs: 0.2 s / 0.01 s = 20 calls per measurement
-    assert t["runs"] == 20 and t["repeats"] == 3 and t["batch"] == 1000
-    assert t["lo"] == pytest.approx(0.01 / 1000) and t["hi"] == pytest.approx(0.012 / 1000)
-    assert t["median"] == pytest.approx(0.011 / 1000)
+    def progress(msg):
+        slow["on"] = msg.startswith("timing round 2/")
+    t = rep.time_methods({"a": (method("a", 0.01), 1000), "b": (method("b", 0.05), 10)}, 3, min_seconds=0.2,
+                         progress=progress)
+    # warm-up and one sizing call each: 0.2 s / 0.01 s = 20 calls of a per measurement, 4 of b
+    assert t["a"]["runs"] == 20 and t["b"]["runs"] == 4 and t["a"]["repeats"] == 3 and t["b"]["batch"] == 10
+    rounds = calls[4:]
+    assert rounds == ["a"] * 20 + ["b"] * 4 + ["b"] * 4 + ["a"] * 20 + ["a"] * 20 + ["b"] * 4   # each round one on
+    # the busy round slowed both methods, by the same factor
+    for name, per in (("a", 0.01 / 1000), ("b", 0.05 / 10)):
+        assert t[name]["lo"] == pytest.approx(per) and t[name]["median"] == pytest.approx(per)
+        assert t[name]["hi"] == pytest.approx(1.2 * per)
 
 
 def test_claims_section(run):
@@ -338,11 +360,64 @@ def test_the_report_synthesises_the_unit_for_its_hardware_numbers(run):
     page = (run["out"] / "index.html").read_text(encoding="utf-8")
     assert f"MULT18X18D {res['mult18x18d']}" in page and "assumed from clock_mhz" not in page
     # the 18x18 tiling of every product, from the manifest's operand widths (a zero sign bit when unsigned)
-    from cubispec.hw.verilog import manifest
-    plan_ = make_plan(load_scene(run["json"]["scene"]))
-    need = sum(math.ceil((m["widths"][0] + (not m["signed"][0])) / 18) * math.ceil((m["widths"][1] + (not m["signed"][1])) / 18)
-               for m in manifest(plan_.unit)["cost"]["multipliers"])
+    need = _tiling(make_plan(load_scene(run["json"]["scene"])).unit)
     assert hw["dsp18_needed"] == need and f"need {need} 18x18 DSP block(s)" in page
+
+
+def _tiling(unit):
+    """18x18 blocks of every product, from the manifest's operand widths (a zero sign bit when unsigned)."""
+    from cubispec.hw.verilog import manifest
+    return sum(math.ceil((m["widths"][0] + (not m["signed"][0])) / 18) * math.ceil((m["widths"][1] + (not m["signed"][1])) / 18)
+               for m in manifest(unit)["cost"]["multipliers"])
+
+
+def _exact_front(points, axis):
+    return [p["id"] for p in points
+            if not any(q[axis] <= p[axis] and q["error"] <= p["error"] and (q[axis] < p[axis] or q["error"] < p["error"])
+                       for q in points if q is not p)]
+
+
+def test_the_cost_chart_gives_each_width_set_its_measured_cost_and_error(run):
+    from cubispec.hw.unit import structure
+    data = run["json"]
+    cost = data["cost"]
+    by_id = {p["id"]: p for p in cost["points"]}
+    # every golden-model width set of the report is a unit on the chart
+    assert set(by_id) == {r["id"] for r in data["materials"][0]["rows"] if r["kind"] == "fixed" and r["errors"]}
+    assert cost["measured"] and cost["plot"] == "cost"
+    plan_ = make_plan(load_scene(data["scene"]))
+    for rid, p in by_id.items():
+        # its error is its worst material's whole-range max abs, from the rows of the run-time tables
+        assert p["error"] == max(_row(sec, rid)["errors"]["total_abs"] for sec in data["materials"])
+        res = p["resources"]
+        assert p["dsp"] == res["mult18x18d"] and p["logic"] == res["lut4"] + 2 * res["ccu2c"] + res["ff"]
+    scene = by_id["fixed-scene"]
+    assert scene["resources"] == data["hardware"]["resources"]     # the scene's unit: the synthesis of the report
+    assert scene["latency"] == structure(plan_.unit).latency == data["hardware"]["latency_cycles"]
+    # more fraction bits, more flip-flops; the shifted basis, other products
+    assert by_id["fixed+4"]["resources"]["ff"] > scene["resources"]["ff"] > by_id["fixed-4"]["resources"]["ff"]
+    for axis in ("dsp", "logic", "latency"):
+        assert cost["fronts"][axis] == _exact_front(cost["points"], axis), axis
+    page = (run["out"] / "index.html").read_text(encoding="utf-8")
+    assert '<h2 id="cost">Error against hardware cost</h2>' in page and 'id="img-cost"' in page
+
+
+def test_the_cost_chart_without_synthesis_counts_the_tiling(small_plan):
+    from cubispec.report.cost import unit_costs
+    from cubispec.report.plots import cost_figure
+    plans = rep._width_plans(small_plan, (-4, 4), ("direct", "shifted"), lambda m: None)
+    sections = [{"rows": [{"id": rid, "pareto_error": 0.1 * k + 0.01 * i} for k, (rid, *_) in enumerate(plans)]}
+                for i in range(2)]
+    cost = unit_costs(plans, sections, False)
+    assert not cost["measured"]
+    for (rid, _, p, _), pt in zip(plans, cost["points"]):
+        assert pt["id"] == rid and pt["logic"] is None and pt["resources"] is None
+        assert pt["dsp"] == _tiling(p.unit) and "tiling rule" in pt["dsp_source"]
+        assert pt["error"] == pytest.approx(0.1 * plans.index(next(q for q in plans if q[0] == rid)) + 0.01)
+    assert cost["fronts"]["logic"] == []
+    assert cost["fronts"]["dsp"] == _exact_front(cost["points"], "dsp")
+    fig = cost_figure(cost)
+    assert any("not synthesised" in t.get_text() for ax in fig.axes for t in ax.texts)
 
 
 def test_hardware_without_a_measurement_is_labelled_assumed(small_plan):

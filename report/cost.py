@@ -1,0 +1,99 @@
+"""Error against hardware cost: the report's units side by side, for the engineer who picks one.
+
+The units are the report's golden-model width sets (:func:`cubispec.report.build._width_plans`):
+the scene's own, its fraction bits moved by each delta, and the scene in each
+other structure. Per unit:
+
+``error``
+    the worst whole-range max abs error over the scene's materials (the
+    golden model on every input code: the unit's own outputs, which the
+    exhaustive proof shows the RTL equals);
+``dsp``
+    ECP5 MULT18X18D blocks after Yosys ``synth_ecp5``, or without a
+    synthesis the 18x18 blocks that the product widths need
+    (:func:`cubispec.hw.cost.dsp18_blocks`), labelled so;
+``logic``
+    LUT4 + 2 x CCU2C + FF after Yosys (a CCU2C carry cell is two LUT4s and
+    their carry), or ``None`` without a synthesis;
+``latency``
+    clock cycles from input to output (:func:`cubispec.hw.unit.structure`).
+
+Resources come from Yosys alone (:func:`cubispec.tools.ecp5.unit_resources`):
+they do not depend on the placement seed, so no unit but the scene's is placed
+and routed. Each axis has its own Pareto front of (cost, error), costs being
+exact counts.
+"""
+
+from cubispec.report.front import pareto_front
+from cubispec.tools.output import quiet as _quiet
+
+__all__ = ["AXES", "logic_cells", "unit_costs"]
+
+
+#: The cost axes: key, what the axis shows.
+AXES = (("dsp", "DSP blocks (MULT18X18D)"), ("logic", "logic cells: LUT4 + 2 x CCU2C + FF"),
+        ("latency", "latency (clock cycles)"))
+
+
+def logic_cells(resources):
+    """LUT4 + 2 x CCU2C + FF of a Yosys resource count."""
+    return resources["lut4"] + 2 * resources["ccu2c"] + resources["ff"]
+
+
+def _resources(unit, synth, progress, label):
+    from cubispec.hw.verilog import verilog_text
+    from cubispec.tools import ecp5
+    if not synth:
+        return None
+    return ecp5.unit_resources(verilog_text(unit), "specular", cached_only=synth == "cached",
+                               progress=progress, label=label)
+
+
+def unit_costs(width_plans, sections, synth, scene_resources=None, progress=_quiet):
+    """The cost chart's points and fronts.
+
+    Parameters
+    ----------
+    width_plans : list
+        ``[(id, label, plan or None, refusal)]`` (refused ones are left out).
+    sections : list of dict
+        The report's material sections: each unit's rows give its errors.
+    synth : True, False or "cached"
+        Run Yosys for each unit's resources (cached), only look them up, or
+        neither.
+    scene_resources : dict, optional
+        The scene's unit's resources, when its synthesis is already at hand.
+
+    Returns
+    -------
+    dict
+        ``points`` (per unit ``id``, ``label``, ``structure``, ``error``,
+        ``dsp``, ``dsp_source``, ``logic``, ``resources``, ``latency``,
+        ``register_bits``) and ``fronts`` (per axis of :data:`AXES`, the ids on
+        its front).
+    """
+    from cubispec.hw.cost import unit_cost
+    points = []
+    for rid, label, p, _ in width_plans:
+        if p is None:
+            continue
+        facts = unit_cost(p.unit)
+        res = scene_resources if rid == "fixed-scene" and scene_resources else None
+        if res is None:
+            res = _resources(p.unit, synth, progress, label)
+        errors = [row["pareto_error"] for sec in sections for row in sec["rows"] if row["id"] == rid]
+        points.append({
+            "id": rid, "label": label, "structure": p.cfg.structure, "error": max(errors),
+            "dsp": facts["dsp18"] if res is None else res["mult18x18d"],
+            "dsp_source": ("18x18 blocks the product widths need (tiling rule, not synthesised)" if res is None
+                           else "MULT18X18D after Yosys synth_ecp5"),
+            "logic": None if res is None else logic_cells(res), "resources": res,
+            "latency": facts["latency"], "register_bits": facts["register_bits"],
+        })
+    fronts = {}
+    for axis, _ in AXES:
+        front, _ = pareto_front([(pt["id"], None if pt[axis] is None else (pt[axis],) * 3, pt["error"])
+                                 for pt in points])
+        fronts[axis] = front
+    return {"error": "worst whole-range max abs error over the materials", "points": points, "fronts": fronts,
+            "measured": all(pt["resources"] is not None for pt in points)}

@@ -1,0 +1,73 @@
+"""Pareto fronts of measured points: which methods or units no other one beats.
+
+A point is ``(id, (lo, median, hi) or None, error)``: a cost as the least,
+median and greatest of its measurements (a run time), or as one exact value
+with ``lo == median == hi`` (a count of DSP blocks, a hardware clock's
+period), and an error. One rule of dominance (:func:`dominates`) serves the
+report's run-time fronts and its hardware-cost fronts.
+"""
+
+import math
+
+__all__ = ["TIME_RESOLUTION", "dominates", "pareto_front"]
+
+
+#: Measured costs closer than this factor are not told apart. The report
+#: times its methods interleaved (``report.build.time_methods``), so a busy
+#: spell moves them all alike, but in one run two methods that do the same
+#: work still measured up to 1.17x apart here, and one method's median moved
+#: by up to 1.4x from run to run.
+TIME_RESOLUTION = 1.25
+
+
+def _exact(c):
+    return c[0] == c[2]
+
+
+def _cheaper(a, b):
+    """Whether cost ``a`` is below cost ``b`` beyond what measuring can tell."""
+    if _exact(a) and _exact(b):
+        return a[1] < b[1]
+    return a[2] < b[0] and b[1] >= TIME_RESOLUTION * a[1]
+
+
+def dominates(a, b):
+    """Whether point ``a`` dominates point ``b``, both ``(cost, error)``.
+
+    Between two exact costs, as usual: at most the cost and the error, and
+    below in one. Where a cost is measured, ``a`` must be at least as
+    accurate and cheaper beyond both spreads (its greatest measurement below
+    ``b``'s least) and by at least :data:`TIME_RESOLUTION` in the medians.
+    """
+    (ca, ea), (cb, eb) = a, b
+    if _exact(ca) and _exact(cb):
+        return ca[1] <= cb[1] and ea <= eb and (ca[1] < cb[1] or ea < eb)
+    return ea <= eb and _cheaper(ca, cb)
+
+
+def pareto_front(points):
+    """The front and its ties.
+
+    ``points`` is ``[(id, (lo, median, hi) or None, error), ...]``. A point
+    is on the front unless another :func:`dominates` it. Two points **tie**
+    when one is at least as accurate and has the lower median, but does
+    not dominate the other: the measurements cannot tell them apart, so both
+    stay on the front (unless a third dominates them). Points with a
+    missing cost or error are left out.
+
+    Returns
+    -------
+    (list, dict)
+        The ids on the front, in the given order, and for each id the ids
+        that tie with it (only those that have any).
+    """
+    pts = [(i, (tuple(float(v) for v in c), float(e))) for i, c, e in points
+           if c is not None and e is not None and all(math.isfinite(v) for v in (*c, e))]
+    front = [i for i, p in pts if not any(dominates(q, p) for j, q in pts if j != i)]
+    ties = {}
+    for i, p in pts:
+        for j, q in pts:
+            if j != i and q[1] <= p[1] and q[0][1] < p[0][1] and not dominates(q, p):
+                ties.setdefault(i, []).append(j)
+                ties.setdefault(j, []).append(i)
+    return front, {i: sorted(set(v)) for i, v in ties.items()}
