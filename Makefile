@@ -17,7 +17,7 @@ OUT    ?= out
 PYTEST_ARGS ?=
 LOCK_VENV := build/lock-venv
 
-.PHONY: setup system demo test bench bench-proof bench-formal bench-fronts lint docs lock clean
+.PHONY: setup system demo test bench bench-proof bench-formal bench-fronts bench-synth lint docs lock clean
 
 setup: $(STAMP)
 
@@ -63,6 +63,12 @@ bench-proof: setup
 # solvers): seconds per check (docs/formal.md; about 15 minutes).
 bench-formal: setup
 	$(PY) benchmarks/bench_formal.py
+
+# The unit's Fmax on every scene of the matrix (scenes/default.toml and
+# scenes/matrix/) against the bare multiplier, two workers, cached (about
+# 15 minutes cold); exit 1 when a scene is below 0.95x.
+bench-synth: setup
+	$(PY) benchmarks/bench_synth.py --jobs 2
 
 # The report's run-time fronts, three runs in a row per scene: the same or not,
 # and how near each run came to changing one (minutes).

@@ -4,13 +4,15 @@ that meets a clock), against the bare multiplier measured in the same run.
 
 import re
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from cubispec.model.errors import ConfigError
 from cubispec.tools.ecp5 import DEVICES, TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.output import progress as _progress
 
-__all__ = ["DepthChoice", "choose_depth", "device_from_target", "synth_scene", "scene_report"]
+__all__ = ["DepthChoice", "choose_depth", "device_from_target", "synth_scene", "scene_report", "MATRIX",
+           "matrix_scenes", "synth_matrix"]
 
 
 # -- choosing the pipeline depth ---------------------------------------------
@@ -146,3 +148,66 @@ def scene_report(out, scene_path):
         "dsp18_needed": out["dsp18_needed"],
         "tools": versions(),
     }
+
+
+# -- the scene matrix --------------------------------------------------------
+#: The scenes of the synthesis matrix, relative to the repository: the default
+#: scene and every scene of ``scenes/matrix/`` (one material and many, every
+#: structure, pruned and generic, n from 1 to 1e4, narrow and wide widths,
+#: constant coefficients, user bits).
+MATRIX = ("scenes/default.toml", "scenes/matrix")
+
+
+def matrix_scenes(root="."):
+    """The matrix's scene files under ``root``, in a fixed order."""
+    out = []
+    for entry in MATRIX:
+        p = Path(root) / entry
+        out += sorted(p.glob("*.toml")) if p.is_dir() else [p]
+    return out
+
+
+def _matrix_row(job):
+    """One scene of the matrix, synthesised at its own depth: a JSON-ready row."""
+    path, seeds, cache_dir, device = job
+    from cubispec.hw.cost import plan_scene
+    plan = plan_scene(path)
+    name = Path(path).stem
+    out = synth_scene(plan, device=device, seeds=seeds, cache_dir=cache_dir, baseline=False,
+                      progress=lambda m: _progress(f"{name}: {m}"))
+    u = out["unit"]
+    return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
+            "prune": plan.unit.prune, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
+            "fmax_min": u.fmax_min, "fmax_max": u.fmax_max, "resources": u.resources,
+            "dsp18_needed": out["dsp18_needed"], "latency_cycles": u.latency_cycles,
+            "critical_path": u.critical_path}
+
+
+def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., progress=None):
+    """Every scene of ``paths`` synthesised at its own depth, against the bare
+    multiplier of the same run, in ``jobs`` worker processes (cached).
+
+    Returns
+    -------
+    dict
+        ``baseline`` (the bare multiplier's :class:`SynthResult`), ``rows``
+        (per scene, in the order of ``paths``: structure, materials, Fmax
+        median, min and max, ``ratio`` to the bare multiplier's median,
+        resources, ``dsp18_needed``, latency and critical path) and
+        ``worst`` (the row of the lowest ratio).
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    progress = progress or _progress
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")
+    check_options(device, "CABGA256", seeds, None, TARGET_MHZ)
+    base = synthesize_baseline(device=device, seeds=seeds, cache_dir=cache_dir, progress=progress)
+    work = [(str(p), tuple(seeds), cache_dir, device) for p in paths]
+    if jobs == 1:
+        rows = [_matrix_row(w) for w in work]
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            rows = list(pool.map(_matrix_row, work))
+    for row in rows:
+        row["ratio"] = row["fmax_mhz"] / base.fmax_mhz
+    return {"baseline": base, "rows": rows, "worst": min(rows, key=lambda r: r["ratio"]) if rows else None}

@@ -10,6 +10,7 @@ from cubispec.tools.ecp5 import SynthError
 from cubispec.tools.output import progress as _progress
 from cubispec.cli.prove import RECORD, formal_files, run_formal
 from cubispec.cli.sim import measure, report_sim, run_sim, verdict
+from cubispec.report.cost import fronts_line
 
 __all__ = ["add_parser"]
 
@@ -45,7 +46,7 @@ def cmd_demo(args):
     write_atomic(out / "proof.json", dumps(proof) + "\n")
     write_atomic(out / "summary.md", summary_markdown(p, rows, accuracy))
     write_atomic(out / "rom.txt", p.rom.dump() + "\n")
-    _progress("report: errors against run time, pictures, stability, the paper's claims")
+    _progress("report: errors against run time and hardware cost, pictures, stability, the paper's claims")
     try:
         rep = build_report(p, out / "report", progress=_progress, measured=accuracy, formal=formal_rec, synth=True)
     except SynthError as e:
@@ -57,6 +58,7 @@ def cmd_demo(args):
     print(f"formal:  {out / 'formal' / RECORD} ({formal.verdict}, {formal.solver}, "
           f"{sum(c.seconds for c in formal.checks):.1f} s)")
     print(f"report:  {out / 'report' / 'index.html'}")
+    print(f"cost:    {fronts_line(rep['cost'])}")
     stab = rep["stability"]
     mats = [c for c in stab["cases"] if c["group"] == "scene"]
     print(f"budget:  {stab['budget']:g} whole-range abs on top of each fit (cubispec stability; verdicts in the "

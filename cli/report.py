@@ -8,6 +8,7 @@ from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
+from cubispec.report.cost import fronts_line
 from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, MIN_MEASUREMENT_S, REPEATS, build_report, fmax_from_json
 from cubispec.hw.cost import plan_scene
 from cubispec.tools.ecp5 import SynthError
@@ -27,7 +28,7 @@ def _int_list(text):
 
 def add_parser(subparsers):
     """Add ``report`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("report", description="Write an HTML and JSON report of the scene: every method's error against its run time, the unit's cost, pictures, the stability study and the paper's claims.", help="HTML + JSON report: every method's error against run time, "
+    p = subparsers.add_parser("report", description="Write an HTML and JSON report of the scene: every method's error against its run time, each width set's error against its hardware cost, pictures, the stability study and the paper's claims.", help="HTML + JSON report: every method's error against run time, "
                                              "plots, rendered spheres, stability, the paper's claims")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     p.add_argument("-o", "--output", required=True, help="output directory (index.html, its images inside it; report.json)")
@@ -35,9 +36,11 @@ def add_parser(subparsers):
                    help="fraction-bit offsets of the extra golden-model rows (default -4,4; a list that starts "
                         "with a minus needs '=', as argparse takes -4,4 for an option: --deltas=-4,4)")
     p.add_argument("--batch-log2", type=integer("--batch-log2", 4, 26), default=BATCH_LOG2,
-                   help="timing batch 2^K inputs (default 20)")
+                   help=f"timing batch 2^K inputs (default {BATCH_LOG2}: 2^{BATCH_LOG2} float64 values stay in "
+                        "the cache, where wider batches' page faults blur the times)")
     p.add_argument("--repeats", type=integer("--repeats", 1, 100), default=REPEATS,
-                   help="measurements per row: their median, least and greatest are reported (default 5)")
+                   help=f"measurements per row, the rows measured in turn each round: their median, least and "
+                        f"greatest are reported (default {REPEATS})")
     p.add_argument("--min-seconds", type=number("--min-seconds", 0, 10), default=MIN_MEASUREMENT_S,
                    help="the least time of one measurement: the batch is run as many times over as that takes "
                         f"(default {MIN_MEASUREMENT_S:g})")
@@ -46,8 +49,9 @@ def add_parser(subparsers):
     p.add_argument("--synth-json", default=None, help="read the Fmax from 'cubispec synth --json' output")
     p.add_argument("--no-synth", action="store_true",
                    help="do not synthesise the unit: every hardware number is then assumed from the scene's "
-                        "clock_mhz, and labelled so (default: synthesise it on the ECP5, cached, for its measured "
-                        "Fmax and resources)")
+                        "clock_mhz, and labelled so, and the cost chart counts DSP blocks by the tiling rule "
+                        "(default: synthesise it on the ECP5, cached, for its measured Fmax and resources, and "
+                        "run Yosys on each width set for the cost chart)")
     p.add_argument("--no-claims", action="store_true", help="leave out the paper's claims (about 10 s)")
     p.add_argument("--no-stability", action="store_true", help="leave out the stability section")
     p.add_argument("--no-render", action="store_true", help="leave out the rendered spheres")
@@ -85,4 +89,6 @@ def cmd_report(args):
     for sec in rep["materials"]:
         front = ", ".join(next(r["label"] for r in sec["rows"] if r["id"] == i) for i in sec["pareto_front"])
         print(f"  {sec['name']:12} n = {sec['n']:<8g} Pareto front: {front}")
+    print("  " + fronts_line(rep["cost"]))
     return 0
+

@@ -27,7 +27,7 @@ exact counts.
 from cubispec.report.front import pareto_front
 from cubispec.tools.output import quiet as _quiet
 
-__all__ = ["AXES", "logic_cells", "unit_costs"]
+__all__ = ["AXES", "logic_cells", "unit_costs", "fronts_line"]
 
 
 #: The cost axes: key, what the axis shows.
@@ -97,3 +97,15 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=_qui
         fronts[axis] = front
     return {"error": "worst whole-range max abs error over the materials", "points": points, "fronts": fronts,
             "measured": all(pt["resources"] is not None for pt in points)}
+
+
+def fronts_line(cost):
+    """One line of the cost chart's fronts: ``hardware cost fronts (worst error): DSP ...; ...``."""
+    by_id = {p["id"]: p for p in cost["points"]}
+    parts = []
+    for axis, _ in AXES:
+        ids = cost["fronts"][axis]
+        parts.append(f"{axis} " + (", ".join(f"{by_id[i]['label'].removeprefix('golden model, ')} "
+                                              f"({by_id[i][axis]}, {by_id[i]['error']:.4g})" for i in ids)
+                                   if ids else "not measured"))
+    return "hardware cost fronts (cost, worst error): " + "; ".join(parts)

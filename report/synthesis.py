@@ -7,7 +7,7 @@ from cubispec.tools.ecp5 import TARGET_MHZ, path_text, synthesize, synthesize_ba
 from cubispec.tools.output import progress as _progress
 from cubispec.tools.versions import stamp
 
-__all__ = ["DOC_WIDTHS", "DOC_TOOLS", "whole_range_error", "doc_markdown"]
+__all__ = ["DOC_WIDTHS", "DOC_TOOLS", "whole_range_error", "matrix_markdown", "doc_markdown"]
 
 
 # -- docs/synthesis.md -------------------------------------------------------
@@ -33,6 +33,34 @@ def _variant_plan(base_plan, overrides):
 #: depths a variant is measured at every depth of ``doc_markdown(stages=...)``.
 DOC_WIDTHS = (("scene", {}), ("narrow", {"x2_frac": 24, "x3_frac": 24, "coef_frac": 10, "product_frac": 17}),
               ("horner", {"structure": "horner"}, (1, 4)), ("shifted", {"structure": "shifted"}, (1, 4)))
+
+
+def matrix_markdown(result):
+    """The scene matrix of :func:`cubispec.analysis.synthesis.synth_matrix` as
+    Markdown: a table row per scene, the worst ratio, its critical path."""
+    base = result["baseline"]
+    lines = [
+        "| scene | structure | materials | prune | multiplier_stages | Fmax MHz (spread) | vs bare | MULT18X18D "
+        "(18x18 needed) | LUT4 | CCU2C | FF | DP16KD | latency cycles |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in result["rows"]:
+        res = r["resources"]
+        lines.append(
+            f"| {r['name']} | {r['structure']} | {r['materials']} | {'yes' if r['prune'] else 'no'} | "
+            f"{r['multiplier_stages']} | {r['fmax_mhz']:.1f} ({r['fmax_min']:.1f} .. {r['fmax_max']:.1f}) | "
+            f"{r['ratio']:.3f} | {res['mult18x18d']} ({r['dsp18_needed']}) | {res['lut4']} | {res['ccu2c']} | "
+            f"{res['ff']} | {res['dp16kd']} | {r['latency_cycles']} |")
+    w = result["worst"]
+    lines += [
+        "",
+        f"Bare 18x18 multiplier in the same run: {base.fmax_mhz:.1f} MHz ({base.fmax_min:.1f} .. "
+        f"{base.fmax_max:.1f}). Worst ratio: **{w['ratio']:.3f}** ({w['name']}, {w['fmax_mhz']:.1f} MHz); "
+        f"{sum(r['ratio'] >= 0.95 for r in result['rows'])} of {len(result['rows'])} scenes reach 0.95.",
+        "",
+        f"Critical path of the worst scene ({w['name']}, median seed): {path_text(w['critical_path'])}",
+    ]
+    return "\n".join(lines) + "\n"
 
 
 #: The distributions whose versions the page's numbers depend on.

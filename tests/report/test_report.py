@@ -72,8 +72,14 @@ def run(small_scene, tmp_path_factory):
     out = tmp_path_factory.mktemp("report") / "out"
     import contextlib
     import io
+    import cubispec.analysis.stability as stability
     err = io.StringIO()
-    with contextlib.redirect_stderr(err):
+    with contextlib.redirect_stderr(err), pytest.MonkeyPatch.context() as mp:
+        # the default cases reach n = 1e5 and take 100 s here (tests/analysis/test_stability.py covers
+        # them); three, and the scene's materials, still fill the section
+        every = stability.default_cases
+        mp.setattr(stability, "default_cases", lambda scene=None: [
+            c for c in every(scene) if c.group == "scene" or c.label in ("n = 10", "n = 45 (the paper's)", "n = 1000")])
         rc = cli_main(["report", str(small_scene), "-o", str(out), "--batch-log2", "12", "--repeats", "2"])
     data = json.loads((out / "report.json").read_text()) if rc == 0 else None
     return {"rc": rc, "out": out, "stderr": err.getvalue(), "json": data}
@@ -418,6 +424,16 @@ def test_the_cost_chart_without_synthesis_counts_the_tiling(small_plan):
     assert cost["fronts"]["dsp"] == _exact_front(cost["points"], "dsp")
     fig = cost_figure(cost)
     assert any("not synthesised" in t.get_text() for ax in fig.axes for t in ax.texts)
+
+
+def test_the_cost_fronts_line():
+    from cubispec.report.cost import fronts_line
+    pts = [{"id": "a", "label": "golden model, the scene's widths", "dsp": 13, "logic": 2000, "latency": 19,
+            "error": 0.1077}, {"id": "b", "label": "golden model, shifted", "dsp": 5, "logic": None, "latency": 20,
+                               "error": 0.108}]
+    line = fronts_line({"points": pts, "fronts": {"dsp": ["b"], "logic": [], "latency": ["a"]}})
+    assert line == ("hardware cost fronts (cost, worst error): dsp shifted (5, 0.108); logic not measured; "
+                    "latency the scene's widths (19, 0.1077)")
 
 
 def test_hardware_without_a_measurement_is_labelled_assumed(small_plan):

@@ -137,6 +137,18 @@ def test_a_cached_result_is_found_whatever_seeds_were_asked_for(tiny_run, monkey
         ecp5.synthesize(unit, "specular", seeds=None, cache_dir=cache)
 
 
+def test_unit_resources_share_the_synthesis_yosys_run(tiny_run, monkeypatch, tmp_path):
+    p, cache, out, _ = tiny_run
+    unit = synthesis.unit_verilog(p.unit)[0]
+    assert ecp5.unit_resources(unit, "specular", cache_dir=tmp_path / "empty", cached_only=True,
+                               progress=lambda m: None) is None
+    monkeypatch.setattr(ecp5, "run_tool", lambda *a, **k: pytest.fail("a tool ran"))
+    # the synthesis's own Yosys result: the same counts, and no tool run
+    assert ecp5.unit_resources(unit, "specular", cache_dir=cache, progress=lambda m: None) == out["unit"].resources
+    other = unit.replace("module specular", "module specular2")   # another netlist: not in the cache
+    assert ecp5.unit_resources(other, "specular2", cache_dir=cache, cached_only=True, progress=lambda m: None) is None
+
+
 def test_failing_tool_message(tmp_path):
     bad = "module specular(input clk, output y);\n  assign y = ;\nendmodule\n"
     with pytest.raises(ecp5.SynthError) as e:

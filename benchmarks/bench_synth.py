@@ -1,0 +1,53 @@
+"""The unit's Fmax over a matrix of scenes, against the bare multiplier of the same run.
+
+Each scene of :data:`cubispec.analysis.synthesis.MATRIX` (the default scene
+and ``scenes/matrix/``) is synthesised at its own depth with Yosys and
+nextpnr-ecp5 over three placement seeds, in worker processes, with the cache
+of ``tools/ecp5.py``. Prints per scene the median Fmax, its ratio to the bare
+18x18 multiplier's median, DSP blocks against the 18x18 blocks its products
+need, LUT4, CCU2C, FF and latency; then the worst ratio and its critical path.
+Exit status 1 when a scene is below 0.95x the bare multiplier.
+
+Run::
+
+    python benchmarks/bench_synth.py [--jobs 2] [--seeds 1,2,3] [--json out.json] [--markdown out.md] [SCENE ...]
+"""
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+FLOOR = 0.95
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenes", nargs="*", help="scene files (default: the matrix)")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--seeds", default="1,2,3")
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--markdown", default=None)
+    args = ap.parse_args(argv)
+    from cubispec.analysis.synthesis import matrix_scenes, synth_matrix
+    from cubispec.report.synthesis import matrix_markdown
+    from cubispec.tools.output import jsonable
+    paths = [Path(p) for p in args.scenes] or matrix_scenes(ROOT)
+    t0 = time.perf_counter()
+    result = synth_matrix(paths, seeds=tuple(int(s) for s in args.seeds.split(",")), jobs=args.jobs)
+    text = matrix_markdown(result)
+    print(text)
+    print(f"{len(paths)} scenes in {time.perf_counter() - t0:.0f} s with {args.jobs} worker(s)")
+    if args.markdown:
+        Path(args.markdown).write_text(text)
+    if args.json:
+        Path(args.json).write_text(json.dumps(jsonable({**result, "baseline": result["baseline"].as_dict()}),
+                                              indent=1) + "\n")
+    return 0 if result["worst"]["ratio"] >= FLOOR else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
