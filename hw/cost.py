@@ -20,8 +20,11 @@ an 18 x 18 *signed* multiplier, so an unsigned operand of ``w`` bits takes
 operands of ``wa`` and ``wb`` such bits is tiled with
 ``ceil(wa / 18) * ceil(wb / 18)`` blocks. It is a simple, conservative count
 (a tool may do better with 17-bit unsigned lower limbs, or build a small
-constant multiplier in LUTs); it counts multipliers with a constant operand
-(one-material scenes) too, and reports how many those are.
+constant multiplier in LUTs). A multiplier with a constant operand
+(one-material scenes) counts no block in the timed schedule
+(``multiplier_stages = 4``), which builds it from the constant's signed
+digits in adders, and its tiling in the others, where synthesis decides;
+``const_multipliers`` says how many there are.
 """
 
 from math import ceil
@@ -52,7 +55,9 @@ def unit_cost(spec):
     st = structure(spec)
     cfg = spec.cfg
     muls = st.multipliers
-    per = [dsp18_blocks(m.widths, m.signed) for m in muls]
+    # The timed schedule builds a product by a constant from its signed digits
+    # in adders (hw.schedule.Timed.mul): it needs no DSP block.
+    per = [0 if m.constant and spec.schedule == "timed" else dsp18_blocks(m.widths, m.signed) for m in muls]
     return {
         "structure": cfg.structure,
         "multipliers": len(muls),

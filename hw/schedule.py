@@ -27,7 +27,7 @@ from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 from .arith import fit, round_to, round_window
 
 __all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
-           "schedule_for", "register_name"]
+           "schedule_for", "register_name", "csd_digits"]
 
 LIMB = 17
 """Bits of an unsigned limb of a multiplier operand in the timed schedule (a
@@ -375,13 +375,26 @@ class Timed(Schedule):
         # The limb products (one DSP each) registered at the multiplier
         # outputs, summed pairwise (one adder per rank), then the rounding in
         # its own rank. Sums keep only the bits below the top of the rounding
-        # window.
+        # window. A constant operand (a one-material scene's coefficient)
+        # builds no DSP: its product is the sum of the other operand shifted
+        # by the constant's signed digits, in the same adder tree, one adder
+        # per rank (synthesis would otherwise chain those adders in one rank).
         rank, lv, rv, product = self.product(name, left, right, width, beside)
         sgn = product.shape().signed
         hi = _window_top(width, sgn, frac_bits, fmt, rounding)
         tag = name.replace("*", "_")
-        terms = []
+        if isinstance(lv, Const) and not isinstance(rv, Const):
+            lv, rv = rv, lv
+        terms = []      # (Staged, shift, negated)
         for la, sa in _limbs(lv):
+            if isinstance(rv, Const) and not isinstance(la, Const) and rv.value != 0:
+                ra = self.reg(Staged(la, rank, f"op_{tag}"))
+                for digit, at in csd_digits(rv.value):
+                    shift = sa + at
+                    if shift < hi:
+                        terms.append((self.wire(lambda v, n=hi - shift: _mod(v, n), ra, name=f"pp_{tag}"),
+                                      shift, digit < 0))
+                continue
             for lb, sb in _limbs(rv):
                 shift = sa + sb
                 if shift >= hi:
@@ -391,23 +404,45 @@ class Timed(Schedule):
                 # out across the DSP column.
                 ra, rb = (op if isinstance(op, Const) else
                           self.reg(Staged(op, rank, f"op_{tag}"), keep=True).value for op in (la, lb))
-                terms.append((self.reg(Staged(_mod(ra * rb, hi - shift), rank + 1, f"pp_{tag}")), shift))
+                terms.append((self.reg(Staged(_mod(ra * rb, hi - shift), rank + 1, f"pp_{tag}")), shift, False))
+        if not terms:       # a product whose every term lies above the window: its kept bits are 0
+            terms.append((Staged(Const(0, hi), None, f"pp_{tag}"), 0, False))
         while len(terms) > 1:
-            terms.sort(key=lambda t: t[1])
+            terms.sort(key=lambda t: (t[1], t[2]))
             nxt = []
-            for (v1, s1), (v2, s2) in zip(terms[0::2], terms[1::2]):
-                def add(x, y, s1=s1, s2=s2):
-                    return _mod(x.shift_left(s1 - s2 if s1 > s2 else 0)
-                                + y.shift_left(s2 - s1 if s2 > s1 else 0), hi - min(s1, s2))
-                nxt.append((self.op(add, v1, v2, name=f"sum_{tag}"), min(s1, s2)))
+            for (v1, s1, n1), (v2, s2, n2) in zip(terms[0::2], terms[1::2]):
+                # -a - b is -(a + b): the sign goes on, an adder (or subtracter) per pair
+                def add(x, y, s1=s1, s2=s2, sub=n1 != n2, swap=n1 and not n2):
+                    x, y = x.shift_left(s1 - s2 if s1 > s2 else 0), y.shift_left(s2 - s1 if s2 > s1 else 0)
+                    if swap:
+                        x, y = y, x
+                    return _mod(x - y if sub else x + y, hi - min(s1, s2))
+                nxt.append((self.op(add, v1, v2, name=f"sum_{tag}"), min(s1, s2), n1 and n2))
             if len(terms) % 2:
                 nxt.append(terms[-1])
             terms = nxt
-        total, shift = terms[0]
-        if shift != 0:
-            raise AssertionError(f"{name}: the lowest limb product has shift {shift}, not 0")
+        (total, shift, negated), = terms
+        if negated:
+            total = self.op(lambda v: _mod(-v, hi - shift), total, name=f"neg_{tag}")
+        if shift:           # a constant's lowest digit above bit 0: the low bits are zeros
+            total = self.wire(lambda v: Cat(Const(0, shift), v)[:hi], total, name=f"sh_{tag}")
         return self.op(lambda v: round_to(v.as_signed() if sgn else v, frac_bits, fmt, rounding), total,
                        name=f"r_{tag}")
+
+
+def csd_digits(c):
+    """The canonical signed digits of the integer ``c``: ``[(+1 or -1, position)]``
+    with ``c == sum(d << p)``, no two positions adjacent (the fewest nonzero
+    digits of any signed-digit form)."""
+    out, p = [], 0
+    while c:
+        if c & 1:
+            d = 2 - (c & 3)         # +1 when c = 1 mod 4, -1 when c = 3 mod 4
+            out.append((d, p))
+            c -= d
+        c >>= 1
+        p += 1
+    return out
 
 
 def schedule_for(spec, m, ce):

@@ -95,3 +95,14 @@ def test_cocotb_bench_builds_the_generic_unit(generic, tmp_path):
     manifest = json.loads((tmp_path / "run" / "rtl" / "specular.json").read_text())
     assert manifest["prune"] is False and manifest["pruned"] == []
     assert (tmp_path / "run" / "rtl" / "specular.v").read_text() == verilog_text(generic.unit)
+
+
+def test_report_cost_chart_costs_the_generic_unit(generic):
+    from cubispec.report.cost import unit_costs
+    plans = rep._width_plans(generic, (), (), lambda m: None)
+    cost = unit_costs(plans, [{"rows": [{"id": "fixed-scene", "pareto_error": 0.1}]}], False)
+    (pt,) = cost["points"]
+    assert pt["latency"] == structure(generic.unit).latency
+    assert pt["register_bits"] == structure(generic.unit).register_bits
+    assert pt["register_bits"] != structure(generic.unit.replace(prune=True)).register_bits
+    assert pt["dsp"] == unit_cost(generic.unit)["dsp18"]

@@ -378,3 +378,32 @@ def test_golden_edge_values():
             assert evaluate_exact(cfg, rom, m, cfg.x.max_code) == cfg.full_scale
             assert evaluate_exact(cfg, rom, m, codes.cutoff - 1) == 0
     assert np.all(np.asarray(golden(cfg, rom, [(0, 0), (1, 0)])) == 0)
+
+
+def test_csd_digits_are_signed_nonadjacent_and_exact():
+    from cubispec.hw.schedule import csd_digits
+    rnd = random.Random(5)
+    for c in [0, 1, -1, 3, 45, -45, (1 << 40) - 1, -(1 << 33)] + [rnd.randint(-(1 << 70), 1 << 70) for _ in range(300)]:
+        d = csd_digits(c)
+        assert sum(s << p for s, p in d) == c and all(s in (1, -1) for s, _ in d)
+        assert all(b - a >= 2 for (_, a), (_, b) in zip(d, d[1:]))
+        # never more nonzero digits than binary has ones (of |c|), plus one
+        assert len(d) <= bin(abs(c)).count("1") + 1
+    assert csd_digits(7) == [(-1, 0), (1, 3)]       # 8 - 1
+
+
+@pytest.mark.parametrize("structure_name", ["direct", "horner", "shifted"])
+def test_constant_coefficients_at_depth_4_random_stalls(structure_name):
+    """One material: the coefficients are constants, and the timed schedule
+    builds their products from signed digits in an adder tree (no DSP)."""
+    from cubispec.hw.unit import structure
+    cfg, rom = scene(["n45"], DatapathConfig(structure=structure_name))
+    spec = UnitSpec(cfg, rom, 4)
+    consts = [m for m in structure(spec).multipliers if m.constant]
+    assert consts, "a one-material unit multiplies by constants"
+    unit = SpecularUnit(spec)
+    items = edge_codes(cfg, rom) + random_items(cfg, rom, 200, seed=4)
+    trace = drive(unit, items, p_valid=0.8, p_ready=0.6, seed=29)
+    check_protocol(unit, trace)
+    check_results(unit, items, trace)
+    assert any(not c[4] and c[3] for c in trace.cycles)   # the output really stalled
