@@ -265,7 +265,6 @@ def _log_limits(values, pad):
 
 def pareto_figure(sec):
     """Error against time per result, every row a numbered point; the key on the right."""
-    from matplotlib.lines import Line2D
     key = 3.3     # the rows' own labels are long
     fig = _figure(11.4 + key, 5.6, right=key + 0.4, wspace=0.3)
     numbers = point_numbers(sec)
@@ -299,18 +298,21 @@ def pareto_figure(sec):
         ax.set_title(f"{sec['name']}, n = {sec['n']:g}: error against time" if k == 0
                      else "the same without the exact reference")
         _label_points(ax, [(numbers[row["id"]], t, y) for row, t, y in zip(shown, ts, ys)])
-    handles = []
-    for row in pts:
-        st = _style(row["id"])
-        handles.append(Line2D([], [], ls="none", marker=st["marker"], color=st["color"],
-                              markeredgecolor=OKABE_ITO["black"], markeredgewidth=0.6,
-                              markersize=9 if st["marker"] == "*" else 6.5,
-                              label=f"{numbers[row['id']]}  {row['label']}"))
-    handles.append(Line2D([], [], ls="--", color=OKABE_ITO["black"], lw=0.9, marker="o", markersize=10,
-                          markerfacecolor="none", markeredgecolor=OKABE_ITO["black"],
-                          label="ringed: on the Pareto front"))
-    _side_key(fig, handles, width=key, title="key: the number beside each point", title_fontsize=8)
+    _numbered_key(fig, [(numbers[row["id"]], row["label"], _style(row["id"])) for row in pts],
+                  "ringed: on the Pareto front", key)
     return fig
+
+
+def _numbered_key(fig, entries, ring, width):
+    """The key of a plot whose points are numbered: ``entries`` are
+    ``(number, label, style)``; ``ring`` says what a ringed point is."""
+    from matplotlib.lines import Line2D
+    handles = [Line2D([], [], ls="none", marker=st["marker"], color=st["color"], markeredgecolor=OKABE_ITO["black"],
+                      markeredgewidth=0.6, markersize=9 if st["marker"] == "*" else 6.5, label=f"{k}  {label}")
+               for k, label, st in entries]
+    handles.append(Line2D([], [], ls="--", color=OKABE_ITO["black"], lw=0.9, marker="o", markersize=10,
+                          markerfacecolor="none", markeredgecolor=OKABE_ITO["black"], label=ring))
+    _side_key(fig, handles, width=width, title="key: the number beside each point", title_fontsize=8)
 
 
 #: Colour and marker of each evaluation structure in the cost chart.
@@ -323,7 +325,6 @@ STRUCTURE_STYLE = {"direct": {"color": OKABE_ITO["blue"], "marker": "o"},
 def cost_figure(cost):
     """Worst error against each hardware cost (:data:`cubispec.report.cost.AXES`), every unit a
     numbered point, each axis's front ringed; ``None`` without points."""
-    from matplotlib.lines import Line2D
     from cubispec.report.cost import AXES
     pts = cost["points"]
     if not pts:
@@ -357,16 +358,8 @@ def cost_figure(cost):
         ax.set_ylim(*_log_limits([pt["error"] for pt in shown], 0.3))
         ax.set_title(f"error against {title.split(' (')[0].split(':')[0]}")
         _label_points(ax, [(numbers[pt["id"]], pt[axis], pt["error"]) for pt in shown])
-    handles = []
-    for pt in pts:
-        st = STRUCTURE_STYLE.get(pt["structure"], STRUCTURE_STYLE["direct"])
-        handles.append(Line2D([], [], ls="none", marker=st["marker"], color=st["color"],
-                              markeredgecolor=OKABE_ITO["black"], markeredgewidth=0.6, markersize=6.5,
-                              label=f"{numbers[pt['id']]}  {pt['label']}"))
-    handles.append(Line2D([], [], ls="--", color=OKABE_ITO["black"], lw=0.9, marker="o", markersize=10,
-                          markerfacecolor="none", markeredgecolor=OKABE_ITO["black"],
-                          label="ringed: on that cost's front"))
-    _side_key(fig, handles, width=key, title="key: the number beside each point", title_fontsize=8)
+    _numbered_key(fig, [(numbers[pt["id"]], pt["label"], STRUCTURE_STYLE.get(pt["structure"], STRUCTURE_STYLE["direct"]))
+                        for pt in pts], "ringed: on that cost's front", key)
     return fig
 
 

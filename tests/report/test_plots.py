@@ -170,3 +170,30 @@ def test_difference_maps_have_colour_bars_in_the_terms_units(plan):
     tops = sorted(v for im in rows for v in (im["max_diff_fixed"], im["max_diff_schlick"]))
     assert sorted(b.get_ylim()[1] for b in bars) == pytest.approx(tops, rel=1e-12)
     assert all(b.get_ylim()[0] == 0.0 for b in bars)
+
+
+def cost_chart():
+    """Five units, two of them nearly at one point (their labels must not collide)."""
+    pts = [{"id": f"u{k}", "label": f"unit {k}", "structure": s, "error": e, "dsp": d, "logic": lg, "latency": lt}
+           for k, (s, e, d, lg, lt) in enumerate([("direct", 0.1077, 13, 2217, 19), ("direct", 0.1081, 13, 1297, 17),
+                                                  ("direct", 0.1079, 14, 2186, 19), ("horner", 0.1077, 8, 1735, 22),
+                                                  ("shifted", 0.1080, 5, 1151, 20)])]
+    fronts = {"dsp": ["u3", "u4"], "logic": ["u3", "u4"], "latency": ["u0", "u1"]}
+    return {"points": pts, "fronts": fronts, "measured": True}
+
+
+def test_the_cost_chart_is_inside_its_edges_labelled_and_numbered():
+    fig = plots.cost_figure(cost_chart())
+    _inside_figure(fig)
+    axes = fig.axes[:3]
+    assert [ax.get_xlabel() for ax in axes] == ["DSP blocks (MULT18X18D)", "logic cells: LUT4 + 2 x CCU2C + FF",
+                                                "latency (clock cycles)"]
+    assert all("x^n" in ax.get_ylabel() for ax in axes)
+    for ax in axes:
+        assert _colours(ax) <= PALETTE
+        labels = [t for t in ax.texts if t.get_text()]
+        numbers = sorted(int(n) for t in labels for n in t.get_text().split(", "))
+        assert numbers == [1, 2, 3, 4, 5], ax.get_xlabel()       # every unit named once
+        r = fig.canvas.get_renderer()
+        boxes = [t.get_window_extent(r) for t in labels]
+        assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:]), ax.get_xlabel()
