@@ -1,0 +1,59 @@
+"""The synthesis matrix: its scenes cover the axes it claims, and its rows and worst ratio
+(the synthesis itself faked: tests/tools/test_ecp5.py runs the real flow)."""
+
+import pytest
+
+from cubispec.analysis import synthesis
+from cubispec.hw.cost import plan_scene, unit_cost
+from cubispec.model.errors import ConfigError
+from cubispec.tools.ecp5 import SynthResult
+from util import ROOT
+
+
+def test_the_matrix_covers_every_axis():
+    paths = synthesis.matrix_scenes(ROOT)
+    assert len(paths) >= 12 and paths[0] == ROOT / "scenes/default.toml"
+    plans = [plan_scene(p) for p in paths]
+    assert {p.cfg.structure for p in plans} == {"direct", "horner", "shifted", "exact"}
+    sizes = [len(p.rom) for p in plans]
+    assert min(sizes) == 1 and max(sizes) >= 16
+    ns = [c.n for p in plans for _, c in p.cubics]
+    assert min(ns) == 1 and max(ns) == 1e4
+    assert any(not p.unit.prune for p in plans) and any(p.unit.user_bits for p in plans)
+    # constant coefficients: one material, pruned, at the timed depth
+    assert any(len(p.rom) == 1 and p.unit.prune and p.unit.schedule == "timed" and
+               unit_cost(p.unit)["const_multipliers"] for p in plans)
+    inputs = [p.cfg.x.width for p in plans]
+    assert min(inputs) <= 12 and max(inputs) >= 20            # narrow and wide
+    assert max(max(w) for p in plans for m in unit_cost(p.unit)["multiplier_widths"].split()
+               for w in [tuple(int(v) for v in m.split(":")[1].split("x"))]) > 36   # products past two limbs
+
+
+def _fake(fmax):
+    def synthesize(text, top, clock_mhz=None, latency=None, label=None, seeds=(1,), **kw):
+        return SynthResult(top=top, device="25k", package="CABGA256", seeds=tuple(seeds), target_mhz=250.0,
+                           clock_mhz=clock_mhz, resources={"lut4": 1, "ccu2c": 2, "ff": 3, "mult18x18d": 4,
+                                                           "dp16kd": 0},
+                           wrapped={}, fmax_by_seed={s: fmax(text) for s in seeds}, critical_path=None,
+                           latency_cycles=latency, tools={})
+    return synthesize
+
+
+def test_rows_ratios_and_the_worst(monkeypatch):
+    paths = synthesis.matrix_scenes(ROOT)[:3]
+    # the bare multiplier at 140 MHz; each unit at a speed of its own Verilog's length
+    speeds = {}
+
+    def fmax(text):
+        return speeds.setdefault(text, 100.0 + 10 * len(speeds))
+    monkeypatch.setattr(synthesis, "synthesize", _fake(fmax))
+    monkeypatch.setattr(synthesis, "synthesize_baseline", lambda **kw: _fake(lambda t: 140.0)("", "bare", **kw))
+    res = synthesis.synth_matrix(paths, seeds=(1, 2), jobs=1, progress=lambda m: None)
+    assert res["baseline"].fmax_mhz == 140.0
+    assert [r["scene"] for r in res["rows"]] == [str(p) for p in paths]
+    for r in res["rows"]:
+        assert r["ratio"] == pytest.approx(r["fmax_mhz"] / 140.0)
+        assert r["dsp18_needed"] == unit_cost(plan_scene(r["scene"]).unit)["dsp18"]
+    assert res["worst"] is min(res["rows"], key=lambda r: r["fmax_mhz"])
+    with pytest.raises(ConfigError, match="jobs must be an integer >= 1, not 0"):
+        synthesis.synth_matrix(paths, jobs=0)
