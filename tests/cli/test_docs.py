@@ -55,3 +55,21 @@ def test_setup_installs_exactly_the_lock_and_follows_it(root):
     # the stamp depends on the lock, so a new lock means a new install
     assert re.search(r"^\$\(STAMP\): .*\$\(LOCK\)", make, re.M)
     assert "--no-deps -r $(LOCK)" in make and "LOCK   := requirements.lock" in make
+
+
+def test_the_default_scenes_cost_table_is_measured(root):
+    """docs/scenes.md's table of the default scene in each structure, from the cost rule and the golden model."""
+    from dataclasses import replace
+    from cubispec.hw.cost import unit_cost
+    from cubispec.model.scene import load_scene, plan
+    from cubispec.report.synthesis import whole_range_error
+    text = (root / "docs/scenes.md").read_text()
+    scene = load_scene(root / "scenes/default.toml")
+    assert plan(scene).cfg.structure == "direct"            # "the scene's" row
+    for structure in ("direct", "horner", "shifted"):
+        p = plan(replace(scene, datapath={**scene.datapath, "structure": structure}))
+        c = unit_cost(p.unit)
+        row = re.search(rf"^\| {structure}[^|]* \| (\d+) \| (\d+) \| (\d+) \| ([\d.]+) \|$", text, re.M)
+        assert row, structure
+        assert [int(v) for v in row.groups()[:3]] == [c["dsp18"], c["latency"], c["register_bits"]], structure
+        assert row.group(4) == f"{whole_range_error(p):.5f}", structure
