@@ -27,18 +27,26 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def margin(rows, resolution):
-    """The pair nearest the resolution line: ``(ratio / resolution, a, b)``."""
+    """The closest call of a material: ``(ratio / resolution, a, b)``.
+
+    A row ``b`` leaves the front when some row ``a`` at least as accurate is
+    faster by the resolution (and beyond the spreads); its strongest such
+    ``a`` is the one of the greatest median ratio ``t_b / t_a``. The closest
+    call is the row whose strongest ratio lies nearest the resolution: a
+    margin near 1 is a row that the next run may move on or off the front.
+    """
     timed = [r for r in rows if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
     best = None
-    for a in timed:
-        for b in timed:
-            if a is b or a["pareto_error"] > b["pareto_error"] or a["time_per_eval_s"] >= b["time_per_eval_s"]:
-                continue
-            if a["time_spread_s"][0] == a["time_spread_s"][1] and b["time_spread_s"][0] == b["time_spread_s"][1]:
-                continue    # two exact times: no measurement to be unsure of
-            m = b["time_per_eval_s"] / a["time_per_eval_s"] / resolution
-            if best is None or abs(math.log(m)) < abs(math.log(best[0])):
-                best = (m, a["id"], b["id"])
+    for b in timed:
+        rivals = [a for a in timed if a is not b and a["pareto_error"] <= b["pareto_error"]
+                  and not (a["time_spread_s"][0] == a["time_spread_s"][1]
+                           and b["time_spread_s"][0] == b["time_spread_s"][1])]   # two exact times: sure
+        if not rivals:
+            continue
+        a = max(rivals, key=lambda a: b["time_per_eval_s"] / a["time_per_eval_s"])
+        m = b["time_per_eval_s"] / a["time_per_eval_s"] / resolution
+        if best is None or abs(math.log(m)) < abs(math.log(best[0])):
+            best = (m, a["id"], b["id"])
     return best
 
 

@@ -61,10 +61,12 @@ CASES = (
          _HEAD + _materials(("linear", 1, None), ("square", 2, None)), ("cutoff",)),
     Case("exact-1", "one material, n = 1: y = x, neither a square nor a cutoff",
          _HEAD + _materials(("linear", 1, None)), ("cutoff", "x*x")),
-    Case("one-material", "one material (n = 45), its codes constants in both units: the clamp's lower "
-         "side can never act",
+    Case("one-material", "one material (n = 45), its codes constants in both units (at depth 4 each product "
+         "by a constant is the same adder tree in both): the clamp's lower side can never act, and its "
+         "comparator's register goes; the rest of the cell count moves by a few cells either way",
          _HEAD + _materials(("plastic", 45, None)), ("clamp_low",)),
-    Case("two-entry-rom", "the same material twice, as a two-entry ROM: its equal fields become constants",
+    Case("two-entry-rom", "the same material twice, as a two-entry ROM: its equal fields become constants "
+         "(and their products adder trees: fewer cells, more flip-flops)",
          _HEAD + _materials(("plastic", 45, None), ("plastic2", 45, None)), ("rom.b", "rom.c")),
     Case("clamp-idle", "two tuned materials (n = 5, 45) whose sum never leaves [0, 1]: no clamp at all",
          _HEAD + _materials(("rubber", 5, "tuned"), ("plastic", 45, "tuned")), ("clamp_low", "clamp_high")),
