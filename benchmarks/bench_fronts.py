@@ -26,12 +26,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def margin(rows, resolution):
+def margin(rows, resolution, exact_resolution):
     """The closest call of a material: ``(ratio / resolution, a, b)``.
 
     A row ``b`` leaves the front when some row ``a`` at least as accurate is
     faster by the resolution (and beyond the spreads); its strongest such
-    ``a`` is the one of the greatest median ratio ``t_b / t_a``. The closest
+    ``a`` is the one of the greatest median ratio ``t_b / t_a`` over the
+    resolution of the pair. The closest
     call is the row whose strongest ratio lies nearest the resolution: a
     margin near 1 is a row that the next run may move on or off the front.
     """
@@ -43,8 +44,11 @@ def margin(rows, resolution):
                            and b["time_spread_s"][0] == b["time_spread_s"][1])]   # two exact times: sure
         if not rivals:
             continue
-        a = max(rivals, key=lambda a: b["time_per_eval_s"] / a["time_per_eval_s"])
-        m = b["time_per_eval_s"] / a["time_per_eval_s"] / resolution
+        def closeness(a):
+            exact = a["time_spread_s"][0] == a["time_spread_s"][1] or b["time_spread_s"][0] == b["time_spread_s"][1]
+            return b["time_per_eval_s"] / a["time_per_eval_s"] / (exact_resolution if exact else resolution)
+        a = max(rivals, key=closeness)
+        m = closeness(a)
         if best is None or abs(math.log(m)) < abs(math.log(best[0])):
             best = (m, a["id"], b["id"])
     return best
@@ -58,7 +62,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     from cubispec.model.scene import load_scene, plan as make_plan
     from cubispec.report.build import build_report
-    from cubispec.report.front import TIME_RESOLUTION
+    from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION
     all_same = True
     for path in args.scenes:
         plan = make_plan(load_scene(path))
@@ -71,7 +75,7 @@ def main(argv=None):
             print(f"run {k + 1}: hardware {rep['hardware']['clock_mhz']:.1f} MHz "
                   f"({'assumed' if rep['hardware']['assumed'] else 'measured'})")
             for m in rep["materials"]:
-                m_, a, b = margin(m["rows"], TIME_RESOLUTION)
+                m_, a, b = margin(m["rows"], TIME_RESOLUTION, EXACT_RESOLUTION)
                 ref = next(r for r in m["rows"] if r["id"] == f"cubic-{m['variant']}")["time_per_eval_s"]
                 ratios = " ".join(f"{r['id']} {r['time_per_eval_s'] / ref:.2f}" for r in m["rows"]
                                   if r["time_per_eval_s"] is not None and r["kind"] != "fixed")

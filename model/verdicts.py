@@ -18,10 +18,12 @@ VERDICTS = {
     REFUSED: "the input is not accepted (a scene, width, budget or flag outside what the format allows, or a "
              "fit that cannot be made): nothing is computed for it, and a command exits with status 2",
     "on the front": "on the Pareto front: no other method is at least as accurate and faster beyond both "
-                    "time spreads and by at least 1.25x in the medians (for hardware costs, exact counts: "
+                    "time spreads and by at least 1.25x in the medians (4x between a measured time and the hardware "
+                    "row's exact one; for hardware costs, exact counts: "
                     "no other unit is at least as accurate for at most the cost)",
     TIE: "one method is at least as accurate and has the lower median time, but not beyond both spreads "
-         "and 1.25x: the measurements cannot tell the two apart, and neither dominates",
+         "and 1.25x (4x against the hardware row): the measurements cannot tell the two apart, and "
+         "neither dominates",
     "PASS": "the simulated RTL gave the golden model's output code for every vector (exit 0; FAIL: exit 1)",
     "PROVEN": "the formal proof's BMC, induction and cover all passed (FAILED: a trace from reset breaks a "
               "property; NOT PROVEN: the induction fails without such a trace; both exit 1)",

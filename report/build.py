@@ -33,6 +33,8 @@ report is measured once per round, in turn (:func:`time_methods`), so that
 the machine's busy spells fall on all of them alike. A row dominates
 another only if it is at least as accurate and faster beyond both spreads,
 by at least :data:`~cubispec.report.front.TIME_RESOLUTION` in the medians
+(:data:`~cubispec.report.front.EXACT_RESOLUTION` against the hardware row's
+exact time, which does not drift with the machine)
 (:func:`~cubispec.report.front.pareto_front`); else the two tie. The hardware
 row is a pipelined unit with one result per clock: time per result
 ``1 / clock``, latency in cycles from ``hw.unit.structure``. The clock is the
@@ -60,11 +62,11 @@ from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, outpu
 from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
-from cubispec.report.front import TIME_RESOLUTION, dominates, pareto_front
+from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, dominates, pareto_front
 from cubispec.report.html import image_entries, render_html
 from cubispec.report.plots import _plot_cost, _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 
-__all__ = ["DEFAULT_DELTAS", "TIME_RESOLUTION", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
+__all__ = ["DEFAULT_DELTAS", "TIME_RESOLUTION", "EXACT_RESOLUTION", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
            "time_methods", "time_section", "dominates", "pareto_front", "machine", "material_section", "cached_fmax",
            "synthesized_fmax", "build_report"]
 
@@ -575,8 +577,9 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
                                  "time of runs x batch evaluations / (runs x batch); the methods measured "
                                  "in turn, once per round; a method dominates another only if it is at least "
                                  "as accurate, its slowest measurement is faster than the other's fastest, and "
-                                 f"its median {TIME_RESOLUTION:g}x faster or more, else the two tie"),
-                   "time_resolution": TIME_RESOLUTION,
+                                 f"its median {TIME_RESOLUTION:g}x faster or more ({EXACT_RESOLUTION:g}x against the "
+                                 "hardware row's exact time), else the two tie"),
+                   "time_resolution": TIME_RESOLUTION, "exact_resolution": EXACT_RESOLUTION,
                    "machine": machine(),
                    "exact_path_batch": EXACT_PATH_BATCH},
         "deltas": list(deltas), "structures": list(structures), "materials": materials, "cost": cost,

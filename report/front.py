@@ -9,7 +9,7 @@ report's run-time fronts and its hardware-cost fronts.
 
 import math
 
-__all__ = ["TIME_RESOLUTION", "dominates", "pareto_front"]
+__all__ = ["TIME_RESOLUTION", "EXACT_RESOLUTION", "dominates", "pareto_front"]
 
 
 #: Measured costs closer than this factor are not told apart. The report
@@ -20,6 +20,14 @@ __all__ = ["TIME_RESOLUTION", "dominates", "pareto_front"]
 TIME_RESOLUTION = 1.25
 
 
+#: A measured cost against an exact one (a software time against the hardware
+#: row's 1 / clock) must be this far apart. Timing the methods in turn keeps
+#: their ratios to one another, but not their ratio to a fixed number: one
+#: method's median moved by up to 1.8x between runs in a row here, so a pair
+#: measured on either side of that drift can be 1.8^2 = 3.2x apart.
+EXACT_RESOLUTION = 4.0
+
+
 def _exact(c):
     return c[0] == c[2]
 
@@ -28,7 +36,8 @@ def _cheaper(a, b):
     """Whether cost ``a`` is below cost ``b`` beyond what measuring can tell."""
     if _exact(a) and _exact(b):
         return a[1] < b[1]
-    return a[2] < b[0] and b[1] >= TIME_RESOLUTION * a[1]
+    factor = TIME_RESOLUTION if not (_exact(a) or _exact(b)) else EXACT_RESOLUTION
+    return a[2] < b[0] and b[1] >= factor * a[1]
 
 
 def dominates(a, b):
@@ -37,7 +46,8 @@ def dominates(a, b):
     Between two exact costs, as usual: at most the cost and the error, and
     below in one. Where a cost is measured, ``a`` must be at least as
     accurate and cheaper beyond both spreads (its greatest measurement below
-    ``b``'s least) and by at least :data:`TIME_RESOLUTION` in the medians.
+    ``b``'s least) and by at least :data:`TIME_RESOLUTION` in the medians
+    (:data:`EXACT_RESOLUTION` when the other cost is exact).
     """
     (ca, ea), (cb, eb) = a, b
     if _exact(ca) and _exact(cb):

@@ -14,7 +14,7 @@ import html
 import struct
 
 from cubispec.model.verdicts import MEETS, REFUSED, VERDICTS
-from cubispec.report.front import TIME_RESOLUTION
+from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION
 from cubispec.report.plots import point_numbers
 
 __all__ = ["render_html", "image_entries"]
@@ -118,7 +118,9 @@ def _material_html(sec, images):
              "Rows on the Pareto front (time, whole-range max abs) are highlighted; # is the row's number "
              "in the Pareto plot. A time is the median of its measurements, with the least and the greatest "
              "below it. A row dominates another only if it is at least as accurate, faster beyond both "
-             f"spreads, and {TIME_RESOLUTION:g}x faster or more in the medians; where it is at least as "
+             f"spreads, and {TIME_RESOLUTION:g}x faster or more in the medians ({EXACT_RESOLUTION:g}x between "
+             "a measured time and the hardware row's exact one, which does not drift with the machine); "
+             "where it is at least as "
              "accurate and faster by less, the two tie and both stay on the front.</p>"]
     numbers = point_numbers(sec)
     head = ["#", "method", "whole max abs", "epicentre max rel", "blooming max abs", "mean abs", "time / result",

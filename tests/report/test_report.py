@@ -212,7 +212,7 @@ def test_json_agrees_with_the_model(run, small_plan):
 
 def test_pareto_front_is_the_non_dominated_set(run):
     assert run["json"]["timing"]["machine"]["numpy"] == np.__version__
-    res = run["json"]["timing"]["time_resolution"]
+    res, exact_res = run["json"]["timing"]["time_resolution"], run["json"]["timing"]["exact_resolution"]
     for sec in run["json"]["materials"]:
         pts = [(r["id"], r["time_spread_s"], r["time_per_eval_s"], r["pareto_error"]) for r in sec["rows"]
                if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
@@ -223,7 +223,8 @@ def test_pareto_front_is_the_non_dominated_set(run):
             # dominated: another at least as accurate, exact times both and one better; or its slowest
             # measurement beats this one's fastest with the medians res apart
             dominated = any(e2 <= e and ((lo2 == hi2 and lo == hi and (t2 < t or e2 < e) and t2 <= t)
-                                         or (not (lo2 == hi2 and lo == hi) and hi2 < lo and t >= res * t2))
+                                         or (not (lo2 == hi2 and lo == hi) and hi2 < lo
+                                             and t >= (res if lo2 < hi2 and lo < hi else exact_res) * t2))
                             for j, (lo2, hi2), t2, e2 in pts if j != i)
             assert (i in front) == (not dominated), i
         assert {r["id"] for r in sec["rows"] if r["on_front"]} == front
@@ -238,6 +239,7 @@ def test_pareto_front_function():
     # c's times overlap b's: b is more accurate but not faster beyond both spreads, so they tie
     pts[2] = ("c", (1.9, 2.2, 2.6), 0.7)
     pts[1] = ("b", (1.5, 1.8, 2.1), 0.5)
+    pts[3] = ("d", (2.9, 3.0, 3.1), 0.5)     # measured too: b beats it beyond the spreads and 1.25x
     front, ties = rep.pareto_front(pts)
     assert front == ["a", "b", "c", "e", "g"] and ties == {"b": ["c"], "c": ["b"]}
     # an equal error and an overlapping time tie too; a faster one beyond the spread dominates
@@ -246,9 +248,12 @@ def test_pareto_front_function():
     # beyond both spreads, but the medians closer than the resolution (1.25x): a tie
     close = [("x", (1.0, 1.1, 1.2), 0.3), ("y", (1.25, 1.3, 1.4), 0.4)]
     assert 1.3 / 1.1 < rep.TIME_RESOLUTION and rep.pareto_front(close) == (["x", "y"], {"x": ["y"], "y": ["x"]})
-    # an exact time (the hardware row's) against a measured one obeys the same rule
-    assert rep.pareto_front([("hw", (7.7,) * 3, 0.05), ("sw", (4.0, 5.0, 6.0), 0.04)])[0] == ["sw"]
-    assert rep.pareto_front([("hw", (7.7,) * 3, 0.05), ("sw", (6.5, 7.0, 7.5), 0.04)])[0] == ["hw", "sw"]
+    # an exact time (the hardware row's) against a measured one: 4x apart, for the measured one drifts
+    assert rep.EXACT_RESOLUTION == 4.0
+    assert rep.pareto_front([("hw", (7.7,) * 3, 0.05), ("sw", (4.0, 5.0, 6.0), 0.04)])[0] == ["hw", "sw"]
+    assert rep.pareto_front([("hw", (7.7,) * 3, 0.05), ("sw", (1.5, 1.8, 1.9), 0.04)])[0] == ["sw"]
+    assert rep.pareto_front([("sw", (31.0, 32.0, 33.0), 0.05), ("hw", (7.7,) * 3, 0.05)])[0] == ["hw"]
+    assert rep.pareto_front([("sw", (29.0, 30.0, 31.0), 0.05), ("hw", (7.7,) * 3, 0.05)])[0] == ["sw", "hw"]
 
 
 def test_time_methods_sizes_each_measurement_and_interleaves_the_methods(monkeypatch):
