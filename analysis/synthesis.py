@@ -200,7 +200,6 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., pr
     progress = progress or _progress
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")
-    check_options(device, "CABGA256", seeds, None, TARGET_MHZ)
     base = synthesize_baseline(device=device, seeds=seeds, cache_dir=cache_dir, progress=progress)
     work = [(str(p), tuple(seeds), cache_dir, device) for p in paths]
     if jobs == 1:

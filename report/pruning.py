@@ -48,12 +48,16 @@ def _materials(*specs):
 @dataclass(frozen=True)
 class Case:
     """One scene of the table: a short name, what it shows, the scene text,
-    and the pruning steps it must show (a subset of the unit's ``pruned``)."""
+    the pruning steps it must show (a subset of the unit's ``pruned``), and
+    whether they remove cells: at depth 4 a pruning that leaves the constant
+    products' adder trees alike in both units (one material) removes a
+    comparator's register, while Yosys's cells move by a few either way."""
 
     name: str
     shows: str
     scene: str
     expect: tuple
+    removes_cells: bool = True
 
 
 CASES = (
@@ -64,7 +68,7 @@ CASES = (
     Case("one-material", "one material (n = 45), its codes constants in both units (at depth 4 each product "
          "by a constant is the same adder tree in both): the clamp's lower side can never act, and its "
          "comparator's register goes; the rest of the cell count moves by a few cells either way",
-         _HEAD + _materials(("plastic", 45, None)), ("clamp_low",)),
+         _HEAD + _materials(("plastic", 45, None)), ("clamp_low",), removes_cells=False),
     Case("two-entry-rom", "the same material twice, as a two-entry ROM: its equal fields become constants "
          "(and their products adder trees: fewer cells, more flip-flops)",
          _HEAD + _materials(("plastic", 45, None), ("plastic2", 45, None)), ("rom.b", "rom.c")),

@@ -18,13 +18,13 @@ def test_each_pruning_removes_cells(res, case):
     generic, pruned = res[case.name]
     assert generic.pruned == () and not generic.prune
     assert set(case.expect) <= set(pruned.pruned), pruned.pruned
-    if case.name == "one-material":
-        # only the clamp's lower side goes: its comparator's register; Yosys's generic cells around the
-        # (identical) adder trees of the constant products move by a few either way
-        assert pruned.flip_flops < generic.flip_flops and abs(pruned.cells - generic.cells) <= 0.01 * generic.cells
-    else:
+    if case.removes_cells:
         assert pruned.cells < generic.cells, (case.name, generic.cells, pruned.cells)
-    if not any(p in ("rom.a", "rom.b", "rom.c", "rom.q1", "rom.q2", "rom.q3") for p in pruned.pruned):
+    else:
+        # only a comparator's register goes; Yosys's generic cells around the (identical) adder trees
+        # of the constant products move by a few either way
+        assert pruned.flip_flops < generic.flip_flops and abs(pruned.cells - generic.cells) <= 0.01 * generic.cells
+    if not any(p in ("rom.a", "rom.b", "rom.c") for p in pruned.pruned):
         # a coefficient made constant turns its products into registered adder trees (more flip-flops,
         # fewer cells); every other pruning only removes registers
         assert pruned.flip_flops <= generic.flip_flops
