@@ -315,7 +315,7 @@ def _numbered_key(fig, entries, ring, width):
     _side_key(fig, handles, width=width, title="key: the number beside each point", title_fontsize=8)
 
 
-#: Colour and marker of each evaluation structure in the cost chart.
+#: Colour and marker of each evaluation structure (``model.datapath.ALL_STRUCTURES``) in the cost chart.
 STRUCTURE_STYLE = {"direct": {"color": OKABE_ITO["blue"], "marker": "o"},
                    "horner": {"color": OKABE_ITO["vermillion"], "marker": "s"},
                    "shifted": {"color": OKABE_ITO["bluish green"], "marker": "^"},
@@ -342,7 +342,7 @@ def cost_figure(cost):
             ax.text(0.5, 0.5, "not synthesised\n(--no-synth)", transform=ax.transAxes, ha="center", va="center")
             continue
         for pt in shown:
-            st = STRUCTURE_STYLE.get(pt["structure"], STRUCTURE_STYLE["direct"])
+            st = STRUCTURE_STYLE[pt["structure"]]
             ax.scatter(pt[axis], pt["error"], s=48, color=st["color"], marker=st["marker"],
                        edgecolors=OKABE_ITO["black"], linewidths=0.6, zorder=3)
             if pt["id"] in cost["fronts"][axis]:
@@ -358,8 +358,8 @@ def cost_figure(cost):
         ax.set_ylim(*_log_limits([pt["error"] for pt in shown], 0.3))
         ax.set_title(f"error against {title.split(' (')[0].split(':')[0]}")
         _label_points(ax, [(numbers[pt["id"]], pt[axis], pt["error"]) for pt in shown])
-    _numbered_key(fig, [(numbers[pt["id"]], pt["label"], STRUCTURE_STYLE.get(pt["structure"], STRUCTURE_STYLE["direct"]))
-                        for pt in pts], "ringed: on that cost's front", key)
+    _numbered_key(fig, [(numbers[pt["id"]], pt["label"], STRUCTURE_STYLE[pt["structure"]]) for pt in pts],
+                  "ringed: on that cost's front", key)
     return fig
 
 

@@ -197,3 +197,8 @@ def test_the_cost_chart_is_inside_its_edges_labelled_and_numbered():
         r = fig.canvas.get_renderer()
         boxes = [t.get_window_extent(r) for t in labels]
         assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:]), ax.get_xlabel()
+
+
+def test_every_structure_has_a_cost_chart_style():
+    from cubispec.model.datapath import ALL_STRUCTURES
+    assert set(plots.STRUCTURE_STYLE) == set(ALL_STRUCTURES)
