@@ -6,9 +6,23 @@ the sense given here: ``demo``, ``report`` (its legend is :data:`VERDICTS`),
 width cannot meet is said in numbers, with its fix (:func:`floor_cause`).
 """
 
-__all__ = ["VERDICTS", "MEETS", "EXCEEDS", "REFUSED", "TIE", "floor_cause", "legend_lines"]
+__all__ = ["VERDICTS", "MEETS", "EXCEEDS", "REFUSED", "TIE", "TIME_RESOLUTION", "EXACT_RESOLUTION", "floor_cause",
+           "legend_lines"]
 
 MEETS, EXCEEDS, REFUSED, TIE = "meets", "exceeds", "refused", "tie"
+
+#: Two measured times closer than this factor are not told apart (the fronts of
+#: ``report.front``). The report times its methods interleaved
+#: (``report.build.time_methods``), so a busy spell moves them all alike, but in
+#: one run two methods that do the same work still measured up to 1.17x apart here.
+TIME_RESOLUTION = 1.25
+
+#: A measured time against an exact one (a software time against the hardware
+#: row's 1 / clock) must be this far apart. Timing the methods in turn keeps
+#: their ratios to one another, but not their ratio to a fixed number: one
+#: method's median moved by up to 1.8x between runs in a row here, so a pair
+#: measured on either side of that drift can be 1.8^2 = 3.2x apart.
+EXACT_RESOLUTION = 4.0
 
 #: ``{word: what it means}``, in the order a legend shows them.
 VERDICTS = {
@@ -18,12 +32,12 @@ VERDICTS = {
     REFUSED: "the input is not accepted (a scene, width, budget or flag outside what the format allows, or a "
              "fit that cannot be made): nothing is computed for it, and a command exits with status 2",
     "on the front": "on the Pareto front: no other method is at least as accurate and faster beyond both "
-                    "time spreads and by at least 1.25x in the medians (4x between a measured time and the hardware "
-                    "row's exact one; for hardware costs, exact counts: "
+                    f"time spreads and by at least {TIME_RESOLUTION:g}x in the medians ({EXACT_RESOLUTION:g}x "
+                    "between a measured time and the hardware row's exact one; for hardware costs, exact counts: "
                     "no other unit is at least as accurate for at most the cost)",
     TIE: "one method is at least as accurate and has the lower median time, but not beyond both spreads "
-         "and 1.25x (4x against the hardware row): the measurements cannot tell the two apart, and "
-         "neither dominates",
+         f"and {TIME_RESOLUTION:g}x ({EXACT_RESOLUTION:g}x against the hardware row): the measurements cannot "
+         "tell the two apart, and neither dominates",
     "PASS": "the simulated RTL gave the golden model's output code for every vector (exit 0; FAIL: exit 1)",
     "PROVEN": "the formal proof's BMC, induction and cover all passed (FAILED: a trace from reset breaks a "
               "property; NOT PROVEN: the induction fails without such a trace; both exit 1)",

@@ -4,28 +4,16 @@ A point is ``(id, (lo, median, hi) or None, error)``: a cost as the least,
 median and greatest of its measurements (a run time), or as one exact value
 with ``lo == median == hi`` (a count of DSP blocks, a hardware clock's
 period), and an error. One rule of dominance (:func:`dominates`) serves the
-report's run-time fronts and its hardware-cost fronts.
+report's run-time fronts and its hardware-cost fronts. Its two factors are
+part of what "on the front" and "tie" mean, so they live with those words
+(:mod:`cubispec.model.verdicts`).
 """
 
 import math
 
+from cubispec.model.verdicts import EXACT_RESOLUTION, TIME_RESOLUTION
+
 __all__ = ["TIME_RESOLUTION", "EXACT_RESOLUTION", "dominates", "pareto_front"]
-
-
-#: Measured costs closer than this factor are not told apart. The report
-#: times its methods interleaved (``report.build.time_methods``), so a busy
-#: spell moves them all alike, but in one run two methods that do the same
-#: work still measured up to 1.17x apart here, and one method's median moved
-#: by up to 1.4x from run to run.
-TIME_RESOLUTION = 1.25
-
-
-#: A measured cost against an exact one (a software time against the hardware
-#: row's 1 / clock) must be this far apart. Timing the methods in turn keeps
-#: their ratios to one another, but not their ratio to a fixed number: one
-#: method's median moved by up to 1.8x between runs in a row here, so a pair
-#: measured on either side of that drift can be 1.8^2 = 3.2x apart.
-EXACT_RESOLUTION = 4.0
 
 
 def _exact(c):
