@@ -546,8 +546,7 @@ def synthesize(verilog_text, top, device="25k", package="CABGA256", clock_mhz=No
         step = _yosys(verilog_text, top, wrapper, facts, tools, cache_dir, cached_only, progress, label, work)
         if step is None:
             return None
-        ydata, netlist_path, yosys_cached = step
-        all_cached = yosys_cached
+        ydata, netlist_path, all_cached = step
         netlist = netlist_path.read_bytes()
         nhash = hashlib.sha256(netlist).hexdigest()
         # Which seeds the cache holds for this netlist on this device: a later
