@@ -62,12 +62,12 @@ from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, outpu
 from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
-from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, dominates, pareto_front
+from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, pareto_front
 from cubispec.report.html import image_entries, render_html
 from cubispec.report.plots import _plot_cost, _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 
-__all__ = ["DEFAULT_DELTAS", "TIME_RESOLUTION", "EXACT_RESOLUTION", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
-           "time_methods", "time_section", "dominates", "pareto_front", "machine", "material_section", "cached_fmax",
+__all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
+           "time_methods", "time_section", "machine", "material_section", "cached_fmax",
            "synthesized_fmax", "build_report"]
 
 
