@@ -113,7 +113,7 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
         depths = list(range(max_stages + 1))
         clock = clock_mhz
     for k in depths:
-        text, latency = unit_verilog(plan.unit.replace(multiplier_stages=k))
+        text, latency = unit_verilog(plan.unit.at_depth(k))
         tried[k] = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                               label=f"unit, multiplier_stages = {k}", **opts)
         if clock_mhz is not None and tried[k].fmax_mhz >= clock_mhz:
@@ -130,7 +130,7 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
     from cubispec.hw.cost import unit_cost
     return {"unit": unit, "stages": stages, "tried": tried, "choice": choice, "baseline": base,
             "ratio": unit.fmax_mhz / base.fmax_mhz if base else None,
-            "dsp18_needed": unit_cost(plan.unit.replace(multiplier_stages=stages))["dsp18"]}
+            "dsp18_needed": unit_cost(plan.unit.at_depth(stages))["dsp18"]}
 
 
 def scene_report(out, scene_path):

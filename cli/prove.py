@@ -55,7 +55,7 @@ def formal_record(res, spec, scene):
     from cubispec.sim.formal import SOLVERS
     d = res.as_dict()
     d.update(verdict=res.verdict, summary=res.describe(), scene=str(scene),
-             multiplier_stages=spec.multiplier_stages, prune=spec.prune, user_bits=spec.user_bits,
+             multiplier_stages=spec.multiplier_stages, prune=spec.prune, user_bits=spec.user_bits, dsp=spec.dsp,
              materials=len(spec.rom), structure=spec.cfg.structure,
              tools={**versions(), SOLVERS[res.solver]: metadata.version(SOLVERS[res.solver])})
     return d
@@ -74,7 +74,7 @@ def cmd_prove(args):
     from cubispec.hw.verilog import emit
     output_dir(args.output)
     p = plan_of(args.scene)
-    spec = p.unit if args.depth is None else p.unit.replace(multiplier_stages=args.depth)
+    spec = p.unit if args.depth is None else p.unit.at_depth(args.depth)
     res, files = run_formal(spec, args.solver, args.bmc_depth, deep=args.deep)
     files, record = formal_files(res, spec, args.scene, files)
     emit(spec, args.output, extra=files)

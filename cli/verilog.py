@@ -57,7 +57,7 @@ def depth_for_clock(p, clock, seeds):
     synthesis of :func:`cubispec.analysis.synthesis.synth_scene`."""
     from cubispec.analysis.synthesis import synth_scene
     out = synth_scene(p, clock_mhz=clock, seeds=tuple(range(1, seeds + 1)), baseline=False)
-    return p.unit.replace(multiplier_stages=out["stages"]), out["choice"]
+    return p.unit.at_depth(out["stages"]), out["choice"]
 
 
 def write_unit(p, args, extra=None, spec=None):

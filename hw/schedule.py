@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 
 from .arith import fit, round_to, round_window
+from .ecp5 import INPUT_REGISTERS, OPERAND_BITS, dsp_product
 
 __all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
            "schedule_for", "register_name", "csd_digits"]
@@ -79,10 +80,14 @@ def register_name(stage, hold):
 @dataclass(frozen=True)
 class RegisterStage:
     """One rank of pipeline registers: its name and the width of what it holds
-    (``valid`` included; ``rom`` is the ROM read port's data register)."""
+    (``valid`` included; ``rom`` is the ROM read port's data register);
+    ``inside``: the registers of this rank inside vendor primitives, as
+    ``(instance.register, width)`` with the register names of their
+    simulation models (not fabric flip-flops, so not in :attr:`bits`)."""
 
     name: str
     holds: tuple  # ((value name, width), ...)
+    inside: tuple = ()
 
     @property
     def bits(self):
@@ -149,6 +154,7 @@ class Schedule:
         self.m, self.ce, self.structure = m, ce, structure
         self.holds = {}        # rank -> [(name, width), ...]
         self.delays = {}       # (id(staged), rank) -> (staged, delayed Value)
+        self.inside = {}       # rank -> [(instance.register, width), ...] inside primitives
         self.multipliers = []
 
     # -- what differs between the schedules ---------------------------------
@@ -299,7 +305,7 @@ class Schedule:
             if user is not None:
                 user = user_reg
             records.append(RegisterStage(stage, tuple(holds) + tuple(self.holds.get(r, ()))
-                                         + tuple(extra.get(r, ()))))
+                                         + tuple(extra.get(r, ())), tuple(self.inside.get(r, ()))))
         return valid, user, records
 
 
@@ -351,7 +357,19 @@ class Levels(Schedule):
 
 
 class Timed(Schedule):
-    """Timing-driven ranks: limb-split DSP products, one carry chain per rank."""
+    """Timing-driven ranks: limb-split DSP products, one carry chain per rank.
+
+    ``dsp``: ``"inferred"`` registers each DSP's operands in fabric flip-flops
+    beside a ``*``; ``"ecp5"`` makes each limb product a ``MULT18X18D`` whose
+    input registers hold them (:func:`~cubispec.hw.ecp5.dsp_product`; the
+    vendor primitive when ``primitive``, else its Amaranth behaviour). The
+    ranks are the same either way.
+    """
+
+    def __init__(self, m, ce, structure, dsp="inferred", primitive=False):
+        super().__init__(m, ce, structure)
+        self.dsp, self.primitive = dsp, primitive
+        self.dsp_count = 0
 
     def reg_prefix(self, rank):
         return "in" if rank == 1 else f"t{rank}"
@@ -399,12 +417,19 @@ class Timed(Schedule):
                 shift = sa + sb
                 if shift >= hi:
                     continue
-                # Each DSP reads its own copy of its operand limbs, registered
-                # next to it (kept apart by synthesis): no operand register fans
-                # out across the DSP column.
-                ra, rb = (op if isinstance(op, Const) else
-                          self.reg(Staged(op, rank, f"op_{tag}"), keep=True).value for op in (la, lb))
-                terms.append((self.reg(Staged(_mod(ra * rb, hi - shift), rank + 1, f"pp_{tag}")), shift, False))
+                if self.dsp == "ecp5" and not isinstance(la, Const) and not isinstance(lb, Const):
+                    self.dsp_count += 1
+                    inst = f"dsp{self.dsp_count}_{tag}"
+                    prod = dsp_product(self.m, la, lb, self.ce, inst, self.primitive)
+                    self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", OPERAND_BITS) for r in INPUT_REGISTERS)
+                else:
+                    # Each DSP reads its own copy of its operand limbs, registered
+                    # next to it (kept apart by synthesis): no operand register fans
+                    # out across the DSP column.
+                    ra, rb = (op if isinstance(op, Const) else
+                              self.reg(Staged(op, rank, f"op_{tag}"), keep=True).value for op in (la, lb))
+                    prod = ra * rb
+                terms.append((self.reg(Staged(_mod(prod, hi - shift), rank + 1, f"pp_{tag}")), shift, False))
         if not terms:       # a product whose every term lies above the window: its kept bits are 0
             terms.append((Staged(Const(0, hi), None, f"pp_{tag}"), 0, False))
         while len(terms) > 1:
@@ -445,8 +470,10 @@ def csd_digits(c):
     return out
 
 
-def schedule_for(spec, m, ce):
-    """The :class:`Schedule` of the unit ``spec`` (``spec.schedule``)."""
+def schedule_for(spec, m, ce, primitive=False):
+    """The :class:`Schedule` of the unit ``spec`` (``spec.schedule``);
+    ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
+    Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, ce, spec.cfg.structure)
+        return Timed(m, ce, spec.cfg.structure, spec.dsp, primitive)
     return Levels(m, ce, spec.cfg.structure, spec.multiplier_stages)

@@ -77,6 +77,10 @@ class Structure:
         material (a constant, not stored). Empty with ``prune=False``.
     rom_fields : tuple of str
         The ROM fields the memory stores (in word order; empty without ROM).
+    dsp : str
+        How the limb products are written (``spec.dsp``). With ``"ecp5"`` the
+        operand registers are inside the DSPs, so :attr:`stages` and
+        :attr:`register_bits` leave them out.
     """
 
     multiplier_stages: int
@@ -88,6 +92,7 @@ class Structure:
     structure: str = "direct"
     pruned: tuple = ()
     rom_fields: tuple = ()
+    dsp: str = "inferred"
 
     @property
     def latency(self):
@@ -97,7 +102,7 @@ class Structure:
 
     @property
     def register_bits(self):
-        """Flip-flops of the pipeline, valid bits and the ROM read register included."""
+        """Fabric flip-flops of the pipeline, valid bits and the ROM read register included."""
         return sum(s.bits for s in self.stages)
 
     def as_dict(self):
@@ -107,6 +112,7 @@ class Structure:
             "latency": self.latency,
             "multiplier_stages": self.multiplier_stages,
             "user_bits": self.user_bits,
+            "dsp": self.dsp,
             "multipliers": [{"name": mul.name, "widths": list(mul.widths), "signed": list(mul.signed),
                              "product_width": mul.product_width, "constant": mul.constant}
                             for mul in self.multipliers],
@@ -114,7 +120,7 @@ class Structure:
             "rom_bits": self.rom_bits,
             "rom_fields": list(self.rom_fields),
             "pruned": list(self.pruned),
-            "stages": [{"name": s.name, "holds": dict(s.holds)} for s in self.stages],
+            "stages": [{"name": s.name, "holds": dict(s.holds), "inside": dict(s.inside)} for s in self.stages],
         }
 
 
@@ -206,12 +212,14 @@ def structure(spec):
     _, _, stages = build(p, cfg, rom, UnitPorts.signals(spec), plan)
     width = sum(rom.field_widths()[f] for f in plan.stored)
     return Structure(spec.multiplier_stages, spec.user_bits, len(rom) > 1, tuple(stages), tuple(p.multipliers),
-                     len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored)
+                     len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored, spec.dsp)
 
 
-def build_unit(m, spec, ports):
+def build_unit(m, spec, ports, primitive=False):
     """The unit ``spec`` into the module ``m``, connected to ``ports`` (a
-    :class:`UnitPorts`), clocked and reset by the ``sync`` domain.
+    :class:`UnitPorts`), clocked and reset by the ``sync`` domain;
+    ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
+    Verilog or a vendor platform), else their Amaranth behaviour.
 
     The handshake (``docs/pipeline.md``): one clock enable
     ``ce = ~o_valid | o_ready`` for every register; ``i_ready = ce & ~rst``;
@@ -219,7 +227,7 @@ def build_unit(m, spec, ports):
     """
     ce = Signal()
     plan = _Plan(spec.cfg, spec.rom, spec.prune)
-    out_valid, out_user, _ = build(schedule_for(spec, m, ce), spec.cfg, spec.rom, ports, plan)
+    out_valid, out_user, _ = build(schedule_for(spec, m, ce, primitive), spec.cfg, spec.rom, ports, plan)
     rst = ResetSignal("sync")
     m.d.comb += [
         ports.o_valid.eq(out_valid & ~rst),
@@ -375,6 +383,7 @@ class SpecularUnit(wiring.Component):
                           i_user=pay.user if self.user_bits else None, o_valid=self.o.valid,
                           o_ready=self.o.ready, o_y=Signal(self.cfg.out.width, name="o_y"),
                           o_user=self.o.payload.user if self.user_bits else None)
-        build_unit(m, self._spec, ports)
+        # Amaranth's simulator (platform None) runs the primitives' behaviour.
+        build_unit(m, self._spec, ports, primitive=platform is not None)
         m.d.comb += self.o.payload.y.eq(ports.o_y)
         return m

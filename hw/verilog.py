@@ -29,11 +29,12 @@ from amaranth.hdl import Cat, ClockDomain, Const, Elaboratable, Module, Signal
 from ..model.errors import ConfigError
 from ..tools.files import replace_dir
 from ..tools.versions import versions
+from .ecp5 import SIM_MODEL, SIM_MODEL_FILE
 from .unit import UnitPorts, build_unit, material_width, structure
 
 __all__ = ["TOP", "VERILOG_NAME", "MANIFEST_NAME", "GENERATOR", "MANIFEST_VERSION", "PORTS", "AXIS_PORTS",
            "PORT_STYLES", "check_name", "check_ports", "file_names", "tdata_layout", "port_table", "verilog_text", "manifest",
-           "emit", "ports_of"]
+           "emit", "ports_of", "sim_models"]
 
 TOP = "specular"
 VERILOG_NAME = "specular.v"
@@ -165,7 +166,7 @@ class _Top(Elaboratable):
             y = self.unit_ports.o_y
             pad = len(named["m_axis_tdata"]) - len(y)
             m.d.comb += named["m_axis_tdata"].eq(Cat(y, Const(0, pad)) if pad else y)
-        build_unit(m, self.spec, self.unit_ports)
+        build_unit(m, self.spec, self.unit_ports, primitive=True)
         return m
 
 # Verilator -Wall flags three things in every Amaranth-written module. Each is
@@ -408,6 +409,12 @@ def _materials(rom, materials_meta):
     return out
 
 
+def sim_models(spec):
+    """The files a simulator needs beside the unit's own: the model of the
+    vendor primitive it instantiates (none for a portable unit)."""
+    return (SIM_MODEL_FILE,) if spec.dsp == "ecp5" else ()
+
+
 def _manifest(spec, st, name, style, materials_meta=None):
     cfg, rom = spec.cfg, spec.rom
     fields = {}
@@ -426,7 +433,7 @@ def _manifest(spec, st, name, style, materials_meta=None):
         "manifest_version": MANIFEST_VERSION,
         "top": name,
         "verilog": verilog_name,
-        "written": sorted(file_names(name)),
+        "written": sorted([*file_names(name), *sim_models(spec)]),
         "port_style": style,
         "ports": ports,
         "port_order": list(ports),
@@ -436,6 +443,8 @@ def _manifest(spec, st, name, style, materials_meta=None):
         "schedule": spec.schedule,
         "prune": spec.prune,
         "user_bits": spec.user_bits,
+        "dsp": spec.dsp,
+        "simulation_models": list(sim_models(spec)),
         "structure": st.structure,
         "pruned": list(st.pruned),
         "handshake": ("valid/ready; a transfer happens at a rising edge where valid and ready are "
@@ -546,13 +555,15 @@ def emit(spec, out_dir, materials_meta=None, name=TOP, ports="native", extra=Non
                           f"files of a previous {GENERATOR} verilog; refusing to write into it")
     verilog_name, manifest_name = file_names(name)
     files = dict(extra or {})
-    clash = {verilog_name, manifest_name} & set(files)
+    clash = {verilog_name, manifest_name, *sim_models(spec)} & set(files)
     if clash:
         raise ConfigError(f"extra files must not be named like the unit's own, not {sorted(clash)!r}")
     st = structure(spec)
     data = _manifest(spec, st, name, ports, materials_meta)
     data["written"] = sorted([*data["written"], *files])
     files[verilog_name] = _text(spec, st, name, ports)
+    if sim_models(spec):
+        files[SIM_MODEL_FILE] = SIM_MODEL
     files[manifest_name] = json.dumps(data, indent=2, allow_nan=False) + "\n"
     replace_dir(out_dir, files)
     return data

@@ -17,7 +17,7 @@ from .errors import ConfigError
 from .fit import MAX_N, VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .quantize import build_rom, coefficient_formats, resolve_structure
-from .unit import MAX_USER_BITS, TIMED_STAGES, UnitSpec
+from .unit import DSPS, MAX_USER_BITS, TIMED_STAGES, UnitSpec
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
            "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
@@ -49,6 +49,7 @@ DEFAULTS = {
                                  # 4: the timing-driven pipeline (docs/pipeline.md)
         "prune": True,           # leave out what the ROM proves idle (docs/pipeline.md)
         "user_bits": 0,          # sideband bits carried beside each value (docs/integration.md)
+        "dsp": "inferred",       # or "ecp5": MULT18X18D primitives, their input registers used
         "clock_mhz": 100.0,
         "target": "ecp5-25k",
     },
@@ -120,7 +121,8 @@ class Plan:
     def unit(self):
         """The :class:`~cubispec.model.unit.UnitSpec` of the scene: its
         configuration, ROM, ``multiplier_stages`` and ``prune``, whole."""
-        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune, self.scene.hardware["user_bits"])
+        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune, self.scene.hardware["user_bits"],
+                        self.scene.hardware["dsp"])
 
 
 def load_scene(path):
@@ -189,6 +191,10 @@ def parse_scene(text, path="<scene>"):
         choice(f"datapath.step_rounding.{key}", value, roundings)
     integer("hardware", "multiplier_stages", 0, TIMED_STAGES)
     integer("hardware", "user_bits", 0, MAX_USER_BITS)
+    choice("hardware.dsp", hw["dsp"], DSPS)
+    if hw["dsp"] != "inferred" and hw["multiplier_stages"] != TIMED_STAGES:
+        raise bad("hardware.dsp", f"{hw['dsp']!r} needs multiplier_stages = {TIMED_STAGES} (the timed schedule), "
+                  f"not {hw['multiplier_stages']}")
     clock = hw["clock_mhz"]
     if _finite(clock) is None or clock <= 0:
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")

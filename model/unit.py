@@ -14,7 +14,7 @@ from .datapath import DatapathConfig
 from .errors import ConfigError
 from .rom import Rom
 
-__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "UnitSpec", "require_spec"]
+__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "DSPS", "UnitSpec", "require_spec"]
 
 #: ``multiplier_stages`` from which the unit is scheduled by timing
 #: (``docs/pipeline.md``, "The timing-driven pipeline") instead of by levels.
@@ -29,6 +29,12 @@ MAX_USER_BITS = 64
 #: ``"timed"`` splits every multiplier into DSP-sized limb products and keeps
 #: at most one carry chain per rank (``multiplier_stages`` = 4).
 SCHEDULES = ("levels", "timed")
+
+#: How the timed schedule's limb products are written: ``"inferred"``, as
+#: vendor-neutral ``*`` between fabric registers (synthesis picks the DSP);
+#: ``"ecp5"``, as Lattice ECP5 ``MULT18X18D`` primitives whose own input
+#: registers hold the operands (``hw/ecp5.py``), which Yosys never infers.
+DSPS = ("inferred", "ecp5")
 
 
 @dataclass(frozen=True)
@@ -60,6 +66,7 @@ class UnitSpec:
     multiplier_stages: int = TIMED_STAGES
     prune: bool = True
     user_bits: int = 0
+    dsp: str = "inferred"
 
     def __post_init__(self):
         if not isinstance(self.cfg, DatapathConfig):
@@ -76,6 +83,11 @@ class UnitSpec:
         u = self.user_bits
         if not isinstance(u, int) or isinstance(u, bool) or not 0 <= u <= MAX_USER_BITS:
             raise ConfigError(f"user_bits must be an integer in 0 .. {MAX_USER_BITS}, not {u!r}")
+        if self.dsp not in DSPS:
+            raise ConfigError(f"dsp must be one of {', '.join(map(repr, DSPS))}, not {self.dsp!r}")
+        if self.dsp != "inferred" and self.schedule != "timed":
+            raise ConfigError(f"dsp = {self.dsp!r} needs the timed schedule (multiplier_stages = {TIMED_STAGES}), "
+                              f"not multiplier_stages = {k}")
 
     @property
     def schedule(self):
@@ -86,6 +98,12 @@ class UnitSpec:
     def materials(self):
         """How many materials the unit selects between."""
         return len(self.rom)
+
+    def at_depth(self, multiplier_stages):
+        """This unit at another depth: the vendor DSPs of :attr:`dsp` where
+        that depth's schedule is the timed one, inferred products elsewhere."""
+        dsp = self.dsp if multiplier_stages >= TIMED_STAGES else "inferred"
+        return self.replace(multiplier_stages=multiplier_stages, dsp=dsp)
 
     def replace(self, **changes):
         """A copy with ``changes`` (field names of this class), checked again."""

@@ -376,7 +376,7 @@ def _build(runner, verilog, build_dir, cache_dir, build_args, waves, log_file):
         tmp_build = Path(tempfile.mkdtemp(prefix=build_dir.name + ".tmp-", dir=cache_dir))
         os.environ["MAKEFLAGS"] = makeflags
         try:
-            runner.build(sources=[verilog], hdl_toplevel="specular", build_dir=tmp_build, build_args=build_args,
+            runner.build(sources=[verilog, *models], hdl_toplevel="specular", build_dir=tmp_build, build_args=build_args,
                          timescale=("1ns", "1ps"), waves=waves, log_file=log_file)
         except RuntimeError as e:
             tail = "\n".join(Path(log_file).read_text(errors="replace").splitlines()[-30:])
@@ -496,6 +496,7 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
     cfg, rom = spec.cfg, spec.rom
     manifest = emit(spec, work_dir / "rtl")
     verilog = work_dir / "rtl" / "specular.v"
+    models = [work_dir / "rtl" / f for f in manifest["simulation_models"]]
     latency = manifest["latency"]
 
     material, x = cocotb_stimulus(cfg, rom, vectors, seed)

@@ -269,6 +269,7 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
 
 def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
                    cache_dir, progress, t_build):
+    from ..hw.ecp5 import with_sim_model
     from ..hw.verilog import verilog_text
     from .verilator import build_harness, run_harness
 
@@ -276,7 +277,7 @@ def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_pro
         raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
     with tempfile.TemporaryDirectory(prefix="cubispec-v-") as tmp:
         src = Path(tmp) / "specular.v"
-        src.write_text(verilog_text(spec))
+        src.write_text(with_sim_model(spec, verilog_text(spec)))
         binary = build_harness(src, len(spec.rom), spec.cfg.x.width, spec.cfg.out.width, trace=vcd is not None,
                                cache_dir=cache_dir, user_bits=spec.user_bits)
     build_seconds = time.perf_counter() - t_build

@@ -169,8 +169,10 @@ def _port_width(man, name):
 def _ranks(man):
     """``[(stage, [(hold, register, width), ...]), ...]`` from input to output:
     what each rank holds (valid first), as the manifest lists it, and the
-    Verilog register that holds it."""
-    return [(s["name"], [(h, register_name(s["name"], h), w) for h, w in s["holds"].items()])
+    Verilog register that holds it; then the registers inside the rank's
+    primitives, by their simulation model's hierarchical names."""
+    return [(s["name"], [(h, register_name(s["name"], h), w) for h, w in s["holds"].items()]
+             + [(path, path, w) for path, w in s["inside"].items()])
             for s in man["cost"]["stages"]]
 
 
@@ -557,6 +559,7 @@ def prove_formal(spec, work, solver="yices", bmc_depth=None, verilog=None, progr
     -------
     FormalResult
     """
+    from cubispec.hw.ecp5 import with_sim_model
     from cubispec.hw.verilog import manifest, verilog_text
     _check_solver(solver)
     work = Path(work)
@@ -567,7 +570,7 @@ def prove_formal(spec, work, solver="yices", bmc_depth=None, verilog=None, progr
         bmc_depth = least
     elif isinstance(bmc_depth, bool) or not isinstance(bmc_depth, int) or bmc_depth < least:
         raise ConfigError(f"the BMC depth must be an integer >= latency + {BMC_MARGIN} = {least}, not {bmc_depth!r}")
-    (work / "unit.v").write_text(verilog if verilog is not None else verilog_text(spec))
+    (work / "unit.v").write_text(with_sim_model(spec, verilog if verilog is not None else verilog_text(spec)))
     t0 = time.perf_counter()
     for model, data in (("protocol", False), ("data", True)):
         text, connects = harness_text(man, data)
