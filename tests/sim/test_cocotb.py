@@ -19,6 +19,7 @@ from cubispec.sim.cocotb_bench import ANGLE_STEPS, cocotb_stimulus, run_cocotb
 from cubispec.sim.engines import expected_codes
 from cubispec.model.golden import evaluate_exact
 from cubispec.model.unit import UnitSpec
+from cubispec.hw.unit import structure
 
 BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline", "angle_sweep"}
 
@@ -102,3 +103,17 @@ def test_cocotb_bench_can_fail(cache, tmp_path):
     verdict = _xml_verdict(res.results_xml)
     assert verdict["stream_random_handshake"] is not None
     assert f"first mismatch: vector {k} material {material[k]} x {x[k]}" in res.failures["stream_random_handshake"]
+
+
+def test_cocotb_bench_passes_with_ecp5_primitives(cache, tmp_path):
+    """The unit written with MULT18X18D primitives (``dsp = "ecp5"``), built
+    with their simulation model: the stream, reset and throughput tests."""
+    cfg, rom = scene(["n5", "n1000"])
+    spec = UnitSpec(cfg, rom, 4, dsp="ecp5")
+    res = run_cocotb(spec, vectors=600, seed=5, cache_dir=cache, work_dir=tmp_path / "run")
+    _assert_passed(res)
+    assert res.latency == structure(spec.replace(dsp="inferred")).latency
+    stream = res.report["stream_random_handshake"]
+    assert stream["resets"] == 1 and stream["resent"] > 0 and stream["max_latency"] > res.latency
+    full = res.report["full_throughput"]
+    assert full["first_output_cycle"] == res.latency and full["cycles"] == full["vectors"] + res.latency

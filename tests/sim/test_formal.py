@@ -245,3 +245,18 @@ def test_the_report_states_the_formal_verdict():
     checks = [{"properties": "protocol", "kind": "bmc", "depth": 9, "passed": False, "seconds": 0.25}]
     text = _formal_html({"verdict": "FAILED", "solver": "yices", "checks": checks})
     assert "<b>FAILED</b>" in text and "protocol bmc to 9 cycles FAILED (0.2 s)" in text
+
+
+@pytest.mark.parametrize("broken", [False, True], ids=["model", "model-ignoring-ce"])
+def test_the_ecp5_primitives_are_proven_with_their_model(broken, tmp_path, monkeypatch):
+    """``dsp = "ecp5"``: the unit's MULT18X18D instances are proven with the
+    simulation model, their input registers in the harness's invariant; a
+    model whose registers ignore the clock enable breaks the induction."""
+    from cubispec.hw import ecp5
+    spec = unit(SHIFTED, 4).replace(dsp="ecp5")
+    if broken:
+        monkeypatch.setattr(ecp5, "SIM_MODEL", ecp5.SIM_MODEL.replace("if (CE0) begin", "if (1'b1) begin"))
+    res = prove_formal(spec, tmp_path, reach=False)
+    assert res.passed != broken, res.describe()
+    if broken:
+        assert "p_tracked" in res.failure.failed, res.describe()
