@@ -65,10 +65,11 @@ bench-formal: setup
 	$(PY) benchmarks/bench_formal.py
 
 # The unit's Fmax on every scene of the matrix (scenes/default.toml and
-# scenes/matrix/) against the bare multiplier, two workers, cached (about
-# 15 minutes cold); exit 1 when a scene is below 0.95x.
+# scenes/matrix/), every timed unit with MULT18X18D primitives (--dsp ecp5),
+# against the bare multiplier, two workers, cached (about 15 minutes cold);
+# exit 1 when a scene is below 0.95x.
 bench-synth: setup
-	$(PY) benchmarks/bench_synth.py --jobs 2
+	$(PY) benchmarks/bench_synth.py --jobs 2 --dsp ecp5
 
 # The report's run-time fronts, three runs in a row per scene: the same or not,
 # and how near each run came to changing one (minutes).

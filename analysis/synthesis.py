@@ -7,12 +7,13 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
+from cubispec.model.unit import DSPS
 from cubispec.tools.ecp5 import DEVICES, TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.output import progress as _progress
 
 __all__ = ["DepthChoice", "choose_depth", "device_from_target", "synth_scene", "scene_report", "MATRIX",
-           "matrix_scenes", "synth_matrix"]
+           "matrix_scenes", "matrix_unit", "synth_matrix"]
 
 
 # -- choosing the pipeline depth ---------------------------------------------
@@ -79,10 +80,12 @@ def device_from_target(target):
 
 
 def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1, 2, 3), cache_dir=...,
-                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ):
+                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ, unit=None):
     """Synthesise a scene's unit (and the baseline multiplier).
 
-    Without ``clock_mhz``, the scene's own ``multiplier_stages`` is built and
+    ``unit``: the :class:`~cubispec.model.unit.UnitSpec` to build (default
+    the scene's, ``plan.unit``); the scene gives the target and the clock.
+    Without ``clock_mhz``, the unit's own ``multiplier_stages`` is built and
     checked against the scene's ``clock_mhz``. With it, ``multiplier_stages``
     0, 1, ... ``max_stages`` are tried in turn (register bits grow with the
     depth, so the first depth that meets the clock is the cheapest; the search
@@ -103,9 +106,10 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
     opts = dict(device=device, package=package, seeds=seeds, cache_dir=cache_dir, progress=progress,
                 target_mhz=target_mhz)
     check_options(device, package, seeds, clock_mhz, target_mhz)
+    spec = plan.unit if unit is None else unit
     tried, choice = {}, None
     if clock_mhz is None:
-        depths = [plan.multiplier_stages]
+        depths = [spec.multiplier_stages]
         clock = plan.scene.hardware["clock_mhz"]
     else:
         if not isinstance(max_stages, int) or max_stages < 0:
@@ -113,7 +117,7 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
         depths = list(range(max_stages + 1))
         clock = clock_mhz
     for k in depths:
-        text, latency = unit_verilog(plan.unit.at_depth(k))
+        text, latency = unit_verilog(spec.at_depth(k))
         tried[k] = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                               label=f"unit, multiplier_stages = {k}", **opts)
         if clock_mhz is not None and tried[k].fmax_mhz >= clock_mhz:
@@ -130,7 +134,7 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
     from cubispec.hw.cost import unit_cost
     return {"unit": unit, "stages": stages, "tried": tried, "choice": choice, "baseline": base,
             "ratio": unit.fmax_mhz / base.fmax_mhz if base else None,
-            "dsp18_needed": unit_cost(plan.unit.at_depth(stages))["dsp18"]}
+            "dsp18_needed": unit_cost(spec.at_depth(stages))["dsp18"]}
 
 
 def scene_report(out, scene_path):
@@ -167,25 +171,35 @@ def matrix_scenes(root="."):
     return out
 
 
+def matrix_unit(plan, dsp=None):
+    """The unit of a matrix scene: the scene's own, or with ``dsp`` where its
+    schedule is the timed one (``None``: as the scene says)."""
+    unit = plan.unit
+    return unit if dsp is None or unit.schedule != "timed" else unit.replace(dsp=dsp)
+
+
 def _matrix_row(job):
     """One scene of the matrix, synthesised at its own depth: a JSON-ready row."""
-    path, seeds, cache_dir, device = job
+    path, seeds, cache_dir, device, dsp = job
     from cubispec.hw.cost import plan_scene
     plan = plan_scene(path)
+    unit = matrix_unit(plan, dsp)
     name = Path(path).stem
-    out = synth_scene(plan, device=device, seeds=seeds, cache_dir=cache_dir, baseline=False,
+    out = synth_scene(plan, device=device, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
                       progress=lambda m: _progress(f"{name}: {m}"))
     u = out["unit"]
     return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
-            "prune": plan.unit.prune, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
+            "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
             "fmax_min": u.fmax_min, "fmax_max": u.fmax_max, "resources": u.resources,
             "dsp18_needed": out["dsp18_needed"], "latency_cycles": u.latency_cycles,
             "critical_path": u.critical_path}
 
 
-def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., progress=None):
+def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., progress=None, dsp=None):
     """Every scene of ``paths`` synthesised at its own depth, against the bare
-    multiplier of the same run, in ``jobs`` worker processes (cached).
+    multiplier of the same run, in ``jobs`` worker processes (cached);
+    ``dsp``: every timed unit's limb products written so (``None``: as each
+    scene says; :data:`cubispec.model.unit.DSPS`).
 
     Returns
     -------
@@ -201,7 +215,9 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., pr
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")
     base = synthesize_baseline(device=device, seeds=seeds, cache_dir=cache_dir, progress=progress)
-    work = [(str(p), tuple(seeds), cache_dir, device) for p in paths]
+    if dsp is not None and dsp not in DSPS:
+        raise ConfigError(f"dsp must be None or one of {', '.join(map(repr, DSPS))}, not {dsp!r}")
+    work = [(str(p), tuple(seeds), cache_dir, device, dsp) for p in paths]
     if jobs == 1:
         rows = [_matrix_row(w) for w in work]
     else:

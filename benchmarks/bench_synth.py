@@ -10,7 +10,8 @@ Exit status 1 when a scene is below 0.95x the bare multiplier.
 
 Run::
 
-    python benchmarks/bench_synth.py [--jobs 2] [--seeds 1,2,3] [--json out.json] [--markdown out.md] [SCENE ...]
+    python benchmarks/bench_synth.py [--jobs 2] [--seeds 1,2,3] [--dsp scene|inferred|ecp5]
+        [--json out.json] [--markdown out.md] [SCENE ...]
 """
 
 import argparse
@@ -31,13 +32,16 @@ def main(argv=None):
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--json", default=None)
     ap.add_argument("--markdown", default=None)
+    ap.add_argument("--dsp", choices=("scene", "inferred", "ecp5"), default="scene",
+                    help="how every timed unit writes its limb products (default: as each scene says)")
     args = ap.parse_args(argv)
     from cubispec.analysis.synthesis import matrix_scenes, synth_matrix
     from cubispec.report.synthesis import matrix_markdown
     from cubispec.tools.output import jsonable
     paths = [Path(p) for p in args.scenes] or matrix_scenes(ROOT)
     t0 = time.perf_counter()
-    result = synth_matrix(paths, seeds=tuple(int(s) for s in args.seeds.split(",")), jobs=args.jobs)
+    result = synth_matrix(paths, seeds=tuple(int(s) for s in args.seeds.split(",")), jobs=args.jobs,
+                          dsp=None if args.dsp == "scene" else args.dsp)
     text = matrix_markdown(result)
     print(text)
     print(f"{len(paths)} scenes in {time.perf_counter() - t0:.0f} s with {args.jobs} worker(s)")

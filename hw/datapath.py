@@ -39,7 +39,7 @@ def _coefficients(p, rom, material, plan):
         port = mem.read_port(domain="sync")
         # The read register under the name the manifest gives it (rank 1, "rom").
         data = Signal(width, name=register_name(p.reg_prefix(1), "rom"))
-        p.m.d.comb += [port.addr.eq(material), port.en.eq(p.ce), data.eq(port.data)]
+        p.m.d.comb += [port.addr.eq(material), port.en.eq(p.ce_at(1)), data.eq(port.data)]
     for name in plan.stored:
         lsb, w = slices[name]
         bits = data[lsb:lsb + w]

@@ -144,14 +144,19 @@ class Schedule:
     m : Module or None
         Where the circuit goes; ``None`` records the ranks and multipliers only
         (the same calls, so the record is the circuit's).
-    ce : Signal
-        The pipeline-wide clock enable of every register.
     structure : str
         The datapath's structure (names the ranks).
+
+    Every rank has a clock enable of its own (:meth:`ce_at`), all equal: each
+    is made from the rank's own copy of the output's valid register
+    (:meth:`stages`, :meth:`drive_enables`), so that no one net fans out to
+    every register of the unit.
     """
 
-    def __init__(self, m, ce, structure):
-        self.m, self.ce, self.structure = m, ce, structure
+    def __init__(self, m, structure):
+        self.m, self.structure = m, structure
+        self.enables = {}      # rank -> its clock enable
+        self.copies = {}       # rank -> its copy of the output's valid register
         self.holds = {}        # rank -> [(name, width), ...]
         self.delays = {}       # (id(staged), rank) -> (staged, delayed Value)
         self.inside = {}       # rank -> [(instance.register, width), ...] inside primitives
@@ -190,6 +195,21 @@ class Schedule:
         return self.wire(fn, raw, name=name)
 
     # -- shared -------------------------------------------------------------
+    def ce_at(self, rank):
+        """The clock enable of the registers of ``rank``."""
+        if rank not in self.enables:
+            self.enables[rank] = Signal(name=f"ce_rank{rank}")
+        return self.enables[rank]
+
+    def drive_enables(self, o_valid, o_ready, rst):
+        """Every rank's clock enable, ``~o_valid | o_ready`` (the handshake's
+        one rule), with ``o_valid`` = the rank's copy of the output valid
+        register, low during ``rst``; the output rank uses the register itself."""
+        for rank, ce in self.enables.items():
+            copy = self.copies.get(rank)
+            valid = o_valid if copy is None else copy & ~rst
+            self.m.d.comb += ce.eq(~valid | o_ready)
+
     def reg(self, sv, name=None, into=None, keep=False):
         """``sv`` registered: valid one rank later (a constant stays as it is);
         ``keep``: synthesis must not merge it with an equal register."""
@@ -205,7 +225,7 @@ class Schedule:
         sig = into if into is not None else Signal(sv.value.shape(), name=register_name(self.reg_prefix(rank), hold),
                                                    reset_less=True, attrs={"keep": 1} if keep else {})
         if self.m is not None:
-            with self.m.If(self.ce):
+            with self.m.If(self.ce_at(rank)):
                 self.m.d.sync += sig.eq(sv.value)
         self.holds[rank].append((hold, len(sig)))
         return Staged(sig, rank, name)
@@ -286,35 +306,42 @@ class Schedule:
         and the :class:`RegisterStage` records; ``extra``: ``{rank: ((name,
         width), ...)}`` of registers made elsewhere; ``user``: sideband bits
         that ride with the valid bit through every rank (or ``None``).
+        Every rank but the last also holds ``ce_valid``, its copy of the last
+        rank's valid bit (:meth:`drive_enables`).
         Returns the last valid bit, the last user bits and the records."""
-        records = []
+        regs, users = [], []
         for r in range(1, last + 1):
             stage = self.stage_name(r, last)
-            reg = Signal(name=register_name(stage, "valid"))
-            holds = [("valid", 1)]
-            if user is not None:
-                # The sideband needs no reset: the valid bit beside it is cleared.
-                user_reg = Signal(len(user), name=register_name(stage, "user"), reset_less=True)
-                holds.append(("user", len(user)))
+            regs.append(Signal(name=register_name(stage, "valid")))
+            # The sideband needs no reset: the valid bit beside it is cleared.
+            users.append(None if user is None else
+                         Signal(len(user), name=register_name(stage, "user"), reset_less=True))
+        for r in range(1, last):
+            # Kept: synthesis would merge the copies back into one register.
+            self.copies[r] = Signal(name=register_name(self.stage_name(r, last), "ce_valid"), attrs={"keep": 1})
+        records, ins = [], [valid] + regs[:-1]
+        for r in range(1, last + 1):
+            holds = [("valid", 1)] + ([("user", len(user))] if user is not None else [])
+            if r < last:
+                holds.append(("ce_valid", 1))
             if self.m is not None:
-                with self.m.If(self.ce):
-                    self.m.d.sync += reg.eq(valid)
+                with self.m.If(self.ce_at(r)):
+                    self.m.d.sync += regs[r - 1].eq(ins[r - 1])
+                    if r < last:
+                        self.m.d.sync += self.copies[r].eq(ins[last - 1])
                     if user is not None:
-                        self.m.d.sync += user_reg.eq(user)
-            valid = reg
-            if user is not None:
-                user = user_reg
-            records.append(RegisterStage(stage, tuple(holds) + tuple(self.holds.get(r, ()))
+                        self.m.d.sync += users[r - 1].eq(user if r == 1 else users[r - 2])
+            records.append(RegisterStage(self.stage_name(r, last), tuple(holds) + tuple(self.holds.get(r, ()))
                                          + tuple(extra.get(r, ())), tuple(self.inside.get(r, ()))))
-        return valid, user, records
+        return regs[-1], users[-1], records
 
 
 class Levels(Schedule):
     """``k`` register ranks after each multiplier level, the rest
     combinational: ``2 + k * levels`` ranks in all."""
 
-    def __init__(self, m, ce, structure, k):
-        super().__init__(m, ce, structure)
+    def __init__(self, m, structure, k):
+        super().__init__(m, structure)
         self.k = k
 
     def _level(self, rank):
@@ -366,8 +393,8 @@ class Timed(Schedule):
     ranks are the same either way.
     """
 
-    def __init__(self, m, ce, structure, dsp="inferred", primitive=False):
-        super().__init__(m, ce, structure)
+    def __init__(self, m, structure, dsp="inferred", primitive=False):
+        super().__init__(m, structure)
         self.dsp, self.primitive = dsp, primitive
         self.dsp_count = 0
 
@@ -420,7 +447,7 @@ class Timed(Schedule):
                 if self.dsp == "ecp5" and not isinstance(la, Const) and not isinstance(lb, Const):
                     self.dsp_count += 1
                     inst = f"dsp{self.dsp_count}_{tag}"
-                    prod = dsp_product(self.m, la, lb, self.ce, inst, self.primitive)
+                    prod = dsp_product(self.m, la, lb, self.ce_at(rank + 1), inst, self.primitive)
                     self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", OPERAND_BITS) for r in INPUT_REGISTERS)
                 else:
                     # Each DSP reads its own copy of its operand limbs, registered
@@ -470,10 +497,10 @@ def csd_digits(c):
     return out
 
 
-def schedule_for(spec, m, ce, primitive=False):
+def schedule_for(spec, m, primitive=False):
     """The :class:`Schedule` of the unit ``spec`` (``spec.schedule``);
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, ce, spec.cfg.structure, spec.dsp, primitive)
-    return Levels(m, ce, spec.cfg.structure, spec.multiplier_stages)
+        return Timed(m, spec.cfg.structure, spec.dsp, primitive)
+    return Levels(m, spec.cfg.structure, spec.multiplier_stages)

@@ -208,7 +208,7 @@ def structure(spec):
     require_spec(spec)
     cfg, rom = spec.cfg, spec.rom
     plan = _Plan(cfg, rom, spec.prune)
-    p = schedule_for(spec, None, Signal())
+    p = schedule_for(spec, None)
     _, _, stages = build(p, cfg, rom, UnitPorts.signals(spec), plan)
     width = sum(rom.field_widths()[f] for f in plan.stored)
     return Structure(spec.multiplier_stages, spec.user_bits, len(rom) > 1, tuple(stages), tuple(p.multipliers),
@@ -221,18 +221,20 @@ def build_unit(m, spec, ports, primitive=False):
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog or a vendor platform), else their Amaranth behaviour.
 
-    The handshake (``docs/pipeline.md``): one clock enable
+    The handshake (``docs/pipeline.md``): one clock enable rule
     ``ce = ~o_valid | o_ready`` for every register; ``i_ready = ce & ~rst``;
-    ``o_valid`` is low during reset.
+    ``o_valid`` is low during reset. Each rank computes ``ce`` from its own
+    copy of the output's valid register (the same value), so the enable
+    reaches the registers through one small fan-out per rank.
     """
-    ce = Signal()
     plan = _Plan(spec.cfg, spec.rom, spec.prune)
-    out_valid, out_user, _ = build(schedule_for(spec, m, ce, primitive), spec.cfg, spec.rom, ports, plan)
+    p = schedule_for(spec, m, primitive)
+    out_valid, out_user, _ = build(p, spec.cfg, spec.rom, ports, plan)
     rst = ResetSignal("sync")
+    p.drive_enables(ports.o_valid, ports.o_ready, rst)
     m.d.comb += [
         ports.o_valid.eq(out_valid & ~rst),
-        ce.eq(~ports.o_valid | ports.o_ready),
-        ports.i_ready.eq(ce & ~rst),
+        ports.i_ready.eq(p.ce_at(1) & ~rst),
     ]
     if out_user is not None:
         m.d.comb += ports.o_user.eq(out_user)

@@ -40,15 +40,15 @@ def matrix_markdown(result):
     Markdown: a table row per scene, the worst ratio, its critical path."""
     base = result["baseline"]
     lines = [
-        "| scene | structure | materials | prune | multiplier_stages | Fmax MHz (spread) | vs bare | MULT18X18D "
-        "(18x18 needed) | LUT4 | CCU2C | FF | DP16KD | latency cycles |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| scene | structure | materials | prune | multiplier_stages | dsp | Fmax MHz (spread) | vs bare | "
+        "MULT18X18D (18x18 needed) | LUT4 | CCU2C | FF | DP16KD | latency cycles |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in result["rows"]:
         res = r["resources"]
         lines.append(
             f"| {r['name']} | {r['structure']} | {r['materials']} | {'yes' if r['prune'] else 'no'} | "
-            f"{r['multiplier_stages']} | {r['fmax_mhz']:.1f} ({r['fmax_min']:.1f} .. {r['fmax_max']:.1f}) | "
+            f"{r['multiplier_stages']} | {r['dsp']} | {r['fmax_mhz']:.1f} ({r['fmax_min']:.1f} .. {r['fmax_max']:.1f}) | "
             f"{r['ratio']:.3f} | {res['mult18x18d']} ({r['dsp18_needed']}) | {res['lut4']} | {res['ccu2c']} | "
             f"{res['ff']} | {res['dp16kd']} | {r['latency_cycles']} |")
     w = result["worst"]
@@ -93,7 +93,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             text, latency = unit_verilog(p.unit.at_depth(k))
             r = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                            label=f"{vname}, multiplier_stages = {k}", **opts)
-            rows.append((cfg.structure, k, vname, widths, r, err))
+            rows.append((cfg.structure, k, vname, widths, r, err, p.unit.at_depth(k).dsp))
     best = max(rows, key=lambda row: row[4].fmax_mhz)
     lines = [
         "# Synthesis and timing",
@@ -118,26 +118,26 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         "",
         f"Scene `{scene_path}`: {len(base_plan.rom)} material(s), clock {clock:g} MHz.",
         "",
-        "| structure | multiplier_stages | widths | LUT4 | CCU2C | FF | MULT18X18D | DP16KD | Fmax MHz "
+        "| structure | multiplier_stages | dsp | widths | LUT4 | CCU2C | FF | MULT18X18D | DP16KD | Fmax MHz "
         "(spread) | vs bare | throughput M/s | latency cycles | latency ns | clock met | error |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for structure, k, vname, widths, r, err in rows:
+    for structure, k, vname, widths, r, err, dsp_mode in rows:
         res = r.resources
         lines.append(
-            f"| {structure} | {k} | {vname}: {widths} | {res['lut4']} | {res['ccu2c']} | {res['ff']} | "
+            f"| {structure} | {k} | {dsp_mode} | {vname}: {widths} | {res['lut4']} | {res['ccu2c']} | {res['ff']} | "
             f"{res['mult18x18d']} | {res['dp16kd']} | {r.fmax_mhz:.1f} ({r.fmax_min:.1f} .. {r.fmax_max:.1f}) | "
             f"{r.fmax_mhz / base.fmax_mhz:.3f} | {r.throughput / 1e6:.1f} | {r.latency_cycles} | "
             f"{r.latency_ns:.1f} | {'yes' if r.clock_met else 'no'} | {err:.4g} |")
     bres = base.resources
     lines.append(
-        f"| bare 18x18 multiplier | - | signed 18 x 18 -> 36 | {bres['lut4']} | {bres['ccu2c']} | {bres['ff']} | "
+        f"| bare 18x18 multiplier | - | inferred | signed 18 x 18 -> 36 | {bres['lut4']} | {bres['ccu2c']} | {bres['ff']} | "
         f"{bres['mult18x18d']} | {bres['dp16kd']} | {base.fmax_mhz:.1f} ({base.fmax_min:.1f} .. "
         f"{base.fmax_max:.1f}) | 1.000 | {base.throughput / 1e6:.1f} | {base.latency_cycles} | "
         f"{base.latency_ns:.1f} | - | - |")
     dres = dsp.resources
     lines.append(
-        f"| 18x18 multiplier, DSP input registers | - | signed 18 x 18 -> 36 | {dres['lut4']} | {dres['ccu2c']} | "
+        f"| 18x18 multiplier, DSP input registers | - | ecp5 | signed 18 x 18 -> 36 | {dres['lut4']} | {dres['ccu2c']} | "
         f"{dres['ff']} | {dres['mult18x18d']} | {dres['dp16kd']} | {dsp.fmax_mhz:.1f} ({dsp.fmax_min:.1f} .. "
         f"{dsp.fmax_max:.1f}) | {dsp.fmax_mhz / base.fmax_mhz:.3f} | {dsp.throughput / 1e6:.1f} | "
         f"{dsp.latency_cycles} | {dsp.latency_ns:.1f} | - | - |")
@@ -149,9 +149,11 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         "The bare multiplier is one signed 18x18 multiply per clock with registered operands and a "
         "registered product, all in fabric flip-flops, as Yosys builds every multiplier (its ECP5 "
         "mapping never uses the DSP's own registers): the ceiling for a unit whose every DSP sits "
-        "between two fabric registers. The last row instantiates the MULT18X18D with its input "
-        "registers enabled (REG_INPUTA_CLK, REG_INPUTB_CLK), the product still in fabric "
-        "flip-flops: what the DSP reaches when the RTL instantiates it. (With the DSP's output "
+        "between two fabric registers (`dsp = \"inferred\"`). The last row instantiates the MULT18X18D "
+        "with its input registers enabled (REG_INPUTA_CLK, REG_INPUTB_CLK), the product still in fabric "
+        "flip-flops: what the DSP reaches when the RTL instantiates it, as a unit with "
+        "`dsp = \"ecp5\"` does at multiplier_stages = 4 (`hw/ecp5.py`; at depths 0 .. 3 the products "
+        "stay inferred). The ratio stays to the fabric-registered bare multiplier. (With the DSP's output "
         "register too, the path between its own registers lies inside the cell and nextpnr does not "
         "time it, so that variant is not measured here.)",
         "",
@@ -161,24 +163,27 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         "logic delay per element, the Verilog statement of the element's nets in brackets.",
         "",
     ]
-    for structure, k, vname, widths, r, err in rows:
+    for structure, k, vname, widths, r, err, _ in rows:
         lines.append(f"- {structure}, multiplier_stages = {k}, {vname}: {path_text(r.critical_path)}")
     lines.append(f"- bare 18x18 multiplier: {path_text(base.critical_path)}")
     lines.append(f"- 18x18 multiplier, DSP input registers: {path_text(dsp.critical_path)}")
     if matrix:
-        result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, device=device, cache_dir=cache_dir,
-                              progress=progress)
         lines += [
             "",
             "## The scene matrix",
             "",
-            f"Every scene of {' and '.join(f'`{m}`' for m in MATRIX)} at its own depth (`make bench-synth`, "
-            "`benchmarks/bench_synth.py`, runs the same and exits 1 below 0.95x): one material and many, "
+            f"Every scene of {' and '.join(f'`{m}`' for m in MATRIX)} at its own depth: one material and many, "
             "every structure, pruned and generic, n from 1 to 1e4, narrow and wide widths, constant "
             "coefficients, user bits. The ratio is to the bare multiplier of the same run; MULT18X18D is "
             "what Yosys used, beside the 18x18 blocks that the product widths need by the tiling rule "
-            "of docs/sweeps.md.",
-            "",
-            matrix_markdown(result).rstrip(),
+            "of docs/sweeps.md. The matrix is measured twice: with every timed unit's limb products as "
+            "MULT18X18D primitives whose input registers hold the operands (`dsp = \"ecp5\"`, "
+            "`make bench-synth`, which exits 1 below 0.95x), and with every product inferred from portable "
+            "Verilog (`dsp = \"inferred\"`, `benchmarks/bench_synth.py --dsp inferred`).",
         ]
+        for dsp_mode, title in (("ecp5", "MULT18X18D primitives (`dsp = \"ecp5\"`)"),
+                                ("inferred", "Inferred products (`dsp = \"inferred\"`)")):
+            result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, device=device,
+                                  cache_dir=cache_dir, progress=progress, dsp=dsp_mode)
+            lines += ["", f"### {title}", "", matrix_markdown(result).rstrip()]
     return "\n".join(lines) + "\n"

@@ -55,6 +55,8 @@ PROTOCOL = {
     "p_latency": "o_valid is high exactly latency enabled cycles after an accepted input: none lost, "
                  "none duplicated, in order",
     "p_count": "items in flight (accepted minus delivered) = valid ranks, at most latency",
+    "p_enable_copies": "every rank's copy of the output's valid register (its clock enable's source) "
+                       "equals that register (the twin's too, in the data model)",
     "p_stall_hold": "while o_valid & ~o_ready, o_valid, o_y (and o_user) hold into the next cycle",
 }
 
@@ -249,6 +251,12 @@ def harness_text(man, data=True):
         connects.append(f"connect -set dut_valid[{k}] dut.{valid}")
         if data:
             connects.append(f"connect -set twin_valid[{k}] twin.{valid}")
+    copies = [reg for _, regs in ranks for hold, reg, _ in regs if hold == "ce_valid"]
+    w(f"  wire [{len(copies) - 1}:0] dut_copies{', twin_copies' if data else ''};")
+    for i, reg in enumerate(copies):
+        connects.append(f"connect -set dut_copies[{i}] dut.{reg}")
+        if data:
+            connects.append(f"connect -set twin_copies[{i}] twin.{reg}")
     same = []
     for k, (stage, regs) in enumerate(ranks[:-1] if data else ()):
         terms = []
@@ -288,6 +296,8 @@ def harness_text(man, data=True):
     w("    p_ready_rule: assert(i_ready == (ce && !rst));")
     w("    p_reset_quiet: assert(!rst || !o_valid);")
     w("    p_ranks: assert(dut_valid == mv);")
+    twin_copies = f" && twin_copies == {{{len(copies)}{{twin_valid[{lat - 1}]}}}}" if data else ""
+    w(f"    p_enable_copies: assert(dut_copies == {{{len(copies)}{{dut_valid[{lat - 1}]}}}}{twin_copies});")
     w(f"    p_latency: assert(rst || o_valid == mv[{lat - 1}]);")
     w(f"    p_count: assert(cnt == in_flight && cnt <= {lat});")
     w(f"    p_stall_hold: assert(rst || !was_stalled || (o_valid && {held}));")

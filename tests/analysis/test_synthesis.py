@@ -57,3 +57,13 @@ def test_rows_ratios_and_the_worst(monkeypatch):
     assert res["worst"] is min(res["rows"], key=lambda r: r["fmax_mhz"])
     with pytest.raises(ConfigError, match="jobs must be an integer >= 1, not 0"):
         synthesis.synth_matrix(paths, jobs=0)
+    # --dsp: every timed unit with the primitives, or every one inferred; the Verilog differs
+    for dsp in ("ecp5", "inferred"):
+        seen = len(speeds)
+        rows = synthesis.synth_matrix(paths, seeds=(1,), jobs=1, progress=lambda m: None, dsp=dsp)["rows"]
+        for r in rows:
+            timed = plan_scene(r["scene"]).unit.schedule == "timed"
+            assert r["dsp"] == (dsp if timed else "inferred")
+        assert len(speeds) > seen or dsp == plan_scene(paths[0]).unit.dsp
+    with pytest.raises(ConfigError, match="dsp must be None or one of 'inferred', 'ecp5', not 'xilinx'"):
+        synthesis.synth_matrix(paths, jobs=1, dsp="xilinx")

@@ -88,6 +88,43 @@ def test_verilog_bad_options(cli, root, tmp_path, args, needle):
     assert not out.exists()
 
 
+def test_verilog_with_ecp5_primitives_and_their_model(cli, tmp_path):
+    """``dsp = "ecp5"``: the unit instantiates MULT18X18D, the model is
+    written beside it, and the testbench passes in Icarus with the model
+    (and not without it)."""
+    scene = tmp_path / "ecp5.toml"
+    scene.write_text(SMALL.replace("multiplier_stages = 1", 'multiplier_stages = 4\ndsp = "ecp5"'))
+    out = tmp_path / "rtl"
+    res = cli("verilog", scene, "-o", out, "--testbench")
+    assert res.returncode == 0, res.stderr
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["MULT18X18D_sim.v", "specular.json", "specular.v", "specular_inst.v", "testbench.v",
+                     "vectors.hex"]
+    assert "iverilog -g2012 -o tb testbench.v specular.v MULT18X18D_sim.v" in (out / "testbench.v").read_text()
+    assert "MULT18X18D #(" in (out / "specular.v").read_text()
+    alone = subprocess.run([shutil.which("iverilog"), "-g2012", "-o", "tb", "testbench.v", "specular.v"], cwd=out,
+                           capture_output=True, text=True)
+    assert alone.returncode != 0 and "MULT18X18D" in alone.stdout + alone.stderr
+    build = subprocess.run([shutil.which("iverilog"), "-g2012", "-o", "tb", "testbench.v", "specular.v",
+                            "MULT18X18D_sim.v"], cwd=out, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr
+    run = subprocess.run(["vvp", "-n", "tb"], cwd=out, capture_output=True, text=True)
+    assert run.returncode == 0 and "PASS 1024 vectors" in run.stdout, run.stdout + run.stderr
+
+
+@pytest.mark.parametrize("hardware, needle", [
+    ('multiplier_stages = 2\ndsp = "ecp5"', "hardware.dsp: 'ecp5' needs multiplier_stages = 4"),
+    ('dsp = "xilinx"', "hardware.dsp: must be one of 'inferred', 'ecp5', not 'xilinx'"),
+])
+def test_a_bad_dsp_is_one_line(cli, tmp_path, hardware, needle):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(SMALL.replace("multiplier_stages = 1", hardware))
+    out = tmp_path / "rtl"
+    line = one_line_error(cli("verilog", scene, "-o", out))
+    assert needle in line, line
+    assert not out.exists()
+
+
 def test_testbench_too_large_for_every_code(cli, tmp_path):
     """24 input bits: every code is 16 M vectors, more than a testbench holds;
     one line that names --vectors, nothing written; with --vectors it works."""
@@ -195,7 +232,7 @@ def test_api_defaults_are_the_scene_defaults(root):
     from cubispec.model.scene import DEFAULTS
     from cubispec.model.unit import UnitSpec
     defaults = {f.name: f.default for f in dataclasses.fields(UnitSpec) if f.default is not dataclasses.MISSING}
-    assert defaults == {k: DEFAULTS["hardware"][k] for k in ("multiplier_stages", "prune", "user_bits")}
+    assert defaults == {k: DEFAULTS["hardware"][k] for k in ("multiplier_stages", "prune", "user_bits", "dsp")}
     unit = SpecularUnit.from_scene(root / "scenes" / "budget.toml")
     Fragment.get(unit, None)         # it elaborates (and is used)
     chosen = plan_scene(root / "scenes" / "budget.toml")

@@ -62,9 +62,10 @@ def _next_value_block(text, reg):
 def ignore(text, reg, what):
     """``text`` with ``reg`` ignoring the clock enable or the reset."""
     lo, hi = _next_value_block(text, reg)
-    key = {"enable": "if (ce) begin", "reset": "if (rst) begin"}[what]
-    assert key in text[lo:hi], f"{reg} has no {what}"
-    return text[:lo] + text[lo:hi].replace(key, "if (1'h1) begin" if what == "enable" else "if (1'h0) begin", 1) + text[hi:]
+    key = {"enable": r"if \(ce_rank\d+\) begin", "reset": r"if \(rst\) begin"}[what]
+    block, n = re.subn(key, "if (1'h1) begin" if what == "enable" else "if (1'h0) begin", text[lo:hi], count=1)
+    assert n == 1, f"{reg} has no {what}"
+    return text[:lo] + block + text[hi:]
 
 
 def drop_odd(text):
@@ -76,7 +77,7 @@ def drop_odd(text):
 
 def ready_always(text):
     """``text`` with ``i_ready`` high even while the output stalls."""
-    new, n = re.subn(r"assign i_ready = ce & (\S+) ;", r"assign i_ready = \1 ;", text)
+    new, n = re.subn(r"assign i_ready = ce_rank1 & (\S+) ;", r"assign i_ready = \1 ;", text)
     assert n == 1
     return new
 
@@ -87,6 +88,7 @@ def ready_always(text):
     (ONE, 1, lambda v: ignore(v, "sq1_valid", "reset"), "p_ranks"),
     (ONE, 1, drop_odd, "p_ranks"),
     (ONE, 1, ready_always, "p_ready_rule"),
+    (ONE, 1, lambda v: ignore(v, "in_ce_valid", "reset"), "p_enable_copies"),
     (HORNER, 1, lambda v: ignore(v, "pb1_user", "enable"), "p_tracked"),
     (HORNER, 4, lambda v: ignore(v, "in_valid", "reset"), "p_ranks"),
 ])
@@ -122,7 +124,12 @@ def test_the_harnesses_state_every_property_once():
         assert label not in protocol and data.count(f"{label}: assert(") == 1
     assert set(PROPERTIES) == set(PROTOCOL) | set(DATA)
     # every rank's valid bit, in both copies, and the data registers of all ranks but the output's
-    assert sum(c.endswith("_valid") for c in connects) == 2 * man["latency"]
+    lat = man["latency"]
+    assert sum(" dut_valid[" in c or " twin_valid[" in c for c in connects) == 2 * lat
+    # every rank but the output's has its copy of the output's valid register
+    copies = [c for c in connects if " dut_copies[" in c]
+    assert len(copies) == lat - 1 and all(c.endswith("_ce_valid") for c in copies)
+    assert sum(" twin_copies[" in c for c in connects) == lat - 1
     assert "twin" not in protocol
 
 
