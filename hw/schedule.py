@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 
 from .arith import fit, round_to, round_window
-from .ecp5 import INPUT_REGISTERS, OPERAND_BITS, dsp_product
+from .mult18x18d import INPUT_REGISTERS, OPERAND_BITS, dsp_product
 
 __all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
            "schedule_for", "register_name", "csd_digits"]
@@ -388,7 +388,7 @@ class Timed(Schedule):
 
     ``dsp``: ``"inferred"`` registers each DSP's operands in fabric flip-flops
     beside a ``*``; ``"ecp5"`` makes each limb product a ``MULT18X18D`` whose
-    input registers hold them (:func:`~cubispec.hw.ecp5.dsp_product`; the
+    input registers hold them (:func:`~cubispec.hw.mult18x18d.dsp_product`; the
     vendor primitive when ``primitive``, else its Amaranth behaviour). The
     ranks are the same either way.
     """

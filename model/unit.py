@@ -33,7 +33,7 @@ SCHEDULES = ("levels", "timed")
 #: How the timed schedule's limb products are written: ``"inferred"``, as
 #: vendor-neutral ``*`` between fabric registers (synthesis picks the DSP);
 #: ``"ecp5"``, as Lattice ECP5 ``MULT18X18D`` primitives whose own input
-#: registers hold the operands (``hw/ecp5.py``), which Yosys never infers.
+#: registers hold the operands (``hw/mult18x18d.py``), which Yosys never infers.
 DSPS = ("inferred", "ecp5")
 
 

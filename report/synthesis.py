@@ -152,7 +152,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         "between two fabric registers (`dsp = \"inferred\"`). The last row instantiates the MULT18X18D "
         "with its input registers enabled (REG_INPUTA_CLK, REG_INPUTB_CLK), the product still in fabric "
         "flip-flops: what the DSP reaches when the RTL instantiates it, as a unit with "
-        "`dsp = \"ecp5\"` does at multiplier_stages = 4 (`hw/ecp5.py`; at depths 0 .. 3 the products "
+        "`dsp = \"ecp5\"` does at multiplier_stages = 4 (`hw/mult18x18d.py`; at depths 0 .. 3 the products "
         "stay inferred). The ratio stays to the fabric-registered bare multiplier. (With the DSP's output "
         "register too, the path between its own registers lies inside the cell and nextpnr does not "
         "time it, so that variant is not measured here.)",

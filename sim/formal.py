@@ -569,7 +569,7 @@ def prove_formal(spec, work, solver="yices", bmc_depth=None, verilog=None, progr
     -------
     FormalResult
     """
-    from cubispec.hw.ecp5 import with_sim_model
+    from cubispec.hw.mult18x18d import with_sim_model
     from cubispec.hw.verilog import manifest, verilog_text
     _check_solver(solver)
     work = Path(work)

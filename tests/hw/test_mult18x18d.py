@@ -1,5 +1,5 @@
 # amaranth: UnusedElaboratable=no
-"""The ECP5 MULT18X18D limb products (``hw/ecp5.py``, ``dsp = "ecp5"``).
+"""The ECP5 MULT18X18D limb products (``hw/mult18x18d.py``, ``dsp = "ecp5"``).
 
 The simulation model against Python integers (Icarus Verilog); the unit
 written with the primitives against the golden model, in Amaranth's simulator
@@ -15,7 +15,7 @@ import subprocess
 
 import pytest
 
-from cubispec.hw import ecp5
+from cubispec.hw import mult18x18d
 from cubispec.hw.cost import unit_cost
 from cubispec.hw.unit import SpecularUnit, structure
 from cubispec.hw.verilog import emit, manifest, verilog_text
@@ -54,7 +54,7 @@ def test_the_model_multiplies_signed_operands_one_enabled_clock_later(tmp_path):
         "    .CLK2(1'b0), .CLK3(1'b0), .CE0(ce), .CE1(1'b0), .CE2(1'b0), .CE3(1'b0), .RST0(1'b0),\n"
         "    .RST1(1'b0), .RST2(1'b0), .RST3(1'b0));\n  initial begin\n" + "\n".join(lines)
         + "\n  end\nendmodule\n")
-    (tmp_path / "model.v").write_text(ecp5.SIM_MODEL)
+    (tmp_path / "model.v").write_text(mult18x18d.SIM_MODEL)
     subprocess.run([iverilog, "-g2012", "-o", "tb", "tb.v", "model.v"], cwd=tmp_path, check=True)
     out = subprocess.run(["vvp", "-n", "tb"], cwd=tmp_path, check=True, capture_output=True, text=True).stdout
     got = [int(v) for v in out.split()]
@@ -98,16 +98,16 @@ def test_the_verilog_instantiates_one_registered_primitive_per_dsp():
     # The operand registers moved into the DSPs: two per instance, out of the fabric count.
     st, st_inf = structure(spec), structure(spec.replace(dsp="inferred"))
     inside = [w for s in st.stages for _, w in s.inside]
-    assert len(inside) == 2 * len(instances) and set(inside) == {ecp5.OPERAND_BITS}
+    assert len(inside) == 2 * len(instances) and set(inside) == {mult18x18d.OPERAND_BITS}
     assert st.register_bits < st_inf.register_bits and st.latency == st_inf.latency
 
 
 def test_emit_writes_the_model_beside_the_unit(tmp_path):
     spec = _spec()
     man = emit(spec, tmp_path / "out", extra={})
-    assert man["dsp"] == "ecp5" and man["simulation_models"] == [ecp5.SIM_MODEL_FILE]
-    assert (tmp_path / "out" / ecp5.SIM_MODEL_FILE).read_text() == ecp5.SIM_MODEL
-    assert ecp5.SIM_MODEL_FILE in man["written"]
+    assert man["dsp"] == "ecp5" and man["simulation_models"] == [mult18x18d.SIM_MODEL_FILE]
+    assert (tmp_path / "out" / mult18x18d.SIM_MODEL_FILE).read_text() == mult18x18d.SIM_MODEL
+    assert mult18x18d.SIM_MODEL_FILE in man["written"]
     assert manifest(spec.replace(dsp="inferred"))["simulation_models"] == []
 
 
@@ -123,9 +123,9 @@ def test_verilator_proof_with_the_model(tmp_path):
 def test_the_proof_fails_when_the_models_registers_are_bypassed(tmp_path, monkeypatch):
     """A model without input registers (a product one clock early) must fail
     the proof: the simulation uses the model, and the model matters."""
-    broken = ecp5.SIM_MODEL.replace('REG_INPUTA_CLK == "CLK0" ?', '1\'b0 ?')
-    assert broken != ecp5.SIM_MODEL
-    monkeypatch.setattr(ecp5, "SIM_MODEL", broken)
+    broken = mult18x18d.SIM_MODEL.replace('REG_INPUTA_CLK == "CLK0" ?', '1\'b0 ?')
+    assert broken != mult18x18d.SIM_MODEL
+    monkeypatch.setattr(mult18x18d, "SIM_MODEL", broken)
     spec = _spec("direct", names=("n5", "n45"))
     res = simulate(spec, engine="verilator", exhaustive=True, workers=1, cache_dir=tmp_path)
     assert not res.passed and res.mismatches > 0
