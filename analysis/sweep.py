@@ -29,6 +29,7 @@ import re
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
+from cubispec.model.unit import TIMED_STAGES
 
 __all__ = ["MAX_POINTS", "COLUMNS", "SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "toml_text", "grid", "sweep_point", "run_sweep", "csv_text", "plot_width", "plot_cost"]
 
@@ -223,7 +224,10 @@ def _apply(raw, assignment, params):
         elif where == "step_rounding":
             data.setdefault("datapath", {}).setdefault("step_rounding", {})[key] = value
         elif where == "hardware":
-            data.setdefault("hardware", {})[key] = value
+            hw = data.setdefault("hardware", {})
+            hw[key] = value
+            if key == "multiplier_stages" and value < TIMED_STAGES:
+                hw.pop("dsp", None)     # vendor DSPs only at the timed depth (UnitSpec.at_depth)
         elif where == "material":
             for m in data.get("material", []):
                 if isinstance(m, dict):

@@ -202,6 +202,17 @@ def test_x_frac_alias_and_rounding(tiny):
     assert {p.cfg.pa.rounding.value for _, p in points} == {"floor", "half_even"}
 
 
+def test_depths_of_a_scene_with_ecp5_primitives(tiny, tmp_path):
+    """A scene with ``dsp = "ecp5"`` sweeps every depth: the primitives at
+    the timed depth, inferred products below it (as ``UnitSpec.at_depth``)."""
+    scene = tmp_path / "ecp5.toml"
+    scene.write_text((tiny / "tiny.toml").read_text().replace("multiplier_stages = 1",
+                                                              'multiplier_stages = 4\ndsp = "ecp5"'))
+    points = sweep.grid(scene, ["multiplier_stages=0,2,4"])
+    assert [(p.unit.multiplier_stages, p.unit.dsp) for _, p in points] == [(0, "inferred"), (2, "inferred"),
+                                                                         (4, "ecp5")]
+
+
 def test_tied_parameters(tiny):
     points = sweep.grid(tiny / "tiny.toml", ["x2_frac+x3_frac=10:12", "coef_frac=5,6"])
     assert [a for a, _ in points][:2] == [(("x2_frac", 10), ("x3_frac", 10), ("coef_frac", 5)),
