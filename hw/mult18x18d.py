@@ -45,7 +45,8 @@ def dsp_product(m, a, b, ce, name, primitive):
     m : Module or None
         Where it goes (``None``: only the product's signal, for a record).
     a, b : Value
-        The operands, extended to 18 bits by their own signedness.
+        The operands, at most 18 bits each, signed or unsigned (the
+        primitive's SIGNEDA/SIGNEDB follow their shapes).
     ce : Signal
         The clock enable of the input registers.
     name : str
@@ -59,24 +60,26 @@ def dsp_product(m, a, b, ce, name, primitive):
     Returns
     -------
     Signal
-        The signed :data:`PRODUCT_BITS`-bit product.
+        The :data:`PRODUCT_BITS`-bit product, signed when an operand is.
     """
     for op in (a, b):
-        if len(op) > OPERAND_BITS or (len(op) == OPERAND_BITS and not op.shape().signed):
-            raise AssertionError(f"{name}: a {op.shape()} operand does not fit the 18-bit signed port")
-    p = Signal(signed(PRODUCT_BITS), name=f"{name}_p")
+        if len(op) > OPERAND_BITS:
+            raise AssertionError(f"{name}: a {op.shape()} operand does not fit the 18-bit port")
+    sa, sb = a.shape().signed, b.shape().signed
+    p = Signal(signed(PRODUCT_BITS) if sa or sb else PRODUCT_BITS, name=f"{name}_p")
     if m is None:
         return p
-    a18, b18 = Signal(signed(OPERAND_BITS), name=f"{name}_a"), Signal(signed(OPERAND_BITS), name=f"{name}_b")
+    shape_a, shape_b = (signed(OPERAND_BITS) if s else OPERAND_BITS for s in (sa, sb))
+    a18, b18 = Signal(shape_a, name=f"{name}_a"), Signal(shape_b, name=f"{name}_b")
     m.d.comb += [a18.eq(a), b18.eq(b)]
     if not primitive:
-        ra = Signal(signed(OPERAND_BITS), name=f"{name}_ra", reset_less=True)
-        rb = Signal(signed(OPERAND_BITS), name=f"{name}_rb", reset_less=True)
+        ra = Signal(shape_a, name=f"{name}_ra", reset_less=True)
+        rb = Signal(shape_b, name=f"{name}_rb", reset_less=True)
         with m.If(ce):
             m.d.sync += [ra.eq(a18), rb.eq(b18)]
         m.d.comb += p.eq(ra * rb)
         return p
-    zero, one = Const(0, 1), Const(1, 1)
+    zero = Const(0, 1)
     ports = {f"i_A{i}": a18[i] for i in range(OPERAND_BITS)}
     ports.update({f"i_B{i}": b18[i] for i in range(OPERAND_BITS)})
     ports.update({f"i_C{i}": zero for i in range(OPERAND_BITS)})
@@ -86,7 +89,8 @@ def dsp_product(m, a, b, ce, name, primitive):
         ports[f"i_CE{i}"] = ce if i == 0 else zero
         ports[f"i_RST{i}"] = zero
     m.submodules[name] = Instance("MULT18X18D", p_REG_INPUTA_CLK="CLK0", p_REG_INPUTB_CLK="CLK0", p_GSR="DISABLED",
-                                  i_SIGNEDA=one, i_SIGNEDB=one, i_SOURCEA=zero, i_SOURCEB=zero, **ports)
+                                  i_SIGNEDA=Const(sa, 1), i_SIGNEDB=Const(sb, 1), i_SOURCEA=zero,
+                                  i_SOURCEB=zero, **ports)
     return p
 
 
@@ -99,8 +103,8 @@ SIM_MODEL = f"""\
 // (written by cubispec; synthesis uses the vendor's cell, not this file).
 // It models what cubispec's units use and nothing else: A and B registered
 // on CLK0 when CE0 is high if REG_INPUTA_CLK / REG_INPUTB_CLK are "CLK0",
-// passed through if "NONE"; SIGNEDA and SIGNEDB as static (cubispec ties
-// them high); the full product on P. No C input, pipeline or output
+// passed through if "NONE"; SIGNEDA and SIGNEDB (two's complement when
+// high) as static, as cubispec ties each to a constant; the full product on P. No C input, pipeline or output
 // register, reset, cascade or shift path.
 /* verilator lint_off UNUSEDSIGNAL */
 /* verilator lint_off UNUSEDPARAM */

@@ -33,7 +33,9 @@ __all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Sche
 LIMB = 17
 """Bits of an unsigned limb of a multiplier operand in the timed schedule (a
 signed top limb may be one more): every partial product fits one 18 x 18
-signed DSP multiplier."""
+signed DSP multiplier. With ``dsp = "ecp5"`` a limb is 18 bits unsigned or
+signed (:data:`~cubispec.hw.mult18x18d.OPERAND_BITS`): the primitive's
+SIGNEDA/SIGNEDB say which."""
 
 #: The names of the multiplier levels of each structure (the ``levels``
 #: schedule names its ranks after them: ``sq1 .. sqk``, ``mul1`` ...).
@@ -112,17 +114,17 @@ def _mod(value, n):
     return Cat(value, ext.replicate(n - len(value)))
 
 
-def _limbs(value):
+def _limbs(value, limb=LIMB):
     """``(limb, shift)`` pairs with ``value == sum(limb << shift)``: unsigned
-    :data:`LIMB`-bit limbs and a top limb of the value's signedness (up to
-    ``LIMB + 1`` bits when signed). A constant is one limb."""
+    ``limb``-bit limbs and a top limb of the value's signedness (up to
+    :data:`LIMB` + 1 = 18 bits when signed). A constant is one limb."""
     if isinstance(value, Const):
         return [(value, 0)]
     width, sgn = len(value), value.shape().signed
     out, lo = [], 0
-    while width - lo > (LIMB + 1 if sgn else LIMB):
-        out.append((value[lo:lo + LIMB], lo))
-        lo += LIMB
+    while width - lo > (LIMB + 1 if sgn else limb):
+        out.append((value[lo:lo + limb], lo))
+        lo += limb
     top = value[lo:width]
     out.append((top.as_signed() if sgn else top, lo))
     return out
@@ -389,8 +391,9 @@ class Timed(Schedule):
     ``dsp``: ``"inferred"`` registers each DSP's operands in fabric flip-flops
     beside a ``*``; ``"ecp5"`` makes each limb product a ``MULT18X18D`` whose
     input registers hold them (:func:`~cubispec.hw.mult18x18d.dsp_product`; the
-    vendor primitive when ``primitive``, else its Amaranth behaviour). The
-    ranks are the same either way.
+    vendor primitive when ``primitive``, else its Amaranth behaviour), with
+    18-bit limbs, unsigned or signed: fewer limb products where an operand
+    has 18 bits per limb, and so sometimes a shorter adder tree.
     """
 
     def __init__(self, m, structure, dsp="inferred", primitive=False):
@@ -431,7 +434,8 @@ class Timed(Schedule):
         if isinstance(lv, Const) and not isinstance(rv, Const):
             lv, rv = rv, lv
         terms = []      # (Staged, shift, negated)
-        for la, sa in _limbs(lv):
+        limb = OPERAND_BITS if self.dsp == "ecp5" else LIMB
+        for la, sa in _limbs(lv, limb):
             if isinstance(rv, Const) and not isinstance(la, Const) and rv.value != 0:
                 ra = self.reg(Staged(la, rank, f"op_{tag}"))
                 for digit, at in csd_digits(rv.value):
@@ -440,7 +444,7 @@ class Timed(Schedule):
                         terms.append((self.wire(lambda v, n=hi - shift: _mod(v, n), ra, name=f"pp_{tag}"),
                                       shift, digit < 0))
                 continue
-            for lb, sb in _limbs(rv):
+            for lb, sb in _limbs(rv, limb):
                 shift = sa + sb
                 if shift >= hi:
                     continue

@@ -57,6 +57,12 @@ class UnitSpec:
     user_bits : int
         Sideband bits (0 .. :data:`MAX_USER_BITS`) that travel from input to
         output beside each value, with its latency and its stalls.
+    dsp : str
+        How the timed schedule writes its limb products (:data:`DSPS`):
+        ``"inferred"`` (portable Verilog) or ``"ecp5"`` (``MULT18X18D``
+        primitives with their input registers, 18-bit limbs; only with the
+        timed schedule, see :meth:`at_depth`). The outputs are the same
+        either way; the latency may be a rank shorter with ``"ecp5"``.
 
     The defaults are the scene file's (:data:`cubispec.model.scene.DEFAULTS`).
     """

@@ -32,53 +32,61 @@ def _spec(structure_name="direct", names=("n5", "n45", "n1000"), **kw):
     return UnitSpec(cfg, rom, 4, dsp="ecp5", **kw)
 
 
-def test_the_model_multiplies_signed_operands_one_enabled_clock_later(tmp_path):
-    """Random 18-bit operands and a random enable: P is the signed product of
-    the operands of the last enabled clock, by Python's integers."""
+def test_the_model_multiplies_one_enabled_clock_later(tmp_path):
+    """Random 18-bit operands and a random enable, each signedness of A and B:
+    P is the product of the operands of the last enabled clock, two's
+    complement where SIGNEDA / SIGNEDB is high, by Python's integers."""
     iverilog = shutil.which("iverilog")
     assert iverilog, "Icarus Verilog (iverilog) is not installed: `make test` installs Debian's iverilog"
     rnd = random.Random(11)
     steps = [(rnd.randrange(1 << 18), rnd.randrange(1 << 18), rnd.random() < 0.7) for _ in range(400)]
     steps[:4] = [((1 << 17), (1 << 17), True), ((1 << 18) - 1, (1 << 17) - 1, True), (0, (1 << 17), True),
-                 ((1 << 17) - 1, (1 << 17) - 1, True)]
+                 ((1 << 18) - 1, (1 << 18) - 1, True)]
+    kinds = [(0, 0), (0, 1), (1, 0), (1, 1)]
     a = ", ".join(f".A{i}(a[{i}])" for i in range(18))
     b = ", ".join(f".B{i}(b[{i}])" for i in range(18))
     c = ", ".join(f".C{i}(1'b0)" for i in range(18))
-    p = ", ".join(f".P{i}(p[{i}])" for i in range(36))
-    lines = [f"    a = 18'd{x}; b = 18'd{y}; ce = {int(e)}; #1 clk = 1; #1 clk = 0; #1 $display(\"%0d\", p);"
-             for x, y, e in steps]
-    (tmp_path / "tb.v").write_text(
-        "module tb;\n  reg clk = 0, ce = 0; reg [17:0] a, b; wire [35:0] p;\n"
-        f"  MULT18X18D #(.REG_INPUTA_CLK(\"CLK0\"), .REG_INPUTB_CLK(\"CLK0\")) u ({a}, {b}, {c}, {p},\n"
-        "    .SIGNEDA(1'b1), .SIGNEDB(1'b1), .SOURCEA(1'b0), .SOURCEB(1'b0), .CLK0(clk), .CLK1(1'b0),\n"
+    units = "".join(
+        f"  MULT18X18D #(.REG_INPUTA_CLK(\"CLK0\"), .REG_INPUTB_CLK(\"CLK0\")) u{k} ({a}, {b}, {c},\n    "
+        + ", ".join(f".P{i}(p{k}[{i}])" for i in range(36))
+        + f",\n    .SIGNEDA(1'b{sa}), .SIGNEDB(1'b{sb}), .SOURCEA(1'b0), .SOURCEB(1'b0), .CLK0(clk), .CLK1(1'b0),\n"
         "    .CLK2(1'b0), .CLK3(1'b0), .CE0(ce), .CE1(1'b0), .CE2(1'b0), .CE3(1'b0), .RST0(1'b0),\n"
-        "    .RST1(1'b0), .RST2(1'b0), .RST3(1'b0));\n  initial begin\n" + "\n".join(lines)
-        + "\n  end\nendmodule\n")
+        "    .RST1(1'b0), .RST2(1'b0), .RST3(1'b0));\n" for k, (sa, sb) in enumerate(kinds))
+    lines = [f"    a = 18'd{x}; b = 18'd{y}; ce = {int(e)}; #1 clk = 1; #1 clk = 0; "
+             f"#1 $display(\"%0d %0d %0d %0d\", p0, p1, p2, p3);" for x, y, e in steps]
+    (tmp_path / "tb.v").write_text(
+        "module tb;\n  reg clk = 0, ce = 0; reg [17:0] a, b; wire [35:0] p0, p1, p2, p3;\n" + units
+        + "  initial begin\n" + "\n".join(lines) + "\n  end\nendmodule\n")
     (tmp_path / "model.v").write_text(mult18x18d.SIM_MODEL)
     subprocess.run([iverilog, "-g2012", "-o", "tb", "tb.v", "model.v"], cwd=tmp_path, check=True)
     out = subprocess.run(["vvp", "-n", "tb"], cwd=tmp_path, check=True, capture_output=True, text=True).stdout
-    got = [int(v) for v in out.split()]
+    got = [[int(v) for v in line.split()] for line in out.splitlines()]
 
-    def s18(v):
-        return v - (1 << 18) if v >> 17 else v
-    held, want = None, []
-    for x, y, e in steps:
+    def value(v, signed_):
+        return v - (1 << 18) if signed_ and v >> 17 else v
+    held, checked = None, 0
+    assert len(got) == len(steps)
+    for (x, y, e), row in zip(steps, got):
         if e:
             held = (x, y)
-        want.append(None if held is None else (s18(held[0]) * s18(held[1])) % (1 << 36))
-    assert len(got) == len(steps)
-    assert [g for g, w in zip(got, want) if w is not None] == [w for w in want if w is not None]
-    assert want[0] == 1 << 34 and want[1] == (-((1 << 17) - 1)) % (1 << 36)
+        if held is None:
+            continue
+        want = [(value(held[0], sa) * value(held[1], sb)) % (1 << 36) for sa, sb in kinds]
+        assert row == want, (held, row, want)
+        checked += 1
+    assert checked == len(steps)
+    # the signed corner: -2^17 squared, and an unsigned 18-bit square
+    assert got[0][3] == 1 << 34 and got[3][0] == ((1 << 18) - 1) ** 2
 
 
 @pytest.mark.parametrize("structure_name", ["direct", "horner", "shifted"])
 def test_amaranth_behaviour_random_stalls_and_resets(structure_name):
     """The unit with the primitives' Amaranth behaviour: golden under random
-    valid, back-pressure and resets, with the latency of the inferred unit."""
+    valid, back-pressure and resets; its 18-bit limbs never make it deeper
+    than the inferred unit."""
     spec = _spec(structure_name, user_bits=3)
-    inferred = spec.replace(dsp="inferred")
     unit = SpecularUnit(spec)
-    assert unit.latency == SpecularUnit(inferred).latency
+    assert unit.latency <= structure(spec.replace(dsp="inferred")).latency
     items = edge_codes(spec.cfg, spec.rom) + random_items(spec.cfg, spec.rom, 250, seed=8)
     trace = drive(unit, items, p_valid=0.8, p_ready=0.6, resets=[(60, 2)], seed=41)
     check_protocol(unit, trace)
@@ -99,7 +107,7 @@ def test_the_verilog_instantiates_one_registered_primitive_per_dsp():
     st, st_inf = structure(spec), structure(spec.replace(dsp="inferred"))
     inside = [w for s in st.stages for _, w in s.inside]
     assert len(inside) == 2 * len(instances) and set(inside) == {mult18x18d.OPERAND_BITS}
-    assert st.register_bits < st_inf.register_bits and st.latency == st_inf.latency
+    assert st.register_bits < st_inf.register_bits and st.latency <= st_inf.latency
 
 
 def test_emit_writes_the_model_beside_the_unit(tmp_path):
