@@ -52,14 +52,14 @@ def prove_one(job):
     """One proof: ``job`` = (scene name, depth, solver); returns its row."""
     from cubispec.sim.formal import prove_formal
     name, depth, solver = job
-    spec = _spec(SCENES[name]).replace(multiplier_stages=depth)
+    spec = _spec(SCENES[name]).at_depth(depth)
     with tempfile.TemporaryDirectory(prefix="bench-formal-") as tmp:
         t0 = time.perf_counter()
         res = prove_formal(spec, tmp, solver=solver)
         total = time.perf_counter() - t0
     by = {(c.model, c.kind): c for c in res.checks}
     return {"scene": name, "structure": spec.cfg.structure, "materials": len(spec.rom), "user_bits": spec.user_bits,
-            "prune": spec.prune, "depth": depth, "latency": res.latency, "solver": solver, "passed": res.passed,
+            "prune": spec.prune, "dsp": spec.dsp, "depth": depth, "latency": res.latency, "solver": solver, "passed": res.passed,
             "verdict": res.verdict, "model_s": res.model_seconds,
             "bmc_depth": by["protocol", "bmc"].depth, "bmc_s": by["protocol", "bmc"].seconds,
             "base_s": by["data", "bmc"].seconds, "induction_s": by["data", "induction"].seconds,
@@ -67,11 +67,12 @@ def prove_one(job):
 
 
 def markdown(rows):
-    out = ["| unit | structure | materials | user bits | depth | latency | solver | protocol BMC | "
+    out = ["| unit | structure | materials | user bits | depth | dsp | latency | solver | protocol BMC | "
            "base case (k = 2) | k-induction | cover | whole proof | verdict |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['scene']} | {r['structure']} | {r['materials']} | {r['user_bits']} | {r['depth']} | "
+                   f"{r['dsp']} | "
                    f"{r['latency']} | {r['solver']} | {r['bmc_s']:.1f} s (to {r['bmc_depth']}) | "
                    f"{r['base_s']:.1f} s | {r['induction_s']:.1f} s | {r['cover_s']:.1f} s | {r['total_s']:.1f} s | "
                    f"{r['verdict']} |")
