@@ -21,7 +21,8 @@ flow). Synthesis takes the vendor's cell, never this model.
 
 from amaranth.hdl import ClockSignal, Const, Instance, Signal, signed
 
-__all__ = ["OPERAND_BITS", "PRODUCT_BITS", "INPUT_REGISTERS", "SIM_MODEL", "SIM_MODEL_FILE", "dsp_product", "with_sim_model"]
+__all__ = ["OPERAND_BITS", "PRODUCT_BITS", "INPUT_REGISTERS", "SIM_MODEL", "SIM_MODEL_FILE", "dsp_product",
+           "sim_models", "with_sim_model"]
 
 #: Operand width of the primitive (two's complement with ``SIGNEDA``/``SIGNEDB`` high).
 OPERAND_BITS = 18
@@ -141,7 +142,14 @@ endmodule
 """
 
 
+def sim_models(spec):
+    """``{file name: text}`` of the models a simulator needs beside the unit
+    ``spec``'s own Verilog: :data:`SIM_MODEL` when the unit instantiates the
+    primitive, else none."""
+    return {SIM_MODEL_FILE: SIM_MODEL} if spec.dsp == "ecp5" else {}
+
+
 def with_sim_model(spec, verilog):
-    """``verilog`` (the unit ``spec``'s text) with :data:`SIM_MODEL` after it
-    when the unit instantiates the primitive: what a simulator compiles."""
-    return verilog + "\n" + SIM_MODEL if spec.dsp == "ecp5" else verilog
+    """``verilog`` (the unit ``spec``'s text) with its :func:`sim_models`
+    after it: what a simulator compiles."""
+    return "\n".join((verilog, *sim_models(spec).values()))

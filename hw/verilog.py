@@ -29,12 +29,12 @@ from amaranth.hdl import Cat, ClockDomain, Const, Elaboratable, Module, Signal
 from ..model.errors import ConfigError
 from ..tools.files import replace_dir
 from ..tools.versions import versions
-from .mult18x18d import SIM_MODEL, SIM_MODEL_FILE
+from .mult18x18d import sim_models
 from .unit import UnitPorts, build_unit, material_width, structure
 
 __all__ = ["TOP", "VERILOG_NAME", "MANIFEST_NAME", "GENERATOR", "MANIFEST_VERSION", "PORTS", "AXIS_PORTS",
            "PORT_STYLES", "check_name", "check_ports", "file_names", "tdata_layout", "port_table", "verilog_text", "manifest",
-           "emit", "ports_of", "sim_models"]
+           "emit", "ports_of"]
 
 TOP = "specular"
 VERILOG_NAME = "specular.v"
@@ -409,12 +409,6 @@ def _materials(rom, materials_meta):
     return out
 
 
-def sim_models(spec):
-    """The files a simulator needs beside the unit's own: the model of the
-    vendor primitive it instantiates (none for a portable unit)."""
-    return (SIM_MODEL_FILE,) if spec.dsp == "ecp5" else ()
-
-
 def _manifest(spec, st, name, style, materials_meta=None):
     cfg, rom = spec.cfg, spec.rom
     fields = {}
@@ -562,8 +556,7 @@ def emit(spec, out_dir, materials_meta=None, name=TOP, ports="native", extra=Non
     data = _manifest(spec, st, name, ports, materials_meta)
     data["written"] = sorted([*data["written"], *files])
     files[verilog_name] = _text(spec, st, name, ports)
-    if sim_models(spec):
-        files[SIM_MODEL_FILE] = SIM_MODEL
+    files.update(sim_models(spec))
     files[manifest_name] = json.dumps(data, indent=2, allow_nan=False) + "\n"
     replace_dir(out_dir, files)
     return data
