@@ -29,7 +29,7 @@ import re
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.unit import TIMED_STAGES
+from cubispec.model.unit import dsp_at
 
 __all__ = ["MAX_POINTS", "COLUMNS", "SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "toml_text", "grid", "sweep_point", "run_sweep", "csv_text", "plot_width", "plot_cost"]
 
@@ -226,8 +226,8 @@ def _apply(raw, assignment, params):
         elif where == "hardware":
             hw = data.setdefault("hardware", {})
             hw[key] = value
-            if key == "multiplier_stages" and value < TIMED_STAGES:
-                hw.pop("dsp", None)     # vendor DSPs only at the timed depth (UnitSpec.at_depth)
+            if key == "multiplier_stages" and "dsp" in hw:
+                hw["dsp"] = dsp_at(hw["dsp"], value)
         elif where == "material":
             for m in data.get("material", []):
                 if isinstance(m, dict):

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.unit import DSPS
+from cubispec.model.unit import DSPS, dsp_at
 from cubispec.tools.ecp5 import DEVICES, TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.output import progress as _progress
@@ -175,7 +175,7 @@ def matrix_unit(plan, dsp=None):
     """The unit of a matrix scene: the scene's own, or with ``dsp`` where its
     schedule is the timed one (``None``: as the scene says)."""
     unit = plan.unit
-    return unit if dsp is None or unit.schedule != "timed" else unit.replace(dsp=dsp)
+    return unit if dsp is None else unit.replace(dsp=dsp_at(dsp, unit.multiplier_stages))
 
 
 def _matrix_row(job):
@@ -214,9 +214,9 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., pr
     progress = progress or _progress
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")
-    base = synthesize_baseline(device=device, seeds=seeds, cache_dir=cache_dir, progress=progress)
     if dsp is not None and dsp not in DSPS:
         raise ConfigError(f"dsp must be None or one of {', '.join(map(repr, DSPS))}, not {dsp!r}")
+    base = synthesize_baseline(device=device, seeds=seeds, cache_dir=cache_dir, progress=progress)
     work = [(str(p), tuple(seeds), cache_dir, device, dsp) for p in paths]
     if jobs == 1:
         rows = [_matrix_row(w) for w in work]

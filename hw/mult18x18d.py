@@ -38,7 +38,7 @@ SIM_MODEL_FILE = "MULT18X18D_sim.v"
 
 
 def dsp_product(m, a, b, ce, name, primitive):
-    """``a * b`` (each at most :data:`OPERAND_BITS` bits as signed) one
+    """``a * b`` (each at most :data:`OPERAND_BITS` bits, signed or not) one
     enabled clock later, from one ``MULT18X18D`` registering its inputs.
 
     Parameters

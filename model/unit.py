@@ -14,7 +14,7 @@ from .datapath import DatapathConfig
 from .errors import ConfigError
 from .rom import Rom
 
-__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "DSPS", "UnitSpec", "require_spec"]
+__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "DSPS", "dsp_at", "UnitSpec", "require_spec"]
 
 #: ``multiplier_stages`` from which the unit is scheduled by timing
 #: (``docs/pipeline.md``, "The timing-driven pipeline") instead of by levels.
@@ -35,6 +35,12 @@ SCHEDULES = ("levels", "timed")
 #: ``"ecp5"``, as Lattice ECP5 ``MULT18X18D`` primitives whose own input
 #: registers hold the operands (``hw/mult18x18d.py``), which Yosys never infers.
 DSPS = ("inferred", "ecp5")
+
+
+def dsp_at(dsp, multiplier_stages):
+    """The DSP form that a unit asking for ``dsp`` takes at ``multiplier_stages``:
+    vendor DSPs only where the schedule is the timed one, inferred products elsewhere."""
+    return dsp if multiplier_stages >= TIMED_STAGES else "inferred"
 
 
 @dataclass(frozen=True)
@@ -107,9 +113,8 @@ class UnitSpec:
 
     def at_depth(self, multiplier_stages):
         """This unit at another depth: the vendor DSPs of :attr:`dsp` where
-        that depth's schedule is the timed one, inferred products elsewhere."""
-        dsp = self.dsp if multiplier_stages >= TIMED_STAGES else "inferred"
-        return self.replace(multiplier_stages=multiplier_stages, dsp=dsp)
+        that depth's schedule is the timed one, inferred products elsewhere (:func:`dsp_at`)."""
+        return self.replace(multiplier_stages=multiplier_stages, dsp=dsp_at(self.dsp, multiplier_stages))
 
     def replace(self, **changes):
         """A copy with ``changes`` (field names of this class), checked again."""

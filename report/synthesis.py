@@ -90,10 +90,11 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
         widths = f"x {cfg.x!r}, {powers}a {cfg.a!r}, b {cfg.b!r}, c {cfg.c!r}, y {cfg.out!r}"
         for k in (depths[0] if depths else stages):
-            text, latency = unit_verilog(p.unit.at_depth(k))
+            unit = p.unit.at_depth(k)
+            text, latency = unit_verilog(unit)
             r = synthesize(text, "specular", clock_mhz=clock, latency=latency,
                            label=f"{vname}, multiplier_stages = {k}", **opts)
-            rows.append((cfg.structure, k, vname, widths, r, err, p.unit.at_depth(k).dsp))
+            rows.append((cfg.structure, k, vname, widths, r, err, unit.dsp))
     best = max(rows, key=lambda row: row[4].fmax_mhz)
     lines = [
         "# Synthesis and timing",
