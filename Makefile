@@ -15,6 +15,9 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= scenes/default.toml
 OUT    ?= out
 PYTEST_ARGS ?=
+# The suite runs over this many pytest-xdist workers, a test file per worker at a
+# time (module fixtures are built once); 0 runs it in this process.
+TEST_WORKERS ?= 2
 LOCK_VENV := build/lock-venv
 
 .PHONY: setup system demo test bench bench-proof bench-formal bench-fronts bench-synth lint docs lock clean
@@ -48,7 +51,7 @@ demo: setup
 	$(VENV)/bin/cubispec demo $(SCENE) -o $(OUT)
 
 test: setup system
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15 $(PYTEST_ARGS)
 
 bench: setup
 	$(PY) benchmarks/bench_golden.py
