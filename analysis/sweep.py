@@ -301,11 +301,11 @@ def grid(scene_path, varies, progress=None):
 # -- one point ------------------------------------------------------------------
 def _synth_columns(plan, seeds):
     from cubispec.tools.ecp5 import synthesize
-    from cubispec.hw.unit import structure
+    from cubispec.hw.unit import pipeline
     from cubispec.hw.verilog import verilog_text
     res = synthesize(verilog_text(plan.unit), "specular", seeds=seeds,
                      clock_mhz=plan.scene.hardware["clock_mhz"], progress=lambda msg: None,
-                     latency=structure(plan.unit).latency)
+                     latency=pipeline(plan.unit).latency)
     cols = {f"synth_{key}": res.resources.get(key, 0) for key in ("lut4", "ccu2c", "ff", "mult18x18d", "dp16kd")}
     cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max)
     return cols

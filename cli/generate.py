@@ -16,6 +16,7 @@ from cubispec.cli.common import output_dir
 from cubispec.cli.verilog import add_unit_options, depth_for_clock, depth_status, write_unit
 from cubispec.model.budget import METRICS, parse_term
 from cubispec.model.errors import ConfigError
+from cubispec.model.structures import SELECTABLE
 from cubispec.tools.output import progress as _progress
 
 __all__ = ["add_parser", "scene_text"]
@@ -139,7 +140,7 @@ def add_parser(sub):
                    help="x = cos(gamma) as UQ1.(bits - 1) (default 16; the width search's choice with --budget)")
     p.add_argument("--output-bits", type=integer("--output-bits", 1, 32), default=None,
                    help="y as UQ0.bits (default 16)")
-    p.add_argument("--structure", choices=("direct", "horner", "shifted"), default=None,
+    p.add_argument("--structure", choices=SELECTABLE, default=None,
                    help="evaluation structure without --budget (default direct; docs/fixed-point.md)")
     p.add_argument("--budget", type=_budget, action="append", default=[], metavar="TERM",
                    help="an error bound for every material: 'fit + 4 ulp' bounds the whole-range absolute error; "

@@ -14,7 +14,8 @@ def cmd_info(args):
         print_json({"scene": args.scene, "datapath": cfg.describe(), "rom_bits": p.rom.bits,
                      "rom_word_bits": p.rom.word_width, "materials": rows})
         return 0
-    powers = f", x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}" if cfg.structure == "direct" else ""
+    powers = cfg.plugin.formats_text(cfg)
+    powers = f", {powers}" if powers else ""
     print(f"scene {args.scene}: {len(rows)} material(s), {cfg.structure} form, input {cfg.x!r}, "
           f"output {cfg.out!r}, coefficients a {cfg.a!r} b {cfg.b!r} c {cfg.c!r}{powers}")
     print(p.rom.dump())

@@ -49,10 +49,10 @@ def dsp18_blocks(widths, signed):
 
 def unit_cost(spec):
     """The cost facts of the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`),
-    a dictionary with stable keys, from :func:`cubispec.hw.unit.structure`.
+    a dictionary with stable keys, from :func:`cubispec.hw.unit.pipeline`.
     An assertion of the RTL is a bug of cubispec and surfaces as one."""
-    from cubispec.hw.unit import structure
-    st = structure(spec)
+    from cubispec.hw.unit import pipeline
+    st = pipeline(spec)
     cfg = spec.cfg
     muls = st.multipliers
     # The timed schedule builds a product by a constant from its signed digits

@@ -24,10 +24,11 @@ from dataclasses import dataclass
 
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 
+from ..model import structures
 from .arith import fit, round_to, round_window
 from .mult18x18d import INPUT_REGISTERS, OPERAND_BITS, dsp_product
 
-__all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
+__all__ = ["LIMB", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
            "schedule_for", "register_name", "csd_digits"]
 
 LIMB = 17
@@ -36,12 +37,6 @@ signed top limb may be one more): every partial product fits one 18 x 18
 signed DSP multiplier. With ``dsp = "ecp5"`` a limb is 18 bits unsigned or
 signed (:data:`~cubispec.hw.mult18x18d.OPERAND_BITS`): the primitive's
 SIGNEDA/SIGNEDB say which."""
-
-#: The names of the multiplier levels of each structure (the ``levels``
-#: schedule names its ranks after them: ``sq1 .. sqk``, ``mul1`` ...).
-LEVEL_NAMES = {"direct": ("sq", "mul", "cub"), "horner": ("pa", "pb", "pc"), "shifted": ("pa", "pb", "pc"),
-               "exact": ("sq",)}
-
 
 @dataclass(frozen=True)
 class Multiplier:
@@ -349,7 +344,8 @@ class Levels(Schedule):
     def _level(self, rank):
         """``(level name, index)`` of a rank between ``in`` and ``out``."""
         j = rank - 2
-        return LEVEL_NAMES[self.structure][j // self.k], j % self.k + 1
+        # The structure names its multiplier levels (``sq1 .. sqk``, ``mul1`` ...).
+        return structures.get(self.structure).level_names[j // self.k], j % self.k + 1
 
     def reg_prefix(self, rank):
         if rank == 1:

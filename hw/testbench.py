@@ -28,7 +28,7 @@ import numpy as np
 from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.unit import require_spec
-from .unit import material_width, structure
+from .unit import material_width, pipeline
 from .mult18x18d import sim_models
 from .verilog import TOP, check_name, check_ports, file_names, port_table, tdata_layout
 
@@ -264,7 +264,7 @@ def testbench_files(spec, name=TOP, ports="native", vectors=None, seed=1):
     name, ports = check_name(name), check_ports(ports)
     material, x = stimulus(spec, vectors, seed)
     hex_text, width = _vectors_text(spec, material, x)
-    st = structure(spec)
+    st = pipeline(spec)
     return {
         TESTBENCH_NAME: _testbench(spec, st, name, ports, len(x), width, seed),
         VECTORS_NAME: hex_text,

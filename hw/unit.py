@@ -2,7 +2,7 @@
 
 ``docs/pipeline.md`` describes the stages, the handshake, the reset and the
 pruning. This module holds the component, its ports and handshake, the
-pruning plan and the :class:`Structure` record; the arithmetic is
+pruning plan and the :class:`Pipeline` record; the arithmetic is
 ``hw/datapath.py`` (written once) and where its registers go is
 ``hw/schedule.py``.
 """
@@ -18,7 +18,7 @@ from ..model.unit import require_spec
 from .datapath import build
 from .schedule import Multiplier, RegisterStage, schedule_for
 
-__all__ = ["Multiplier", "RegisterStage", "Structure", "SpecularUnit", "UnitPorts", "structure", "material_width",
+__all__ = ["Multiplier", "RegisterStage", "Pipeline", "SpecularUnit", "UnitPorts", "pipeline", "material_width",
            "input_layout", "output_layout", "build_unit"]
 
 
@@ -48,8 +48,8 @@ def output_layout(spec):
 
 
 @dataclass(frozen=True)
-class Structure:
-    """The pipeline of a unit, as built: what :func:`structure` returns and
+class Pipeline:
+    """The pipeline of a unit, as built: what :func:`pipeline` returns and
     :class:`SpecularUnit` exposes.
 
     Attributes
@@ -130,16 +130,17 @@ class _Plan:
     ``idle``: the steps of :data:`~cubispec.model.golden.PRUNABLE` left out;
     ``constants``: ``{field: code}`` of the fields that are constants;
     ``stored``: the fields the ROM stores (``()`` for one material);
-    ``pruned``: the record for :attr:`Structure.pruned`.
+    ``choice``: what the structure builds by the codes of its ROM
+    (:meth:`~cubispec.model.structures.Structure.rom_choice`; ``exact``:
+    which of ``x*x`` and ``x`` it builds);
+    ``pruned``: the record for :attr:`Pipeline.pruned`.
     """
 
     def __init__(self, cfg, rom, prune):
         fields = tuple(rom.field_widths())
-        self.idle = idle_steps(cfg, rom) if prune else frozenset()
-        if cfg.structure != "shifted":
-            self.idle -= {"clamp_z"}
-        if cfg.structure == "exact":
-            self.idle -= {"clamp_low", "clamp_high"}          # the exact form has no clamp
+        # Only the steps the structure's RTL has can be left out of it (the
+        # exact form has no clamp, only the shifted basis saturates z).
+        self.idle = (idle_steps(cfg, rom) if prune else frozenset()) & cfg.plugin.prunable
         unused = {"cutoff"} if "cutoff" in self.idle else set()
         values = {f: {rom.field_value(m, f) for m in rom.materials} for f in fields}
         if len(rom) == 1:
@@ -156,14 +157,8 @@ class _Plan:
             stored, const = (keep,), const - {keep}
         self.stored = stored
         self.constants = {f: next(iter(values[f])) for f in const if f not in unused}
-        self.square = None
-        if cfg.structure == "exact":
-            squares = values["square"]
-            self.square = ("var" if "square" in stored or not prune else
-                           ("one" if squares == {1} else "zero"))
-        pruned = [s for s in PRUNABLE if s in self.idle]
-        if self.square == "zero":
-            pruned.append("x*x")
+        self.choice, extra = cfg.plugin.rom_choice(values, stored, prune)
+        pruned = [s for s in PRUNABLE if s in self.idle] + list(extra)
         if len(rom) > 1:
             pruned += [f"rom.{f}" for f in fields if f in const and f not in unused]
         self.pruned = tuple(pruned)
@@ -197,8 +192,8 @@ class UnitPorts:
                    o_y=sig("o_y", spec.cfg.out.width), o_user=sig("o_user", user) if user else None)
 
 
-def structure(spec):
-    """The :class:`Structure` (latency, register ranks, multipliers, what was
+def pipeline(spec):
+    """The :class:`Pipeline` (latency, register ranks, multipliers, what was
     pruned) of the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`),
     without making a component.
 
@@ -211,7 +206,7 @@ def structure(spec):
     p = schedule_for(spec, None)
     _, _, stages = build(p, cfg, rom, UnitPorts.signals(spec), plan)
     width = sum(rom.field_widths()[f] for f in plan.stored)
-    return Structure(spec.multiplier_stages, spec.user_bits, len(rom) > 1, tuple(stages), tuple(p.multipliers),
+    return Pipeline(spec.multiplier_stages, spec.user_bits, len(rom) > 1, tuple(stages), tuple(p.multipliers),
                      len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored, spec.dsp)
 
 
@@ -261,7 +256,7 @@ class SpecularUnit(wiring.Component):
           registered at the DSP, at most one carry chain per rank
           (``docs/pipeline.md``);
         * ``prune``: leave out what the configuration and the ROM prove can
-          never change an output (:attr:`Structure.pruned`); the outputs are
+          never change an output (:attr:`Pipeline.pruned`); the outputs are
           the same either way. ``False`` builds the generic unit of the
           structure.
 
@@ -287,7 +282,7 @@ class SpecularUnit(wiring.Component):
     """
 
     def __init__(self, spec):
-        self._structure = structure(spec)
+        self._pipeline = pipeline(spec)
         self._spec = spec
         super().__init__({"i": In(stream.Signature(input_layout(spec))),
                           "o": Out(stream.Signature(output_layout(spec)))})
@@ -319,18 +314,18 @@ class SpecularUnit(wiring.Component):
         return self._spec.prune
 
     @property
-    def structure(self):
-        """The :class:`Structure` of this unit."""
-        return self._structure
+    def pipeline(self):
+        """The :class:`Pipeline` of this unit."""
+        return self._pipeline
 
     @property
     def pruned(self):
-        """What was left out (:attr:`Structure.pruned`)."""
-        return self._structure.pruned
+        """What was left out (:attr:`Pipeline.pruned`)."""
+        return self._pipeline.pruned
 
     @property
     def multiplier_stages(self):
-        return self._structure.multiplier_stages
+        return self._pipeline.multiplier_stages
 
     @property
     def user_bits(self):
@@ -340,12 +335,12 @@ class SpecularUnit(wiring.Component):
     @property
     def has_rom(self):
         """Whether the unit selects a material (more than one material)."""
-        return self._structure.has_rom
+        return self._pipeline.has_rom
 
     @property
     def stages(self):
         """The register ranks from input to output, as :class:`RegisterStage`."""
-        return self._structure.stages
+        return self._pipeline.stages
 
     @property
     def latency(self):
@@ -355,26 +350,26 @@ class SpecularUnit(wiring.Component):
         ``2 + multiplier_stages`` for ``exact`` with a square, 2 without;
         for the timing-driven pipeline, ``multiplier_stages = 4``, the count
         of ``docs/pipeline.md``, e.g. 19 for the default scene)."""
-        return self._structure.latency
+        return self._pipeline.latency
 
     @property
     def multipliers(self):
         """The multipliers, as :class:`Multiplier`."""
-        return self._structure.multipliers
+        return self._pipeline.multipliers
 
     @property
     def register_bits(self):
         """Flip-flops of the pipeline, valid bits and the ROM read register included."""
-        return self._structure.register_bits
+        return self._pipeline.register_bits
 
     @property
     def rom_bits(self):
         """Bits of coefficient ROM (0 for one material)."""
-        return self._structure.rom_bits
+        return self._pipeline.rom_bits
 
     def cost(self):
-        """A JSON-ready summary of the structure (:meth:`Structure.as_dict`)."""
-        return self._structure.as_dict()
+        """A JSON-ready summary of the pipeline (:meth:`Pipeline.as_dict`)."""
+        return self._pipeline.as_dict()
 
     # -- circuit -------------------------------------------------------------
     def elaborate(self, platform):

@@ -1,35 +1,33 @@
 """The datapath configuration: every width and rounding rule of the unit.
 
 One :class:`DatapathConfig` drives the golden model (``model/golden.py``) and
-the RTL (``hw/``). ``docs/fixed-point.md`` states the semantics step by step;
-the derived formats below are the only place intermediate widths are decided.
+the RTL (``hw/``). ``docs/fixed-point.md`` states the semantics step by step.
+The formats every structure shares are derived here; those of each structure
+(products, sum, raw bits) by its :class:`~cubispec.model.structures.Structure`
+(:attr:`DatapathConfig.plugin`): those are the only places intermediate
+widths are decided.
 """
 
 from dataclasses import dataclass, replace
-from fractions import Fraction
-from functools import lru_cache
-from math import ceil, floor
 
+from . import structures
 from .errors import ConfigError
 from .fixedpoint import Format, Rounding
 
-__all__ = ["Step", "DatapathConfig", "STRUCTURES", "ALL_STRUCTURES", "HORNER_STRUCTURES"]
+__all__ = ["Step", "DatapathConfig", "STRUCTURES", "ALL_STRUCTURES"]
 
-#: The evaluation structures a scene may select for any materials
-#: (``docs/fixed-point.md`` has one section each): ``direct`` the paper's 5
-#: multiplies; ``horner`` ``((a x + b) x + c) x``; ``shifted``
-#: ``1 + q1 z + q2 z^2 + q3 z^3`` in ``z = (1 - x) 2^k``.
-STRUCTURES = ("direct", "horner", "shifted")
+#: The evaluation structures a scene may select for any materials, in
+#: registry order (:data:`cubispec.model.structures.SELECTABLE`):
+#: ``direct`` the paper's 5 multiplies; ``horner`` ``((a x + b) x + c) x``;
+#: ``shifted`` ``1 + q1 z + q2 z^2 + q3 z^3`` in ``z = (1 - x) 2^k``.
+STRUCTURES = structures.SELECTABLE
 
-#: Every structure a :class:`DatapathConfig` accepts: :data:`STRUCTURES` and
+#: Every structure a :class:`DatapathConfig` accepts
+#: (:data:`cubispec.model.structures.NAMES`): :data:`STRUCTURES` and
 #: ``exact`` (``y = x`` or ``y = x^2`` per material), which only materials
 #: with n = 1 or 2 can use; a scene of such materials resolves to it
 #: (``quantize.resolve_structure``).
-ALL_STRUCTURES = STRUCTURES + ("exact",)
-
-#: The structures evaluated as three multiply-round-add steps in a factor ``t``
-#: (``t = x`` for ``horner``, ``t = z`` for ``shifted``).
-HORNER_STRUCTURES = ("horner", "shifted")
+ALL_STRUCTURES = structures.NAMES
 
 
 @dataclass(frozen=True)
@@ -77,7 +75,9 @@ class DatapathConfig:
     coef_rounding : Rounding
         How the float coefficients become codes (``quantize.py``).
     structure : str
-        One of :data:`STRUCTURES`. ``"direct"``: the paper's 5 multiplies
+        A name of the structure registry (:mod:`cubispec.model.structures`,
+        whose :class:`~cubispec.model.structures.Structure` is
+        :attr:`plugin`): :data:`STRUCTURES` or ``"exact"``. ``"direct"``: the paper's 5 multiplies
         and 2 adds; ``"horner"``: 3 multiplies, 2 adds; ``"shifted"``: a
         shift, 3 multiplies, 3 adds, coefficients O(1) at any ``n``;
         ``"exact"``: ``y = x`` or ``y = x*x`` per material, one multiplier
@@ -115,13 +115,12 @@ class DatapathConfig:
                 raise ConfigError(f"coefficient format {name} must be signed, not {getattr(self, name)!r}")
         object.__setattr__(self, "out_rounding", Rounding.parse(self.out_rounding))
         object.__setattr__(self, "coef_rounding", Rounding.parse(self.coef_rounding))
-        if self.structure not in ALL_STRUCTURES:
-            raise ConfigError(f"structure must be one of {', '.join(ALL_STRUCTURES)}, not {self.structure!r}")
+        structures.get(self.structure)
 
     def replace(self, **changes):
         return replace(self, **changes)
 
-    # -- derived formats: the one place intermediate widths are decided ----
+    # -- derived formats: the shared ones here, the structure's by its plugin ----
     @property
     def x_sat(self):
         """The input after saturation to 1.0: UQ1.f."""
@@ -135,21 +134,24 @@ class DatapathConfig:
     def x3_format(self):
         return Format(False, 1, self.x3.frac_bits)
 
+    @property
+    def plugin(self):
+        """The :class:`~cubispec.model.structures.Structure` named by
+        :attr:`structure`: its formats, ROM fields, quantization, golden
+        arithmetic and datapath."""
+        return structures.get(self.structure)
+
     def product_format(self, name):
         """Format of the rounded product ``pa``, ``pb`` or ``pc`` (``name`` 'a', 'b', 'c').
 
         ``direct``: the factor is in [0, 1], so the product's magnitude is at
         most the coefficient's; one more integer bit holds a rounding carry.
         ``horner``, ``shifted``: from :meth:`horner_formats`. ``exact`` has
-        no products; it gets the ``direct`` rule (nothing uses it).
+        no products; it gets the ``direct`` rule (nothing builds it).
         """
         if name not in ("a", "b", "c"):
             raise ConfigError(f"product name must be 'a', 'b' or 'c', not {name!r}")
-        if self.structure in HORNER_STRUCTURES:
-            return self.horner_formats()["p" + name]
-        coef = getattr(self, name)
-        step = getattr(self, "p" + name)
-        return Format(True, coef.int_bits + 1, step.frac_bits)
+        return self.plugin.product_format(self, name)
 
     def factor(self, name):
         """The factor each coefficient's product multiplies: (format, step name).
@@ -157,40 +159,18 @@ class DatapathConfig:
         ``direct``: ``a`` the cube, ``b`` the square, ``c`` the input.
         ``horner``: the input ``x`` for all three; ``shifted``: ``z``.
         """
-        if self.structure == "horner":
-            return self.x_sat, "x"
-        if self.structure == "shifted":
-            return self.z_format, "z"
-        return {"a": (self.x3_format, "x3"), "b": (self.x2_format, "x2"), "c": (self.x_sat, "x")}[name]
-
-    @property
-    def z_format(self):
-        """``z = min((1 - x) 2^k, 1)`` of the shifted structure: UQ1.xf (exact)."""
-        return Format(False, 1, self.x.frac_bits)
-
-    @property
-    def shift_width(self):
-        """Bits of the shifted structure's per-material shift ``k`` (``0 .. xf``)."""
-        return max(1, self.x.frac_bits.bit_length())
+        return self.plugin.factor(self, name)
 
     def horner_formats(self):
         """The formats of the steps of the ``horner`` and ``shifted`` structures.
 
         Keys ``pa, ua, pb, ub, pc, sum``: ``pa = round(a t)``, ``ua = pa + b``,
         ``pb = round(ua t)``, ``ub = pb + c``, ``pc = round(ub t)``, ``sum = pc``
-        (``horner``) or ``1 + pc`` (``shifted``), with ``t`` in [0, 1].
-
-        Each is the narrowest signed format with the step's fractional bits
-        that holds the step's value interval, tracked from the coefficient
-        formats' ranges (``docs/fixed-point.md``, "Derived widths of the
-        Horner structures"): a product of ``[lo, hi]`` with a factor in
-        [0, 1] lies in ``[min(lo, 0), max(hi, 0)]``, rounded outwards to the
-        step's grid; an exact sum adds the intervals.
+        (``horner``) or ``1 + pc`` (``shifted``), with ``t`` in [0, 1]
+        (:meth:`cubispec.model.structures.horner.Horner.horner_formats`).
+        A :class:`ConfigError` for the other structures.
         """
-        if self.structure not in HORNER_STRUCTURES:
-            raise ConfigError(f"horner_formats() is for structures {', '.join(HORNER_STRUCTURES)}, "
-                              f"not {self.structure!r}")
-        return dict(_horner_formats(self))
+        return self.plugin.horner_formats(self)
 
     @property
     def sum_format(self):
@@ -200,13 +180,7 @@ class DatapathConfig:
         them. ``horner``, ``shifted``: :meth:`horner_formats` ``["sum"]``.
         ``exact``: ``x`` or ``x^2`` before the output rounding, ``UQ1.(2 xf)``.
         """
-        if self.structure in HORNER_STRUCTURES:
-            return self.horner_formats()["sum"]
-        if self.structure == "exact":
-            return Format(False, 1, 2 * self.x.frac_bits)
-        frac = max(self.pa.frac_bits, self.pb.frac_bits, self.pc.frac_bits)
-        int_bits = max(self.product_format(n).int_bits for n in "abc") + 2
-        return Format(True, int_bits, frac)
+        return self.plugin.sum_format(self)
 
     @property
     def clamped_format(self):
@@ -226,102 +200,17 @@ class DatapathConfig:
         saturation). Used to refuse int64 evaluation, and by the RTL to size
         its operators.
         """
-        xs = self.x_sat.width
-        if self.structure == "exact":
-            return {"x*x": 2 * xs}
-        if self.structure in HORNER_STRUCTURES:
-            f = self.horner_formats()
-            t, tw = self.factor("a")[1], self.factor("a")[0].width
-            bits = {"z": xs + self.x.frac_bits} if self.structure == "shifted" else {}
-            bits[f"a*{t}"] = self.a.width + tw
-            bits[f"ua*{t}"] = f["ua"].width + tw
-            bits[f"ub*{t}"] = f["ub"].width + tw
-            bits["sum"] = f["sum"].width
-            return bits
-        bits = {
-            "x*x": 2 * xs,
-            "x2*x": self.x2_format.width + xs,
-        }
-        for n in "abc":
-            fmt, factor = self.factor(n)
-            bits[f"{n}*{factor}"] = getattr(self, n).width + fmt.width
-        bits["sum"] = self.sum_format.width
-        return bits
+        return self.plugin.raw_bits(self)
 
     def describe(self):
         """A JSON-ready dictionary of the whole configuration."""
-        if self.structure == "direct":
-            d = {
-                "structure": self.structure,
-                "x": repr(self.x), "x_saturates_to_one": True,
-                "x2": {"format": repr(self.x2_format), "rounding": self.x2.rounding.value},
-                "x3": {"format": repr(self.x3_format), "rounding": self.x3.rounding.value},
-            }
-            for n in "abc":
-                d[n] = repr(getattr(self, n))
-                step = getattr(self, "p" + n)
-                d["p" + n] = {"format": repr(self.product_format(n)), "rounding": step.rounding.value}
-        elif self.structure in HORNER_STRUCTURES:
-            f = self.horner_formats()
-            t = "x" if self.structure == "horner" else "z"
-            d = {"structure": self.structure, "x": repr(self.x), "x_saturates_to_one": True}
-            if self.structure == "shifted":
-                d["z"] = {"format": repr(self.z_format),
-                          "value": "min((1 - x) * 2^shift, 1), exact; shift is the material's ROM field"}
-                d["coefficients"] = {"a": "q3", "b": "q2", "c": "q1"}
-            for n, acc in (("a", None), ("b", "ua"), ("c", "ub")):
-                d[n] = repr(getattr(self, n))
-                step = getattr(self, "p" + n)
-                operand = n if acc is None else acc
-                d["p" + n] = {"format": repr(f["p" + n]), "rounding": step.rounding.value,
-                              "value": f"{operand} * {t}"}
-                if acc is not None:
-                    d[acc] = {"format": repr(f[acc]), "value": f"p{chr(ord(n) - 1)} + {n}, exact"}
-            d["sum_value"] = "pc" if self.structure == "horner" else "1 + pc"
-        else:
-            d = {"structure": self.structure, "x": repr(self.x), "x_saturates_to_one": True,
-                 "value": "x or x*x (the material's square bit), exact before the output rounding"}
+        d = self.plugin.describe(self)
         d.update({
             "sum": repr(self.sum_format),
-            "clamp": [0, 1] if self.structure != "exact" else None,
+            "clamp": [0, 1] if self.plugin.clamped else None,
             "out": repr(self.out), "out_rounding": self.out_rounding.value,
             "full_scale": self.full_scale,
             "coef_rounding": self.coef_rounding.value,
             "cutoff": "output 0 when the saturated input code is below the material's cutoff code",
         })
         return d
-
-
-def _grid(lo, hi, frac):
-    """The interval ``[lo, hi]`` (Fractions) rounded outwards to ``frac`` bits, as codes."""
-    return floor(lo * (1 << frac)), ceil(hi * (1 << frac))
-
-
-@lru_cache(maxsize=256)
-def _horner_formats(cfg):
-    """The interval derivation of :meth:`DatapathConfig.horner_formats`."""
-
-    def rng(fmt):
-        return Fraction(fmt.min_code, fmt.one), Fraction(fmt.max_code, fmt.one)
-
-    def product(iv, frac):
-        lo, hi = _grid(min(iv[0], 0), max(iv[1], 0), frac)
-        return Format.for_range(lo, hi, frac), (Fraction(lo, 1 << frac), Fraction(hi, 1 << frac))
-
-    def add(iv1, f1, iv2, f2):
-        frac = max(f1, f2)
-        iv = (iv1[0] + iv2[0], iv1[1] + iv2[1])
-        lo, hi = _grid(iv[0], iv[1], frac)   # exact: both ends are on the finer grid
-        return Format.for_range(lo, hi, frac), iv
-
-    out = {}
-    out["pa"], iv = product(rng(cfg.a), cfg.pa.frac_bits)
-    out["ua"], iv = add(iv, cfg.pa.frac_bits, rng(cfg.b), cfg.b.frac_bits)
-    out["pb"], iv = product(iv, cfg.pb.frac_bits)
-    out["ub"], iv = add(iv, cfg.pb.frac_bits, rng(cfg.c), cfg.c.frac_bits)
-    out["pc"], iv = product(iv, cfg.pc.frac_bits)
-    if cfg.structure == "shifted":
-        out["sum"], _ = add(iv, cfg.pc.frac_bits, (Fraction(1), Fraction(1)), 0)
-    else:
-        out["sum"] = out["pc"]
-    return out

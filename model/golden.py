@@ -13,7 +13,10 @@ Two paths compute the same output codes from (material index, x code):
 uses: numpy where int64 holds the configuration, else the exact path.
 
 Both follow ``docs/fixed-point.md`` step by step, for every structure of
-:data:`~cubispec.model.datapath.ALL_STRUCTURES`. :func:`idle_steps` proves, by an
+the registry (:mod:`cubispec.model.structures`): the steps every structure
+shares (the input's saturation, the cutoff) are here, the arithmetic between
+them is the structure's (``cfg.plugin``: ``numpy_y``/``numpy_sum`` and
+``exact_y``/``exact_sum``). :func:`idle_steps` proves, by an
 exhaustive scan with these models, which saturating steps can never change an
 output of a given ROM (what the RTL may leave out, ``docs/pipeline.md``).
 """
@@ -23,7 +26,6 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import ConfigError
-from .fixedpoint import rescale, shift_round
 
 __all__ = ["evaluate", "evaluate_exact", "output_codes", "code_blocks", "CODE_BLOCK", "numpy_refusal", "check_int64", "idle_steps", "PRUNABLE",
            "PROOF_MAX_CODES"]
@@ -89,94 +91,26 @@ def evaluate(cfg, rom, material, x):
     return np.where(xs < rom.column("cutoff")[material], np.int64(0), y)
 
 
-# -- numpy path -----------------------------------------------------------------
+# -- the structure's arithmetic ---------------------------------------------------
+# The numpy functions also run on object arrays of Python ints (exact, for
+# idle_steps where int64 is too narrow): the structures use only Python-int
+# constants, never numpy integer scalars, which would not widen.
 
 def _numpy_arith(cfg, rom, material, xs):
     """Steps before the cutoff: the output code for the saturated inputs ``xs``."""
-    if cfg.structure == "exact":
-        return _numpy_exact_form(cfg, rom, material, xs)
-    return _numpy_output(cfg, _numpy_sum(cfg, rom, material, xs))
+    return cfg.plugin.numpy_y(cfg, rom, material, xs)
 
 
 def _numpy_sum(cfg, rom, material, xs):
-    """The exact sum (before the clamp), with ``cfg.sum_format.frac_bits`` bits."""
-    if cfg.structure == "direct":
-        return _numpy_direct(cfg, rom, material, xs)
-    return _numpy_horner(cfg, rom, material, xs)
+    """The exact sum (before the clamp), with ``cfg.sum_format.frac_bits`` bits;
+    ``None`` for a structure without a clamp."""
+    return cfg.plugin.numpy_sum(cfg, rom, material, xs)
 
 
-# The numpy functions below also run on object arrays of Python ints (exact,
-# for idle_steps where int64 is too narrow): they use only Python-int
-# constants, never numpy integer scalars, which would not widen.
-
-def _col(rom, name, material, like):
-    """ROM field ``name`` per element, with the dtype of ``like``."""
-    col = rom.column(name)
-    if like.dtype == object:
-        col = col.astype(object)
-    return col[material]
-
-
-def _numpy_output(cfg, total):
-    """Clamp to [0, 1], output rounding, saturation to the largest code."""
-    s = cfg.sum_format.frac_bits
-    clamped = np.clip(total, 0, 1 << s)
-    y = shift_round(clamped, s - cfg.out.frac_bits, cfg.out_rounding)
-    return np.minimum(y, cfg.out.max_code)
-
-
-def _numpy_direct(cfg, rom, material, xs):
-    a, b, c = (_col(rom, n, material, xs) for n in "abc")
-    xf = cfg.x.frac_bits
-    x2 = shift_round(xs * xs, 2 * xf - cfg.x2.frac_bits, cfg.x2.rounding)
-    x3 = shift_round(x2 * xs, cfg.x2.frac_bits + xf - cfg.x3.frac_bits, cfg.x3.rounding)
-
-    s = cfg.sum_format.frac_bits
-    total = None
-    for coef, factor, name in ((a, x3, "a"), (b, x2, "b"), (c, xs, "c")):
-        step = getattr(cfg, "p" + name)
-        fmt, _ = cfg.factor(name)
-        p = shift_round(coef * factor, getattr(cfg, name).frac_bits + fmt.frac_bits - step.frac_bits,
-                        step.rounding)
-        p = shift_round(p, step.frac_bits - s, step.rounding)  # align: an exact left shift (or none)
-        total = p if total is None else total + p
-    return total
-
-
-def _numpy_z(cfg, rom, material, xs):
-    """The shifted structure's ``Z = min((one - Xs) << k, one)``."""
-    one = cfg.x_sat.one
-    return np.minimum((one - xs) << _col(rom, "shift", material, xs), one)
-
-
-def _numpy_horner(cfg, rom, material, xs):
-    """``horner`` and ``shifted``: three multiply-round-add steps in ``t``."""
-    f = cfg.horner_formats()
-    t = xs if cfg.structure == "horner" else _numpy_z(cfg, rom, material, xs)
-    tf = cfg.x.frac_bits
-    acc, acc_frac = _col(rom, "a", material, xs), cfg.a.frac_bits
-    for step_name, coef_name, sum_name in (("pa", "b", "ua"), ("pb", "c", "ub"), ("pc", None, None)):
-        step = getattr(cfg, step_name)
-        p = shift_round(acc * t, acc_frac + tf - step.frac_bits, step.rounding)
-        if coef_name is None:
-            acc, acc_frac = p, step.frac_bits
-            break
-        uf = f[sum_name].frac_bits
-        coef_fmt = getattr(cfg, coef_name)
-        acc = (p << (uf - step.frac_bits)) + (_col(rom, coef_name, material, xs) << (uf - coef_fmt.frac_bits))
-        acc_frac = uf
-    if cfg.structure == "shifted":
-        acc = acc + (1 << acc_frac)  # s = 1 + pc
-    return acc
-
-
-def _numpy_exact_form(cfg, rom, material, xs):
-    """``exact``: ``round(x^2)`` or ``round(x)`` to the output, saturated."""
-    xf, of = cfg.x.frac_bits, cfg.out.frac_bits
-    square = shift_round(xs * xs, 2 * xf - of, cfg.out_rounding)
-    linear = shift_round(xs, xf - of, cfg.out_rounding)
-    y = np.where(_col(rom, "square", material, xs) == 1, square, linear)
-    return np.minimum(y, cfg.out.max_code)
+def _exact_sum(cfg, codes, xs):
+    """The exact sum before the clamp, with ``cfg.sum_format.frac_bits`` bits,
+    for one saturated input code; ``None`` for a structure without a clamp."""
+    return cfg.plugin.exact_sum(cfg, codes, xs)
 
 
 # -- exact path -----------------------------------------------------------------
@@ -264,56 +198,8 @@ def _exact_one(cfg, rom, codes, x):
     if not 0 <= x <= cfg.x.max_code:
         raise ConfigError(f"x code must be in 0 .. {cfg.x.max_code} for {cfg.x!r}, not {x}")
     xs = min(x, cfg.x_sat.one)
-    y = _exact_arith(cfg, rom, codes, xs)
+    y = cfg.plugin.exact_y(cfg, codes, xs)
     return 0 if xs < codes.cutoff else y
-
-
-def _exact_arith(cfg, rom, codes, xs):
-    """Steps before the cutoff, for one saturated input code."""
-    if cfg.structure == "exact":
-        xf, of = cfg.x.frac_bits, cfg.out.frac_bits
-        if rom.exact_power(codes) == 2:
-            y = rescale(xs * xs, 2 * xf, of, cfg.out_rounding)
-        else:
-            y = rescale(xs, xf, of, cfg.out_rounding)
-        return min(y, cfg.out.max_code)
-    return _exact_output(cfg, _exact_sum(cfg, codes, xs))
-
-
-def _exact_output(cfg, total):
-    s = cfg.sum_format.frac_bits
-    clamped = min(max(total, 0), 1 << s)
-    return min(rescale(clamped, s, cfg.out.frac_bits, cfg.out_rounding), cfg.out.max_code)
-
-
-def _exact_sum(cfg, codes, xs):
-    """The exact sum before the clamp, with ``cfg.sum_format.frac_bits`` bits."""
-    xf = cfg.x.frac_bits
-    if cfg.structure == "direct":
-        x2f, x3f = cfg.x2.frac_bits, cfg.x3.frac_bits
-        x2 = rescale(xs * xs, 2 * xf, x2f, cfg.x2.rounding)
-        x3 = rescale(x2 * xs, x2f + xf, x3f, cfg.x3.rounding)
-        s = cfg.sum_format.frac_bits
-        total = 0
-        for code, factor, ffrac, name in ((codes.a, x3, x3f, "a"), (codes.b, x2, x2f, "b"),
-                                          (codes.c, xs, xf, "c")):
-            st = getattr(cfg, "p" + name)
-            p = rescale(code * factor, getattr(cfg, name).frac_bits + ffrac, st.frac_bits, st.rounding)
-            total += p * (1 << (s - st.frac_bits))
-        return total
-    # horner, shifted
-    one = cfg.x_sat.one
-    t = xs if cfg.structure == "horner" else min((one - xs) * (1 << codes.shift), one)
-    pa = rescale(codes.a * t, cfg.a.frac_bits + xf, cfg.pa.frac_bits, cfg.pa.rounding)
-    f = cfg.horner_formats()
-    uaf, ubf = f["ua"].frac_bits, f["ub"].frac_bits
-    ua = (pa << (uaf - cfg.pa.frac_bits)) + (codes.b << (uaf - cfg.b.frac_bits))   # exact: uaf is the finer
-    pb = rescale(ua * t, uaf + xf, cfg.pb.frac_bits, cfg.pb.rounding)
-    ub = (pb << (ubf - cfg.pb.frac_bits)) + (codes.c << (ubf - cfg.c.frac_bits))
-    pc = rescale(ub * t, ubf + xf, cfg.pc.frac_bits, cfg.pc.rounding)
-    if cfg.structure == "shifted":
-        pc += 1 << cfg.pc.frac_bits
-    return pc
 
 
 # -- what can never act: the proof behind the RTL's pruning -----------------------
@@ -327,14 +213,16 @@ def idle_steps(cfg, rom):
         Every material's cutoff code is 0, or (scan) for every saturated
         input code below it the arithmetic output is already 0.
     ``clamp_z`` (``shifted``)
+        By the structure's own rule
+        (:meth:`~cubispec.model.structures.Structure.proven_idle`):
         ``(one - Xs) 2^k <= one`` for every input that reaches the output:
         always when the cutoff is kept (the shift is chosen so, and
         :class:`Rom` checks it); otherwise only when every ``k`` is 0.
     ``clamp_low``, ``clamp_high``
         (scan) the sum never goes below 0, resp. above 1, for any saturated
         input code that reaches the output (those at or above the cutoff, or
-        all of them when the cutoff is idle). ``exact`` has no clamp: both
-        are always idle.
+        all of them when the cutoff is idle). A structure without a clamp
+        (``exact``): both are always idle.
 
     The scans evaluate the golden model at every saturated input code
     ``0 .. one`` of every material (codes above ``one`` saturate to it), with
@@ -362,10 +250,10 @@ def _idle_steps(cfg, rom):
     elif scan is not None and all(not np.any(y[:t]) for (_, y), t in zip(scan, cutoffs)):
         idle.add("cutoff")
     cut = "cutoff" not in idle
-    if cfg.structure == "shifted" and (cut or all(m.shift == 0 for m in rom.materials)):
-        idle.add("clamp_z")
-    if cfg.structure == "exact":
-        idle.update(("clamp_low", "clamp_high"))
+    form = cfg.plugin
+    idle.update(form.proven_idle(cfg, rom, cut))
+    if not form.clamped:
+        idle.update(("clamp_low", "clamp_high"))   # no clamp: neither side can act
     elif scan is not None:
         lo_ok = hi_ok = True
         top = 1 << cfg.sum_format.frac_bits
@@ -397,7 +285,7 @@ def _scan(cfg, rom):
     out = []
     for i in range(len(rom)):
         mat = np.full(xs.shape, i, dtype=np.int64)
-        total = _numpy_sum(cfg, rom, mat, xs) if cfg.structure != "exact" else None
+        total = _numpy_sum(cfg, rom, mat, xs)
         y = _numpy_arith(cfg, rom, mat, xs)
         out.append((total, y))
     return out

@@ -1,12 +1,13 @@
 """The coefficient ROM: per material the codes ``a, b, c, cutoff`` (and ``shift``).
 
-Word layout (LSB first), by structure (``docs/fixed-point.md``, "ROM word"):
+The word's fields are the structure's (``cfg.plugin.rom_fields``,
+``docs/fixed-point.md``, "ROM word"), LSB first:
 
 * ``direct``, ``horner``: ``a`` in ``cfg.a.width`` bits (two's complement),
   then ``b``, then ``c``, then the unsigned ``cutoff`` code in
   ``cfg.x_sat.width`` bits.
 * ``shifted``: the same (``a, b, c`` hold ``q3, q2, q1``), then the unsigned
-  ``shift`` ``k`` in ``cfg.shift_width`` bits.
+  shift ``k`` (``max(1, bit_length(xf))`` bits).
 * ``exact``: one ``square`` bit (1: ``y = x^2``, 0: ``y = x``), then ``cutoff``.
 
 The RTL unpacks the same fields from :meth:`Rom.field_slices` (or, when it
@@ -19,7 +20,7 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["MaterialCodes", "Rom"]
+__all__ = ["COEFFICIENTS", "MaterialCodes", "Rom"]
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,9 @@ class MaterialCodes:
     shift: int = 0
 
 
-_SIGNED = {"a": True, "b": True, "c": True, "cutoff": False, "shift": False, "square": False}
+#: The coefficient fields of a ROM word that holds coefficients, coded in
+#: two's complement; every other field is unsigned.
+COEFFICIENTS = ("a", "b", "c")
 
 
 @dataclass(frozen=True)
@@ -66,28 +69,7 @@ class Rom:
             one = cfg.x_sat.one
             if not 0 <= m.cutoff <= one:
                 raise ConfigError(f"material {m.name!r}: cutoff code {m.cutoff} outside the input range")
-            if cfg.structure == "shifted":
-                if not (isinstance(m.shift, int) and 0 <= m.shift <= cfg.x.frac_bits):
-                    raise ConfigError(f"material {m.name!r}: shift must be an integer in 0 .. "
-                                      f"{cfg.x.frac_bits}, not {m.shift!r}")
-                if (one - m.cutoff) << m.shift > one:
-                    raise ConfigError(f"material {m.name!r}: shift {m.shift} makes z = (1 - x) 2^k exceed 1 "
-                                      f"at the cutoff code {m.cutoff}")
-            elif m.shift != 0:
-                raise ConfigError(f"material {m.name!r}: shift {m.shift!r} is only for the shifted structure")
-            if cfg.structure == "exact" and self.exact_power(m) is None:
-                raise ConfigError(f"material {m.name!r}: the exact structure holds only f = x "
-                                  f"(a, b, c = 0, 0, 1) and f = x^2 (0, 1, 0), not codes "
-                                  f"{m.a}, {m.b}, {m.c}")
-
-    def exact_power(self, m):
-        """1 or 2 when the codes of ``m`` are exactly ``x`` or ``x^2``, else ``None``."""
-        one_b, one_c = 1 << self.cfg.b.frac_bits, 1 << self.cfg.c.frac_bits
-        if (m.a, m.b, m.c) == (0, 0, one_c):
-            return 1
-        if (m.a, m.b, m.c) == (0, one_b, 0):
-            return 2
-        return None
+            cfg.plugin.check_material(cfg, m)
 
     def __len__(self):
         return len(self.materials)
@@ -101,9 +83,7 @@ class Rom:
 
     def field_value(self, m, name):
         """The code of field ``name`` of material ``m`` (a :class:`MaterialCodes`)."""
-        if name == "square":
-            return int(self.exact_power(m) == 2)
-        return getattr(m, name)
+        return self.cfg.plugin.field_value(self.cfg, m, name)
 
     def column(self, name):
         """Array of field ``name`` (also ``shift``, ``square``) over the materials:
@@ -114,17 +94,11 @@ class Rom:
 
     def field_widths(self):
         """``{field: width}`` of a ROM word, in word order (LSB first)."""
-        cfg = self.cfg
-        if cfg.structure == "exact":
-            return {"square": 1, "cutoff": self.cutoff_width}
-        widths = {"a": cfg.a.width, "b": cfg.b.width, "c": cfg.c.width, "cutoff": self.cutoff_width}
-        if cfg.structure == "shifted":
-            widths["shift"] = cfg.shift_width
-        return widths
+        return self.cfg.plugin.rom_fields(self.cfg)
 
     def field_signs(self):
         """``{field: signed}`` of a ROM word (coefficients are two's complement)."""
-        return {name: _SIGNED[name] for name in self.field_widths()}
+        return {name: name in COEFFICIENTS for name in self.field_widths()}
 
     def field_slices(self):
         """``{field: (lsb, width)}`` of a ROM word."""
@@ -175,14 +149,8 @@ class Rom:
         digits = (self.word_width + 3) // 4
         lines = [f"# ROM {len(self)} x {self.word_width} bits; fields (lsb, width): "
                  + ", ".join(f"{k}{v}" for k, v in self.field_slices().items())]
-        structure = self.cfg.structure
         for i, (m, w) in enumerate(zip(self.materials, self.words())):
-            if structure == "exact":
-                codes = f"y = x^{self.exact_power(m)} cutoff={m.cutoff}"
-            elif structure == "shifted":
-                codes = f"q3={m.a} q2={m.b} q1={m.c} cutoff={m.cutoff} shift={m.shift}"
-            else:
-                codes = f"a={m.a} b={m.b} c={m.c} cutoff={m.cutoff}"
+            codes = self.cfg.plugin.codes_text(self.cfg, m)
             lines.append(f"{i:3d}  {w:0{digits}x}  {m.name:<12} n={m.n:<8g} {codes}"
                          + (f" (c adjusted {m.adjust:+d})" if m.adjust else ""))
         return "\n".join(lines)

@@ -37,7 +37,7 @@ by at least :data:`~cubispec.report.front.TIME_RESOLUTION` in the medians
 exact time, which does not drift with the machine)
 (:func:`~cubispec.report.front.pareto_front`); else the two tie. The hardware
 row is a pipelined unit with one result per clock: time per result
-``1 / clock``, latency in cycles from ``hw.unit.structure``. The clock is the
+``1 / clock``, latency in cycles from ``hw.unit.pipeline``. The clock is the
 measured median Fmax of this unit (``cubispec report`` synthesises it, with
 the cache of ``tools/ecp5.py``, whose result for the same unit and tools is
 reused whatever seeds made it), or the one ``--fmax`` / ``--synth-json``
@@ -275,7 +275,7 @@ def _width_plans(plan, deltas, structures, progress):
             progress(f"{label}: refused ({e})")
             out.append((rid, label, None, str(e)))
             continue
-        if "structure" in over and p.cfg.structure == plan.cfg.structure:
+        if "structure" in over and p.cfg.plugin is plan.cfg.plugin:
             continue    # resolved to the scene's own structure (e.g. every material exact)
         out.append((rid, label, p, None))
     return out
@@ -306,8 +306,8 @@ def _time_note(path, t):
 
 def _hardware(plan, fmax=None):
     """Latency, clock and throughput of the RTL unit."""
-    from cubispec.hw.unit import structure
-    st = structure(plan.unit)
+    from cubispec.hw.unit import pipeline
+    st = pipeline(plan.unit)
     clock = float(plan.scene.hardware["clock_mhz"])
     source = ("assumed from the scene's hardware.clock_mhz, not measured: no synthesis of this unit was run "
               "or found cached (cubispec report without --no-synth, or cubispec synth SCENE, measures it)")
@@ -330,13 +330,13 @@ SYNTH_SEEDS = (1, 2, 3)
 def _unit_synthesis(plan, cached_only, progress=None):
     from cubispec.analysis.synthesis import device_from_target
     from cubispec.hw.cost import unit_cost
-    from cubispec.hw.unit import structure
+    from cubispec.hw.unit import pipeline
     from cubispec.hw.verilog import verilog_text
     from cubispec.tools import ecp5
     device = device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
     res = ecp5.synthesize(verilog_text(plan.unit), "specular", device=device,
                           clock_mhz=plan.scene.hardware["clock_mhz"], cached_only=cached_only,
-                          seeds=None if cached_only else SYNTH_SEEDS, latency=structure(plan.unit).latency,
+                          seeds=None if cached_only else SYNTH_SEEDS, latency=pipeline(plan.unit).latency,
                           progress=progress or (lambda m: None))
     if res is None:
         return None

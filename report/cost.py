@@ -16,7 +16,7 @@ other structure. Per unit:
     LUT4 + 2 x CCU2C + FF after Yosys (a CCU2C carry cell is two LUT4s and
     their carry), or ``None`` without a synthesis;
 ``latency``
-    clock cycles from input to output (:func:`cubispec.hw.unit.structure`).
+    clock cycles from input to output (:func:`cubispec.hw.unit.pipeline`).
 
 Resources come from Yosys alone (:func:`cubispec.tools.ecp5.unit_resources`):
 they do not depend on the placement seed, so no unit but the scene's is placed

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from cubispec.model import structures
 from cubispec.model.baselines import exact, schlick
 
 __all__ = ["OKABE_ITO", "METHOD_STYLE", "point_numbers", "png_bytes", "pareto_figure", "curves_figure",
@@ -315,11 +316,15 @@ def _numbered_key(fig, entries, ring, width):
     _side_key(fig, handles, width=width, title="key: the number beside each point", title_fontsize=8)
 
 
-#: Colour and marker of each evaluation structure (``model.datapath.ALL_STRUCTURES``) in the cost chart.
-STRUCTURE_STYLE = {"direct": {"color": OKABE_ITO["blue"], "marker": "o"},
-                   "horner": {"color": OKABE_ITO["vermillion"], "marker": "s"},
-                   "shifted": {"color": OKABE_ITO["bluish green"], "marker": "^"},
-                   "exact": {"color": OKABE_ITO["black"], "marker": "*"}}
+# The colour and marker pairs the structures take in registry order: one
+# pair each, so that a new structure gets its own.
+_STRUCTURE_PAIRS = (("blue", "o"), ("vermillion", "s"), ("bluish green", "^"), ("black", "*"), ("orange", "D"),
+                    ("reddish purple", "v"), ("sky blue", "P"), ("yellow", "X"))
+
+#: Colour and marker of each evaluation structure (the registry,
+#: :mod:`cubispec.model.structures`, in order) in the cost chart.
+STRUCTURE_STYLE = {name: {"color": OKABE_ITO[colour], "marker": marker}
+                   for name, (colour, marker) in zip(structures.NAMES, _STRUCTURE_PAIRS)}
 
 
 def cost_figure(cost):

@@ -117,7 +117,7 @@ def synth_stat(verilog, top="specular"):
 
 def run_case(case, progress=None):
     """``(generic, pruned)`` :class:`Synth` of one :class:`Case`."""
-    from cubispec.hw.unit import structure
+    from cubispec.hw.unit import pipeline
     from cubispec.hw.verilog import verilog_text
     from cubispec.model.scene import parse_scene, plan
     p = plan(parse_scene(case.scene, f"{case.name}.toml"))
@@ -126,7 +126,7 @@ def run_case(case, progress=None):
         if progress:
             progress(f"pruning: synthesising {case.name} ({'pruned' if prune else 'generic'})")
         spec = p.unit.replace(prune=prune)
-        st = structure(spec)
+        st = pipeline(spec)
         cells, ffs, by_type = synth_stat(verilog_text(spec))
         out.append(Synth(case.name, prune, p.cfg.structure, tuple(st.pruned), cells, ffs, by_type))
     return tuple(out)

@@ -9,7 +9,8 @@ def summary_markdown(plan, rows, accuracy=None):
     (:func:`~cubispec.analysis.measure.rtl_accuracy` of a proof), the errors
     are those measured on the simulated RTL's outputs."""
     cfg = plan.cfg
-    powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
+    powers = cfg.plugin.formats_text(cfg)
+    powers = f"{powers}, " if powers else ""
     lines = [f"# cubispec summary: {plan.scene.path}", "",
              f"Datapath ({cfg.structure} form): input {cfg.x!r}, {powers}"
              f"coefficients {cfg.a!r}/{cfg.b!r}/{cfg.c!r}, products "

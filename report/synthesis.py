@@ -87,7 +87,8 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
         p = _variant_plan(base_plan, overrides) if overrides else base_plan
         err = whole_range_error(p)
         cfg = p.cfg
-        powers = f"x2 {cfg.x2_format!r}, x3 {cfg.x3_format!r}, " if cfg.structure == "direct" else ""
+        powers = cfg.plugin.formats_text(cfg)
+        powers = f"{powers}, " if powers else ""
         widths = f"x {cfg.x!r}, {powers}a {cfg.a!r}, b {cfg.b!r}, c {cfg.c!r}, y {cfg.out!r}"
         for k in (depths[0] if depths else stages):
             unit = p.unit.at_depth(k)

@@ -59,7 +59,7 @@ class SimResult:
         The first protocol error (handshake, latency, stall).
     unit : dict
         Which unit ran: ``multiplier_stages``, ``schedule``, ``prune`` and
-        what was pruned (:attr:`Structure.pruned`).
+        what was pruned (:attr:`Pipeline.pruned`).
     measured, predicted : tuple of ZoneErrors or None
         For an exhaustive Verilator run given the zones, per material the
         errors against x^n of the output codes the simulated unit delivered
@@ -203,11 +203,11 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
     SimResult
     """
     _check_args(spec, engine, vectors)
-    from ..hw.unit import SpecularUnit, structure
+    from ..hw.unit import SpecularUnit, pipeline
 
     cfg, rom = spec.cfg, spec.rom
     t_build = time.perf_counter()
-    st = structure(spec)
+    st = pipeline(spec)
     latency = st.latency
     ready_prob = 2.0 / 3.0 if backpressure else 1.0
     exact_timing = not backpressure and valid_prob >= 1.0 and not len(reset_at)

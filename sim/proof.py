@@ -308,7 +308,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     -------
     Proof
     """
-    from ..hw.unit import structure
+    from ..hw.unit import pipeline
     from ..hw.mult18x18d import with_sim_model
     from ..hw.verilog import verilog_text
     if workers is None:
@@ -319,7 +319,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     nm = len(spec.rom)
     if zones is not None and len(zones) != nm:
         raise ValueError(f"zones must give one (n, r, l) per material ({nm}), not {len(zones)}")
-    job = ProofJob(spec=spec, verilog=with_sim_model(spec, verilog_text(spec)), latency=structure(spec).latency,
+    job = ProofJob(spec=spec, verilog=with_sim_model(spec, verilog_text(spec)), latency=pipeline(spec).latency,
                    zones=None if zones is None else tuple(tuple(map(float, z)) for z in zones),
                    seed=int(seed), ready_prob=float(ready_prob), valid_prob=float(valid_prob),
                    reset_at=tuple(int(c) for c in reset_at), golden_rom=golden_rom,

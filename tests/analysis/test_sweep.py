@@ -9,7 +9,7 @@ import pytest
 
 from cubispec.analysis import sweep
 from cubispec.cli.main import main as cli_main
-from cubispec.hw.unit import structure
+from cubispec.hw.unit import pipeline
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate
 from cubispec.model.scene import parse_scene, plan
@@ -93,7 +93,7 @@ def test_numbers_agree_with_direct_golden_evaluation(local_run):
         fit_err = np.abs(cubic.unit(x) - x ** cubic.n).max()
         assert float(r["fit_total_abs"]) == pytest.approx(fit_err, rel=1e-12)
         assert r["a"] == repr(p.cfg.a) and r["x2"] == repr(p.cfg.x2_format)
-        st = structure(UnitSpec(p.cfg, p.rom, 1))
+        st = pipeline(UnitSpec(p.cfg, p.rom, 1))
         assert int(r["register_bits"]) == st.register_bits
         assert int(r["rom_bits"]) == st.rom_bits
         assert int(r["latency"]) == st.latency

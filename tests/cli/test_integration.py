@@ -11,7 +11,7 @@ from amaranth.hdl import Fragment
 
 from cubispec.cli.main import build_parser
 from cubispec.hw.cost import plan_scene
-from cubispec.hw.unit import structure
+from cubispec.hw.unit import pipeline
 from cubispec.model.scene import load_scene, plan
 from util import run_main
 
@@ -205,7 +205,7 @@ def test_every_shipped_scene(cli, root, tmp_path):
         res = cli("verilog", s, "-o", tmp_path / s.stem)
         assert res.returncode == 0, (s, res.stderr)
         data = json.loads((tmp_path / s.stem / "specular.json").read_text())
-        assert data["latency"] == structure(plan_scene(s).unit).latency
+        assert data["latency"] == pipeline(plan_scene(s).unit).latency
 
 
 def _actions(parser):

@@ -11,7 +11,7 @@ from cubispec.analysis import synthesis
 from cubispec.report import build as rep
 from cubispec.tools import ecp5
 from cubispec.hw.cost import unit_cost
-from cubispec.hw.unit import structure
+from cubispec.hw.unit import pipeline
 from cubispec.hw.verilog import verilog_text
 from cubispec.model.scene import parse_scene, plan
 from cubispec.model.unit import UnitSpec
@@ -34,7 +34,7 @@ def test_plan_gives_the_whole_unit(generic):
     assert spec == UnitSpec(generic.cfg, generic.rom, 1, prune=False)
     assert _plan(True).unit == spec.replace(prune=True)
     # the scene is one where pruning changes the circuit, or the tests below prove nothing
-    assert structure(spec).pruned == () and structure(spec.replace(prune=True)).pruned
+    assert pipeline(spec).pruned == () and pipeline(spec.replace(prune=True)).pruned
     assert verilog_text(spec) != verilog_text(spec.replace(prune=True))
 
 
@@ -73,14 +73,14 @@ def test_synth_builds_the_generic_unit(generic, monkeypatch):
 def test_cost_of_the_generic_unit(generic):
     pruned = unit_cost(generic.unit.replace(prune=True))
     cost = unit_cost(generic.unit)
-    assert cost["register_bits"] == structure(generic.unit).register_bits
+    assert cost["register_bits"] == pipeline(generic.unit).register_bits
     assert cost != pruned
 
 
 def test_report_hardware_row_and_cache_lookup(generic, monkeypatch):
     hw = rep._hardware(generic)
-    assert hw["register_bits"] == structure(generic.unit).register_bits
-    assert hw["register_bits"] != structure(generic.unit.replace(prune=True)).register_bits
+    assert hw["register_bits"] == pipeline(generic.unit).register_bits
+    assert hw["register_bits"] != pipeline(generic.unit.replace(prune=True)).register_bits
     seen = []
     monkeypatch.setattr(ecp5, "synthesize", lambda text, top, **kw: seen.append((text, kw["cached_only"])))
     assert rep.cached_fmax(generic) is None
@@ -102,7 +102,7 @@ def test_report_cost_chart_costs_the_generic_unit(generic):
     plans = rep._width_plans(generic, (), (), lambda m: None)
     cost = unit_costs(plans, [{"rows": [{"id": "fixed-scene", "pareto_error": 0.1}]}], False)
     (pt,) = cost["points"]
-    assert pt["latency"] == structure(generic.unit).latency
-    assert pt["register_bits"] == structure(generic.unit).register_bits
-    assert pt["register_bits"] != structure(generic.unit.replace(prune=True)).register_bits
+    assert pt["latency"] == pipeline(generic.unit).latency
+    assert pt["register_bits"] == pipeline(generic.unit).register_bits
+    assert pt["register_bits"] != pipeline(generic.unit.replace(prune=True)).register_bits
     assert pt["dsp"] == unit_cost(generic.unit)["dsp18"]

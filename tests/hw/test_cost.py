@@ -5,7 +5,7 @@ from math import ceil
 import pytest
 
 from cubispec.hw.cost import dsp18_blocks, unit_cost
-from cubispec.hw.unit import structure
+from cubispec.hw.unit import pipeline
 from cubispec.model.scene import parse_scene, plan
 
 
@@ -20,7 +20,7 @@ def test_dsp18_blocks(widths, signed):
 def test_unit_cost_is_the_structures(structure_name, k):
     p = plan(parse_scene(f'[datapath]\nstructure = "{structure_name}"\n[hardware]\nmultiplier_stages = {k}\n'
                          '[[material]]\nname = "a"\nn = 45\n[[material]]\nname = "b"\nn = 300\n', "c.toml"))
-    st = structure(p.unit)
+    st = pipeline(p.unit)
     cost = unit_cost(p.unit)
     assert cost["structure"] == structure_name and cost["multipliers"] == len(st.multipliers)
     assert cost["dsp18"] == sum(dsp18_blocks(m.widths, m.signed) for m in st.multipliers)

@@ -17,7 +17,7 @@ import pytest
 
 from cubispec.hw import mult18x18d
 from cubispec.hw.cost import unit_cost
-from cubispec.hw.unit import SpecularUnit, structure
+from cubispec.hw.unit import SpecularUnit, pipeline
 from cubispec.hw.verilog import emit, manifest, verilog_text
 from cubispec.model.datapath import DatapathConfig
 from cubispec.model.errors import ConfigError
@@ -86,7 +86,7 @@ def test_amaranth_behaviour_random_stalls_and_resets(structure_name):
     than the inferred unit."""
     spec = _spec(structure_name, user_bits=3)
     unit = SpecularUnit(spec)
-    assert unit.latency <= structure(spec.replace(dsp="inferred")).latency
+    assert unit.latency <= pipeline(spec.replace(dsp="inferred")).latency
     items = edge_codes(spec.cfg, spec.rom) + random_items(spec.cfg, spec.rom, 250, seed=8)
     trace = drive(unit, items, p_valid=0.8, p_ready=0.6, resets=[(60, 2)], seed=41)
     check_protocol(unit, trace)
@@ -104,7 +104,7 @@ def test_the_verilog_instantiates_one_registered_primitive_per_dsp():
     assert "MULT18X18D" not in verilog_text(spec.replace(dsp="inferred"))
     assert "module MULT18X18D" not in text                # the vendor's cell, not the model, is synthesised
     # The operand registers moved into the DSPs: two per instance, out of the fabric count.
-    st, st_inf = structure(spec), structure(spec.replace(dsp="inferred"))
+    st, st_inf = pipeline(spec), pipeline(spec.replace(dsp="inferred"))
     inside = [w for s in st.stages for _, w in s.inside]
     assert len(inside) == 2 * len(instances) and set(inside) == {mult18x18d.OPERAND_BITS}
     assert st.register_bits < st_inf.register_bits and st.latency <= st_inf.latency

@@ -396,10 +396,10 @@ def test_csd_digits_are_signed_nonadjacent_and_exact():
 def test_constant_coefficients_at_depth_4_random_stalls(structure_name):
     """One material: the coefficients are constants, and the timed schedule
     builds their products from signed digits in an adder tree (no DSP)."""
-    from cubispec.hw.unit import structure
+    from cubispec.hw.unit import pipeline
     cfg, rom = scene(["n45"], DatapathConfig(structure=structure_name))
     spec = UnitSpec(cfg, rom, 4)
-    consts = [m for m in structure(spec).multipliers if m.constant]
+    consts = [m for m in pipeline(spec).multipliers if m.constant]
     assert consts, "a one-material unit multiplies by constants"
     unit = SpecularUnit(spec)
     items = edge_codes(cfg, rom) + random_items(cfg, rom, 200, seed=4)

@@ -26,7 +26,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cubispec.hw.unit import SpecularUnit, structure
+from cubispec.hw.unit import SpecularUnit, pipeline
 from cubispec.hw.verilog import VERILOG_NAME, emit, manifest, ports_of, verilog_text
 from cubispec.model.datapath import ALL_STRUCTURES, STRUCTURES, DatapathConfig, Step
 from cubispec.model.errors import ConfigError
@@ -719,7 +719,7 @@ def test_rtl_exact(name, k, prune):
         assert "cutoff" in unit.pruned
         assert ("x*x" in unit.pruned) == (squares == {0})
         if len(rom) > 1:      # the mixed scenes: only the square bit is stored
-            assert squares == {0, 1} and unit.structure.rom_fields == ("square",)
+            assert squares == {0, 1} and unit.pipeline.rom_fields == ("square",)
     else:
         assert len(unit.multipliers) == 1 and unit.latency == 2 + k and unit.pruned == ()
 
@@ -746,7 +746,7 @@ def test_latency_formula(structure_name):
         formula = lambda k: 2 + 3 * k  # noqa: E731
     for k in range(4):
         for prune in (True, False):
-            st_ = structure(UnitSpec(cfg, rom, k, prune=prune))
+            st_ = pipeline(UnitSpec(cfg, rom, k, prune=prune))
             assert st_.latency == formula(k) == len(st_.stages), (k, prune)
             assert st_.stages[0].name == "in" and st_.stages[-1].name == "out"
             assert st_.structure == structure_name
@@ -789,7 +789,7 @@ def test_cutoff_idle_below_a_nonzero_cutoff_keeps_clamp_low():
     for k in (0, 1):
         unit = check_rtl(cfg, rom, k, True, count=150, seed=k)
         assert unit.pruned == ("cutoff", "clamp_high", "rom.a", "rom.b")
-        assert "cutoff" not in unit.structure.rom_fields
+        assert "cutoff" not in unit.pipeline.rom_fields
 
 
 def test_shifted_cutoff_pruned_keeps_clamp_z():
@@ -820,8 +820,8 @@ def test_pruned_units_are_smaller_and_equal():
         pruned = check_rtl(cfg, rom, k, True, count=150, seed=k)
         generic = check_rtl(cfg, rom, k, False, count=150, seed=k)
         assert pruned.pruned == ("cutoff", "clamp_z", "clamp_low", "clamp_high", "rom.shift")
-        assert generic.pruned == () and generic.structure.rom_fields == ("a", "b", "c", "cutoff", "shift")
-        assert pruned.structure.rom_fields == ("a", "b", "c")
+        assert generic.pruned == () and generic.pipeline.rom_fields == ("a", "b", "c", "cutoff", "shift")
+        assert pruned.pipeline.rom_fields == ("a", "b", "c")
         assert pruned.rom_bits < generic.rom_bits
         assert pruned.register_bits < generic.register_bits
 
@@ -849,7 +849,7 @@ def test_prune_argument_and_manifest(tmp_path):
         SpecularUnit(UnitSpec(cfg, rom, 1, prune="yes"))
     data = emit(UnitSpec(cfg, rom, 1), tmp_path / "p")
     assert data == manifest(UnitSpec(cfg, rom, 1))
-    assert data["pruned"] == list(structure(UnitSpec(cfg, rom, 1)).pruned) == data["cost"]["pruned"]
+    assert data["pruned"] == list(pipeline(UnitSpec(cfg, rom, 1)).pruned) == data["cost"]["pruned"]
     assert data["structure"] == "shifted" and "rom.a" in data["pruned"]
     assert [m["shift"] for m in data["materials"]] == [0, 0]
     stored = data["rom"]["stored"]
@@ -961,7 +961,7 @@ def test_identical_materials_keep_one_stored_field(tmp_path):
     i_material must still select a word: one field stays in the ROM."""
     cfg, rom, _ = setup("horner", "default", ((45, "interp"), (45, "interp")))
     unit = check_rtl(cfg, rom, 1, True, count=60, seed=1)
-    assert unit.has_rom and unit.structure.rom_fields == ("a",)
+    assert unit.has_rom and unit.pipeline.rom_fields == ("a",)
     assert {"rom.b", "rom.c", "rom.cutoff"} <= set(unit.pruned)
     emit(UnitSpec(cfg, rom, 1), tmp_path / "rtl")
     code, output = lint(tmp_path / "rtl" / VERILOG_NAME)

@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from cubispec.hw.unit import structure
+from cubispec.hw.unit import pipeline
 from cubispec.hw.verilog import (GENERATOR, MANIFEST_NAME, PORTS, TOP, VERILOG_NAME, emit, manifest,
                                  ports_of, verilog_text)
 from cubispec.model.cubic import Cubic
@@ -133,7 +133,7 @@ def test_manifest_consistent_with_rom_and_config():
     meta = {"n45": {"variant": "interp", "q": 0.5}}
     data = manifest(UnitSpec(cfg, rom, 2), materials_meta=meta)
     assert data["generator"] == GENERATOR and data["top"] == TOP and data["verilog"] == VERILOG_NAME
-    st = structure(UnitSpec(cfg, rom, 2))
+    st = pipeline(UnitSpec(cfg, rom, 2))
     assert data["latency"] == st.latency == 8
     assert data["multiplier_stages"] == 2 and data["initiation_interval"] == 1
     assert data["datapath"] == json.loads(json.dumps(cfg.describe()))

@@ -50,9 +50,9 @@ def _linear_adjust(cfg, cubic):
     """The fewest ulps added to c that make x = 1.0 give full scale, by trying
     every one (the definition quantize's bisection must meet), or None."""
     from cubispec.model.golden import evaluate_exact
-    from cubispec.model.quantize import MAX_ADJUST, _coefficient_codes
     from cubispec.model.rom import MaterialCodes, Rom
-    codes = _coefficient_codes({n: getattr(cubic, n) for n in "abc"}, cfg, "m")
+    from cubispec.model.structures.base import MAX_ADJUST, coefficient_codes
+    codes = coefficient_codes({n: getattr(cubic, n) for n in "abc"}, cfg, "m")
     cutoff = cutoff_code(cubic, cfg.x)
     steps = (cfg.pa.frac_bits, cfg.pb.frac_bits, cfg.pc.frac_bits, cfg.out.frac_bits)
     for adjust in range(MAX_ADJUST << (cfg.c.frac_bits - min(cfg.c.frac_bits, *steps))):

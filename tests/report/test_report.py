@@ -200,8 +200,8 @@ def test_json_agrees_with_the_model(run, small_plan):
         hw = _row(sec, "hardware")
         assert hw["errors"] == fixed["errors"]
         assert hw["time_per_eval_s"] == pytest.approx(1 / (data["hardware"]["clock_mhz"] * 1e6))
-        from cubispec.hw.unit import structure
-        assert hw["latency_cycles"] == structure(UnitSpec(small_plan.cfg, small_plan.rom, 1)).latency
+        from cubispec.hw.unit import pipeline
+        assert hw["latency_cycles"] == pipeline(UnitSpec(small_plan.cfg, small_plan.rom, 1)).latency
         # the exact row is the reference: zero error
         assert _row(sec, "exact")["errors"]["total_abs"] == 0.0
         # software rows were timed
@@ -363,7 +363,7 @@ def _exact_front(points, axis):
 
 
 def test_the_cost_chart_gives_each_width_set_its_measured_cost_and_error(run):
-    from cubispec.hw.unit import structure
+    from cubispec.hw.unit import pipeline
     data = run["json"]
     cost = data["cost"]
     by_id = {p["id"]: p for p in cost["points"]}
@@ -378,7 +378,7 @@ def test_the_cost_chart_gives_each_width_set_its_measured_cost_and_error(run):
         assert p["dsp"] == res["mult18x18d"] and p["logic"] == res["lut4"] + 2 * res["ccu2c"] + res["ff"]
     scene = by_id["fixed-scene"]
     assert scene["resources"] == data["hardware"]["resources"]     # the scene's unit: the synthesis of the report
-    assert scene["latency"] == structure(plan_.unit).latency == data["hardware"]["latency_cycles"]
+    assert scene["latency"] == pipeline(plan_.unit).latency == data["hardware"]["latency_cycles"]
     # more fraction bits, more flip-flops; the shifted basis, other products
     assert by_id["fixed+4"]["resources"]["ff"] > scene["resources"]["ff"] > by_id["fixed-4"]["resources"]["ff"]
     for axis in ("dsp", "logic", "latency"):

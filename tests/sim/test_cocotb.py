@@ -19,7 +19,7 @@ from cubispec.sim.cocotb_bench import ANGLE_STEPS, cocotb_stimulus, run_cocotb
 from cubispec.sim.engines import expected_codes
 from cubispec.model.golden import evaluate_exact
 from cubispec.model.unit import UnitSpec
-from cubispec.hw.unit import structure
+from cubispec.hw.unit import pipeline
 
 BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline", "angle_sweep"}
 
@@ -112,7 +112,7 @@ def test_cocotb_bench_passes_with_ecp5_primitives(cache, tmp_path):
     spec = UnitSpec(cfg, rom, 4, dsp="ecp5")
     res = run_cocotb(spec, vectors=600, seed=5, cache_dir=cache, work_dir=tmp_path / "run")
     _assert_passed(res)
-    assert res.latency == structure(spec).latency
+    assert res.latency == pipeline(spec).latency
     stream = res.report["stream_random_handshake"]
     assert stream["resets"] == 1 and stream["resent"] > 0 and stream["max_latency"] > res.latency
     full = res.report["full_throughput"]

@@ -44,10 +44,10 @@ def tiny_run(tmp_path_factory):
 
 
 def test_tiny_scene_end_to_end(tiny_run):
-    from cubispec.hw.unit import structure
+    from cubispec.hw.unit import pipeline
     p, _, out, messages = tiny_run
     u, b = out["unit"], out["baseline"]
-    unit = structure(p.unit)
+    unit = pipeline(p.unit)
     assert out["stages"] == 1 and out["choice"] is None
     r = u.resources
     # One material: constant coefficients; x*x, x2*x are real multipliers.
