@@ -1,5 +1,6 @@
 """Helpers shared by the test modules: generated pages, the command line run in
-this process, and the one stream driver of the RTL in Amaranth's simulator."""
+this process, the one stream driver of the RTL in Amaranth's simulator, and
+the independent fixed-point models of docs/fixed-point.md (``Spec``, ``Doc``)."""
 
 import contextlib
 import io
@@ -8,6 +9,7 @@ import sys
 import traceback
 import warnings
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -190,3 +192,314 @@ def check_protocol(unit, trace):
             p_rst, _, _, p_valid, p_ready, p_y, p_user = trace.cycles[t - 1]
             if p_valid and not p_ready and not p_rst:
                 assert o_valid and (o_y, o_user) == (p_y, p_user), f"cycle {t}: a stalled result changed"
+
+
+# =============================================================================
+# The independent fixed-point models, from docs/fixed-point.md only
+# =============================================================================
+# Third models of the unit (beside the golden model's numpy and exact paths),
+# each written from the page alone, with Fraction arithmetic and its own
+# rounding code: ``Spec`` the direct form ("The direct form, step by step"),
+# ``Doc`` the horner, shifted and exact structures. Both also re-derive the ROM
+# codes (coefficients, cutoff, full-scale adjust, the shift). Two authors, two
+# rounders: they share no code with each other or with cubispec.
+
+HALF = Fraction(1, 2)
+
+
+def spec_round(v, f, mode):
+    """docs, "Rounding modes": bring the rational v to f fractional bits."""
+    t = Fraction(v) * 2 ** f
+    fl = t.numerator // t.denominator          # floor(t)
+    frac = t - fl                              # in [0, 1)
+    if mode == "floor":
+        return fl
+    if mode == "half_up":                      # floor(t + 1/2)
+        return fl + 1 if frac >= HALF else fl
+    if mode == "half_even":                    # nearest, ties to even
+        if frac > HALF or (frac == HALF and fl % 2 != 0):
+            return fl + 1
+        return fl
+    raise AssertionError(mode)
+
+
+def spec_ceil(v):
+    v = Fraction(v)
+    return -((-v.numerator) // v.denominator)
+
+
+class Spec:
+    """The unit, step by step as docs/fixed-point.md says ("The direct form")."""
+
+    def __init__(self, cfg):
+        # Only the named parameters of the configuration are read.
+        self.xf = cfg.x.frac_bits
+        self.x_max = 2 ** (cfg.x.int_bits + cfg.x.frac_bits) - 1
+        self.x2f, self.m_x2 = cfg.x2.frac_bits, cfg.x2.rounding.value
+        self.x3f, self.m_x3 = cfg.x3.frac_bits, cfg.x3.rounding.value
+        self.af, self.bf, self.cf = cfg.a.frac_bits, cfg.b.frac_bits, cfg.c.frac_bits
+        self.coef_formats = {n: getattr(cfg, n) for n in "abc"}
+        self.paf, self.m_pa = cfg.pa.frac_bits, cfg.pa.rounding.value
+        self.pbf, self.m_pb = cfg.pb.frac_bits, cfg.pb.rounding.value
+        self.pcf, self.m_pc = cfg.pc.frac_bits, cfg.pc.rounding.value
+        self.of, self.m_out = cfg.out.frac_bits, cfg.out_rounding.value
+        self.m_coef = cfg.coef_rounding.value
+        # "Derived widths": PA, PB, PC are SQ(i+1).pf, s is SQ(max(i)+1+2).sf
+        ints = {n: getattr(cfg, n).int_bits for n in "abc"}
+        self.p_int = {"a": ints["a"] + 1, "b": ints["b"] + 1, "c": ints["c"] + 1}
+        self.s_int = max(ints.values()) + 1 + 2
+        self.sf = max(self.paf, self.pbf, self.pcf)
+        # "For UQ0.f outputs 1.0 becomes the largest code (all ones); for UQ1.f it is 2^f."
+        self.out_max = 2 ** (cfg.out.int_bits + cfg.out.frac_bits) - 1
+        self.full_scale = 2 ** self.of - 1 if cfg.out.int_bits == 0 else 2 ** self.of
+
+    def __call__(self, X, A, B, C, T):
+        assert 0 <= X <= self.x_max
+        one = 2 ** self.xf
+        Xs = min(X, one)                                           # 1. saturate
+        xs = Fraction(Xs, one)
+        X2 = spec_round(xs * xs, self.x2f, self.m_x2)              # 2. square
+        x2 = Fraction(X2, 2 ** self.x2f)
+        X3 = spec_round(x2 * xs, self.x3f, self.m_x3)              # 3. cube, from the rounded square
+        x3 = Fraction(X3, 2 ** self.x3f)
+        a, b, c = Fraction(A, 2 ** self.af), Fraction(B, 2 ** self.bf), Fraction(C, 2 ** self.cf)
+        PA = spec_round(a * x3, self.paf, self.m_pa)               # 4. products
+        PB = spec_round(b * x2, self.pbf, self.m_pb)
+        PC = spec_round(c * xs, self.pcf, self.m_pc)
+        s = Fraction(PA, 2 ** self.paf) + Fraction(PB, 2 ** self.pbf) + Fraction(PC, 2 ** self.pcf)  # 5.
+        # "No step of the datapath can overflow": each result fits its documented format
+        assert 0 <= X2 <= 2 ** self.x2f and 0 <= X3 <= 2 ** self.x3f      # UQ1.x2f, UQ1.x3f, <= 1
+        for P, n, f in ((PA, "a", self.paf), (PB, "b", self.pbf), (PC, "c", self.pcf)):
+            w = self.p_int[n] + f
+            assert -2 ** (w - 1) <= P <= 2 ** (w - 1) - 1, f"P{n.upper()} overflows SQ{self.p_int[n]}.{f}"
+        S, w = s * 2 ** self.sf, self.s_int + self.sf
+        assert S.denominator == 1 and -2 ** (w - 1) <= S <= 2 ** (w - 1) - 1, "sum overflows"
+        s = min(max(s, Fraction(0)), Fraction(1))                  # 6. clamp
+        Y = min(spec_round(s, self.of, self.m_out), self.out_max)  # 7. output
+        return 0 if Xs < T else Y                                  # 8. cutoff
+
+    # -- "From float coefficients to codes" --------------------------------
+    def codes(self, cubic):
+        """(A, B, C, T, adjust) of one material."""
+        got = {}
+        for n, frac in (("a", self.af), ("b", self.bf), ("c", self.cf)):
+            k = spec_round(Fraction(getattr(cubic, n)), frac, self.m_coef)
+            fmt = self.coef_formats[n]
+            w = fmt.int_bits + fmt.frac_bits
+            assert -2 ** (w - 1) <= k <= 2 ** (w - 1) - 1, f"coefficient {n} does not fit"
+            got[n] = k
+        T = spec_ceil(Fraction(cubic.cutoff) * 2 ** self.xf)
+        one = 2 ** self.xf
+
+        def full(adj):
+            return self(one, got["a"], got["b"], got["c"] + adj, T) == self.full_scale
+
+        # "C is raised by one ulp at a time until it is [full scale]": the
+        # smallest adj >= 0 with full(adj). At x = 1.0 every step before the
+        # sum is exact except PC = round(C * 1), which is non-decreasing in C,
+        # and the sum, clamp, rounding and min are non-decreasing too, so
+        # full(adj) is monotone in adj: a galloping + bisection search finds
+        # the same smallest adj as the one-ulp loop, in log time.
+        if full(0):
+            return got["a"], got["b"], got["c"], T, 0
+        hi = 1
+        while not full(hi):
+            hi *= 2
+            assert hi < 2 ** 40
+        lo = hi // 2  # full(lo) is false (or lo == 0, checked above)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if full(mid):
+                hi = mid
+            else:
+                lo = mid
+        fmt = self.coef_formats["c"]
+        w = fmt.int_bits + fmt.frac_bits
+        assert got["c"] + hi <= 2 ** (w - 1) - 1, "adjusted c does not fit"
+        return got["a"], got["b"], got["c"] + hi, T, hi
+
+
+def spec_coef_formats(cubics, frac_bits, mode):
+    """docs: "each coefficient format gets the fewest integer bits that hold
+    every material's code with two ulps of head-room"."""
+    out = {}
+    for n in "abc":
+        codes = [spec_round(Fraction(getattr(cu, n)), frac_bits, mode) for cu in cubics]
+        lo, hi = min(codes) - 2, max(codes) + 2
+        i = 0
+        while not (i + frac_bits >= 2 and -2 ** (i + frac_bits - 1) <= lo and hi <= 2 ** (i + frac_bits - 1) - 1):
+            i += 1
+        out[n] = (i, frac_bits)
+    return out
+
+
+
+def doc_round(v, f, mode):
+    """"Rounding modes": the rational v to f fractional bits, as an integer code."""
+    t = Fraction(v) * 2 ** f
+    fl = t.numerator // t.denominator
+    rest = t - fl
+    if mode == "floor":
+        return fl
+    if mode == "half_up":
+        return fl + (rest >= HALF)
+    assert mode == "half_even"
+    return fl + (rest > HALF or (rest == HALF and fl % 2 == 1))
+
+
+def doc_ceil(v):
+    v = Fraction(v)
+    return -((-v.numerator) // v.denominator)
+
+
+def doc_floor(v):
+    v = Fraction(v)
+    return v.numerator // v.denominator
+
+
+def doc_signed_int_bits(lo_code, hi_code, f):
+    """"the narrowest signed format (at least one integer bit) with f fractional bits holding both"."""
+    i = 1
+    while not (-2 ** (i + f - 1) <= lo_code and hi_code <= 2 ** (i + f - 1) - 1):
+        i += 1
+    return i
+
+
+class Doc:
+    """The horner, shifted and exact structures of docs/fixed-point.md."""
+
+    def __init__(self, cfg):
+        # Only named parameters of the configuration are read.
+        self.structure = cfg.structure
+        self.xf = cfg.x.frac_bits
+        self.one = 2 ** self.xf
+        self.x_max = 2 ** (cfg.x.int_bits + cfg.x.frac_bits) - 1
+        self.coef = {n: (getattr(cfg, n).int_bits, getattr(cfg, n).frac_bits) for n in "abc"}
+        self.step = {s: (getattr(cfg, s).frac_bits, getattr(cfg, s).rounding.value) for s in ("pa", "pb", "pc")}
+        self.of, self.m_out = cfg.out.frac_bits, cfg.out_rounding.value
+        self.m_coef = cfg.coef_rounding.value
+        self.out_max = 2 ** (cfg.out.int_bits + cfg.out.frac_bits) - 1
+        self.full_scale = 2 ** self.of - 1 if cfg.out.int_bits == 0 else 2 ** self.of
+        if self.structure in ("horner", "shifted"):
+            self.formats = self._derived_formats()
+
+    # -- "Derived widths of the Horner structures" --------------------------
+    def _derived_formats(self):
+        def coef_interval(n):
+            i, f = self.coef[n]
+            return Fraction(-2 ** (i - 1)), Fraction(2 ** (i - 1)) - Fraction(1, 2 ** f)
+
+        def product(iv, f):
+            lo, hi = doc_floor(min(iv[0], 0) * 2 ** f), doc_ceil(max(iv[1], 0) * 2 ** f)
+            return (doc_signed_int_bits(lo, hi, f), f), (Fraction(lo, 2 ** f), Fraction(hi, 2 ** f))
+
+        def add(iv1, iv2, f):
+            iv = (iv1[0] + iv2[0], iv1[1] + iv2[1])
+            return (doc_signed_int_bits(iv[0] * 2 ** f, iv[1] * 2 ** f, f), f), iv
+
+        out = {}
+        paf, pbf, pcf = (self.step[s][0] for s in ("pa", "pb", "pc"))
+        out["pa"], iv = product(coef_interval("a"), paf)
+        out["ua"], iv = add(iv, coef_interval("b"), max(paf, self.coef["b"][1]))
+        out["pb"], iv = product(iv, pbf)
+        out["ub"], iv = add(iv, coef_interval("c"), max(pbf, self.coef["c"][1]))
+        out["pc"], iv = product(iv, pcf)
+        if self.structure == "shifted":
+            out["sum"], _ = add(iv, (Fraction(1), Fraction(1)), pcf)
+        else:
+            out["sum"] = out["pc"]
+        return out
+
+    def _fits(self, name, value):
+        i, f = self.formats[name]
+        code = value * 2 ** f
+        assert code.denominator == 1, (name, value)
+        assert -2 ** (i + f - 1) <= code <= 2 ** (i + f - 1) - 1, f"{name} = {value} overflows SQ{i}.{f}"
+
+    # -- the steps ------------------------------------------------------------
+    def __call__(self, X, A, B, C, T, K=0):
+        assert 0 <= X <= self.x_max
+        Xs = min(X, self.one)                                   # 1. saturate
+        xs = Fraction(Xs, self.one)
+        if self.structure == "exact":
+            S = self.square_bit(A, B, C)
+            v = xs * xs if S else xs                              # 2. output
+            Y = min(doc_round(v, self.of, self.m_out), self.out_max)
+            return 0 if Xs < T else Y                             # 3. cutoff
+        if self.structure == "shifted":
+            D = self.one - Xs                                     # 2. z, exact
+            Z = min(D * 2 ** K, self.one)
+            t = Fraction(Z, self.one)
+        else:
+            t = xs
+        a, b, c = (Fraction(code, 2 ** self.coef[n][1]) for code, n in ((A, "a"), (B, "b"), (C, "c")))
+        paf, m_pa = self.step["pa"]
+        pbf, m_pb = self.step["pb"]
+        pcf, m_pc = self.step["pc"]
+        pa = Fraction(doc_round(a * t, paf, m_pa), 2 ** paf)       # first product
+        ua = pa + b                                                # first sum, exact
+        pb = Fraction(doc_round(ua * t, pbf, m_pb), 2 ** pbf)      # second product
+        ub = pb + c                                                # second sum
+        pc = Fraction(doc_round(ub * t, pcf, m_pc), 2 ** pcf)      # third product
+        s = 1 + pc if self.structure == "shifted" else pc          # the sum
+        for name, value in (("pa", pa), ("ua", ua), ("pb", pb), ("ub", ub), ("pc", pc), ("sum", s)):
+            self._fits(name, value)
+        s = min(max(s, Fraction(0)), Fraction(1))                  # clamp
+        Y = min(doc_round(s, self.of, self.m_out), self.out_max)  # output
+        return 0 if Xs < T else Y                                  # cutoff
+
+    def square_bit(self, A, B, C):
+        """"A, B, C must be the codes of 0, 0, 1 (x) or 0, 1, 0 (x^2), from which S follows"."""
+        ones = {n: 2 ** self.coef[n][1] for n in "abc"}
+        assert (A, B, C) in ((0, 0, ones["c"]), (0, ones["b"], 0))
+        return int(B == ones["b"])
+
+    # -- "From float coefficients to codes" --------------------------------
+    def _code(self, value, n):
+        i, f = self.coef[n]
+        k = doc_round(Fraction(value), f, self.m_coef)
+        assert -2 ** (i + f - 1) <= k <= 2 ** (i + f - 1) - 1, f"coefficient {n} does not fit"
+        return k
+
+    def codes(self, cubic):
+        """(A, B, C, T, adjust, K) of one material."""
+        T = doc_ceil(Fraction(cubic.cutoff) * self.one)
+        if self.structure == "exact":
+            power = {(0, 0, 1): 1, (0, 1, 0): 2}[(cubic.a, cubic.b, cubic.c)]
+            ones = {n: 2 ** self.coef[n][1] for n in "abc"}
+            return (0, ones["b"] if power == 2 else 0, ones["c"] if power == 1 else 0, T, 0, 0)
+        if self.structure == "shifted":
+            K = max(k for k in range(self.xf + 1) if (self.one - T) * 2 ** k <= self.one)
+            a, b, c = (Fraction(getattr(cubic, n)) for n in "abc")
+            p1, p2, p3 = -(3 * a + 2 * b + c), 3 * a + b, -a
+            q1, q2, q3 = p1 / 2 ** K, p2 / 2 ** (2 * K), p3 / 2 ** (3 * K)
+            A, B, C = self._code(q3, "a"), self._code(q2, "b"), self._code(q1, "c")
+            assert self(self.one, A, B, C, T, K) == self.full_scale     # "z = 0 gives exactly 1"
+            return A, B, C, T, 0, K
+        A, B, C = (self._code(getattr(cubic, n), n) for n in "abc")
+        adjust = 0
+        while self(self.one, A, B, C + adjust, T) != self.full_scale:  # "raised by one ulp at a time"
+            adjust += 1
+            assert adjust < 10_000
+        return A, B, C + adjust, T, adjust, 0
+
+
+def doc_coef_formats(cubics, frac_bits, mode, structure, xf):
+    """"the fewest integer bits that hold every material's code with two ulps
+    of head-room", of the values each structure codes."""
+    values = []
+    for cu in cubics:
+        if structure == "shifted":
+            T = doc_ceil(Fraction(cu.cutoff) * 2 ** xf)
+            one = 2 ** xf
+            K = max(k for k in range(xf + 1) if (one - T) * 2 ** k <= one)
+            a, b, c = (Fraction(getattr(cu, n)) for n in "abc")
+            values.append({"a": -a / 2 ** (3 * K), "b": (3 * a + b) / 2 ** (2 * K),
+                           "c": -(3 * a + 2 * b + c) / 2 ** K})
+        else:
+            values.append({n: Fraction(getattr(cu, n)) for n in "abc"})
+    out = {}
+    for n in "abc":
+        codes = [doc_round(v[n], frac_bits, mode) for v in values]
+        out[n] = (doc_signed_int_bits(min(codes) - 2, max(codes) + 2, frac_bits), frac_bits)
+    return out

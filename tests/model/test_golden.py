@@ -1,6 +1,6 @@
 """The golden model against exact arithmetic and against docs/fixed-point.md.
 
-* ``Spec`` below is a third model of the unit, written from
+* ``Spec`` (``tests/util.py``) is a third model of the unit, written from
   ``docs/fixed-point.md`` alone: Fraction arithmetic and its own rounding code.
   It also re-derives the ROM codes (coefficients, cutoff, full-scale adjust).
 * ``evaluate`` (numpy int64) is compared with ``evaluate_exact`` (Python ints)
@@ -26,138 +26,8 @@ from cubispec.model.golden import evaluate, evaluate_exact
 from cubispec.model import quantize as quantize_mod
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.rom import MaterialCodes, Rom
+from util import Spec, spec_coef_formats, spec_round
 
-HALF = Fraction(1, 2)
-
-
-# =============================================================================
-# The independent model, from docs/fixed-point.md only
-# =============================================================================
-
-def spec_round(v, f, mode):
-    """docs, "Rounding modes": bring the rational v to f fractional bits."""
-    t = Fraction(v) * 2 ** f
-    fl = t.numerator // t.denominator          # floor(t)
-    frac = t - fl                              # in [0, 1)
-    if mode == "floor":
-        return fl
-    if mode == "half_up":                      # floor(t + 1/2)
-        return fl + 1 if frac >= HALF else fl
-    if mode == "half_even":                    # nearest, ties to even
-        if frac > HALF or (frac == HALF and fl % 2 != 0):
-            return fl + 1
-        return fl
-    raise AssertionError(mode)
-
-
-def spec_ceil(v):
-    v = Fraction(v)
-    return -((-v.numerator) // v.denominator)
-
-
-class Spec:
-    """The unit, step by step as docs/fixed-point.md says ("The direct form")."""
-
-    def __init__(self, cfg):
-        # Only the named parameters of the configuration are read.
-        self.xf = cfg.x.frac_bits
-        self.x_max = 2 ** (cfg.x.int_bits + cfg.x.frac_bits) - 1
-        self.x2f, self.m_x2 = cfg.x2.frac_bits, cfg.x2.rounding.value
-        self.x3f, self.m_x3 = cfg.x3.frac_bits, cfg.x3.rounding.value
-        self.af, self.bf, self.cf = cfg.a.frac_bits, cfg.b.frac_bits, cfg.c.frac_bits
-        self.coef_formats = {n: getattr(cfg, n) for n in "abc"}
-        self.paf, self.m_pa = cfg.pa.frac_bits, cfg.pa.rounding.value
-        self.pbf, self.m_pb = cfg.pb.frac_bits, cfg.pb.rounding.value
-        self.pcf, self.m_pc = cfg.pc.frac_bits, cfg.pc.rounding.value
-        self.of, self.m_out = cfg.out.frac_bits, cfg.out_rounding.value
-        self.m_coef = cfg.coef_rounding.value
-        # "Derived widths": PA, PB, PC are SQ(i+1).pf, s is SQ(max(i)+1+2).sf
-        ints = {n: getattr(cfg, n).int_bits for n in "abc"}
-        self.p_int = {"a": ints["a"] + 1, "b": ints["b"] + 1, "c": ints["c"] + 1}
-        self.s_int = max(ints.values()) + 1 + 2
-        self.sf = max(self.paf, self.pbf, self.pcf)
-        # "For UQ0.f outputs 1.0 becomes the largest code (all ones); for UQ1.f it is 2^f."
-        self.out_max = 2 ** (cfg.out.int_bits + cfg.out.frac_bits) - 1
-        self.full_scale = 2 ** self.of - 1 if cfg.out.int_bits == 0 else 2 ** self.of
-
-    def __call__(self, X, A, B, C, T):
-        assert 0 <= X <= self.x_max
-        one = 2 ** self.xf
-        Xs = min(X, one)                                           # 1. saturate
-        xs = Fraction(Xs, one)
-        X2 = spec_round(xs * xs, self.x2f, self.m_x2)              # 2. square
-        x2 = Fraction(X2, 2 ** self.x2f)
-        X3 = spec_round(x2 * xs, self.x3f, self.m_x3)              # 3. cube, from the rounded square
-        x3 = Fraction(X3, 2 ** self.x3f)
-        a, b, c = Fraction(A, 2 ** self.af), Fraction(B, 2 ** self.bf), Fraction(C, 2 ** self.cf)
-        PA = spec_round(a * x3, self.paf, self.m_pa)               # 4. products
-        PB = spec_round(b * x2, self.pbf, self.m_pb)
-        PC = spec_round(c * xs, self.pcf, self.m_pc)
-        s = Fraction(PA, 2 ** self.paf) + Fraction(PB, 2 ** self.pbf) + Fraction(PC, 2 ** self.pcf)  # 5.
-        # "No step of the datapath can overflow": each result fits its documented format
-        assert 0 <= X2 <= 2 ** self.x2f and 0 <= X3 <= 2 ** self.x3f      # UQ1.x2f, UQ1.x3f, <= 1
-        for P, n, f in ((PA, "a", self.paf), (PB, "b", self.pbf), (PC, "c", self.pcf)):
-            w = self.p_int[n] + f
-            assert -2 ** (w - 1) <= P <= 2 ** (w - 1) - 1, f"P{n.upper()} overflows SQ{self.p_int[n]}.{f}"
-        S, w = s * 2 ** self.sf, self.s_int + self.sf
-        assert S.denominator == 1 and -2 ** (w - 1) <= S <= 2 ** (w - 1) - 1, "sum overflows"
-        s = min(max(s, Fraction(0)), Fraction(1))                  # 6. clamp
-        Y = min(spec_round(s, self.of, self.m_out), self.out_max)  # 7. output
-        return 0 if Xs < T else Y                                  # 8. cutoff
-
-    # -- "From float coefficients to codes" --------------------------------
-    def codes(self, cubic):
-        """(A, B, C, T, adjust) of one material."""
-        got = {}
-        for n, frac in (("a", self.af), ("b", self.bf), ("c", self.cf)):
-            k = spec_round(Fraction(getattr(cubic, n)), frac, self.m_coef)
-            fmt = self.coef_formats[n]
-            w = fmt.int_bits + fmt.frac_bits
-            assert -2 ** (w - 1) <= k <= 2 ** (w - 1) - 1, f"coefficient {n} does not fit"
-            got[n] = k
-        T = spec_ceil(Fraction(cubic.cutoff) * 2 ** self.xf)
-        one = 2 ** self.xf
-
-        def full(adj):
-            return self(one, got["a"], got["b"], got["c"] + adj, T) == self.full_scale
-
-        # "C is raised by one ulp at a time until it is [full scale]": the
-        # smallest adj >= 0 with full(adj). At x = 1.0 every step before the
-        # sum is exact except PC = round(C * 1), which is non-decreasing in C,
-        # and the sum, clamp, rounding and min are non-decreasing too, so
-        # full(adj) is monotone in adj: a galloping + bisection search finds
-        # the same smallest adj as the one-ulp loop, in log time.
-        if full(0):
-            return got["a"], got["b"], got["c"], T, 0
-        hi = 1
-        while not full(hi):
-            hi *= 2
-            assert hi < 2 ** 40
-        lo = hi // 2  # full(lo) is false (or lo == 0, checked above)
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if full(mid):
-                hi = mid
-            else:
-                lo = mid
-        fmt = self.coef_formats["c"]
-        w = fmt.int_bits + fmt.frac_bits
-        assert got["c"] + hi <= 2 ** (w - 1) - 1, "adjusted c does not fit"
-        return got["a"], got["b"], got["c"] + hi, T, hi
-
-
-def spec_coef_formats(cubics, frac_bits, mode):
-    """docs: "each coefficient format gets the fewest integer bits that hold
-    every material's code with two ulps of head-room"."""
-    out = {}
-    for n in "abc":
-        codes = [spec_round(Fraction(getattr(cu, n)), frac_bits, mode) for cu in cubics]
-        lo, hi = min(codes) - 2, max(codes) + 2
-        i = 0
-        while not (i + frac_bits >= 2 and -2 ** (i + frac_bits - 1) <= lo and hi <= 2 ** (i + frac_bits - 1) - 1):
-            i += 1
-        out[n] = (i, frac_bits)
-    return out
 
 
 # =============================================================================
