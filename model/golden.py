@@ -107,12 +107,6 @@ def _numpy_sum(cfg, rom, material, xs):
     return cfg.plugin.numpy_sum(cfg, rom, material, xs)
 
 
-def _exact_sum(cfg, codes, xs):
-    """The exact sum before the clamp, with ``cfg.sum_format.frac_bits`` bits,
-    for one saturated input code; ``None`` for a structure without a clamp."""
-    return cfg.plugin.exact_sum(cfg, codes, xs)
-
-
 # -- exact path -----------------------------------------------------------------
 
 def evaluate_exact(cfg, rom, material, x):
@@ -122,11 +116,11 @@ def evaluate_exact(cfg, rom, material, x):
     list of ints. No width limit.
     """
     if isinstance(x, (int, np.integer)):
-        return _exact_one(cfg, rom, rom.codes(int(material)), int(x))
+        return _exact_one(cfg, rom.codes(int(material)), int(x))
     x = [int(v) for v in x]
     if isinstance(material, (int, np.integer)):
         material = [int(material)] * len(x)
-    return [_exact_one(cfg, rom, rom.codes(int(m)), v) for m, v in zip(material, x)]
+    return [_exact_one(cfg, rom.codes(int(m)), v) for m, v in zip(material, x)]
 
 
 def numpy_refusal(cfg):
@@ -194,7 +188,7 @@ def code_blocks(cfg, lo=0, hi=None, block=CODE_BLOCK):
         start = stop
 
 
-def _exact_one(cfg, rom, codes, x):
+def _exact_one(cfg, codes, x):
     if not 0 <= x <= cfg.x.max_code:
         raise ConfigError(f"x code must be in 0 .. {cfg.x.max_code} for {cfg.x!r}, not {x}")
     xs = min(x, cfg.x_sat.one)

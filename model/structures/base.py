@@ -100,8 +100,10 @@ class Structure(ABC):
     @abstractmethod
     def raw_bits(self, cfg):
         """``{step: bits}`` of each exact intermediate before it is rounded:
-        the multipliers of the RTL by name (``"a*x"`` ...), in the order the
-        datapath builds them, and ``"sum"`` where there is one."""
+        every multiplier of its RTL by name (``"a*x"`` ...: the datapath
+        sizes its products from these, and the numpy path refuses a
+        configuration beyond int64 by them), other exact steps that could be
+        wide (``"z"``), and ``"sum"`` where there is one."""
 
     @abstractmethod
     def describe(self, cfg):

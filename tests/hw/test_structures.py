@@ -591,8 +591,7 @@ def test_idle_steps_proofs():
     idle = idle_steps(cfg, rom)
     assert "clamp_low" in idle and "cutoff" not in idle
     # check the proof by brute force: the sum at every code >= T
-    from cubispec.model.golden import _exact_sum
-    sums = [_exact_sum(cfg, m, x) for m in rom.materials for x in range(m.cutoff, cfg.x_sat.one + 1)]
+    sums = [cfg.plugin.exact_sum(cfg, m, x) for m in rom.materials for x in range(m.cutoff, cfg.x_sat.one + 1)]
     assert min(sums) >= 0
     assert ("clamp_high" in idle) == (max(sums) <= 1 << cfg.sum_format.frac_bits)
     assert "clamp_high" not in idle    # n = 1000 goes above 1 near x = 1
