@@ -65,6 +65,11 @@ def shifted_coefficients(a, b, c, k):
     return (-(3 * a + 2 * b + c) / (1 << k), (3 * a + b) / (1 << (2 * k)), -a / (1 << (3 * k)))
 
 
+def _coded(q):
+    """The values the coefficient fields hold: ``a`` the cube's ``q3``, ``b`` ``q2``, ``c`` ``q1``."""
+    return {"a": q["q3"], "b": q["q2"], "c": q["q1"]}
+
+
 class Shifted(Horner):
     """The shifted basis: the Horner steps in ``t = z = min((1 - x) 2^k, 1)``, plus 1."""
 
@@ -144,15 +149,14 @@ class Shifted(Horner):
         if not isinstance(x_format, Format):
             raise ConfigError(f"the shifted structure's coefficient formats need the input format x, "
                               f"not {x_format!r}")
-        q = shifted_basis(cubic, x_format)
-        return {"a": q["q3"], "b": q["q2"], "c": q["q1"]}
+        return _coded(shifted_basis(cubic, x_format))
 
     def quantize(self, cubic, cfg, name):
         """``q3, q2, q1`` rounded, the shift from the cutoff code; never an adjust."""
         one = cfg.x_sat.one
         cutoff = cutoff_code(cubic, cfg.x)
         q = shifted_basis(cubic, cfg.x)
-        codes = coefficient_codes({"a": q["q3"], "b": q["q2"], "c": q["q1"]}, cfg, name)
+        codes = coefficient_codes(_coded(q), cfg, name)
         mat = MaterialCodes(name, cubic.n, codes["a"], codes["b"], codes["c"], cutoff, 0, q["shift"])
         if evaluate_exact(cfg, Rom(cfg, [mat]), 0, one) != cfg.full_scale:  # pragma: no cover - by construction
             raise AssertionError(f"material {name!r}: z = 0 must give exactly full scale")
