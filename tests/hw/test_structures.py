@@ -1,7 +1,7 @@
 # amaranth: UnusedElaboratable=no
 """The structures horner, shifted and exact, and the pruning of the RTL.
 
-* ``Doc`` below is an independent model of the three structures written from
+* ``Doc`` (``tests/util.py``) is an independent model of the three structures written from
   ``docs/fixed-point.md`` alone: Fraction arithmetic, its own rounding, its
   own interval derivation of the formats and its own quantization (the change
   of basis of the shifted form, the shift ``K``, the full-scale adjust).
@@ -26,7 +26,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cubispec.hw.unit import SpecularUnit, structure
+from cubispec.hw.unit import SpecularUnit, pipeline
 from cubispec.hw.verilog import VERILOG_NAME, emit, manifest, ports_of, verilog_text
 from cubispec.model.datapath import ALL_STRUCTURES, STRUCTURES, DatapathConfig, Step
 from cubispec.model.errors import ConfigError
@@ -39,186 +39,10 @@ from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.toolchain import verilator_bin, verilator_env
 from cubispec.model.unit import UnitSpec
 from cubispec.model.codes import edge_codes
-from util import check_protocol, drive
+from util import Doc, check_protocol, doc_coef_formats, drive
 
-HALF = Fraction(1, 2)
 UQ = lambda i, f: Format(False, i, f)  # noqa: E731
 SQ = lambda i, f: Format(True, i, f)  # noqa: E731
-
-
-# =============================================================================
-# The independent model, from docs/fixed-point.md only
-# =============================================================================
-
-def doc_round(v, f, mode):
-    """"Rounding modes": the rational v to f fractional bits, as an integer code."""
-    t = Fraction(v) * 2 ** f
-    fl = t.numerator // t.denominator
-    rest = t - fl
-    if mode == "floor":
-        return fl
-    if mode == "half_up":
-        return fl + (rest >= HALF)
-    assert mode == "half_even"
-    return fl + (rest > HALF or (rest == HALF and fl % 2 == 1))
-
-
-def doc_ceil(v):
-    v = Fraction(v)
-    return -((-v.numerator) // v.denominator)
-
-
-def doc_floor(v):
-    v = Fraction(v)
-    return v.numerator // v.denominator
-
-
-def doc_signed_int_bits(lo_code, hi_code, f):
-    """"the narrowest signed format (at least one integer bit) with f fractional bits holding both"."""
-    i = 1
-    while not (-2 ** (i + f - 1) <= lo_code and hi_code <= 2 ** (i + f - 1) - 1):
-        i += 1
-    return i
-
-
-class Doc:
-    """The horner, shifted and exact structures of docs/fixed-point.md."""
-
-    def __init__(self, cfg):
-        # Only named parameters of the configuration are read.
-        self.structure = cfg.structure
-        self.xf = cfg.x.frac_bits
-        self.one = 2 ** self.xf
-        self.x_max = 2 ** (cfg.x.int_bits + cfg.x.frac_bits) - 1
-        self.coef = {n: (getattr(cfg, n).int_bits, getattr(cfg, n).frac_bits) for n in "abc"}
-        self.step = {s: (getattr(cfg, s).frac_bits, getattr(cfg, s).rounding.value) for s in ("pa", "pb", "pc")}
-        self.of, self.m_out = cfg.out.frac_bits, cfg.out_rounding.value
-        self.m_coef = cfg.coef_rounding.value
-        self.out_max = 2 ** (cfg.out.int_bits + cfg.out.frac_bits) - 1
-        self.full_scale = 2 ** self.of - 1 if cfg.out.int_bits == 0 else 2 ** self.of
-        if self.structure in ("horner", "shifted"):
-            self.formats = self._derived_formats()
-
-    # -- "Derived widths of the Horner structures" --------------------------
-    def _derived_formats(self):
-        def coef_interval(n):
-            i, f = self.coef[n]
-            return Fraction(-2 ** (i - 1)), Fraction(2 ** (i - 1)) - Fraction(1, 2 ** f)
-
-        def product(iv, f):
-            lo, hi = doc_floor(min(iv[0], 0) * 2 ** f), doc_ceil(max(iv[1], 0) * 2 ** f)
-            return (doc_signed_int_bits(lo, hi, f), f), (Fraction(lo, 2 ** f), Fraction(hi, 2 ** f))
-
-        def add(iv1, iv2, f):
-            iv = (iv1[0] + iv2[0], iv1[1] + iv2[1])
-            return (doc_signed_int_bits(iv[0] * 2 ** f, iv[1] * 2 ** f, f), f), iv
-
-        out = {}
-        paf, pbf, pcf = (self.step[s][0] for s in ("pa", "pb", "pc"))
-        out["pa"], iv = product(coef_interval("a"), paf)
-        out["ua"], iv = add(iv, coef_interval("b"), max(paf, self.coef["b"][1]))
-        out["pb"], iv = product(iv, pbf)
-        out["ub"], iv = add(iv, coef_interval("c"), max(pbf, self.coef["c"][1]))
-        out["pc"], iv = product(iv, pcf)
-        if self.structure == "shifted":
-            out["sum"], _ = add(iv, (Fraction(1), Fraction(1)), pcf)
-        else:
-            out["sum"] = out["pc"]
-        return out
-
-    def _fits(self, name, value):
-        i, f = self.formats[name]
-        code = value * 2 ** f
-        assert code.denominator == 1, (name, value)
-        assert -2 ** (i + f - 1) <= code <= 2 ** (i + f - 1) - 1, f"{name} = {value} overflows SQ{i}.{f}"
-
-    # -- the steps ------------------------------------------------------------
-    def __call__(self, X, A, B, C, T, K=0):
-        assert 0 <= X <= self.x_max
-        Xs = min(X, self.one)                                   # 1. saturate
-        xs = Fraction(Xs, self.one)
-        if self.structure == "exact":
-            S = self.square_bit(A, B, C)
-            v = xs * xs if S else xs                              # 2. output
-            Y = min(doc_round(v, self.of, self.m_out), self.out_max)
-            return 0 if Xs < T else Y                             # 3. cutoff
-        if self.structure == "shifted":
-            D = self.one - Xs                                     # 2. z, exact
-            Z = min(D * 2 ** K, self.one)
-            t = Fraction(Z, self.one)
-        else:
-            t = xs
-        a, b, c = (Fraction(code, 2 ** self.coef[n][1]) for code, n in ((A, "a"), (B, "b"), (C, "c")))
-        paf, m_pa = self.step["pa"]
-        pbf, m_pb = self.step["pb"]
-        pcf, m_pc = self.step["pc"]
-        pa = Fraction(doc_round(a * t, paf, m_pa), 2 ** paf)       # first product
-        ua = pa + b                                                # first sum, exact
-        pb = Fraction(doc_round(ua * t, pbf, m_pb), 2 ** pbf)      # second product
-        ub = pb + c                                                # second sum
-        pc = Fraction(doc_round(ub * t, pcf, m_pc), 2 ** pcf)      # third product
-        s = 1 + pc if self.structure == "shifted" else pc          # the sum
-        for name, value in (("pa", pa), ("ua", ua), ("pb", pb), ("ub", ub), ("pc", pc), ("sum", s)):
-            self._fits(name, value)
-        s = min(max(s, Fraction(0)), Fraction(1))                  # clamp
-        Y = min(doc_round(s, self.of, self.m_out), self.out_max)  # output
-        return 0 if Xs < T else Y                                  # cutoff
-
-    def square_bit(self, A, B, C):
-        """"A, B, C must be the codes of 0, 0, 1 (x) or 0, 1, 0 (x^2), from which S follows"."""
-        ones = {n: 2 ** self.coef[n][1] for n in "abc"}
-        assert (A, B, C) in ((0, 0, ones["c"]), (0, ones["b"], 0))
-        return int(B == ones["b"])
-
-    # -- "From float coefficients to codes" --------------------------------
-    def _code(self, value, n):
-        i, f = self.coef[n]
-        k = doc_round(Fraction(value), f, self.m_coef)
-        assert -2 ** (i + f - 1) <= k <= 2 ** (i + f - 1) - 1, f"coefficient {n} does not fit"
-        return k
-
-    def codes(self, cubic):
-        """(A, B, C, T, adjust, K) of one material."""
-        T = doc_ceil(Fraction(cubic.cutoff) * self.one)
-        if self.structure == "exact":
-            power = {(0, 0, 1): 1, (0, 1, 0): 2}[(cubic.a, cubic.b, cubic.c)]
-            ones = {n: 2 ** self.coef[n][1] for n in "abc"}
-            return (0, ones["b"] if power == 2 else 0, ones["c"] if power == 1 else 0, T, 0, 0)
-        if self.structure == "shifted":
-            K = max(k for k in range(self.xf + 1) if (self.one - T) * 2 ** k <= self.one)
-            a, b, c = (Fraction(getattr(cubic, n)) for n in "abc")
-            p1, p2, p3 = -(3 * a + 2 * b + c), 3 * a + b, -a
-            q1, q2, q3 = p1 / 2 ** K, p2 / 2 ** (2 * K), p3 / 2 ** (3 * K)
-            A, B, C = self._code(q3, "a"), self._code(q2, "b"), self._code(q1, "c")
-            assert self(self.one, A, B, C, T, K) == self.full_scale     # "z = 0 gives exactly 1"
-            return A, B, C, T, 0, K
-        A, B, C = (self._code(getattr(cubic, n), n) for n in "abc")
-        adjust = 0
-        while self(self.one, A, B, C + adjust, T) != self.full_scale:  # "raised by one ulp at a time"
-            adjust += 1
-            assert adjust < 10_000
-        return A, B, C + adjust, T, adjust, 0
-
-
-def doc_coef_formats(cubics, frac_bits, mode, structure, xf):
-    """"the fewest integer bits that hold every material's code with two ulps
-    of head-room", of the values each structure codes."""
-    values = []
-    for cu in cubics:
-        if structure == "shifted":
-            T = doc_ceil(Fraction(cu.cutoff) * 2 ** xf)
-            one = 2 ** xf
-            K = max(k for k in range(xf + 1) if (one - T) * 2 ** k <= one)
-            a, b, c = (Fraction(getattr(cu, n)) for n in "abc")
-            values.append({"a": -a / 2 ** (3 * K), "b": (3 * a + b) / 2 ** (2 * K),
-                           "c": -(3 * a + 2 * b + c) / 2 ** K})
-        else:
-            values.append({n: Fraction(getattr(cu, n)) for n in "abc"})
-    out = {}
-    for n in "abc":
-        codes = [doc_round(v[n], frac_bits, mode) for v in values]
-        out[n] = (doc_signed_int_bits(min(codes) - 2, max(codes) + 2, frac_bits), frac_bits)
-    return out
 
 
 # =============================================================================
@@ -719,7 +543,7 @@ def test_rtl_exact(name, k, prune):
         assert "cutoff" in unit.pruned
         assert ("x*x" in unit.pruned) == (squares == {0})
         if len(rom) > 1:      # the mixed scenes: only the square bit is stored
-            assert squares == {0, 1} and unit.structure.rom_fields == ("square",)
+            assert squares == {0, 1} and unit.pipeline.rom_fields == ("square",)
     else:
         assert len(unit.multipliers) == 1 and unit.latency == 2 + k and unit.pruned == ()
 
@@ -746,7 +570,7 @@ def test_latency_formula(structure_name):
         formula = lambda k: 2 + 3 * k  # noqa: E731
     for k in range(4):
         for prune in (True, False):
-            st_ = structure(UnitSpec(cfg, rom, k, prune=prune))
+            st_ = pipeline(UnitSpec(cfg, rom, k, prune=prune))
             assert st_.latency == formula(k) == len(st_.stages), (k, prune)
             assert st_.stages[0].name == "in" and st_.stages[-1].name == "out"
             assert st_.structure == structure_name
@@ -767,8 +591,7 @@ def test_idle_steps_proofs():
     idle = idle_steps(cfg, rom)
     assert "clamp_low" in idle and "cutoff" not in idle
     # check the proof by brute force: the sum at every code >= T
-    from cubispec.model.golden import _exact_sum
-    sums = [_exact_sum(cfg, m, x) for m in rom.materials for x in range(m.cutoff, cfg.x_sat.one + 1)]
+    sums = [cfg.plugin.exact_sum(cfg, m, x) for m in rom.materials for x in range(m.cutoff, cfg.x_sat.one + 1)]
     assert min(sums) >= 0
     assert ("clamp_high" in idle) == (max(sums) <= 1 << cfg.sum_format.frac_bits)
     assert "clamp_high" not in idle    # n = 1000 goes above 1 near x = 1
@@ -789,7 +612,7 @@ def test_cutoff_idle_below_a_nonzero_cutoff_keeps_clamp_low():
     for k in (0, 1):
         unit = check_rtl(cfg, rom, k, True, count=150, seed=k)
         assert unit.pruned == ("cutoff", "clamp_high", "rom.a", "rom.b")
-        assert "cutoff" not in unit.structure.rom_fields
+        assert "cutoff" not in unit.pipeline.rom_fields
 
 
 def test_shifted_cutoff_pruned_keeps_clamp_z():
@@ -820,8 +643,8 @@ def test_pruned_units_are_smaller_and_equal():
         pruned = check_rtl(cfg, rom, k, True, count=150, seed=k)
         generic = check_rtl(cfg, rom, k, False, count=150, seed=k)
         assert pruned.pruned == ("cutoff", "clamp_z", "clamp_low", "clamp_high", "rom.shift")
-        assert generic.pruned == () and generic.structure.rom_fields == ("a", "b", "c", "cutoff", "shift")
-        assert pruned.structure.rom_fields == ("a", "b", "c")
+        assert generic.pruned == () and generic.pipeline.rom_fields == ("a", "b", "c", "cutoff", "shift")
+        assert pruned.pipeline.rom_fields == ("a", "b", "c")
         assert pruned.rom_bits < generic.rom_bits
         assert pruned.register_bits < generic.register_bits
 
@@ -849,7 +672,7 @@ def test_prune_argument_and_manifest(tmp_path):
         SpecularUnit(UnitSpec(cfg, rom, 1, prune="yes"))
     data = emit(UnitSpec(cfg, rom, 1), tmp_path / "p")
     assert data == manifest(UnitSpec(cfg, rom, 1))
-    assert data["pruned"] == list(structure(UnitSpec(cfg, rom, 1)).pruned) == data["cost"]["pruned"]
+    assert data["pruned"] == list(pipeline(UnitSpec(cfg, rom, 1)).pruned) == data["cost"]["pruned"]
     assert data["structure"] == "shifted" and "rom.a" in data["pruned"]
     assert [m["shift"] for m in data["materials"]] == [0, 0]
     stored = data["rom"]["stored"]
@@ -961,7 +784,7 @@ def test_identical_materials_keep_one_stored_field(tmp_path):
     i_material must still select a word: one field stays in the ROM."""
     cfg, rom, _ = setup("horner", "default", ((45, "interp"), (45, "interp")))
     unit = check_rtl(cfg, rom, 1, True, count=60, seed=1)
-    assert unit.has_rom and unit.structure.rom_fields == ("a",)
+    assert unit.has_rom and unit.pipeline.rom_fields == ("a",)
     assert {"rom.b", "rom.c", "rom.cutoff"} <= set(unit.pruned)
     emit(UnitSpec(cfg, rom, 1), tmp_path / "rtl")
     code, output = lint(tmp_path / "rtl" / VERILOG_NAME)
