@@ -77,7 +77,7 @@ def main(argv=None):
                      ("harness, back-pressure + gaps", dict(ready_prob=2 / 3, valid_prob=0.8))):
         r = run_harness(binary, material, x, expected, repeat=args.repeat, latency=5, seed=1, **kw)
         if not r.passed:
-            raise SystemExit(f"{name}: the harness failed: {r.protocol_error or r.first_mismatch}")
+            raise SystemExit(f"{name}: the harness failed: {r.describe()}")
         rows[name] = {"vectors": r.vectors, "seconds": r.seconds, "vectors_per_second": r.vectors_per_second,
                       "cycles": r.cycles, "latency": [r.min_latency, r.max_latency]}
 

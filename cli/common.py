@@ -15,8 +15,9 @@ class UsageError(ConfigError):
 
 
 class Counter:
-    """A ``progress(done, total)`` callback that prints at most every 10 %,
-    with the rate and the time left from the rate so far."""
+    """A ``counter(done, total)`` callback that prints a progress line
+    (:func:`cubispec.tools.output.progress`) at most every 10 %, with the
+    rate and the time left from the rate so far."""
 
     def __init__(self, what):
         self.what, self.shown, self.t0 = what, -1, None

@@ -7,27 +7,17 @@ from cubispec.cli.common import Counter, UsageError, plan_of, print_json
 from cubispec.model.errors import ConfigError
 from cubispec.tools.versions import versions
 
-__all__ = ["add_parser"]
+__all__ = ["run_sim", "measure", "report_sim", "verdict", "add_parser"]
 
 
 def run_sim(p, engine, exhaustive, vectors, seed, vcd, workers=None, scheduler=None):
+    """Simulate plan ``p``'s unit, its progress counted on stderr; a
+    :class:`~cubispec.sim.result.SimResult` (measured on the zones when an
+    exhaustive Verilator run)."""
     from cubispec.sim.engines import simulate
     return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
-                    vcd=vcd, progress=Counter(f"{engine} vectors"), workers=workers, scheduler=scheduler,
+                    vcd=vcd, counter=Counter(f"{engine} vectors"), workers=workers, scheduler=scheduler,
                     zones=[(c.n, c.r, c.l) for _, c in p.cubics])
-
-
-def _sim_dict(res):
-    fm = res.first_mismatch
-    return {"engine": res.engine, "exhaustive": res.exhaustive, "backpressure": res.backpressure,
-            "vectors": res.vectors, "expected_vectors": res.total, "mismatches": res.mismatches,
-            "first_mismatch": None if fm is None else {"vector": fm.index, "material": fm.material, "x": fm.x,
-                                                       "expected": fm.expected, "got": fm.got},
-            "protocol_errors": res.protocol_errors, "protocol_error": res.protocol_error,
-            "passed": res.passed, "latency": res.latency, "cycles": res.cycles,
-            "seconds": res.seconds, "vectors_per_second": res.vectors_per_second,
-            "build_seconds": res.build_seconds, "workers": res.workers, "scheduler": res.scheduler,
-            "runs": res.runs, "ranges": list(res.ranges), "unit": res.unit, "tools": versions()}
 
 
 def measure(p, res):
@@ -40,14 +30,13 @@ def measure(p, res):
 
 
 def report_sim(res, as_json=False, accuracy=None):
-    """Print the verdict (and the measured accuracy); returns the JSON dict."""
-    d = _sim_dict(res)
-    d["accuracy"] = accuracy
+    """Print the verdict (and the measured accuracy); returns the JSON dict
+    (``proof.json``): the result's, with the tool versions and the accuracy."""
+    d = {**res.as_dict(), "tools": versions(), "accuracy": accuracy}
     if as_json:
         print_json(d)
         return d
-    where = (f", {res.runs} ranges on {res.scheduler or f'{res.workers} process(es)'}" if res.ranges else "")
-    print(res.describe() + f" (build {res.build_seconds:.1f} s{where})")
+    print(res.describe())
     if accuracy is not None:
         print("errors measured on the RTL's outputs against x^n (" +
               ("equal to the golden model's" if accuracy["equal"] else "NOT the golden model's") + "):")

@@ -153,6 +153,7 @@ async def _stream(port, checker, rng, *, valid_prob, ready_prob, reset_after=Non
     """Run ``checker``'s vectors to the end; one reset once ``reset_after``
     cycles have passed and at least two vectors are in flight."""
     reset_left, reset_done, idle = 0, reset_after is None, 0
+    t0 = time.perf_counter()
     while not checker.done:
         if (not reset_done and checker.cycles >= reset_after and checker.in_idx - checker.out_idx >= 2):
             reset_left, reset_done = RESET_CYCLES, True
@@ -168,7 +169,13 @@ async def _stream(port, checker, rng, *, valid_prob, ready_prob, reset_after=Non
         if in_reset:
             reset_left -= 1
         idle = 0 if in_reset or (checker.in_idx, checker.out_idx) != before else idle + 1
-        assert idle <= STALL_LIMIT, f"no handshake for {STALL_LIMIT} cycles: {checker.summary()}"
+        assert idle <= STALL_LIMIT, f"no handshake for {STALL_LIMIT} cycles: {_line(checker, t0)}"
+
+
+def _line(checker, t0):
+    """The checker's verdict line (:meth:`SimResult.describe`), its rate
+    over the time since ``t0``."""
+    return checker.result("cocotb", time.perf_counter() - t0).describe()
 
 
 def _checker(data, count=None):
@@ -192,12 +199,14 @@ async def stream_random_handshake(dut):
     seconds = time.perf_counter() - t0
     for line in checker.messages:
         dut._log.error(line)
-    dut._log.info("%s", checker.summary())
+    verdict = checker.result("cocotb", seconds).describe()
+    dut._log.info("%s; %d cycles, latency %s..%s, %d resets", verdict, checker.cycles, checker.min_latency,
+                  checker.max_latency, checker.resets)
     _report("stream_random_handshake", vectors=checker.out_idx, cycles=checker.cycles, seconds=seconds,
             mismatches=checker.mismatches, resets=checker.resets, resent=checker.resent_after_reset,
             min_latency=checker.min_latency, max_latency=checker.max_latency)
-    assert checker.resets == 1, f"the mid-stream reset did not happen: {checker.summary()}"
-    assert checker.passed, checker.summary()
+    assert checker.resets == 1, f"the mid-stream reset did not happen ({checker.resets} resets): {verdict}"
+    assert checker.passed, verdict
 
 
 @cocotb.test()
@@ -221,15 +230,17 @@ async def full_throughput(dut):
         if first_out is not None and checker.cycles < first_out + n:
             assert o_valid, f"cycle {checker.cycles}: a gap in the output stream with o_ready held high"
         checker.cycle(rst=0, i_valid=vec is not None, i_ready=i_ready, o_valid=o_valid, o_ready=1, o_y=o_y)
-        assert checker.cycles <= n + latency + STALL_LIMIT, checker.summary()
+        assert checker.cycles <= n + latency + STALL_LIMIT, f"{checker.cycles} cycles: {_line(checker, t0)}"
     seconds = time.perf_counter() - t0
     for line in checker.messages:
         dut._log.error(line)
     _report("full_throughput", vectors=checker.out_idx, cycles=checker.cycles, seconds=seconds,
             mismatches=checker.mismatches, first_output_cycle=first_out, latency=latency)
-    assert checker.passed, checker.summary()
+    verdict = checker.result("cocotb", seconds).describe()
+    assert checker.passed, verdict
     assert first_out == latency, f"first result after {first_out} cycles, latency is {latency}"
-    assert (checker.min_latency, checker.max_latency) == (latency, latency), checker.summary()
+    assert (checker.min_latency, checker.max_latency) == (latency, latency), \
+        f"latency {checker.min_latency}..{checker.max_latency}: {verdict}"
     assert checker.cycles == n + latency, f"{n} vectors took {checker.cycles} cycles, not {n + latency}"
 
 
@@ -257,11 +268,12 @@ async def reset_flushes_pipeline(dut):
         assert i_ready, f"i_ready low {k} cycles after reset with an empty pipeline"
     # And it works again.
     checker = _checker(data, 4 * latency + 16)
+    t0 = time.perf_counter()
     await _stream(port, checker, random.Random(data["seed"] + 1), valid_prob=data["valid_prob"],
                   ready_prob=data["ready_prob"])
     _report("reset_flushes_pipeline", vectors=checker.out_idx, cycles=checker.cycles,
             mismatches=checker.mismatches)
-    assert checker.passed, checker.summary()
+    assert checker.passed, _line(checker, t0)
 
 
 @cocotb.test()
@@ -273,13 +285,15 @@ async def angle_sweep(dut):
     await port.start()
     checker = StreamChecker(sweep["material"], sweep["x"], sweep["expected"], latency=data["latency"])
     outputs = []
+    t0 = time.perf_counter()
     while not checker.done:
         vec = checker.current()
         i_ready, o_valid, o_y = await port.cycle(rst=0, valid=vec is not None, vec=vec, ready=1)
         if o_valid:
             outputs.append(o_y)
         checker.cycle(rst=0, i_valid=vec is not None, i_ready=i_ready, o_valid=o_valid, o_ready=1, o_y=o_y)
-        assert checker.cycles <= checker.total + data["latency"] + STALL_LIMIT, checker.summary()
+        assert checker.cycles <= checker.total + data["latency"] + STALL_LIMIT, \
+            f"{checker.cycles} cycles: {_line(checker, t0)}"
     worst = {}
     for m, g, y in zip(sweep["material"], sweep["gamma_deg"], outputs):
         err = abs(y / sweep["out_one"] - math.cos(math.radians(g)) ** sweep["n"][m])
@@ -291,7 +305,7 @@ async def angle_sweep(dut):
         dut._log.info("material %s (n = %g): largest error %.6g at gamma = %.3f degrees, bound %.6g",
                       m, r["n"], r["max_error"], r["at_gamma_deg"], r["bound"])
     _report("angle_sweep", vectors=checker.out_idx, materials=per)
-    assert checker.passed, checker.summary()
+    assert checker.passed, _line(checker, t0)
     assert len(per) == data["n_materials"], "not every material was swept"
     over = [f"material {m}: {r['max_error']:.6g} at {r['at_gamma_deg']:.3f} degrees > {r['bound']:.6g}"
             for m, r in per.items() if r["max_error"] > r["bound"]]

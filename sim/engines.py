@@ -11,11 +11,13 @@ random output back-pressure, protocol and latency checked):
     The Amaranth component in ``amaranth.sim`` with the Python
     :class:`~.stream.StreamChecker`; thousands of vectors per second, for
     small runs and quick waveforms.
+
+Both end in one :class:`~cubispec.sim.result.SimResult`.
 """
 
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -23,98 +25,11 @@ import numpy as np
 from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.unit import require_spec
-from .stream import Mismatch, StreamChecker, random_stimulus
+from .stream import StreamChecker, random_stimulus
 
-__all__ = ["ENGINES", "SimResult", "expected_codes", "exhaustive_stimulus", "simulate"]
+__all__ = ["ENGINES", "expected_codes", "exhaustive_stimulus", "simulate"]
 
 ENGINES = ("verilator", "amaranth")
-
-
-@dataclass(frozen=True)
-class SimResult:
-    """The verdict of one :func:`simulate` run.
-
-    Attributes
-    ----------
-    engine : str
-    vectors : int
-        Vectors delivered and compared.
-    mismatches : int
-    first_mismatch : Mismatch or None
-    seconds : float
-        Simulation time (for Verilator the harness's own loop, build and
-        stimulus excluded).
-    vectors_per_second : float
-    build_seconds : float
-        Emitting and compiling (0 when the Verilator build was cached).
-    latency : int
-        The unit's latency in cycles (:attr:`SpecularUnit.latency`).
-    exhaustive, backpressure : bool
-    cycles : int
-    min_latency, max_latency : int or None
-        Observed cycles from acceptance to delivery; with back-pressure off
-        and no input gaps both equal ``latency`` or the run fails.
-    protocol_errors : int
-    protocol_error : str or None
-        The first protocol error (handshake, latency, stall).
-    unit : dict
-        Which unit ran: ``multiplier_stages``, ``schedule``, ``prune`` and
-        what was pruned (:attr:`Structure.pruned`).
-    measured, predicted : tuple of ZoneErrors or None
-        For an exhaustive Verilator run given the zones, per material the
-        errors against x^n of the output codes the simulated unit delivered
-        on every input code ``0 .. 1.0``, and of the golden model's codes;
-        ``None`` otherwise.
-    runs : int
-        Separate harness runs (ranges of an exhaustive proof), each from reset.
-    ranges : tuple of dict
-        For an exhaustive Verilator run, each range's codes (``lo``, ``hi``),
-        vectors, seconds and host (:mod:`.proof`).
-    workers : int or None
-        Local processes the ranges ran on (1: this one; ``None`` on a Dask cluster).
-    scheduler : str or None
-        The Dask scheduler they ran on, if any.
-    """
-
-    engine: str
-    vectors: int
-    mismatches: int
-    first_mismatch: Mismatch | None
-    seconds: float
-    vectors_per_second: float
-    build_seconds: float
-    latency: int
-    exhaustive: bool = False
-    backpressure: bool = True
-    cycles: int = 0
-    min_latency: int | None = None
-    max_latency: int | None = None
-    protocol_errors: int = 0
-    protocol_error: str | None = None
-    total: int = 0
-    unit: dict | None = None
-    measured: tuple | None = None
-    predicted: tuple | None = None
-    runs: int = 1
-    ranges: tuple = ()
-    workers: int | None = 1
-    scheduler: str | None = None
-
-    @property
-    def passed(self):
-        return self.mismatches == 0 and self.protocol_errors == 0 and self.vectors == self.total
-
-    def describe(self):
-        """A one-line human summary."""
-        verdict = "PASS" if self.passed else "FAIL"
-        text = (f"{verdict} {self.engine}: {self.vectors} vectors"
-                f"{' (exhaustive)' if self.exhaustive else ''}, {self.mismatches} mismatches, "
-                f"{self.vectors_per_second:,.0f} vectors/s, latency {self.latency}")
-        if self.first_mismatch:
-            text += f"; first mismatch: {self.first_mismatch}"
-        if self.protocol_error:
-            text += f"; {self.protocol_error}"
-        return text
 
 
 def expected_codes(cfg, rom, material, x):
@@ -146,7 +61,7 @@ def _check_args(spec, engine, vectors):
 
 
 def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, vcd=None, backpressure=True,
-             progress=None, *, valid_prob=1.0, reset_at=(), cache_dir=None, expected=None, zones=None,
+             counter=None, *, valid_prob=1.0, reset_at=(), cache_dir=None, expected=None, zones=None,
              golden_rom=None, workers=None, scheduler=None):
     """Stream vectors through the unit and compare every output with the golden model.
 
@@ -173,15 +88,16 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         Drive ``o_ready`` low about a third of the time; otherwise hold it
         high, and (with ``valid_prob == 1``) require every vector to come out
         exactly ``latency`` cycles after it went in, one per cycle.
-    progress : callable or None
-        ``progress(done, total)`` as vectors are delivered.
+    counter : callable or None
+        ``counter(done, total)`` as vectors are delivered.
     valid_prob : float
         Probability that ``i_valid`` is high in a cycle (random input gaps).
     reset_at : sequence of int
         Cycles at which to reset the unit in mid-stream (vectors in flight
         are lost and sent again); of every range, when exhaustive.
     cache_dir : path-like or None
-        Where Verilator builds are cached (default: ``verilator/`` under the one cache root).
+        Where Verilator builds are cached (``None``: the default cache,
+        ``verilator/`` under the one cache root).
     expected : array or None
         Expected codes to compare with instead of the golden model's (for
         testing the checker itself); same order as the stimulus. Not for an
@@ -189,7 +105,7 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         ``golden_rom`` there.
     zones : sequence of (n, r, l) or None
         Per material, the zones to measure an exhaustive Verilator run's
-        errors with (:attr:`SimResult.measured`).
+        errors with (``measured`` and ``predicted`` of the result).
     golden_rom : Rom or None
         The ROM whose golden codes are expected (default the unit's own;
         another one tests that the proof can fail).
@@ -200,7 +116,11 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
 
     Returns
     -------
-    SimResult
+    cubispec.sim.result.SimResult
+        With the unit's latency, ``unit`` (which unit ran: its
+        ``multiplier_stages``, ``schedule``, ``prune`` and what was pruned)
+        and ``build_seconds`` (emitting and compiling; about 0 when the
+        Verilator build was cached).
     """
     _check_args(spec, engine, vectors)
     from ..hw.unit import SpecularUnit, structure
@@ -217,16 +137,10 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
             raise ValueError("an exhaustive Verilator proof computes its expected codes range by range; "
                              "give golden_rom instead of expected")
         from .proof import prove
-        pr = prove(spec, zones, seed=seed, ready_prob=ready_prob, valid_prob=valid_prob, reset_at=reset_at,
-                   golden_rom=golden_rom, vcd=vcd, workers=workers, scheduler=scheduler, progress=progress,
-                   cache_dir=cache_dir)
-        res = {"vectors": pr.vectors, "mismatches": pr.mismatches, "first_mismatch": pr.first_mismatch,
-               "seconds": pr.seconds, "build_seconds": time.perf_counter() - t_build - pr.seconds,
-               "cycles": pr.cycles, "min_latency": pr.min_latency, "max_latency": pr.max_latency,
-               "protocol_errors": pr.protocol_errors, "protocol_error": pr.protocol_error}
-        total, runs = pr.total, pr.runs
-        extra = {"measured": pr.measured, "predicted": pr.predicted, "runs": pr.runs, "ranges": pr.ranges,
-                 "workers": pr.workers, "scheduler": pr.scheduler}
+        res = prove(spec, zones, seed=seed, ready_prob=ready_prob, valid_prob=valid_prob, reset_at=reset_at,
+                    golden_rom=golden_rom, vcd=vcd, workers=workers, scheduler=scheduler, counter=counter,
+                    cache_dir=cache_dir)
+        res = replace(res, build_seconds=time.perf_counter() - t_build - res.seconds)
     else:
         if exhaustive:
             material, x = exhaustive_stimulus(cfg, rom, seed)
@@ -236,39 +150,34 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
             expected = expected_codes(cfg, rom if golden_rom is None else golden_rom, material, x)
         elif np.shape(expected) != np.shape(x):
             raise ValueError(f"expected has shape {np.shape(expected)}, the stimulus {np.shape(x)}")
-        total, runs, extra = len(x), 1, {}
         if engine == "verilator":
             res = _run_verilator(spec, latency, material, x, expected, seed=seed, vcd=vcd, ready_prob=ready_prob,
-                                 valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, progress=progress,
+                                 valid_prob=valid_prob, reset_at=reset_at, cache_dir=cache_dir, counter=counter,
                                  t_build=t_build)
         else:
             res = _run_amaranth(SpecularUnit(spec), material, x, expected, seed=seed, vcd=vcd,
                                 ready_prob=ready_prob, valid_prob=valid_prob, reset_at=reset_at,
-                                progress=progress, t_build=t_build)
-    protocol_errors, protocol_error = res["protocol_errors"], res["protocol_error"]
-    if exact_timing and protocol_errors == 0 and res["vectors"]:
+                                counter=counter, t_build=t_build)
+    res = replace(res, engine=engine, latency=latency, exhaustive=bool(exhaustive), backpressure=bool(backpressure),
+                  unit={"multiplier_stages": spec.multiplier_stages, "schedule": spec.schedule,
+                        "prune": spec.prune, "pruned": list(st.pruned)})
+    if exact_timing and res.protocol_errors == 0 and res.vectors:
         # Ready held high and no gaps: one in and one out per cycle, each after
         # exactly `latency`; every run (range) starts empty.
-        if (res["min_latency"], res["max_latency"]) != (latency, latency):
-            protocol_errors, protocol_error = 1, (f"with o_ready held high the latency was "
-                                                  f"{res['min_latency']}..{res['max_latency']} cycles, "
-                                                  f"not {latency}")
-        elif res["cycles"] != total + latency * runs:
-            protocol_errors, protocol_error = 1, (f"{total} vectors in {runs} run(s) took {res['cycles']} "
-                                                  f"cycles with o_ready held high, not {total + latency * runs}")
-    return SimResult(engine=engine, vectors=res["vectors"], mismatches=res["mismatches"],
-                     first_mismatch=res["first_mismatch"], seconds=res["seconds"],
-                     vectors_per_second=res["vectors"] / res["seconds"] if res["seconds"] > 0 else 0.0,
-                     build_seconds=res["build_seconds"], latency=latency, exhaustive=bool(exhaustive),
-                     backpressure=bool(backpressure), cycles=res["cycles"], min_latency=res["min_latency"],
-                     max_latency=res["max_latency"], protocol_errors=protocol_errors,
-                     protocol_error=protocol_error, total=total,
-                     unit={"multiplier_stages": spec.multiplier_stages, "schedule": spec.schedule,
-                           "prune": spec.prune, "pruned": list(st.pruned)}, **extra)
+        total, runs = res.total, res.runs
+        if (res.min_latency, res.max_latency) != (latency, latency):
+            res = replace(res, protocol_errors=1, protocol_error=(f"with o_ready held high the latency was "
+                                                                  f"{res.min_latency}..{res.max_latency} cycles, "
+                                                                  f"not {latency}"))
+        elif res.cycles != total + latency * runs:
+            res = replace(res, protocol_errors=1, protocol_error=(f"{total} vectors in {runs} run(s) took "
+                                                                  f"{res.cycles} cycles with o_ready held high, "
+                                                                  f"not {total + latency * runs}"))
+    return res
 
 
 def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
-                   cache_dir, progress, t_build):
+                   cache_dir, counter, t_build):
     from ..hw.mult18x18d import with_sim_model
     from ..hw.verilog import verilog_text
     from .verilator import build_harness, run_harness
@@ -281,18 +190,13 @@ def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_pro
         binary = build_harness(src, len(spec.rom), spec.cfg.x.width, spec.cfg.out.width, trace=vcd is not None,
                                cache_dir=cache_dir, user_bits=spec.user_bits)
     build_seconds = time.perf_counter() - t_build
-    r = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
-                    ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
-                    vcd=vcd, progress=progress)
-    if r.returncode not in (0, 1):
-        raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")
-    return {"vectors": r.vectors, "mismatches": r.mismatches, "first_mismatch": r.first_mismatch,
-            "seconds": r.seconds, "build_seconds": build_seconds, "cycles": r.cycles,
-            "min_latency": r.min_latency, "max_latency": r.max_latency,
-            "protocol_errors": r.protocol_errors, "protocol_error": r.protocol_error}
+    res = run_harness(binary, material, x, np.asarray(expected, dtype=np.uint64), seed=seed,
+                      ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
+                      vcd=vcd, counter=counter)
+    return replace(res, build_seconds=build_seconds)
 
 
-def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at, progress,
+def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at, counter,
                   t_build, reset_cycles=2, stall_limit=100_000):
     from amaranth.hdl import ClockDomain, Elaboratable, Module
     from amaranth.sim import Simulator
@@ -354,9 +258,9 @@ def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_p
             if idle > stall_limit:
                 checker._protocol(f"no handshake for {stall_limit} cycles (stalled)")
                 break
-            if progress is not None and checker.out_idx - last_done >= step:
+            if counter is not None and checker.out_idx - last_done >= step:
                 last_done = checker.out_idx
-                progress(checker.out_idx, checker.total)
+                counter(checker.out_idx, checker.total)
             await ctx.tick()
         ctx.set(unit.i.valid, 0)
 
@@ -371,9 +275,6 @@ def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_p
     else:
         sim.run()
     seconds = time.perf_counter() - t0
-    if progress is not None:
-        progress(checker.out_idx, checker.total)
-    return {"vectors": checker.out_idx, "mismatches": checker.mismatches,
-            "first_mismatch": checker.first_mismatch, "seconds": seconds, "build_seconds": build_seconds,
-            "cycles": checker.cycles, "min_latency": checker.min_latency, "max_latency": checker.max_latency,
-            "protocol_errors": checker.protocol_errors, "protocol_error": checker.protocol_error}
+    if counter is not None:
+        counter(checker.out_idx, checker.total)
+    return checker.result("amaranth", seconds, build_seconds=build_seconds)

@@ -555,8 +555,8 @@ def prove_formal(spec, work, solver="yices", bmc_depth=None, verilog=None, progr
         The Verilog to prove instead of the unit's own (a deliberately broken
         copy, in the tests); the manifest stays the unit's.
     progress : callable or None
-        Called with a line when each run starts, and every
-        :data:`PROGRESS_S` seconds during one.
+        ``progress(message)`` when each run starts, and every
+        :data:`PROGRESS_S` seconds during one (``None``: silent).
     deep : bool
         BMC the data model to ``bmc_depth`` too, not only to the base case's
         :data:`INDUCTION_DEPTH` cycles.

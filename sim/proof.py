@@ -10,9 +10,10 @@ the unit delivered and of what the golden model predicted
 range per worker, whatever the input width.
 
 :func:`prove` runs the jobs in this process, on local worker processes, or on
-a Dask cluster (``scheduler``: the engine the sweeps use), and merges them in
-code order into one :class:`Proof`. The ranges start at multiples of
-:data:`~cubispec.model.metrics.SUM_BLOCK` codes, so the merged errors are
+a Dask cluster (``scheduler``: the engine the sweeps use), and merges their
+verdicts in code order into one :class:`~cubispec.sim.result.SimResult`.
+The ranges start at multiples of :data:`~cubispec.model.metrics.SUM_BLOCK`
+codes, so the merged errors are
 bit-identical to :func:`cubispec.model.metrics.code_errors` of the whole
 range, whatever the number of ranges or workers.
 """
@@ -22,7 +23,7 @@ import os
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +32,9 @@ from ..model.baselines import exact
 from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.metrics import SUM_BLOCK, ZoneAccumulator
-from .stream import Mismatch
+from .result import SimResult
 
-__all__ = ["RANGE_VECTORS", "ProofJob", "RangeResult", "Proof", "code_ranges", "run_range", "prove"]
+__all__ = ["RANGE_VECTORS", "ProofJob", "code_ranges", "run_range", "prove"]
 
 #: The most vectors in one range: about 200 MB of golden-model arrays,
 #: stimulus and outputs per worker at a time.
@@ -77,7 +78,8 @@ class ProofJob:
     vcd : str or None
         Write the waveform of the first range there.
     cache_dir : str or None
-        Where harness builds are cached (``None``: the worker's default).
+        Where harness builds are cached (``None``: the default cache,
+        :func:`~cubispec.sim.verilator.default_cache_dir`, of the worker's machine).
     """
 
     spec: object
@@ -91,66 +93,6 @@ class ProofJob:
     golden_rom: object = None
     vcd: str | None = None
     cache_dir: str | None = None
-
-
-@dataclass(frozen=True)
-class RangeResult:
-    """One range's verdict: codes ``lo .. hi - 1`` of every material.
-
-    ``first_mismatch`` counts vectors and positions from the start of the
-    whole proof (ranges in code order, each range in its streamed order).
-    ``measured`` and ``predicted`` are per-material accumulators of the codes
-    ``<= 1.0`` in the range, or ``None`` when the run did not deliver every
-    vector.
-    """
-
-    index: int
-    lo: int
-    hi: int
-    vectors: int
-    total: int
-    mismatches: int
-    first_mismatch: Mismatch | None
-    cycles: int
-    seconds: float
-    min_latency: int | None
-    max_latency: int | None
-    protocol_errors: int
-    protocol_error: str | None
-    measured: tuple | None
-    predicted: tuple | None
-    host: str = ""
-
-
-@dataclass(frozen=True)
-class Proof:
-    """The merged verdict of every range (see :func:`prove`).
-
-    ``seconds`` is the wall time of running the ranges (build excluded);
-    ``measured`` and ``predicted`` are per material the :class:`ZoneErrors`
-    of the unit's outputs and of the golden model's on every code
-    ``0 .. 1.0`` (``None`` when a range did not deliver every vector). ``ranges`` lists every
-    range's codes, vectors, seconds and host; ``workers`` the local
-    processes used (``None`` on a Dask cluster).
-    """
-
-    vectors: int
-    total: int
-    mismatches: int
-    first_mismatch: Mismatch | None
-    cycles: int
-    runs: int
-    seconds: float
-    build_seconds: float
-    min_latency: int | None
-    max_latency: int | None
-    protocol_errors: int
-    protocol_error: str | None
-    measured: tuple | None
-    predicted: tuple | None
-    ranges: tuple
-    workers: int | None
-    scheduler: str | None
 
 
 def code_ranges(max_code, n_materials, workers=1, range_vectors=RANGE_VECTORS):
@@ -188,10 +130,19 @@ def _binary(job, trace):
 
 
 def run_range(job, index, lo, hi, first_vector=0):
-    """Prove the codes ``lo .. hi - 1`` of every material; returns a :class:`RangeResult`.
+    """Prove the codes ``lo .. hi - 1`` of every material.
 
-    ``first_vector`` is the number of vectors in the ranges before this one
-    (for the first mismatch's place in the whole proof).
+    ``first_vector`` is the number of vectors in the ranges before this one:
+    the first mismatch counts vectors and positions from the start of the
+    whole proof (ranges in code order, each range in its streamed order).
+
+    Returns
+    -------
+    SimResult
+        The harness run's, with ``ranges`` its one range (codes, vectors,
+        seconds, host), and ``measured`` and ``predicted`` per material the
+        accumulators of the range's codes ``<= 1.0`` (``None`` when the run
+        did not deliver every vector or the job measures nothing).
     """
     from .verilator import run_harness
     spec = job.spec
@@ -209,23 +160,18 @@ def run_range(job, index, lo, hi, first_vector=0):
     r = run_harness(_binary(job, trace), material[order], x[order], expected[order].astype(np.uint64),
                     seed=job.seed + index, ready_prob=job.ready_prob, valid_prob=job.valid_prob,
                     latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True)
-    if r.returncode not in (0, 1):
-        raise RuntimeError(f"the Verilator harness failed to run (exit {r.returncode}): {r.stderr.strip()}")
-    first = None
-    if r.first_mismatch is not None:
-        m = r.first_mismatch
-        first = Mismatch(index=first_vector + m.index, position=first_vector + m.position, material=m.material,
-                         x=m.x, expected=m.expected, got=m.got, cycle=m.cycle)
+    first = r.first_mismatch
+    if first is not None:
+        first = replace(first, index=first_vector + first.index, position=first_vector + first.position)
     measured = predicted = None
     if job.zones is not None and r.vectors == x.size and r.outputs is not None and r.outputs.size == x.size:
         got = np.empty_like(r.outputs)
         got[order] = r.outputs
         measured, predicted = _accumulate(cfg, job.zones, codes, got, expected)
-    return RangeResult(index=index, lo=lo, hi=hi, vectors=r.vectors, total=int(x.size), mismatches=r.mismatches,
-                       first_mismatch=first, cycles=r.cycles, seconds=r.seconds, min_latency=r.min_latency,
-                       max_latency=r.max_latency, protocol_errors=r.protocol_errors,
-                       protocol_error=r.protocol_error, measured=measured, predicted=predicted,
-                       host=os.uname().nodename)
+    # The outputs stay here: a worker sends back the verdict and the errors.
+    return replace(r, first_mismatch=first, measured=measured, predicted=predicted, outputs=None,
+                   ranges=({"lo": lo, "hi": hi, "vectors": r.vectors, "seconds": r.seconds,
+                            "host": os.uname().nodename},))
 
 
 def _accumulate(cfg, zones, codes, *outputs):
@@ -277,7 +223,7 @@ def _dask_done(futures):
 
 
 def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at=(), golden_rom=None,
-          vcd=None, workers=None, scheduler=None, progress=None, range_vectors=RANGE_VECTORS, cache_dir=None):
+          vcd=None, workers=None, scheduler=None, counter=None, range_vectors=RANGE_VECTORS, cache_dir=None):
     """Prove every input code of every material of ``spec`` in the Verilator harness.
 
     Parameters
@@ -296,17 +242,28 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
         Address of a Dask scheduler (``tcp://host:port``): the ranges run on
         its workers, each of which builds (or finds in its own cache) the
         harness of the unit's Verilog.
-    progress : callable or None
-        ``progress(done, total)`` in vectors, as ranges complete.
+    counter : callable or None
+        ``counter(done, total)`` in vectors, as ranges complete.
     range_vectors : int
         The most vectors per range (:func:`code_ranges`).
     cache_dir : path-like or None
-        Where harness builds are cached (default: ``verilator/`` under the
-        one cache root).
+        Where harness builds are cached (``None``: the default cache,
+        ``verilator/`` under the one cache root).
 
     Returns
     -------
-    Proof
+    SimResult
+        Of engine ``"verilator"``, every range merged in code order:
+        ``seconds`` is the wall time of running the ranges and
+        ``build_seconds`` that of the build (or of finding it); ``measured``
+        and ``predicted`` are per material the
+        :class:`~cubispec.model.metrics.ZoneErrors` of the unit's outputs
+        and of the golden model's on every code ``0 .. 1.0`` (``None``
+        when a range did not deliver every vector); ``ranges`` lists every
+        range's codes, vectors, seconds and host; ``workers`` the local
+        processes used (``None`` on a Dask cluster). The unit's latency,
+        and the rest of what :func:`~cubispec.sim.engines.simulate` reports,
+        are its to add.
     """
     from ..hw.unit import structure
     from ..hw.mult18x18d import with_sim_model
@@ -333,8 +290,8 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     total = int(before[-1])
     submit, close, completed = _pool(workers, scheduler)
     results, done = [], 0
-    if progress is not None:
-        progress(0, total)
+    if counter is not None:
+        counter(0, total)
     t1 = time.perf_counter()
     try:
         if submit is None:
@@ -345,16 +302,16 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
         for res in stream:
             results.append(res)
             done += res.total
-            if progress is not None:
-                progress(done, total)
+            if counter is not None:
+                counter(done, total)
     finally:
         close()
     seconds = time.perf_counter() - t1
-    return _merge(sorted(results, key=lambda r: r.lo), total, seconds, build_seconds,
+    return _merge(job, sorted(results, key=lambda r: r.ranges[0]["lo"]), total, seconds, build_seconds,
                   None if scheduler else workers, scheduler)
 
 
-def _merge(results, total, seconds, build_seconds, workers, scheduler):
+def _merge(job, results, total, seconds, build_seconds, workers, scheduler):
     first = next((r.first_mismatch for r in results if r.first_mismatch is not None), None)
     proto = next((r.protocol_error for r in results if r.protocol_error), None)
     lat = [r.min_latency for r in results if r.min_latency is not None]
@@ -365,16 +322,16 @@ def _merge(results, total, seconds, build_seconds, workers, scheduler):
         measured, predicted = (tuple(_chain(getattr(r, side)[m] for r in results).result()
                                      for m in range(len(results[0].measured)))
                                for side in ("measured", "predicted"))
-    return Proof(vectors=sum(r.vectors for r in results), total=total,
-                 mismatches=sum(r.mismatches for r in results), first_mismatch=first,
-                 cycles=sum(r.cycles for r in results), runs=len(results), seconds=seconds,
-                 build_seconds=build_seconds, min_latency=min(lat) if lat else None,
-                 max_latency=max(lat_hi) if lat_hi else None,
-                 protocol_errors=sum(r.protocol_errors for r in results), protocol_error=proto,
-                 measured=measured, predicted=predicted,
-                 ranges=tuple({"lo": r.lo, "hi": r.hi, "vectors": r.vectors, "seconds": r.seconds,
-                               "host": r.host} for r in results),
-                 workers=workers, scheduler=scheduler)
+    return SimResult(engine="verilator", vectors=sum(r.vectors for r in results), total=total,
+                     mismatches=sum(r.mismatches for r in results), first_mismatch=first,
+                     cycles=sum(r.cycles for r in results), seconds=seconds,
+                     min_latency=min(lat) if lat else None, max_latency=max(lat_hi) if lat_hi else None,
+                     protocol_errors=sum(r.protocol_errors for r in results), protocol_error=proto,
+                     resets=sum(r.resets for r in results),
+                     resent_after_reset=sum(r.resent_after_reset for r in results),
+                     latency=job.latency, backpressure=job.ready_prob < 1.0, build_seconds=build_seconds,
+                     runs=len(results), ranges=tuple(g for r in results for g in r.ranges),
+                     workers=workers, scheduler=scheduler, measured=measured, predicted=predicted)
 
 
 def _chain(accumulators):

@@ -22,13 +22,12 @@ vector was accepted (``i_valid & i_ready``) to the one in which it was
 delivered (``o_valid & o_ready``).
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..model.codes import edge_codes as model_edge_codes
+from .result import Mismatch, SimResult
 
-__all__ = ["Mismatch", "StreamChecker", "user_tag", "edge_codes", "random_stimulus"]
+__all__ = ["StreamChecker", "user_tag", "edge_codes", "random_stimulus"]
 
 _MASK64 = (1 << 64) - 1
 
@@ -41,27 +40,6 @@ def user_tag(index, bits):
     z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
     z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
     return (z ^ (z >> 31)) & ((1 << bits) - 1)
-
-
-@dataclass(frozen=True)
-class Mismatch:
-    """The first vector whose output differed from the expected code.
-
-    ``index`` counts delivered vectors from 0, ``position`` is the vector's
-    place in the stimulus arrays, ``cycle`` the cycle it was delivered in.
-    """
-
-    index: int
-    position: int
-    material: int
-    x: int
-    expected: int
-    got: int
-    cycle: int
-
-    def __str__(self):
-        return (f"vector {self.index} material {self.material} x {self.x} "
-                f"expected {self.expected} got {self.got}")
 
 
 class StreamChecker:
@@ -196,16 +174,16 @@ class StreamChecker:
     def passed(self):
         return self.mismatches == 0 and self.protocol_errors == 0 and self.done
 
-    def summary(self):
-        """One line for a log or an assertion message."""
-        head = (f"{self.out_idx}/{self.total} vectors, {self.mismatches} mismatches, "
-                f"{self.protocol_errors} protocol errors, {self.cycles} cycles, latency "
-                f"{self.min_latency}..{self.max_latency}, {self.resets} resets")
-        if self.first_mismatch:
-            head += f"; first mismatch: {self.first_mismatch}"
-        if self.protocol_error:
-            head += f"; first protocol error: {self.protocol_error}"
-        return head
+    def result(self, engine, seconds, **run):
+        """The verdict so far as a :class:`~cubispec.sim.result.SimResult`
+        of ``engine`` that simulated ``seconds``; ``run`` gives the rest of
+        its fields (``build_seconds``, ``exhaustive`` ...)."""
+        return SimResult(engine=engine, vectors=self.out_idx, total=self.total, mismatches=self.mismatches,
+                         first_mismatch=self.first_mismatch, cycles=self.cycles, seconds=seconds,
+                         min_latency=self.min_latency, max_latency=self.max_latency,
+                         protocol_errors=self.protocol_errors, protocol_error=self.protocol_error,
+                         resets=self.resets, resent_after_reset=self.resent_after_reset, latency=self.latency,
+                         **run)
 
 
 def edge_codes(cfg, rom):

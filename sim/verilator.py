@@ -4,11 +4,12 @@
 generated ``specular.v`` into one executable, cached under a directory named
 by a hash of everything that goes into it. :func:`run_harness` writes a
 stimulus file (material, x code, expected output code per vector), runs the
-executable, and returns a :class:`HarnessResult`. The executable streams every
-vector through the design with optional random input gaps and random output
-back-pressure, checks each output against the expected code in order, checks
-the valid/ready protocol (no output without an input in flight, output held
-while not taken, minimum latency), and exits non-zero on any failure.
+executable, and returns its verdict, a :class:`~cubispec.sim.result.SimResult`.
+The executable streams every vector through the design with optional random
+input gaps and random output back-pressure, checks each output against the
+expected code in order, checks the valid/ready protocol (no output without an
+input in flight, output held while not taken, minimum latency), and exits
+non-zero on any failure.
 """
 
 import json
@@ -18,16 +19,15 @@ import shutil
 import subprocess
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .stream import Mismatch
 from ..tools.files import cache_root, content_key, parts_key
+from .result import Mismatch, SimResult
 from .toolchain import verilator_bin, verilator_env, verilator_version
 
-__all__ = ["HARNESS_SOURCE", "HarnessError", "HarnessResult", "Mismatch", "build_harness",
+__all__ = ["HARNESS_SOURCE", "HarnessError", "build_harness",
            "default_cache_dir", "write_stimulus", "run_harness"]
 
 HARNESS_SOURCE = Path(__file__).with_name("harness.cpp")
@@ -49,40 +49,6 @@ class HarnessError(RuntimeError):
     """The harness could not be built or did not run to a verdict."""
 
 
-@dataclass(frozen=True)
-class HarnessResult:
-    """What one harness run reported.
-
-    ``seconds`` and ``vectors_per_second`` time the simulation loop alone
-    (inside the executable); ``wall_seconds`` includes writing the stimulus
-    and starting the process. ``outputs`` (with ``run_harness(outputs=True)``)
-    holds what the unit delivered for each vector, in stimulus order.
-    """
-
-    ok: bool
-    vectors: int
-    total: int
-    mismatches: int
-    cycles: int
-    seconds: float
-    vectors_per_second: float
-    min_latency: int | None
-    max_latency: int | None
-    resets: int
-    resent_after_reset: int
-    protocol_errors: int
-    protocol_error: str | None
-    first_mismatch: Mismatch | None
-    returncode: int
-    wall_seconds: float
-    stderr: str
-    outputs: object = None
-
-    @property
-    def passed(self):
-        return self.ok and self.returncode == 0
-
-
 def default_cache_dir():
     """``verilator/`` under the one cache root (:func:`cubispec.tools.files.cache_root`)."""
     return cache_root() / "verilator"
@@ -102,7 +68,7 @@ def _material_defines(n_materials, x_width, y_width, trace, user_bits):
 
 
 def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, cache_dir=None,
-                  jobs=None, extra_verilator_args=(), log=None, user_bits=0):
+                  jobs=None, extra_verilator_args=(), progress=None, user_bits=0):
     """Compile the harness with a generated ``specular.v``; return the executable's path.
 
     Parameters
@@ -129,8 +95,8 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
         Parallel compile jobs (default: the CPU count).
     extra_verilator_args : sequence of str
         More Verilator options (part of the hash).
-    log : callable or None
-        Called with one line of text when a build starts and ends.
+    progress : callable or None
+        ``progress(message)`` when a build starts and ends (``None``: silent).
 
     Returns
     -------
@@ -157,18 +123,18 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
     fallback = [*defines, "-DHARNESS_DIRECT_EVAL=0"]
     if not trace and not (root / f"{fast_key}.no-direct-eval").exists():
         try:
-            return _compile(root, fast_key, verilog_path, options, defines, jobs, log,
+            return _compile(root, fast_key, verilog_path, options, defines, jobs, progress,
                             dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace),
                                  user_bits=user_bits))
         except HarnessError as e:
             if "Vspecular___024root" not in str(e):
                 raise
             (root / f"{fast_key}.no-direct-eval").write_text(str(e))
-            if log:
-                log("the direct-evaluation harness does not build with this Verilator; using eval()")
+            if progress is not None:
+                progress("the direct-evaluation harness does not build with this Verilator; using eval()")
     elif trace:
         fallback = defines
-    return _compile(root, _key(verilog, options, fallback), verilog_path, options, fallback, jobs, log,
+    return _compile(root, _key(verilog, options, fallback), verilog_path, options, fallback, jobs, progress,
                     dict(n_materials=n_materials, x_width=x_width, y_width=y_width, trace=bool(trace),
                                  user_bits=user_bits))
 
@@ -189,7 +155,7 @@ def _key(verilog, options, defines):
                      verilator_version(), _host())
 
 
-def _compile(root, key, verilog_path, options, defines, jobs, log, facts):
+def _compile(root, key, verilog_path, options, defines, jobs, progress, facts):
     final = root / key
     binary = final / BINARY_NAME
     if binary.is_file():
@@ -206,8 +172,8 @@ def _compile(root, key, verilog_path, options, defines, jobs, log, facts):
                "-CFLAGS", " ".join((*CXX_OPTIONS, *defines)),
                str(work / "harness.cpp"), str(work / "specular.v")]
         make = ["make", "-C", str(obj), "-f", "Vspecular.mk", "-j", str(jobs), *MAKE_OPTIONS]
-        if log:
-            log(f"building Verilator harness {key}{' with tracing' if facts['trace'] else ''}")
+        if progress is not None:
+            progress(f"building Verilator harness {key}{' with tracing' if facts['trace'] else ''}")
         t0 = time.perf_counter()
         env = verilator_env()
         proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True)
@@ -232,8 +198,8 @@ def _compile(root, key, verilog_path, options, defines, jobs, log, facts):
             # Another process finished the same build first; use theirs.
             if not binary.is_file():
                 raise
-        if log:
-            log(f"built {key} in {time.perf_counter() - t0:.1f} s")
+        if progress is not None:
+            progress(f"built {key} in {time.perf_counter() - t0:.1f} s")
     finally:
         if work.exists():
             shutil.rmtree(work, ignore_errors=True)
@@ -296,7 +262,7 @@ def write_stimulus(path, material, x, expected):
 
 def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
                 valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
-                progress=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
+                counter=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
                 check=False, outputs=False):
     """Run every vector through the harness and return its verdict.
 
@@ -328,17 +294,26 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
         Stream the stimulus this many times (for throughput measurements).
     vcd : path-like or None
         Write a waveform (needs a ``trace=True`` build).
-    progress : callable or None
-        ``progress(done, total)`` called as vectors are delivered.
+    counter : callable or None
+        ``counter(done, total)`` called as vectors are delivered.
     check : bool
         Raise :class:`HarnessError` unless the run passed.
     outputs : bool
         Also return the output code the unit delivered for every vector
-        (:attr:`HarnessResult.outputs`, a uint64 array in stimulus order).
+        (:attr:`SimResult.outputs`, a uint64 array in stimulus order).
 
     Returns
     -------
-    HarnessResult
+    SimResult
+        Of engine ``"verilator"``; ``seconds`` times the simulation loop
+        alone (inside the executable), ``wall_seconds`` with writing the
+        stimulus and starting the process.
+
+    Raises
+    ------
+    HarnessError
+        If the executable did not run to a verdict (or with ``check``, if
+        the run failed).
     """
     binary = Path(binary)
     if not binary.is_file():
@@ -366,17 +341,17 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
         out_path = Path(work_dir) / "outputs.bin"
         if outputs:
             cmd += ["--outputs", str(out_path)]
-        if progress is not None:
+        if counter is not None:
             step = max(1, count * repeat // 100)
             cmd += ["--progress", str(step)]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         err_lines = []
         try:
-            if progress is not None:
+            if counter is not None:
                 for line in proc.stderr:
                     if line.startswith("progress "):
                         _, done, total = line.split()
-                        progress(int(done), int(total))
+                        counter(int(done), int(total))
                     else:
                         err_lines.append(line)
                 out = proc.stdout.read()
@@ -400,20 +375,18 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
     finally:
         if tmp is not None:
             tmp.cleanup()
+    if proc.returncode not in (0, 1):
+        raise HarnessError(f"the Verilator harness failed to run (exit {proc.returncode}): {stderr.strip()}")
     first = summary.pop("first_mismatch")
-    result = HarnessResult(
-        first_mismatch=Mismatch(**first) if first else None,
-        returncode=proc.returncode, wall_seconds=time.perf_counter() - t0, stderr=stderr, outputs=got,
-        **summary)
+    ok = summary.pop("ok")
+    summary.pop("vectors_per_second")          # the record's own, from its vectors and seconds
+    result = SimResult(engine="verilator", first_mismatch=Mismatch(**first) if first else None,
+                       latency=None if latency is None else int(latency), backpressure=float(ready_prob) < 1.0,
+                       returncode=proc.returncode, wall_seconds=time.perf_counter() - t0, stderr=stderr,
+                       outputs=got, **summary)
+    if ok != result.passed or ok != (proc.returncode == 0):
+        raise HarnessError(f"the harness's verdict (ok {ok}, exit {proc.returncode}) is not that of its counts: "
+                           f"{result.describe()}")
     if check and not result.passed:
-        raise HarnessError(_describe_failure(result))
+        raise HarnessError(result.describe())
     return result
-
-
-def _describe_failure(r):
-    if r.first_mismatch:
-        m = r.first_mismatch
-        return (f"{r.mismatches} of {r.vectors} vectors mismatched; first: vector {m.index} material {m.material} "
-                f"x {m.x} expected {m.expected} got {m.got}")
-    return f"harness failed (exit {r.returncode}): {r.protocol_error}"
-

@@ -33,9 +33,16 @@ def dumps(obj):
 
 
 def progress(msg):
-    """One progress line on stderr (stdout stays for results)."""
+    """One progress line on stderr (stdout stays for results).
+
+    The one progress callback that prints: every ``progress`` parameter of
+    cubispec is a ``progress(message)`` like this one, and ``None`` there
+    means silent. A callback of counts, ``(done, total)``, is a ``counter``
+    (:class:`cubispec.cli.common.Counter`).
+    """
     print(f"[cubispec] {msg}", file=sys.stderr, flush=True)
 
 
 def quiet(msg):
-    """A progress callback that prints nothing."""
+    """A progress callback that prints nothing (as ``progress=None`` does),
+    for a default that must be callable."""

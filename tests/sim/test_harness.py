@@ -155,7 +155,7 @@ def test_corrupted_rom_word_is_caught(three, three_binary, three_vectors):
     assert (m.position, m.index) == (first, first)
     assert (m.material, m.x, m.expected, m.got) == (1, x[first], bad[first], good[first])
     assert f"MISMATCH vector {first}" in r.stderr
-    with pytest.raises(HarnessError, match="first: vector"):
+    with pytest.raises(HarnessError, match="first mismatch: vector"):
         run_harness(three_binary, material, x, bad, seed=2, check=True)
 
 
