@@ -147,7 +147,8 @@ def test_corrupted_rom_word_is_caught(three, three_binary, three_vectors):
     differ = np.flatnonzero(bad != good)
     assert differ.size > 0
     r = run_harness(three_binary, material, x, bad, seed=2)
-    assert not r.passed and not r.ok
+    # the harness's own "ok" agreed: run_harness refuses one that contradicts the counts
+    assert not r.passed
     assert r.returncode == 1
     assert r.mismatches == differ.size  # the Verilog is the golden model of the true ROM
     first = differ[0]
@@ -194,6 +195,31 @@ def test_simulate_reports_a_mismatch(one, cache):
     assert r.first_mismatch.got == expected_codes(cfg, rom, 0, [codes.cutoff])[0] != 0
     with pytest.raises(ValueError, match="golden_rom"):
         simulate(UnitSpec(cfg, rom, 1), exhaustive=True, cache_dir=cache, expected=x)
+
+
+def _fake_harness(tmp_path, summary, status):
+    """An executable that prints ``summary`` as the harness's verdict and exits ``status``."""
+    exe = tmp_path / "fake-harness"
+    exe.write_text(f"#!/bin/sh\necho 'MISMATCH vector 1' >&2\necho '{json.dumps(summary)}'\nexit {status}\n")
+    exe.chmod(0o755)
+    return exe
+
+
+@pytest.mark.parametrize("ok, status, message", [
+    (True, 0, "is not that of its counts"),        # says ok over a mismatch
+    (False, 0, "is not that of its counts"),       # exit 0 on a failure
+    (False, 3, "failed to run [(]exit 3[)]")])
+def test_a_harness_verdict_that_contradicts_itself_is_refused(tmp_path, ok, status, message):
+    summary = {"ok": ok, "vectors": 3, "total": 3, "mismatches": 1, "cycles": 9, "seconds": 0.5,
+               "vectors_per_second": 6.0, "min_latency": 1, "max_latency": 1, "resets": 0,
+               "resent_after_reset": 0, "protocol_errors": 0, "protocol_error": None,
+               "first_mismatch": {"index": 1, "position": 1, "material": 0, "x": 2, "expected": 4, "got": 5,
+                                  "cycle": 3}}
+    with pytest.raises(HarnessError, match=message):
+        run_harness(_fake_harness(tmp_path, summary, status), 0, [1, 2, 3], [1, 4, 9])
+    # the same verdict, told straight, is a failed run
+    r = run_harness(_fake_harness(tmp_path, {**summary, "ok": False}, 1), 0, [1, 2, 3], [1, 4, 9])
+    assert not r.passed and r.returncode == 1 and r.first_mismatch.got == 5 and "MISMATCH vector 1" in r.stderr
 
 
 BROKEN = """
