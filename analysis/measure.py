@@ -46,7 +46,7 @@ def rtl_accuracy(plan, measured, predicted):
     measured, predicted : sequence of ZoneErrors
         Per material, the errors of the output codes the unit delivered on
         every input code ``0 .. 1.0`` and of the golden model's codes
-        (:attr:`cubispec.sim.engines.SimResult.measured` and ``predicted``
+        (:attr:`cubispec.sim.result.SimResult.measured` and ``predicted``
         of an exhaustive proof).
 
     Returns
