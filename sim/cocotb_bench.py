@@ -169,13 +169,13 @@ async def _stream(port, checker, rng, *, valid_prob, ready_prob, reset_after=Non
         if in_reset:
             reset_left -= 1
         idle = 0 if in_reset or (checker.in_idx, checker.out_idx) != before else idle + 1
-        assert idle <= STALL_LIMIT, f"no handshake for {STALL_LIMIT} cycles: {_line(checker, t0)}"
+        assert idle <= STALL_LIMIT, f"no handshake for {STALL_LIMIT} cycles: {_verdict(checker, t0).describe()}"
 
 
-def _line(checker, t0):
-    """The checker's verdict line (:meth:`SimResult.describe`), its rate
-    over the time since ``t0``."""
-    return checker.result("cocotb", time.perf_counter() - t0).describe()
+def _verdict(checker, t0):
+    """The checker's verdict so far (:class:`~cubispec.sim.result.SimResult`),
+    its rate over the time since ``t0``."""
+    return checker.result("cocotb", time.perf_counter() - t0)
 
 
 def _checker(data, count=None):
@@ -199,14 +199,15 @@ async def stream_random_handshake(dut):
     seconds = time.perf_counter() - t0
     for line in checker.messages:
         dut._log.error(line)
-    verdict = checker.result("cocotb", seconds).describe()
-    dut._log.info("%s; %d cycles, latency %s..%s, %d resets", verdict, checker.cycles, checker.min_latency,
-                  checker.max_latency, checker.resets)
+    verdict = checker.result("cocotb", seconds)
+    dut._log.info("%s; %d cycles, latency %s..%s, %d resets", verdict.describe(), checker.cycles,
+                  checker.min_latency, checker.max_latency, checker.resets)
     _report("stream_random_handshake", vectors=checker.out_idx, cycles=checker.cycles, seconds=seconds,
             mismatches=checker.mismatches, resets=checker.resets, resent=checker.resent_after_reset,
             min_latency=checker.min_latency, max_latency=checker.max_latency)
-    assert checker.resets == 1, f"the mid-stream reset did not happen ({checker.resets} resets): {verdict}"
-    assert checker.passed, verdict
+    assert checker.resets == 1, \
+        f"the mid-stream reset did not happen ({checker.resets} resets): {verdict.describe()}"
+    assert verdict.passed, verdict.describe()
 
 
 @cocotb.test()
@@ -230,17 +231,18 @@ async def full_throughput(dut):
         if first_out is not None and checker.cycles < first_out + n:
             assert o_valid, f"cycle {checker.cycles}: a gap in the output stream with o_ready held high"
         checker.cycle(rst=0, i_valid=vec is not None, i_ready=i_ready, o_valid=o_valid, o_ready=1, o_y=o_y)
-        assert checker.cycles <= n + latency + STALL_LIMIT, f"{checker.cycles} cycles: {_line(checker, t0)}"
+        assert checker.cycles <= n + latency + STALL_LIMIT, \
+            f"{checker.cycles} cycles: {_verdict(checker, t0).describe()}"
     seconds = time.perf_counter() - t0
     for line in checker.messages:
         dut._log.error(line)
     _report("full_throughput", vectors=checker.out_idx, cycles=checker.cycles, seconds=seconds,
             mismatches=checker.mismatches, first_output_cycle=first_out, latency=latency)
-    verdict = checker.result("cocotb", seconds).describe()
-    assert checker.passed, verdict
+    verdict = checker.result("cocotb", seconds)
+    assert verdict.passed, verdict.describe()
     assert first_out == latency, f"first result after {first_out} cycles, latency is {latency}"
     assert (checker.min_latency, checker.max_latency) == (latency, latency), \
-        f"latency {checker.min_latency}..{checker.max_latency}: {verdict}"
+        f"latency {checker.min_latency}..{checker.max_latency}: {verdict.describe()}"
     assert checker.cycles == n + latency, f"{n} vectors took {checker.cycles} cycles, not {n + latency}"
 
 
@@ -273,7 +275,8 @@ async def reset_flushes_pipeline(dut):
                   ready_prob=data["ready_prob"])
     _report("reset_flushes_pipeline", vectors=checker.out_idx, cycles=checker.cycles,
             mismatches=checker.mismatches)
-    assert checker.passed, _line(checker, t0)
+    verdict = _verdict(checker, t0)
+    assert verdict.passed, verdict.describe()
 
 
 @cocotb.test()
@@ -293,7 +296,7 @@ async def angle_sweep(dut):
             outputs.append(o_y)
         checker.cycle(rst=0, i_valid=vec is not None, i_ready=i_ready, o_valid=o_valid, o_ready=1, o_y=o_y)
         assert checker.cycles <= checker.total + data["latency"] + STALL_LIMIT, \
-            f"{checker.cycles} cycles: {_line(checker, t0)}"
+            f"{checker.cycles} cycles: {_verdict(checker, t0).describe()}"
     worst = {}
     for m, g, y in zip(sweep["material"], sweep["gamma_deg"], outputs):
         err = abs(y / sweep["out_one"] - math.cos(math.radians(g)) ** sweep["n"][m])
@@ -305,7 +308,8 @@ async def angle_sweep(dut):
         dut._log.info("material %s (n = %g): largest error %.6g at gamma = %.3f degrees, bound %.6g",
                       m, r["n"], r["max_error"], r["at_gamma_deg"], r["bound"])
     _report("angle_sweep", vectors=checker.out_idx, materials=per)
-    assert checker.passed, _line(checker, t0)
+    verdict = _verdict(checker, t0)
+    assert verdict.passed, verdict.describe()
     assert len(per) == data["n_materials"], "not every material was swept"
     over = [f"material {m}: {r['max_error']:.6g} at {r['at_gamma_deg']:.3f} degrees > {r['bound']:.6g}"
             for m, r in per.items() if r["max_error"] > r["bound"]]

@@ -19,7 +19,8 @@ A reset loses the vectors in flight; from its first cycle on, :meth:`current`
 presents them again, so every vector is still checked. ``o_valid`` must be
 low in the first cycle after a reset. Latency counts cycles from the one in which a
 vector was accepted (``i_valid & i_ready``) to the one in which it was
-delivered (``o_valid & o_ready``).
+delivered (``o_valid & o_ready``). The verdict, and whether the stream
+passed, is :meth:`StreamChecker.result`, a :class:`~cubispec.sim.result.SimResult`.
 """
 
 import numpy as np
@@ -169,10 +170,6 @@ class StreamChecker:
                                      f"x {self.x[i]} expected {e} got {y}")
             self.mismatches += 1
         self.out_idx += 1
-
-    @property
-    def passed(self):
-        return self.mismatches == 0 and self.protocol_errors == 0 and self.done
 
     def result(self, engine, seconds, **run):
         """The verdict so far as a :class:`~cubispec.sim.result.SimResult`
