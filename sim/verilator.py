@@ -282,8 +282,8 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
         Probability that ``o_ready`` / ``i_valid`` is high in a cycle
         (``ready_prob`` overrides ``backpressure``).
     latency : int or None
-        When given, a vector delivered sooner than this many cycles after it
-        was accepted is a protocol error.
+        The unit's latency, when given: a vector delivered sooner than this
+        many cycles after it was accepted is a protocol error.
     reset_at : sequence of int
         Cycles (counted from the end of the power-on reset) at which ``rst``
         is asserted for ``reset_cycles`` cycles in mid-stream. Vectors in
