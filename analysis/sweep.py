@@ -30,6 +30,8 @@ from pathlib import Path
 
 from cubispec.model.errors import ConfigError
 from cubispec.model.unit import dsp_at
+from cubispec.tools.targets import RESOURCE_KEYS
+from cubispec.tools.targets.flow import synthesize
 
 __all__ = ["MAX_POINTS", "COLUMNS", "SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "toml_text", "grid", "sweep_point", "run_sweep", "csv_text", "plot_width", "plot_cost"]
 
@@ -58,10 +60,11 @@ COST_COLUMNS = ("multipliers", "const_multipliers", "multiplier_widths", "max_op
 COLUMNS = FORMAT_COLUMNS + ("material", "n", "variant") + ERROR_COLUMNS + FIT_COLUMNS + COST_COLUMNS
 
 
-#: With ``--synth``: the point's unit synthesised, placed and routed on ECP5
-#: (``tools/ecp5.py``; one result per point, repeated on its material rows).
-SYNTH_COLUMNS = ("synth_lut4", "synth_ccu2c", "synth_ff", "synth_mult18x18d", "synth_dp16kd",
-                 "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max")
+#: With ``--synth``: the point's unit synthesised, placed and routed on the
+#: scene's target (``tools/targets/flow.py``; one result per point, repeated on
+#: its material rows): the normalised resource record
+#: (:data:`~cubispec.tools.targets.base.RESOURCE_KEYS`) and the Fmax.
+SYNTH_COLUMNS = (*(f"synth_{key}" for key in RESOURCE_KEYS), "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max")
 
 
 def _parameters():
@@ -300,13 +303,11 @@ def grid(scene_path, varies, progress=None):
 
 # -- one point ------------------------------------------------------------------
 def _synth_columns(plan, seeds):
-    from cubispec.tools.ecp5 import synthesize
     from cubispec.hw.unit import structure
     from cubispec.hw.verilog import verilog_text
-    res = synthesize(verilog_text(plan.unit), "specular", seeds=seeds,
-                     clock_mhz=plan.scene.hardware["clock_mhz"], progress=lambda msg: None,
-                     latency=structure(plan.unit).latency)
-    cols = {f"synth_{key}": res.resources.get(key, 0) for key in ("lut4", "ccu2c", "ff", "mult18x18d", "dp16kd")}
+    res = synthesize(verilog_text(plan.unit), "specular", target=plan.scene.hardware["target"], seeds=seeds,
+                     clock_mhz=plan.scene.hardware["clock_mhz"], latency=structure(plan.unit).latency)
+    cols = {f"synth_{key}": res.resources[key] for key in RESOURCE_KEYS}
     cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max)
     return cols
 
@@ -315,7 +316,7 @@ def sweep_point(index, assignment, plan, synth_seeds=None):
     """The CSV rows (one per material, as dicts) of one grid point. Runs in
     a worker process (or a Dask worker): it only needs the arguments. With
     ``synth_seeds``, the point's unit is also synthesised (cached by
-    ``tools/ecp5.py``) and :data:`SYNTH_COLUMNS` are filled."""
+    ``tools/targets/flow.py``) and :data:`SYNTH_COLUMNS` are filled."""
     from cubispec.hw.cost import unit_cost
     from cubispec.analysis.measure import material_rows
     cfg = plan.cfg

@@ -2,17 +2,17 @@
 that meets a clock), against the bare multiplier measured in the same run.
 """
 
-import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.unit import DSPS, dsp_at
-from cubispec.tools.ecp5 import DEVICES, TARGET_MHZ, check_options, synthesize, synthesize_baseline
+from cubispec.model.unit import dsp_at
+from cubispec.tools.targets import default_target, dsp_modes, parse_target
+from cubispec.tools.targets.flow import TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.output import progress as _progress
 
-__all__ = ["DepthChoice", "choose_depth", "device_from_target", "synth_scene", "scene_report", "MATRIX",
+__all__ = ["DepthChoice", "choose_depth", "scene_target", "synth_scene", "scene_report", "MATRIX",
            "matrix_scenes", "matrix_unit", "synth_matrix"]
 
 
@@ -70,21 +70,29 @@ def unit_verilog(spec):
     return verilog_text(spec), structure(spec).latency
 
 
-def device_from_target(target):
-    """``"ecp5-25k"`` -> ``"25k"``."""
-    m = re.fullmatch(r"ecp5-(.+)", str(target).strip().lower())
-    if not m or m.group(1) not in DEVICES:
-        raise ConfigError(f"hardware.target must be one of "
-                          f"{', '.join('ecp5-' + d for d in DEVICES)} for synthesis, not {target!r}")
-    return m.group(1)
+def scene_target(plan, device=None):
+    """The target string (``"<family>-<device>"``) of ``plan``'s scene:
+    its ``[hardware] target`` (default: the registry's default target), with
+    ``device`` in place of the scene's device when given.
+
+    Raises
+    ------
+    ConfigError
+        A target that names no family's device (``hardware.target``), or a
+        ``device`` the family does not have.
+    """
+    fpga, named = parse_target(plan.scene.hardware["target"])
+    return fpga.name(named if device is None else fpga.check_device(device))
 
 
-def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1, 2, 3), cache_dir=...,
-                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ, unit=None):
+def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3), cache_dir=None,
+                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ, unit=None, target=None):
     """Synthesise a scene's unit (and the baseline multiplier).
 
     ``unit``: the :class:`~cubispec.model.unit.UnitSpec` to build (default
-    the scene's, ``plan.unit``); the scene gives the target and the clock.
+    the scene's, ``plan.unit``); the scene gives the target (``target``, a
+    ``"<family>-<device>"``, replaces it; ``device`` replaces its device;
+    ``package``: default the family's) and the clock.
     Without ``clock_mhz``, the unit's own ``multiplier_stages`` is built and
     checked against the scene's ``clock_mhz``. With it, ``multiplier_stages``
     0, 1, ... ``max_stages`` are tried in turn (register bits grow with the
@@ -99,13 +107,12 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
         ``None``), ``baseline`` (:class:`SynthResult` or ``None``) and
         ``ratio`` (unit median Fmax / baseline median Fmax), ``dsp18_needed``
         (the 18x18 blocks its product widths need by the rule of
-        :func:`cubispec.hw.cost.dsp18_blocks`, against the MULT18X18D it uses).
+        :func:`cubispec.hw.cost.dsp18_blocks`, against the DSP blocks it uses).
     """
-    progress = progress or _progress
-    device = device or device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
-    opts = dict(device=device, package=package, seeds=seeds, cache_dir=cache_dir, progress=progress,
-                target_mhz=target_mhz)
-    check_options(device, package, seeds, clock_mhz, target_mhz)
+    target = scene_target(plan, device) if target is None else target
+    fpga, device, package, seeds = check_options(target, device, package, seeds, clock_mhz, target_mhz)
+    opts = dict(target=fpga.name(device), device=device, package=package, seeds=seeds, cache_dir=cache_dir,
+                progress=progress, target_mhz=target_mhz)
     spec = plan.unit if unit is None else unit
     tried, choice = {}, None
     if clock_mhz is None:
@@ -125,7 +132,8 @@ def synth_scene(plan, clock_mhz=None, device=None, package="CABGA256", seeds=(1,
     if clock_mhz is not None:
         choice = choose_depth({k: r.fmax_mhz for k, r in tried.items()},
                               {k: r.resources["ff"] for k, r in tried.items()}, clock_mhz)
-        progress(choice.reason)
+        if progress is not None:
+            progress(choice.reason)
         stages = choice.depth
     else:
         stages = depths[0]
@@ -179,14 +187,17 @@ def matrix_unit(plan, dsp=None):
 
 
 def _matrix_row(job):
-    """One scene of the matrix, synthesised at its own depth: a JSON-ready row."""
-    path, seeds, cache_dir, device, dsp = job
+    """One scene of the matrix, synthesised at its own depth: a JSON-ready row.
+    ``progress``: ``None`` or, in a worker process (which a caller's callable
+    cannot reach), ``True`` for :func:`cubispec.tools.output.progress`."""
+    path, seeds, cache_dir, target, dsp, progress = job
     from cubispec.hw.cost import plan_scene
     plan = plan_scene(path)
     unit = matrix_unit(plan, dsp)
     name = Path(path).stem
-    out = synth_scene(plan, device=device, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
-                      progress=lambda m: _progress(f"{name}: {m}"))
+    say = _progress if progress is True else progress
+    out = synth_scene(plan, target=target, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
+                      progress=None if say is None else lambda m: say(f"{name}: {m}"))
     u = out["unit"]
     return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
             "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
@@ -195,34 +206,38 @@ def _matrix_row(job):
             "critical_path": u.critical_path}
 
 
-def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, device="25k", cache_dir=..., progress=None, dsp=None):
-    """Every scene of ``paths`` synthesised at its own depth, against the bare
-    multiplier of the same run, in ``jobs`` worker processes (cached);
+def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, progress=None, dsp=None):
+    """Every scene of ``paths`` synthesised at its own depth on ``target``
+    (``"<family>-<device>"``; default: the registry's default target), against
+    the bare multiplier of the same run, in ``jobs`` worker processes (cached);
     ``dsp``: every timed unit's limb products written so (``None``: as each
-    scene says; :data:`cubispec.model.unit.DSPS`).
+    scene says; :func:`cubispec.tools.targets.dsp_modes`). With ``jobs`` > 1,
+    the workers report through :func:`cubispec.tools.output.progress` when
+    ``progress`` is given (a callable cannot reach another process).
 
     Returns
     -------
     dict
-        ``baseline`` (the bare multiplier's :class:`SynthResult`), ``rows``
-        (per scene, in the order of ``paths``: structure, materials, Fmax
-        median, min and max, ``ratio`` to the bare multiplier's median,
-        resources, ``dsp18_needed``, latency and critical path) and
-        ``worst`` (the row of the lowest ratio).
+        ``target`` (the target string), ``baseline`` (the bare multiplier's
+        :class:`SynthResult`), ``rows`` (per scene, in the order of ``paths``:
+        structure, materials, Fmax median, min and max, ``ratio`` to the bare
+        multiplier's median, resources, ``dsp18_needed``, latency and critical
+        path) and ``worst`` (the row of the lowest ratio).
     """
     from concurrent.futures import ProcessPoolExecutor
-    progress = progress or _progress
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")
-    if dsp is not None and dsp not in DSPS:
-        raise ConfigError(f"dsp must be None or one of {', '.join(map(repr, DSPS))}, not {dsp!r}")
-    base = synthesize_baseline(device=device, seeds=seeds, cache_dir=cache_dir, progress=progress)
-    work = [(str(p), tuple(seeds), cache_dir, device, dsp) for p in paths]
+    if dsp is not None and dsp not in dsp_modes():
+        raise ConfigError(f"dsp must be None or one of {', '.join(map(repr, dsp_modes()))}, not {dsp!r}")
+    target = default_target().name() if target is None else target
+    base = synthesize_baseline(target=target, seeds=seeds, cache_dir=cache_dir, progress=progress)
     if jobs == 1:
-        rows = [_matrix_row(w) for w in work]
+        rows = [_matrix_row((str(p), tuple(seeds), cache_dir, target, dsp, progress)) for p in paths]
     else:
+        work = [(str(p), tuple(seeds), cache_dir, target, dsp, None if progress is None else True) for p in paths]
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             rows = list(pool.map(_matrix_row, work))
     for row in rows:
         row["ratio"] = row["fmax_mhz"] / base.fmax_mhz
-    return {"baseline": base, "rows": rows, "worst": min(rows, key=lambda r: r["ratio"]) if rows else None}
+    return {"target": target, "baseline": base, "rows": rows,
+            "worst": min(rows, key=lambda r: r["ratio"]) if rows else None}

@@ -1,16 +1,18 @@
 """The unit's Fmax over a matrix of scenes, against the bare multiplier of the same run.
 
 Each scene of :data:`cubispec.analysis.synthesis.MATRIX` (the default scene
-and ``scenes/matrix/``) is synthesised at its own depth with Yosys and
-nextpnr-ecp5 over three placement seeds, in worker processes, with the cache
-of ``tools/ecp5.py``. Prints per scene the median Fmax, its ratio to the bare
-18x18 multiplier's median, DSP blocks against the 18x18 blocks its products
-need, LUT4, CCU2C, FF and latency; then the worst ratio and its critical path.
-Exit status 1 when a scene is below 0.95x the bare multiplier.
+and ``scenes/matrix/``) is synthesised at its own depth on the default FPGA
+target (``cubispec.tools.targets``) with Yosys and nextpnr over three
+placement seeds, in worker processes, with the cache of
+``tools/targets/flow.py``. Prints per scene the median Fmax, its ratio to the
+bare 18x18 multiplier's median, DSP blocks against the 18x18 blocks its
+products need, LUTs, carry cells, FF and latency; then the worst ratio and
+its critical path. Exit status 1 when a scene is below 0.95x the bare
+multiplier.
 
 Run::
 
-    python benchmarks/bench_synth.py [--jobs 2] [--seeds 1,2,3] [--dsp scene|inferred|ecp5]
+    python benchmarks/bench_synth.py [--jobs 2] [--seeds 1,2,3] [--dsp scene|inferred|FAMILY]
         [--json out.json] [--markdown out.md] [SCENE ...]
 """
 
@@ -19,6 +21,11 @@ import json
 import sys
 import time
 from pathlib import Path
+
+from cubispec.analysis.synthesis import matrix_scenes, synth_matrix
+from cubispec.report.synthesis import matrix_markdown
+from cubispec.tools.output import jsonable, progress
+from cubispec.tools.targets import dsp_modes
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,16 +39,13 @@ def main(argv=None):
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--json", default=None)
     ap.add_argument("--markdown", default=None)
-    ap.add_argument("--dsp", choices=("scene", "inferred", "ecp5"), default="scene",
+    ap.add_argument("--dsp", choices=("scene", *dsp_modes()), default="scene",
                     help="how every timed unit writes its limb products (default: as each scene says)")
     args = ap.parse_args(argv)
-    from cubispec.analysis.synthesis import matrix_scenes, synth_matrix
-    from cubispec.report.synthesis import matrix_markdown
-    from cubispec.tools.output import jsonable
     paths = [Path(p) for p in args.scenes] or matrix_scenes(ROOT)
     t0 = time.perf_counter()
     result = synth_matrix(paths, seeds=tuple(int(s) for s in args.seeds.split(",")), jobs=args.jobs,
-                          dsp=None if args.dsp == "scene" else args.dsp)
+                          dsp=None if args.dsp == "scene" else args.dsp, progress=progress)
     text = matrix_markdown(result)
     print(text)
     print(f"{len(paths)} scenes in {time.perf_counter() - t0:.0f} s with {args.jobs} worker(s)")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from cubispec.cli.common import output_dir, plan_of
 from cubispec.model.verdicts import MEETS
-from cubispec.tools.ecp5 import SynthError
+from cubispec.tools.targets.flow import SynthError
 from cubispec.tools.output import progress as _progress
 from cubispec.cli.prove import RECORD, formal_files, run_formal
 from cubispec.cli.sim import measure, report_sim, run_sim, verdict

@@ -11,7 +11,7 @@ from cubispec.tools.output import progress as _progress
 from cubispec.report.cost import fronts_line
 from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, MIN_MEASUREMENT_S, REPEATS, build_report, fmax_from_json
 from cubispec.hw.cost import plan_scene
-from cubispec.tools.ecp5 import SynthError
+from cubispec.tools.targets.flow import SynthError
 
 __all__ = ["add_parser"]
 
@@ -50,7 +50,7 @@ def add_parser(subparsers):
     p.add_argument("--no-synth", action="store_true",
                    help="do not synthesise the unit: every hardware number is then assumed from the scene's "
                         "clock_mhz, and labelled so, and the cost chart counts DSP blocks by the tiling rule "
-                        "(default: synthesise it on the ECP5, cached, for its measured Fmax and resources, and "
+                        "(default: synthesise it on the scene's target, cached, for its measured Fmax and resources, and "
                         "run Yosys on each width set for the cost chart)")
     p.add_argument("--no-claims", action="store_true", help="leave out the paper's claims (about 10 s)")
     p.add_argument("--no-stability", action="store_true", help="leave out the stability section")

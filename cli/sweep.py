@@ -48,7 +48,7 @@ def add_parser(subparsers):
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the points on this Dask distributed scheduler instead")
     p.add_argument("--synth", type=integer("--synth", 1, 50), nargs="?", const=1, default=None, metavar="SEEDS",
-                   help="also synthesise every point on ECP5 (yosys + nextpnr, SEEDS placement seeds, "
+                   help="also synthesise every point on the scene's target (yosys + nextpnr, SEEDS placement seeds, "
                         "default 1): real LUT, FF, DSP counts and Fmax columns, cached, run in parallel")
     p.add_argument("-o", "--output", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")

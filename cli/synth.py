@@ -1,4 +1,4 @@
-"""``cubispec synth``: a scene's unit on the ECP5, its resources and Fmax."""
+"""``cubispec synth``: a scene's unit on its FPGA target, its resources and Fmax."""
 
 import argparse
 import json
@@ -6,7 +6,9 @@ import sys
 
 from cubispec.cli.args import integer, number
 from cubispec.analysis.synthesis import scene_report, synth_scene
-from cubispec.tools.ecp5 import DEVICES, PACKAGES, SynthError, path_text, resources_text
+from cubispec.tools.output import progress as _progress
+from cubispec.tools.targets import TARGETS, default_target
+from cubispec.tools.targets.flow import SynthError, path_text, resources_text
 
 __all__ = ["add_parser"]
 
@@ -19,14 +21,21 @@ def _choice_of(name, choices):
     return parse
 
 
+def _all(attribute):
+    """Every target's devices or packages, in registry order, once each (the
+    scene's target checks its own when the scene is read)."""
+    return tuple(dict.fromkeys(v for t in TARGETS.values() for v in getattr(t, attribute)))
+
+
 def add_parser(subparsers):
     """Add ``synth`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    p = subparsers.add_parser("synth", description="Synthesise, place and route the scene's unit on an ECP5 with Yosys and nextpnr (cached), beside a bare 18x18 multiplier in the same run: Fmax, resources, latency; --clock picks the cheapest depth that meets a clock.", help="synthesise, place and route the unit on an ECP5 (Fmax, cost)")
+    d = default_target()
+    p = subparsers.add_parser("synth", description="Synthesise, place and route the scene's unit on its FPGA target (hardware.target) with Yosys and nextpnr (cached), beside a bare 18x18 multiplier in the same run: Fmax, resources, latency; --clock picks the cheapest depth that meets a clock.", help="synthesise, place and route the unit on its FPGA (Fmax, cost)")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
-    p.add_argument("--device", type=_choice_of("--device", DEVICES), default=None,
-                   help="nextpnr-ecp5 device (default: the scene's hardware.target, ecp5-25k -> 25k)")
-    p.add_argument("--package", type=_choice_of("--package", PACKAGES), default="CABGA256",
-                   help="nextpnr-ecp5 package (default CABGA256)")
+    p.add_argument("--device", type=_choice_of("--device", _all("devices")), default=None,
+                   help=f"the target's device (default: the scene's hardware.target, {d.name()} -> {d.default_device})")
+    p.add_argument("--package", type=_choice_of("--package", _all("packages")), default=None,
+                   help=f"the target's package (default: the family's, {d.default_package} for {d.title})")
     p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
                    help="MHz to meet: tries multiplier_stages 0 .. 4 and picks the cheapest that meets it")
     p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3, help="placement seeds (default 3)")
@@ -41,7 +50,7 @@ def cmd_synth(args):
     p = plan_scene(args.scene)
     try:
         out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,
-                          seeds=tuple(range(1, args.seeds + 1)))
+                          seeds=tuple(range(1, args.seeds + 1)), progress=_progress)
     except SynthError as e:
         print(f"cubispec synth: {e}", file=sys.stderr)
         return 1
@@ -49,12 +58,13 @@ def cmd_synth(args):
     if args.json:
         print(json.dumps(scene_report(out, args.scene), indent=2))
         return _clock_status(u)
-    print(f"scene {args.scene}: ECP5-{u.device} {u.package}, multiplier_stages = {out['stages']}, "
+    fpga = u.fpga
+    print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']}, "
           f"seeds {', '.join(map(str, u.seeds))}")
     if out["choice"] is not None:
         print(f"depth: {out['choice'].reason} (tried "
               + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
-    print(f"unit:      {resources_text(u.resources)}; the product widths need {out['dsp18_needed']} "
+    print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
           f"18x18 DSP block(s) by the tiling rule of docs/sweeps.md")
     print(f"Fmax:      {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
           f"clock {u.clock_mhz:g} MHz {'met' if u.clock_met else 'NOT met'}")
@@ -63,7 +73,7 @@ def cmd_synth(args):
     if b is not None:
         print(f"baseline:  bare 18x18 multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
               f"{b.fmax_max:.1f}); unit / baseline = {out['ratio']:.3f}")
-    print(f"critical:  {path_text(u.critical_path)}")
+    print(f"critical:  {path_text(u.critical_path, fpga)}")
     return _clock_status(u)
 
 

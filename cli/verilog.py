@@ -56,7 +56,7 @@ def depth_for_clock(p, clock, seeds):
     """``(plan's unit at the depth chosen for clock, DepthChoice)``; the
     synthesis of :func:`cubispec.analysis.synthesis.synth_scene`."""
     from cubispec.analysis.synthesis import synth_scene
-    out = synth_scene(p, clock_mhz=clock, seeds=tuple(range(1, seeds + 1)), baseline=False)
+    out = synth_scene(p, clock_mhz=clock, seeds=tuple(range(1, seeds + 1)), baseline=False, progress=_progress)
     return p.unit.at_depth(out["stages"]), out["choice"]
 
 

@@ -14,11 +14,12 @@ One function, :func:`unit_cost`, gives the cost facts that sweeps
 ``latency``
     clock cycles from input to output.
 
-The DSP rule (documented in ``docs/sweeps.md``): the ECP5 ``MULT18X18D`` is
-an 18 x 18 *signed* multiplier, so an unsigned operand of ``w`` bits takes
-``w + 1`` bits (a zero sign bit) and a signed one ``w``; a multiplier with
-operands of ``wa`` and ``wb`` such bits is tiled with
-``ceil(wa / 18) * ceil(wb / 18)`` blocks. It is a simple, conservative count
+The DSP rule (documented in ``docs/sweeps.md``): the default target's DSP
+block (:data:`DSP_SHAPE`, 18 x 18 *signed*) takes an unsigned operand of ``w``
+bits as ``w + 1`` bits (a zero sign bit) and a signed one as ``w``; a
+multiplier with operands of ``wa`` and ``wb`` such bits is tiled with
+``ceil(wa / 18) * ceil(wb / 18)`` blocks
+(:meth:`~cubispec.tools.targets.base.DspShape.blocks`). It is a simple, conservative count
 (a tool may do better with 17-bit unsigned lower limbs, or build a small
 constant multiplier in LUTs). A multiplier with a constant operand
 (one-material scenes) counts no block in the timed schedule
@@ -27,24 +28,24 @@ digits in adders, and its tiling in the others, where synthesis decides;
 ``const_multipliers`` says how many there are.
 """
 
-from math import ceil
+from cubispec.model.scene import Scene, SceneError, load_scene, plan
+from cubispec.tools.targets import default_target, dsp_modes
 
 
-__all__ = ["DSP_WIDTH", "dsp18_blocks", "unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
+__all__ = ["DSP_SHAPE", "dsp18_blocks", "unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
 
-#: Operand width of one DSP block (ECP5 MULT18X18D, signed).
-DSP_WIDTH = 18
+#: The operand shape of one DSP block: the default target's (18 x 18, signed).
+DSP_SHAPE = default_target().dsp
 #: The order costs are compared in by the width search: fewer DSP blocks
 #: first, then fewer register bits, then fewer ROM bits.
 COST_ORDER = ("dsp18", "register_bits", "rom_bits")
 
 
 def dsp18_blocks(widths, signed):
-    """18x18 signed blocks for one multiplier with operand ``widths`` and
+    """:data:`DSP_SHAPE` blocks for one multiplier with operand ``widths`` and
     signedness ``signed`` (pairs): ``ceil(wa'/18) * ceil(wb'/18)`` with
     ``w' = w + 1`` for an unsigned operand and ``w`` for a signed one."""
-    wa, wb = (w + (0 if s else 1) for w, s in zip(widths, signed))
-    return ceil(wa / DSP_WIDTH) * ceil(wb / DSP_WIDTH)
+    return DSP_SHAPE.blocks(widths, signed)
 
 
 def unit_cost(spec):
@@ -91,9 +92,13 @@ def plan_scene(scene, progress=None):
     Raises
     ------
     ConfigError
-        A bad scene, or a budget no widths meet (one line naming why).
+        A bad scene (a ``hardware.dsp`` that no target provides included),
+        or a budget no widths meet (one line naming why).
     """
-    from cubispec.model.scene import Scene, load_scene, plan
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    dsp = scene.hardware["dsp"]
+    if dsp not in dsp_modes():
+        raise SceneError(f"{scene.path}: hardware.dsp: must be one of {', '.join(map(repr, dsp_modes()))}, "
+                         f"not {dsp!r}")
     return plan(scene, search_cost, progress=progress)

@@ -24,18 +24,25 @@ from dataclasses import dataclass
 
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 
-from .arith import fit, round_to, round_window
-from .mult18x18d import INPUT_REGISTERS, OPERAND_BITS, dsp_product
+from cubispec.tools.targets import default_target, vendor_dsp
 
-__all__ = ["LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
+from .arith import fit, round_to, round_window
+
+__all__ = ["LIMB", "SIGNED_LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
            "schedule_for", "register_name", "csd_digits"]
 
-LIMB = 17
-"""Bits of an unsigned limb of a multiplier operand in the timed schedule (a
-signed top limb may be one more): every partial product fits one 18 x 18
-signed DSP multiplier. With ``dsp = "ecp5"`` a limb is 18 bits unsigned or
-signed (:data:`~cubispec.hw.mult18x18d.OPERAND_BITS`): the primitive's
-SIGNEDA/SIGNEDB say which."""
+LIMB = default_target().dsp.limb_bits
+"""Bits of an unsigned limb of an inferred multiplier operand in the timed
+schedule (:data:`SIGNED_LIMB` for a signed top limb): every partial product
+fits one DSP block of the default target
+(:attr:`~cubispec.tools.targets.base.DspShape.limb_bits`; 17 for an 18 x 18
+signed block). With a vendor primitive (``dsp = "<family>"``) a limb is
+:attr:`~cubispec.tools.targets.base.VendorDsp.limb_bits` unsigned or signed:
+the primitive's signedness inputs say which."""
+
+SIGNED_LIMB = default_target().dsp.signed_limb_bits
+"""Bits of a signed top limb of an inferred multiplier operand (18 for an
+18 x 18 signed block)."""
 
 #: The names of the multiplier levels of each structure (the ``levels``
 #: schedule names its ranks after them: ``sq1 .. sqk``, ``mul1`` ...).
@@ -114,15 +121,15 @@ def _mod(value, n):
     return Cat(value, ext.replicate(n - len(value)))
 
 
-def _limbs(value, limb=LIMB):
+def _limbs(value, limb=LIMB, signed_limb=SIGNED_LIMB):
     """``(limb, shift)`` pairs with ``value == sum(limb << shift)``: unsigned
     ``limb``-bit limbs and a top limb of the value's signedness (up to
-    :data:`LIMB` + 1 = 18 bits when signed). A constant is one limb."""
+    ``signed_limb`` bits when signed). A constant is one limb."""
     if isinstance(value, Const):
         return [(value, 0)]
     width, sgn = len(value), value.shape().signed
     out, lo = [], 0
-    while width - lo > (LIMB + 1 if sgn else limb):
+    while width - lo > (signed_limb if sgn else limb):
         out.append((value[lo:lo + limb], lo))
         lo += limb
     top = value[lo:width]
@@ -389,16 +396,23 @@ class Timed(Schedule):
     """Timing-driven ranks: limb-split DSP products, one carry chain per rank.
 
     ``dsp``: ``"inferred"`` registers each DSP's operands in fabric flip-flops
-    beside a ``*``; ``"ecp5"`` makes each limb product a ``MULT18X18D`` whose
-    input registers hold them (:func:`~cubispec.hw.mult18x18d.dsp_product`; the
-    vendor primitive when ``primitive``, else its Amaranth behaviour), with
-    18-bit limbs, unsigned or signed: fewer limb products where an operand
-    has 18 bits per limb, and so sometimes a shorter adder tree.
+    beside a ``*``, with :data:`LIMB`-bit limbs; a family's name makes each
+    limb product that family's primitive whose input registers hold them
+    (:meth:`~cubispec.tools.targets.base.VendorDsp.product`; the vendor
+    primitive when ``primitive``, else its Amaranth behaviour), with its
+    limbs, unsigned or signed (18 bits for the ``MULT18X18D``): fewer limb
+    products where an operand has 18 bits per limb, and so sometimes a
+    shorter adder tree. A ``dsp`` no family provides is a :class:`ValueError`.
     """
 
     def __init__(self, m, structure, dsp="inferred", primitive=False):
         super().__init__(m, structure)
         self.dsp, self.primitive = dsp, primitive
+        self.vendor = vendor_dsp(dsp)
+        if self.vendor is None:
+            self.limb, self.signed_limb = LIMB, SIGNED_LIMB
+        else:
+            self.limb = self.signed_limb = self.vendor.limb_bits
         self.dsp_count = 0
 
     def reg_prefix(self, rank):
@@ -434,8 +448,7 @@ class Timed(Schedule):
         if isinstance(lv, Const) and not isinstance(rv, Const):
             lv, rv = rv, lv
         terms = []      # (Staged, shift, negated)
-        limb = OPERAND_BITS if self.dsp == "ecp5" else LIMB
-        for la, sa in _limbs(lv, limb):
+        for la, sa in _limbs(lv, self.limb, self.signed_limb):
             if isinstance(rv, Const) and not isinstance(la, Const) and rv.value != 0:
                 ra = self.reg(Staged(la, rank, f"op_{tag}"))
                 for digit, at in csd_digits(rv.value):
@@ -444,15 +457,16 @@ class Timed(Schedule):
                         terms.append((self.wire(lambda v, n=hi - shift: _mod(v, n), ra, name=f"pp_{tag}"),
                                       shift, digit < 0))
                 continue
-            for lb, sb in _limbs(rv, limb):
+            for lb, sb in _limbs(rv, self.limb, self.signed_limb):
                 shift = sa + sb
                 if shift >= hi:
                     continue
-                if self.dsp == "ecp5" and not isinstance(la, Const) and not isinstance(lb, Const):
+                if self.vendor is not None and not isinstance(la, Const) and not isinstance(lb, Const):
                     self.dsp_count += 1
                     inst = f"dsp{self.dsp_count}_{tag}"
-                    prod = dsp_product(self.m, la, lb, self.ce_at(rank + 1), inst, self.primitive)
-                    self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", OPERAND_BITS) for r in INPUT_REGISTERS)
+                    prod = self.vendor.product(self.m, la, lb, self.ce_at(rank + 1), inst, self.primitive)
+                    self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", self.vendor.operand_bits)
+                                                                for r in self.vendor.input_registers)
                 else:
                     # Each DSP reads its own copy of its operand limbs, registered
                     # next to it (kept apart by synthesis): no operand register fans

@@ -29,7 +29,7 @@ from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.unit import require_spec
 from .unit import material_width, structure
-from .mult18x18d import sim_models
+from .vendor import sim_models
 from .verilog import TOP, check_name, check_ports, file_names, port_table, tdata_layout
 
 __all__ = ["TESTBENCH_NAME", "VECTORS_NAME", "MAX_VECTORS", "template_name", "check_vectors", "stimulus", "testbench_files"]

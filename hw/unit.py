@@ -78,9 +78,9 @@ class Structure:
     rom_fields : tuple of str
         The ROM fields the memory stores (in word order; empty without ROM).
     dsp : str
-        How the limb products are written (``spec.dsp``). With ``"ecp5"`` the
-        operand registers are inside the DSPs, so :attr:`stages` and
-        :attr:`register_bits` leave them out.
+        How the limb products are written (``spec.dsp``). With a vendor
+        primitive the operand registers are inside the DSPs, so :attr:`stages`
+        and :attr:`register_bits` leave them out.
     """
 
     multiplier_stages: int

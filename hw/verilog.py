@@ -29,7 +29,7 @@ from amaranth.hdl import Cat, ClockDomain, Const, Elaboratable, Module, Signal
 from ..model.errors import ConfigError
 from ..tools.files import replace_dir
 from ..tools.versions import versions
-from .mult18x18d import sim_models
+from .vendor import sim_models
 from .unit import UnitPorts, build_unit, material_width, structure
 
 __all__ = ["TOP", "VERILOG_NAME", "MANIFEST_NAME", "GENERATOR", "MANIFEST_VERSION", "PORTS", "AXIS_PORTS",

@@ -17,7 +17,7 @@ from .errors import ConfigError
 from .fit import MAX_N, VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .quantize import build_rom, coefficient_formats, resolve_structure
-from .unit import DSPS, MAX_USER_BITS, TIMED_STAGES, UnitSpec
+from .unit import INFERRED, MAX_USER_BITS, TIMED_STAGES, UnitSpec, is_dsp_name
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
            "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
@@ -49,9 +49,9 @@ DEFAULTS = {
                                  # 4: the timing-driven pipeline (docs/pipeline.md)
         "prune": True,           # leave out what the ROM proves idle (docs/pipeline.md)
         "user_bits": 0,          # sideband bits carried beside each value (docs/integration.md)
-        "dsp": "inferred",       # or "ecp5": MULT18X18D primitives, their input registers used
+        "dsp": INFERRED,         # or a family with a multiplier primitive (cubispec.tools.targets)
         "clock_mhz": 100.0,
-        "target": "ecp5-25k",
+        "target": None,          # "<family>-<device>"; None: the target registry's default
     },
     # An error budget per material (model/budget.py): "none", a number,
     # "3.5 %", "4 ulp" or "fit + 4 ulp". Any bound given: the width search
@@ -191,14 +191,16 @@ def parse_scene(text, path="<scene>"):
         choice(f"datapath.step_rounding.{key}", value, roundings)
     integer("hardware", "multiplier_stages", 0, TIMED_STAGES)
     integer("hardware", "user_bits", 0, MAX_USER_BITS)
-    choice("hardware.dsp", hw["dsp"], DSPS)
-    if hw["dsp"] != "inferred" and hw["multiplier_stages"] != TIMED_STAGES:
+    if not is_dsp_name(hw["dsp"]):
+        # Which families have a primitive is checked where the unit is planned (hw.cost.plan_scene).
+        raise bad("hardware.dsp", f"must be {INFERRED!r} or the name of an FPGA family, not {hw['dsp']!r}")
+    if hw["dsp"] != INFERRED and hw["multiplier_stages"] != TIMED_STAGES:
         raise bad("hardware.dsp", f"{hw['dsp']!r} needs multiplier_stages = {TIMED_STAGES} (the timed schedule), "
                   f"not {hw['multiplier_stages']}")
     clock = hw["clock_mhz"]
     if _finite(clock) is None or clock <= 0:
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
-    if not isinstance(hw["target"], str):
+    if hw["target"] is not None and not isinstance(hw["target"], str):
         raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
     _check_budget(tables["budget"], data.get("datapath", {}), bad)
 

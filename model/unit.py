@@ -8,13 +8,14 @@ separately, so none of them can be lost on the way (a unit synthesised with
 ``prune = True`` although its scene said ``prune = false`` was such a loss).
 """
 
+import re
 from dataclasses import dataclass, replace
 
 from .datapath import DatapathConfig
 from .errors import ConfigError
 from .rom import Rom
 
-__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "DSPS", "dsp_at", "UnitSpec", "require_spec"]
+__all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "INFERRED", "is_dsp_name", "dsp_at", "UnitSpec", "require_spec"]
 
 #: ``multiplier_stages`` from which the unit is scheduled by timing
 #: (``docs/pipeline.md``, "The timing-driven pipeline") instead of by levels.
@@ -30,17 +31,28 @@ MAX_USER_BITS = 64
 #: at most one carry chain per rank (``multiplier_stages`` = 4).
 SCHEDULES = ("levels", "timed")
 
-#: How the timed schedule's limb products are written: ``"inferred"``, as
-#: vendor-neutral ``*`` between fabric registers (synthesis picks the DSP);
-#: ``"ecp5"``, as Lattice ECP5 ``MULT18X18D`` primitives whose own input
-#: registers hold the operands (``hw/mult18x18d.py``), which Yosys never infers.
-DSPS = ("inferred", "ecp5")
+#: How the timed schedule's limb products are written by default: as
+#: vendor-neutral ``*`` between fabric registers (synthesis picks the DSP).
+#: The other values of ``dsp`` are FPGA families' names: each limb product
+#: the family's multiplier primitive, whose own input registers hold
+#: the operands, which synthesis never infers. Which families have one is the
+#: target registry's to say (``cubispec.tools.targets.dsp_modes``); here a
+#: ``dsp`` is only checked to be a name (:func:`is_dsp_name`).
+INFERRED = "inferred"
+
+_FAMILY_NAME = re.compile(r"[a-z][a-z0-9_]*")
+
+
+def is_dsp_name(dsp):
+    """Whether ``dsp`` can be a unit's ``dsp``: ``"inferred"`` or a family
+    name (lower-case letters, digits and ``_``, a letter first)."""
+    return isinstance(dsp, str) and (dsp == INFERRED or _FAMILY_NAME.fullmatch(dsp) is not None)
 
 
 def dsp_at(dsp, multiplier_stages):
     """The DSP form that a unit asking for ``dsp`` takes at ``multiplier_stages``:
     vendor DSPs only where the schedule is the timed one, inferred products elsewhere."""
-    return dsp if multiplier_stages >= TIMED_STAGES else "inferred"
+    return dsp if multiplier_stages >= TIMED_STAGES else INFERRED
 
 
 @dataclass(frozen=True)
@@ -64,11 +76,11 @@ class UnitSpec:
         Sideband bits (0 .. :data:`MAX_USER_BITS`) that travel from input to
         output beside each value, with its latency and its stalls.
     dsp : str
-        How the timed schedule writes its limb products (:data:`DSPS`):
-        ``"inferred"`` (portable Verilog) or ``"ecp5"`` (``MULT18X18D``
-        primitives with their input registers, 18-bit limbs; only with the
-        timed schedule, see :meth:`at_depth`). The outputs are the same
-        either way; the latency may be a rank shorter with ``"ecp5"``.
+        How the timed schedule writes its limb products: :data:`INFERRED`
+        (portable Verilog) or an FPGA family's name, for its multiplier
+        primitives with their input registers (only with the timed schedule,
+        see :meth:`at_depth`). The outputs are the same either way; the
+        latency may be a rank shorter with a primitive.
 
     The defaults are the scene file's (:data:`cubispec.model.scene.DEFAULTS`).
     """
@@ -78,7 +90,7 @@ class UnitSpec:
     multiplier_stages: int = TIMED_STAGES
     prune: bool = True
     user_bits: int = 0
-    dsp: str = "inferred"
+    dsp: str = INFERRED
 
     def __post_init__(self):
         if not isinstance(self.cfg, DatapathConfig):
@@ -95,9 +107,9 @@ class UnitSpec:
         u = self.user_bits
         if not isinstance(u, int) or isinstance(u, bool) or not 0 <= u <= MAX_USER_BITS:
             raise ConfigError(f"user_bits must be an integer in 0 .. {MAX_USER_BITS}, not {u!r}")
-        if self.dsp not in DSPS:
-            raise ConfigError(f"dsp must be one of {', '.join(map(repr, DSPS))}, not {self.dsp!r}")
-        if self.dsp != "inferred" and self.schedule != "timed":
+        if not is_dsp_name(self.dsp):
+            raise ConfigError(f"dsp must be {INFERRED!r} or the name of an FPGA family, not {self.dsp!r}")
+        if self.dsp != INFERRED and self.schedule != "timed":
             raise ConfigError(f"dsp = {self.dsp!r} needs the timed schedule (multiplier_stages = {TIMED_STAGES}), "
                               f"not multiplier_stages = {k}")
 

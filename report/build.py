@@ -39,7 +39,7 @@ exact time, which does not drift with the machine)
 row is a pipelined unit with one result per clock: time per result
 ``1 / clock``, latency in cycles from ``hw.unit.structure``. The clock is the
 measured median Fmax of this unit (``cubispec report`` synthesises it, with
-the cache of ``tools/ecp5.py``, whose result for the same unit and tools is
+the cache of ``tools/targets/flow.py``, on the scene's target, whose result for the same unit and tools is
 reused whatever seeds made it), or the one ``--fmax`` / ``--synth-json``
 give; with ``--no-synth`` it is the scene's ``hardware.clock_mhz``, and every
 hardware number is labelled assumed.
@@ -61,6 +61,7 @@ from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
 from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
+from cubispec.tools.targets import flow, parse_target
 from cubispec.tools.versions import versions
 from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, pareto_front
 from cubispec.report.html import image_entries, render_html
@@ -314,7 +315,8 @@ def _hardware(plan, fmax=None):
     if fmax is not None:
         clock, source = float(fmax["fmax_mhz"]), fmax["source"]
     period = 1.0 / (clock * 1e6)
-    return {"latency_cycles": st.latency, "clock_mhz": clock, "clock_source": source, "assumed": fmax is None,
+    return {"target": _scene_target(plan), "latency_cycles": st.latency, "clock_mhz": clock,
+            "clock_source": source, "assumed": fmax is None,
             "resources": None if fmax is None else fmax.get("resources"),
             "dsp18_needed": None if fmax is None else fmax.get("dsp18_needed"),
             "multiplier_stages": plan.multiplier_stages, "register_bits": st.register_bits,
@@ -327,29 +329,34 @@ def _hardware(plan, fmax=None):
 SYNTH_SEEDS = (1, 2, 3)
 
 
+def _scene_target(plan):
+    """The target string of ``plan``'s scene (``[hardware] target``, default the registry's)."""
+    fpga, device = parse_target(plan.scene.hardware["target"])
+    return fpga.name(device)
+
+
 def _unit_synthesis(plan, cached_only, progress=None):
-    from cubispec.analysis.synthesis import device_from_target
     from cubispec.hw.cost import unit_cost
     from cubispec.hw.unit import structure
     from cubispec.hw.verilog import verilog_text
-    from cubispec.tools import ecp5
-    device = device_from_target(plan.scene.hardware.get("target", "ecp5-25k"))
-    res = ecp5.synthesize(verilog_text(plan.unit), "specular", device=device,
+    res = flow.synthesize(verilog_text(plan.unit), "specular", target=_scene_target(plan),
                           clock_mhz=plan.scene.hardware["clock_mhz"], cached_only=cached_only,
                           seeds=None if cached_only else SYNTH_SEEDS, latency=structure(plan.unit).latency,
-                          progress=progress or (lambda m: None))
+                          progress=progress)
     if res is None:
         return None
     how = "cached result" if res.cached else "synthesised now"
-    return {"fmax_mhz": res.fmax_mhz, "source": f"measured Fmax ({how}: {ecp5.__name__}, ECP5-{device} "
-                                                f"{res.package}, median of seeds {', '.join(map(str, res.seeds))})",
+    fpga = res.fpga
+    return {"fmax_mhz": res.fmax_mhz, "source": f"measured Fmax ({how}: {type(fpga).__module__}, "
+                                                f"{fpga.title}-{res.device} {res.package}, median of seeds "
+                                                f"{', '.join(map(str, res.seeds))})",
             "seeds": list(res.seeds), "resources": dict(res.resources), "dsp18_needed": unit_cost(plan.unit)["dsp18"],
             "fmax_min_mhz": res.fmax_min, "fmax_max_mhz": res.fmax_max}
 
 
 def cached_fmax(plan):
     """The median Fmax (and resources) of this exact unit from the synthesis
-    cache (:mod:`cubispec.tools.ecp5`), whatever seeds made it, or ``None``
+    cache (:mod:`cubispec.tools.targets.flow`), whatever seeds made it, or ``None``
     when it is not cached. Never runs a tool."""
     return _unit_synthesis(plan, cached_only=True)
 
@@ -528,7 +535,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         progress("looking for cached synthesis results (no tool is run)")
         fmax = cached_fmax(plan)
     elif fmax is None and synth:
-        progress("synthesising the unit on the ECP5 for its Fmax and resources (cached)")
+        progress(f"synthesising the unit on the {parse_target(plan.scene.hardware['target'])[0].title} "
+                 "for its Fmax and resources (cached)")
         fmax = synthesized_fmax(plan, progress)
     hardware = _hardware(plan, fmax)
 
@@ -563,7 +571,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     from cubispec.report.cost import unit_costs
     progress("hardware cost of each width set: Yosys resources" + {True: " (cached)", "cached": " from the cache",
                                                                    False: ": not synthesised (--no-synth)"}[synth])
-    cost = unit_costs(width_plans, materials, synth, scene_resources=hardware["resources"], progress=progress)
+    cost = unit_costs(width_plans, materials, synth, scene_resources=hardware["resources"], progress=progress,
+                      target=hardware["target"])
     png = _plot_cost(cost)
     if png is not None:
         cost["plot"] = "cost"

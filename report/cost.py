@@ -9,47 +9,56 @@ other structure. Per unit:
     golden model on every input code: the unit's own outputs, which the
     exhaustive proof shows the RTL equals);
 ``dsp``
-    ECP5 MULT18X18D blocks after Yosys ``synth_ecp5``, or without a
-    synthesis the 18x18 blocks that the product widths need
+    the target's DSP blocks after its Yosys synthesis (``MULT18X18D`` after
+    ``synth_<family>`` on the default target), or without a synthesis the
+    18x18 blocks that the product widths need
     (:func:`cubispec.hw.cost.dsp18_blocks`), labelled so;
 ``logic``
-    LUT4 + 2 x CCU2C + FF after Yosys (a CCU2C carry cell is two LUT4s and
-    their carry), or ``None`` without a synthesis;
+    LUTs + carry cells (as many LUTs as one stands for) + flip-flops after
+    Yosys (:meth:`~cubispec.tools.targets.base.Target.logic_cells`: LUT4 +
+    2 x CCU2C + FF, a CCU2C carry cell being two LUT4s and their carry), or
+    ``None`` without a synthesis;
 ``latency``
     clock cycles from input to output (:func:`cubispec.hw.unit.structure`).
 
-Resources come from Yosys alone (:func:`cubispec.tools.ecp5.unit_resources`):
+Resources come from Yosys alone (:func:`cubispec.tools.targets.flow.unit_resources`):
 they do not depend on the placement seed, so no unit but the scene's is placed
 and routed. Each axis has its own Pareto front of (cost, error), costs being
 exact counts.
 """
 
 from cubispec.report.front import pareto_front
-from cubispec.tools.output import quiet as _quiet
+from cubispec.tools.targets import default_target, parse_target
+from cubispec.tools.targets.flow import unit_resources
 
-__all__ = ["AXES", "logic_cells", "unit_costs", "fronts_line"]
-
-
-#: The cost axes: key, what the axis shows.
-AXES = (("dsp", "DSP blocks (MULT18X18D)"), ("logic", "logic cells: LUT4 + 2 x CCU2C + FF"),
-        ("latency", "latency (clock cycles)"))
+__all__ = ["AXES", "axes", "logic_cells", "unit_costs", "fronts_line"]
 
 
-def logic_cells(resources):
-    """LUT4 + 2 x CCU2C + FF of a Yosys resource count."""
-    return resources["lut4"] + 2 * resources["ccu2c"] + resources["ff"]
+def axes(fpga):
+    """The cost axes on the target ``fpga``: key, what the axis shows."""
+    return (("dsp", f"DSP blocks ({fpga.labels['dsp']})"), ("logic", f"logic cells: {fpga.logic_label}"),
+            ("latency", "latency (clock cycles)"))
 
 
-def _resources(unit, synth, progress, label):
+#: The cost axes on the default target.
+AXES = axes(default_target())
+
+
+def logic_cells(resources, target=None):
+    """The logic cells of a resource record on ``target`` (``"<family>-<device>"``;
+    default: the default target), such as LUT4 + 2 x CCU2C + FF."""
+    return parse_target(target, key="target")[0].logic_cells(resources)
+
+
+def _resources(unit, synth, progress, label, target):
     from cubispec.hw.verilog import verilog_text
-    from cubispec.tools import ecp5
     if not synth:
         return None
-    return ecp5.unit_resources(verilog_text(unit), "specular", cached_only=synth == "cached",
-                               progress=progress, label=label)
+    return unit_resources(verilog_text(unit), "specular", target=target, cached_only=synth == "cached",
+                          progress=progress, label=label)
 
 
-def unit_costs(width_plans, sections, synth, scene_resources=None, progress=_quiet):
+def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None, target=None):
     """The cost chart's points and fronts.
 
     Parameters
@@ -63,16 +72,23 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=_qui
         neither.
     scene_resources : dict, optional
         The scene's unit's resources, when its synthesis is already at hand.
+    progress : callable or None
+        Called with one-line messages (``None``: silent).
+    target : str or None
+        ``"<family>-<device>"`` the units are synthesised for (default: the
+        default target).
 
     Returns
     -------
     dict
-        ``points`` (per unit ``id``, ``label``, ``structure``, ``error``,
-        ``dsp``, ``dsp_source``, ``logic``, ``resources``, ``latency``,
-        ``register_bits``) and ``fronts`` (per axis of :data:`AXES`, the ids on
-        its front).
+        ``target`` (the target string), ``points`` (per unit ``id``,
+        ``label``, ``structure``, ``error``, ``dsp``, ``dsp_source``,
+        ``logic``, ``resources``, ``latency``, ``register_bits``) and
+        ``fronts`` (per axis of :data:`AXES`, the ids on its front).
     """
     from cubispec.hw.cost import unit_cost
+    fpga, device = parse_target(target, key="target")
+    target = fpga.name(device)
     points = []
     for rid, label, p, _ in width_plans:
         if p is None:
@@ -80,14 +96,14 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=_qui
         facts = unit_cost(p.unit)
         res = scene_resources if rid == "fixed-scene" and scene_resources else None
         if res is None:
-            res = _resources(p.unit, synth, progress, label)
+            res = _resources(p.unit, synth, progress, label, target)
         errors = [row["pareto_error"] for sec in sections for row in sec["rows"] if row["id"] == rid]
         points.append({
             "id": rid, "label": label, "structure": p.cfg.structure, "error": max(errors),
-            "dsp": facts["dsp18"] if res is None else res["mult18x18d"],
+            "dsp": facts["dsp18"] if res is None else res["dsp"],
             "dsp_source": ("18x18 blocks the product widths need (tiling rule, not synthesised)" if res is None
-                           else "MULT18X18D after Yosys synth_ecp5"),
-            "logic": None if res is None else logic_cells(res), "resources": res,
+                           else f"{fpga.labels['dsp']} after Yosys {fpga.synth_pass}"),
+            "logic": None if res is None else fpga.logic_cells(res), "resources": res,
             "latency": facts["latency"], "register_bits": facts["register_bits"],
         })
     fronts = {}
@@ -95,8 +111,8 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=_qui
         front, _ = pareto_front([(pt["id"], None if pt[axis] is None else (pt[axis],) * 3, pt["error"])
                                  for pt in points])
         fronts[axis] = front
-    return {"error": "worst whole-range max abs error over the materials", "points": points, "fronts": fronts,
-            "measured": all(pt["resources"] is not None for pt in points)}
+    return {"target": target, "error": "worst whole-range max abs error over the materials", "points": points,
+            "fronts": fronts, "measured": all(pt["resources"] is not None for pt in points)}
 
 
 def fronts_line(cost):

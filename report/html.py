@@ -14,6 +14,7 @@ import html
 import struct
 
 from cubispec.model.verdicts import MEETS, REFUSED, VERDICTS
+from cubispec.tools.targets import RESOURCE_KEYS, parse_target
 from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION
 from cubispec.report.plots import point_numbers
 
@@ -266,13 +267,8 @@ def _claims_html(cl):
     return "\n".join(parts)
 
 
-#: The ECP5 cells the page lists, by their key in the synthesis result.
-RESOURCE_CELLS = (("lut4", "LUT4"), ("ccu2c", "CCU2C"), ("ff", "FF"), ("mult18x18d", "MULT18X18D"),
-                  ("dp16kd", "DP16KD"))
-
-
 def _resources_html(hw):
-    """The unit's measured resources, or why there are none."""
+    """The unit's measured resources (in its target's cell names), or why there are none."""
     if hw.get("assumed"):
         return ("<p>Every hardware number above is <b>assumed from clock_mhz</b>, not measured: "
                 f"{_esc(hw['clock_source'])}.</p>")
@@ -280,8 +276,9 @@ def _resources_html(hw):
     if not res:
         return "<p>Resources: not measured (the clock was given, not read from a synthesis result).</p>"
     need = hw.get("dsp18_needed")
-    return ("<p>Resources (Yosys synth_ecp5 of the unit alone, from the same synthesis): "
-            + ", ".join(f"{name} {res.get(key, 0)}" for key, name in RESOURCE_CELLS) + "."
+    fpga, _ = parse_target(hw.get("target"), key="target")
+    return (f"<p>Resources (Yosys {fpga.synth_pass} of the unit alone, from the same synthesis): "
+            + ", ".join(f"{fpga.labels[key]} {res.get(key, 0)}" for key in RESOURCE_KEYS) + "."
             + (f" Its product widths need {need} 18x18 DSP block(s) by the tiling rule of docs/sweeps.md."
                if need is not None else "") + "</p>")
 
@@ -289,21 +286,24 @@ def _resources_html(hw):
 def _cost_html(cost, images):
     """The error-against-hardware-cost section: its chart and its table."""
     from cubispec.report.cost import AXES
-    how = ("resources from Yosys synth_ecp5 of each unit alone (seed-independent; only the scene's unit is "
-           "also placed and routed)" if cost["measured"] else
+    fpga, _ = parse_target(cost.get("target"), key="target")
+    how = (f"resources from Yosys {fpga.synth_pass} of each unit alone (seed-independent; only the scene's unit "
+           "is also placed and routed)" if cost["measured"] else
            "<b>not synthesised</b>: DSP blocks are the 18x18 blocks that the product widths need by the tiling "
            "rule of docs/sweeps.md, and logic cells are not known")
     parts = ["<h2 id=\"cost\">Error against hardware cost</h2>",
              f"<p>Each of the report's golden-model width sets as a unit: the {_esc(cost['error'])} against its DSP "
-             f"blocks, its logic cells (LUT4 + 2 x CCU2C + FF) and its latency; {how}. Rows on a cost's Pareto front "
+             f"blocks, its logic cells ({fpga.logic_label}) and its latency; {how}. Rows on a cost's Pareto front "
              "(no other unit is at least as accurate for at most that cost) are marked with that cost.</p>"]
-    head = ["#", "unit", "structure", "worst max abs", "DSP", "LUT4", "CCU2C", "FF", "latency (cycles)", "on the front of"]
+    logic = ("lut", "carry", "ff")
+    head = ["#", "unit", "structure", "worst max abs", "DSP", *(fpga.labels[c] for c in logic), "latency (cycles)",
+            "on the front of"]
     rows, classes = [], []
     for k, pt in enumerate(cost["points"], 1):
         res = pt["resources"] or {}
         on = [axis for axis, _ in AXES if pt["id"] in cost["fronts"][axis]]
         rows.append([str(k), _esc(pt["label"]), _esc(pt["structure"]), _num(pt["error"]), str(pt["dsp"]),
-                     *(str(res[c]) if c in res else "-" for c in ("lut4", "ccu2c", "ff")), str(pt["latency"]),
+                     *(str(res[c]) if c in res else "-" for c in logic), str(pt["latency"]),
                      _esc(", ".join(on))])
         classes.append("front" if on else "")
     parts.append(_table(head, rows, classes))

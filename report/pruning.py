@@ -23,7 +23,7 @@ from importlib import metadata
 from pathlib import Path
 
 from cubispec.tools.versions import stamp
-from cubispec.tools.yowasp import run_tool
+from cubispec.tools.yowasp import YOSYS, run_tool
 
 __all__ = ["CASES", "Case", "Synth", "synth_stat", "run_case", "results", "doc_markdown", "main"]
 
@@ -106,7 +106,7 @@ def synth_stat(verilog, top="specular"):
         (Path(d) / "unit.v").write_text(verilog)
         script = f"read_verilog unit.v\nsynth -flatten -top {top}\ntee -q -o stat.json stat -json\n"
         (Path(d) / "synth.ys").write_text(script)
-        run_tool("yosys", ["-q", "-s", "synth.ys"], d, "yosys.out")
+        run_tool(YOSYS, ["-q", "-s", "synth.ys"], d, "yosys.out")
         stat = json.loads((Path(d) / "stat.json").read_text())
     mods = stat["modules"]
     mod = mods.get(f"\\{top}") or next(iter(mods.values()))

@@ -269,7 +269,7 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
 
 def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
                    cache_dir, progress, t_build):
-    from ..hw.mult18x18d import with_sim_model
+    from ..hw.vendor import with_sim_model
     from ..hw.verilog import verilog_text
     from .verilator import build_harness, run_harness
 

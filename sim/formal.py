@@ -37,7 +37,7 @@ from pathlib import Path
 
 from cubispec.hw.schedule import register_name
 from cubispec.model.errors import ConfigError
-from cubispec.tools.yowasp import run_tool
+from cubispec.tools.yowasp import YOSYS, run_tool
 
 __all__ = ["SOLVERS", "PROTOCOL", "DATA", "PROPERTIES", "INDUCTION_DEPTH", "BMC_MARGIN", "FormalError", "Check", "FormalResult",
            "harness_text", "prove_formal", "read_vcd", "trace_table"]
@@ -365,7 +365,7 @@ def _uf_files(shapes):
 
 
 def _yosys(work, script, log):
-    run_tool("yosys", ["-q", "-l", f"{log}.log", "-s", script], work, f"{log}.out", tool_log=f"{log}.log")
+    run_tool(YOSYS, ["-q", "-l", f"{log}.log", "-s", script], work, f"{log}.out", tool_log=f"{log}.log")
 
 
 def build_model(work, verilog_name, harness_name, model):
@@ -569,7 +569,7 @@ def prove_formal(spec, work, solver="yices", bmc_depth=None, verilog=None, progr
     -------
     FormalResult
     """
-    from cubispec.hw.mult18x18d import with_sim_model
+    from cubispec.hw.vendor import with_sim_model
     from cubispec.hw.verilog import manifest, verilog_text
     _check_solver(solver)
     work = Path(work)

@@ -309,7 +309,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     Proof
     """
     from ..hw.unit import structure
-    from ..hw.mult18x18d import with_sim_model
+    from ..hw.vendor import with_sim_model
     from ..hw.verilog import verilog_text
     if workers is None:
         small = (spec.cfg.x.max_code + 1) * len(spec.rom) <= SMALL_PROOF

@@ -1,0 +1,291 @@
+"""The contract of an FPGA target, and the records every family fills alike.
+
+A :class:`Target` is one FPGA family as cubispec synthesises, places and
+times a unit on it (``tools/targets/flow.py`` runs the flow; the registry,
+``tools/targets/__init__.py``, lists the families). A family module
+subclasses :class:`Target` and gives:
+
+* its devices and packages (:attr:`~Target.devices`, :attr:`~Target.packages`);
+* its Yosys synthesis command and fix-up passes (:meth:`~Target.synth_commands`);
+* its place-and-route tool, its arguments and its constraint files
+  (:attr:`~Target.pnr`, :meth:`~Target.pnr_args`, :meth:`~Target.constraints`);
+* its resource and timing parsing: the native cell counts
+  (:meth:`~Target.native_cells`), the one normalised record made of them
+  (:meth:`~Target.normalise`, :func:`resource_record`), and the kind of each
+  step of a critical path (:meth:`~Target.cell_kind`);
+* its DSP block's operand shape (:class:`DspShape`), which the cost rule and
+  the timed schedule's inferred limbs follow, and whether nextpnr times its
+  DSP paths (:attr:`~Target.dsp_timed`);
+* its vendor-primitive option, a :class:`VendorDsp` or ``None``: what a unit
+  with ``dsp = "<family>"`` instantiates.
+"""
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+from cubispec.model.errors import ConfigError
+
+__all__ = ["DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record", "Target"]
+
+
+@dataclass(frozen=True)
+class DspShape:
+    """The operand shape of one DSP multiplier block: ``a_bits`` x ``b_bits``,
+    two's complement when ``signed``."""
+
+    a_bits: int
+    b_bits: int
+    signed: bool
+
+    def __post_init__(self):
+        for name in ("a_bits", "b_bits"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 2:
+                raise ValueError(f"{name} must be an integer >= 2, not {v!r}")
+        if not isinstance(self.signed, bool):
+            raise ValueError(f"signed must be True or False, not {self.signed!r}")
+
+    def port_bits(self, width, signed):
+        """The bits of a port that an operand of ``width`` bits takes: one more
+        (a zero sign bit) when it is unsigned and the block is signed."""
+        return width + (1 if self.signed and not signed else 0)
+
+    @property
+    def signed_limb_bits(self):
+        """The widest signed operand limb one block takes (its narrower port)."""
+        return min(self.a_bits, self.b_bits)
+
+    @property
+    def limb_bits(self):
+        """The widest unsigned limb one block takes: the narrower port, less
+        the zero sign bit of a signed block."""
+        return self.signed_limb_bits - (1 if self.signed else 0)
+
+    def blocks(self, widths, signed):
+        """Blocks tiling one multiplier with operand ``widths`` and signedness
+        ``signed`` (pairs): ``ceil(wa' / a) * ceil(wb' / b)`` with ``w'`` from
+        :meth:`port_bits`, in the better of the two orientations."""
+        wa, wb = (self.port_bits(w, s) for w, s in zip(widths, signed))
+        return min(math.ceil(wa / self.a_bits) * math.ceil(wb / self.b_bits),
+                   math.ceil(wa / self.b_bits) * math.ceil(wb / self.a_bits))
+
+
+class VendorDsp(ABC):
+    """A family's multiplier primitive as the timed schedule instantiates it
+    (``dsp = "<family>"``): each limb product one primitive whose own input
+    registers hold the operands, one enabled clock of latency, the product
+    read combinationally into a fabric register.
+
+    Attributes
+    ----------
+    name : str
+        The primitive's cell name (``MULT18X18D``).
+    operand_bits, product_bits : int
+        Width of each operand port and of the product port.
+    limb_bits : int
+        The widest limb the timed schedule gives it, signed or unsigned.
+    input_registers : tuple of str
+        The names of :attr:`sim_model`'s operand registers (A, B): where a
+        formal harness finds what the primitive holds.
+    input_register_params : tuple of str
+        The primitive's parameters that enable its operand registers.
+    sim_model_file, sim_model : str
+        A behavioural Verilog model of the subset used, for simulators only
+        (synthesis takes the vendor's cell), and the file it is written to.
+    """
+
+    name: str
+    operand_bits: int
+    product_bits: int
+    limb_bits: int
+    input_registers: tuple
+    input_register_params: tuple
+    sim_model_file: str
+    sim_model: str
+
+    @abstractmethod
+    def product(self, m, a, b, ce, name, primitive):
+        """``a * b`` one enabled clock later, from one primitive registering
+        its operands (each at most :attr:`operand_bits`, signed or not).
+
+        Parameters
+        ----------
+        m : Module or None
+            Where it goes (``None``: only the product's signal, for a record).
+        a, b : Value
+            The operands.
+        ce : Signal
+            The clock enable of the input registers.
+        name : str
+            The instance's name (unique in ``m``).
+        primitive : bool
+            ``True``: the vendor primitive (an Amaranth ``Instance``), for
+            Verilog; ``False``: its behaviour in Amaranth, for Amaranth's
+            simulator, which cannot run an ``Instance``.
+
+        Returns
+        -------
+        Signal
+            The :attr:`product_bits`-bit product, signed when an operand is.
+        """
+
+    @abstractmethod
+    def baseline_verilog(self, name):
+        """Verilog of module ``name`` (ports ``clk``, ``a``, ``b``, ``p``): one
+        primitive with its input registers, the product registered in fabric
+        flip-flops; the bare multiplier of a unit with this option."""
+
+
+#: The keys of the normalised resource record (:func:`resource_record`), in
+#: the order tables list them: LUTs, carry cells, flip-flops, DSP blocks and
+#: block RAMs.
+RESOURCE_KEYS = ("lut", "carry", "ff", "dsp", "bram")
+
+
+def resource_record(native, **counts):
+    """The normalised resource record: ``counts`` (every key of
+    :data:`RESOURCE_KEYS`, each a count) and ``native``, the family's own cell
+    counts (a dict, kept as the family's parser named them).
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``{"lut": .., "carry": .., "ff": .., "dsp": .., "bram": ..,
+        "native": {...}}``.
+    """
+    if set(counts) != set(RESOURCE_KEYS):
+        raise ValueError(f"a resource record needs exactly {', '.join(RESOURCE_KEYS)}, not {', '.join(counts)}")
+    for key, v in counts.items():
+        if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+            raise ValueError(f"{key} must be a count (an integer >= 0), not {v!r}")
+    if not isinstance(native, dict):
+        raise ValueError(f"native must be a dict of cell counts, not {native!r}")
+    return {**{k: counts[k] for k in RESOURCE_KEYS}, "native": dict(native)}
+
+
+class Target(ABC):
+    """One FPGA family: what the flow (``tools/targets/flow.py``) asks of it.
+
+    Attributes
+    ----------
+    family : str
+        The registry key: the ``<family>`` of ``[hardware] target =
+        "<family>-<device>"``, and the ``dsp`` value of :attr:`vendor_dsp`.
+    title : str
+        How text names the family.
+    default : bool
+        The registry's default target (exactly one is).
+    devices, packages : tuple of str
+        What the place-and-route tool takes; :attr:`default_device` and
+        :attr:`default_package` among them.
+    synth_pass : str
+        The Yosys synthesis command (``synth_<family>``), as text names it.
+    pnr : cubispec.tools.yowasp.Tool
+        The place-and-route tool.
+    dsp_timed : bool
+        Whether the place-and-route tool times the DSP blocks' paths (an Fmax
+        through an untimed DSP would be false).
+    dsp : DspShape
+        The DSP block's operand shape.
+    vendor_dsp : VendorDsp or None
+        The primitive of ``dsp = "<family>"``; ``None``: the family has no
+        vendor-primitive option.
+    labels : dict
+        Each key of :data:`RESOURCE_KEYS` -> the family's name for it in a
+        table (``{"lut": "LUT4", ...}``); :meth:`cell_kind` names carry and
+        DSP steps with the ``carry`` and ``dsp`` labels.
+    lut_kinds : tuple of str
+        The :meth:`cell_kind` names that count as a LUT level of a path.
+    carry_luts : int
+        LUTs one carry cell stands for in a logic-cell count
+        (LUTs + ``carry_luts`` x carry cells + flip-flops).
+    cells_note : str
+        A sentence fragment naming the family's cells, for the docs.
+    """
+
+    family: str
+    title: str
+    default: bool = False
+    devices: tuple
+    packages: tuple
+    default_device: str
+    default_package: str
+    synth_pass: str
+    pnr: object
+    dsp_timed: bool
+    dsp: DspShape
+    vendor_dsp = None
+    labels: dict
+    lut_kinds: tuple
+    carry_luts: int
+    cells_note: str
+
+    def __repr__(self):
+        return f"<Target {self.family}>"
+
+    def name(self, device=None):
+        """``"<family>-<device>"`` (default: :attr:`default_device`), as a scene writes it."""
+        return f"{self.family}-{self.default_device if device is None else device}"
+
+    def check_device(self, device):
+        """``device``, or a :class:`ConfigError` when the family has no such device."""
+        if device not in self.devices:
+            raise ConfigError(f"device must be one of {', '.join(self.devices)}, not {device!r}")
+        return device
+
+    def check_package(self, package):
+        """``package``, or a :class:`ConfigError` when the family has no such package."""
+        if package not in self.packages:
+            raise ConfigError(f"package must be one of {', '.join(self.packages)}, not {package!r}")
+        return package
+
+    @property
+    def cache_fields(self):
+        """What sets this family's results apart in every cache key of the flow."""
+        return {"family": self.family}
+
+    def logic_cells(self, resources):
+        """LUTs + :attr:`carry_luts` x carry cells + flip-flops of a resource record."""
+        return resources["lut"] + self.carry_luts * resources["carry"] + resources["ff"]
+
+    @property
+    def logic_label(self):
+        """How a logic-cell count (:meth:`logic_cells`) is labelled: ``LUT4 + 2 x CCU2C + FF``."""
+        return f"{self.labels['lut']} + {self.carry_luts} x {self.labels['carry']} + {self.labels['ff']}"
+
+    @abstractmethod
+    def synth_commands(self, top, netlist=None):
+        """The Yosys commands that synthesise the read design with ``top`` as
+        its top (and any fix-up passes the family needs), writing the JSON
+        netlist ``netlist`` when given: a list of lines."""
+
+    @abstractmethod
+    def constraints(self, device, package, pins):
+        """``{file name: text}``: the constraint files the place-and-route
+        tool needs for the timing wrapper (ports ``clk``, ``din`` and
+        ``dout[0 .. pins - 1]``) on ``device`` in ``package``."""
+
+    @abstractmethod
+    def pnr_args(self, device, package, constraints):
+        """The place-and-route arguments that choose ``device``, ``package``
+        and the ``constraints`` files (names of :meth:`constraints`); the flow
+        adds the netlist, the timing target, the seed and the report."""
+
+    @abstractmethod
+    def native_cells(self, cells_by_type):
+        """The family's own cell counts (a JSON-ready dict) from Yosys'
+        ``stat -json`` ``num_cells_by_type``."""
+
+    @abstractmethod
+    def normalise(self, native):
+        """The :func:`resource_record` of :meth:`native_cells`' counts."""
+
+    @abstractmethod
+    def cell_kind(self, step):
+        """The kind of a logic step of a nextpnr critical path (``"FF"`` for a
+        register's clock-to-out or setup, else the family's cell name)."""
+
+    @abstractmethod
+    def register_name(self, cell):
+        """A register's RTL name from the place-and-route cell name."""
