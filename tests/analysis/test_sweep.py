@@ -242,7 +242,7 @@ def test_toml_round_trip():
 def test_synth_columns_are_real_synthesis(tiny, tmp_path, monkeypatch):
     """--synth: every point placed and routed (in parallel), its numbers agreeing
     with a direct synthesize() call of the same unit, and cached."""
-    from cubispec.tools.ecp5 import synthesize
+    from cubispec.tools.targets.flow import synthesize
     from cubispec.hw.verilog import verilog_text
     monkeypatch.setenv("CUBISPEC_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "synth"
@@ -262,7 +262,9 @@ def test_synth_columns_are_real_synthesis(tiny, tmp_path, monkeypatch):
                          progress=lambda m: None)
         assert res.cached                       # the sweep's own run filled the cache
         assert int(r["synth_ff"]) == res.resources["ff"]
-        assert int(r["synth_mult18x18d"]) == res.resources["mult18x18d"] >= 1
+        assert int(r["synth_dsp"]) == res.resources["dsp"] == res.resources["native"]["mult18x18d"] >= 1
+        assert [int(r[f"synth_{k}"]) for k in ("lut", "carry", "bram")] == [
+            res.resources["native"][k] for k in ("lut4", "ccu2c", "dp16kd")]
         assert float(r["synth_fmax_mhz"]) == pytest.approx(res.fmax_mhz)
     # the registered pipeline is faster than the combinational one
     assert float(by_k["1"]["synth_fmax_mhz"]) > float(by_k["0"]["synth_fmax_mhz"])

@@ -1,12 +1,12 @@
 """The synthesis matrix: its scenes cover the axes it claims, and its rows and worst ratio
-(the synthesis itself faked: tests/tools/test_ecp5.py runs the real flow)."""
+(the synthesis itself faked: tests/tools/test_target_ecp5.py runs the real flow)."""
 
 import pytest
 
 from cubispec.analysis import synthesis
 from cubispec.hw.cost import plan_scene, unit_cost
 from cubispec.model.errors import ConfigError
-from cubispec.tools.ecp5 import SynthResult
+from cubispec.tools.targets.flow import SynthResult
 from util import ROOT
 
 

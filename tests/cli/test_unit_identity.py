@@ -9,7 +9,7 @@ import pytest
 
 from cubispec.analysis import synthesis
 from cubispec.report import build as rep
-from cubispec.tools import ecp5
+from cubispec.tools.targets import flow
 from cubispec.hw.cost import unit_cost
 from cubispec.hw.unit import structure
 from cubispec.hw.verilog import verilog_text
@@ -62,9 +62,9 @@ def test_synth_builds_the_generic_unit(generic, monkeypatch):
 
     def fake(text, top, **kw):
         seen.append(text)
-        return ecp5.SynthResult(top, kw["device"], kw["package"], kw["seeds"], 250.0, None,
-                                 {"lut4": 1, "ccu2c": 0, "ff": 1, "mult18x18d": 0, "dp16kd": 0}, {},
-                                 {1: 200.0}, None, kw["latency"], {})
+        return flow.SynthResult(top, kw["device"], kw["package"], kw["seeds"], 250.0, None,
+                                {"lut": 1, "carry": 0, "ff": 1, "dsp": 0, "bram": 0, "native": {}}, {},
+                                {1: 200.0}, None, kw["latency"], {})
     monkeypatch.setattr(synthesis, "synthesize", fake)
     synthesis.synth_scene(generic, seeds=(1,), baseline=False, progress=lambda m: None)
     assert seen == [verilog_text(generic.unit)]
@@ -82,7 +82,7 @@ def test_report_hardware_row_and_cache_lookup(generic, monkeypatch):
     assert hw["register_bits"] == structure(generic.unit).register_bits
     assert hw["register_bits"] != structure(generic.unit.replace(prune=True)).register_bits
     seen = []
-    monkeypatch.setattr(ecp5, "synthesize", lambda text, top, **kw: seen.append((text, kw["cached_only"])))
+    monkeypatch.setattr(flow, "synthesize", lambda text, top, **kw: seen.append((text, kw["cached_only"])))
     assert rep.cached_fmax(generic) is None
     assert seen == [(verilog_text(generic.unit), True)]
 

@@ -1,5 +1,5 @@
 # amaranth: UnusedElaboratable=no
-"""The ECP5 MULT18X18D limb products (``hw/mult18x18d.py``, ``dsp = "ecp5"``).
+"""The ECP5 MULT18X18D limb products (``tools/targets/ecp5.py``, ``hw/vendor.py``, ``dsp = "ecp5"``).
 
 The simulation model against Python integers (Icarus Verilog); the unit
 written with the primitives against the golden model, in Amaranth's simulator
@@ -15,7 +15,6 @@ import subprocess
 
 import pytest
 
-from cubispec.hw import mult18x18d
 from cubispec.hw.cost import unit_cost
 from cubispec.hw.unit import SpecularUnit, structure
 from cubispec.hw.verilog import emit, manifest, verilog_text
@@ -23,8 +22,12 @@ from cubispec.model.datapath import DatapathConfig
 from cubispec.model.errors import ConfigError
 from cubispec.model.unit import UnitSpec
 from cubispec.sim.engines import simulate
+from cubispec.tools.targets.ecp5 import TARGET as ECP5
 from test_rtl import check_results, edge_codes, random_items, scene
 from util import check_protocol, drive
+
+#: The MULT18X18D option of the ECP5 target.
+MULT = ECP5.vendor_dsp
 
 
 def _spec(structure_name="direct", names=("n5", "n45", "n1000"), **kw):
@@ -57,7 +60,7 @@ def test_the_model_multiplies_one_enabled_clock_later(tmp_path):
     (tmp_path / "tb.v").write_text(
         "module tb;\n  reg clk = 0, ce = 0; reg [17:0] a, b; wire [35:0] p0, p1, p2, p3;\n" + units
         + "  initial begin\n" + "\n".join(lines) + "\n  end\nendmodule\n")
-    (tmp_path / "model.v").write_text(mult18x18d.SIM_MODEL)
+    (tmp_path / "model.v").write_text(MULT.sim_model)
     subprocess.run([iverilog, "-g2012", "-o", "tb", "tb.v", "model.v"], cwd=tmp_path, check=True)
     out = subprocess.run(["vvp", "-n", "tb"], cwd=tmp_path, check=True, capture_output=True, text=True).stdout
     got = [[int(v) for v in line.split()] for line in out.splitlines()]
@@ -106,16 +109,16 @@ def test_the_verilog_instantiates_one_registered_primitive_per_dsp():
     # The operand registers moved into the DSPs: two per instance, out of the fabric count.
     st, st_inf = structure(spec), structure(spec.replace(dsp="inferred"))
     inside = [w for s in st.stages for _, w in s.inside]
-    assert len(inside) == 2 * len(instances) and set(inside) == {mult18x18d.OPERAND_BITS}
+    assert len(inside) == 2 * len(instances) and set(inside) == {MULT.operand_bits}
     assert st.register_bits < st_inf.register_bits and st.latency <= st_inf.latency
 
 
 def test_emit_writes_the_model_beside_the_unit(tmp_path):
     spec = _spec()
     man = emit(spec, tmp_path / "out", extra={})
-    assert man["dsp"] == "ecp5" and man["simulation_models"] == [mult18x18d.SIM_MODEL_FILE]
-    assert (tmp_path / "out" / mult18x18d.SIM_MODEL_FILE).read_text() == mult18x18d.SIM_MODEL
-    assert mult18x18d.SIM_MODEL_FILE in man["written"]
+    assert man["dsp"] == "ecp5" and man["simulation_models"] == [MULT.sim_model_file]
+    assert (tmp_path / "out" / MULT.sim_model_file).read_text() == MULT.sim_model
+    assert MULT.sim_model_file in man["written"]
     assert manifest(spec.replace(dsp="inferred"))["simulation_models"] == []
 
 
@@ -131,9 +134,9 @@ def test_verilator_proof_with_the_model(tmp_path):
 def test_the_proof_fails_when_the_models_registers_are_bypassed(tmp_path, monkeypatch):
     """A model without input registers (a product one clock early) must fail
     the proof: the simulation uses the model, and the model matters."""
-    broken = mult18x18d.SIM_MODEL.replace('REG_INPUTA_CLK == "CLK0" ?', '1\'b0 ?')
-    assert broken != mult18x18d.SIM_MODEL
-    monkeypatch.setattr(mult18x18d, "SIM_MODEL", broken)
+    broken = MULT.sim_model.replace('REG_INPUTA_CLK == "CLK0" ?', '1\'b0 ?')
+    assert broken != MULT.sim_model
+    monkeypatch.setattr(MULT, "sim_model", broken)
     spec = _spec("direct", names=("n5", "n45"))
     res = simulate(spec, engine="verilator", exhaustive=True, workers=1, cache_dir=tmp_path)
     assert not res.passed and res.mismatches > 0
@@ -148,6 +151,15 @@ def test_the_primitives_need_the_timed_schedule(depth):
 
 
 def test_bad_dsp_is_refused():
+    """The model checks that ``dsp`` is a name; which families have a primitive
+    is the target registry's to say, when the unit is built: a unit that
+    reaches the hardware with another is a bug of cubispec (scenes are checked
+    when planned: tests/cli/test_integration.py)."""
     cfg, rom = scene(["n5"])
-    with pytest.raises(ConfigError, match=r"dsp must be one of 'inferred', 'ecp5', not 'xilinx'"):
-        UnitSpec(cfg, rom, 4, dsp="xilinx")
+    spec = UnitSpec(cfg, rom, 4, dsp="xilinx")
+    for build in (structure, verilog_text, SpecularUnit):
+        with pytest.raises(ValueError, match=r"dsp must be one of 'inferred', 'ecp5', not 'xilinx'"):
+            build(spec)
+    for bad in ("no such", "ECP5", "", 5):
+        with pytest.raises(ConfigError, match=r"dsp must be 'inferred' or the name of an FPGA family, not "):
+            UnitSpec(cfg, rom, 4, dsp=bad)

@@ -12,6 +12,7 @@ from cubispec.model.golden import output_codes
 from cubispec.model.metrics import zone_errors
 from cubispec.model.scene import (DEFAULTS, MAX_INPUT_BITS, MIN_ZONE_CODES, SceneError, load_scene, parse_scene, plan,
                                   zone_codes)
+from cubispec.tools.targets import default_target
 
 GOOD = """
 [[material]]
@@ -44,7 +45,9 @@ def test_docs_table_lists_every_default(root):
             row = re.search(rf"^\| `{key}` \| `([^`]*)` \|", doc, re.M)
             assert row, f"docs/scenes.md has no row for {section}.{key}"
             shown = row.group(1)
-            if isinstance(value, str):
+            if value is None:           # [hardware] target: the target registry's default
+                assert key == "target" and shown == f'"{default_target().name()}"', (key, shown)
+            elif isinstance(value, str):
                 assert shown == f'"{value}"', (key, shown)
             elif isinstance(value, bool):
                 assert shown == str(value).lower(), (key, shown)

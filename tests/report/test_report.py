@@ -340,10 +340,12 @@ def test_the_report_synthesises_the_unit_for_its_hardware_numbers(run):
     assert not hw["assumed"] and "measured Fmax" in hw["clock_source"] and "seeds 1, 2, 3" in hw["clock_source"]
     res = hw["resources"]
     # two materials: a ROM, the multipliers in DSPs, logic around them
-    assert res["mult18x18d"] >= 1 and res["lut4"] > 0 and res["ff"] > 0
+    assert res["native"]["mult18x18d"] >= 1 and res["native"]["lut4"] > 0 and res["native"]["ff"] > 0
+    assert (res["dsp"], res["lut"], res["ff"]) == (res["native"]["mult18x18d"], res["native"]["lut4"],
+                                                   res["native"]["ff"])
     assert hw["results_per_s"] == pytest.approx(hw["clock_mhz"] * 1e6) and hw["clock_mhz"] != 125.0
     page = (run["out"] / "index.html").read_text(encoding="utf-8")
-    assert f"MULT18X18D {res['mult18x18d']}" in page and "assumed from clock_mhz" not in page
+    assert f"MULT18X18D {res['native']['mult18x18d']}" in page and "assumed from clock_mhz" not in page
     # the 18x18 tiling of every product, from the manifest's operand widths (a zero sign bit when unsigned)
     need = _tiling(make_plan(load_scene(run["json"]["scene"])).unit)
     assert hw["dsp18_needed"] == need and f"need {need} 18x18 DSP block(s)" in page
@@ -375,7 +377,8 @@ def test_the_cost_chart_gives_each_width_set_its_measured_cost_and_error(run):
         # its error is its worst material's whole-range max abs, from the rows of the run-time tables
         assert p["error"] == max(_row(sec, rid)["errors"]["total_abs"] for sec in data["materials"])
         res = p["resources"]
-        assert p["dsp"] == res["mult18x18d"] and p["logic"] == res["lut4"] + 2 * res["ccu2c"] + res["ff"]
+        nat = res["native"]
+        assert p["dsp"] == nat["mult18x18d"] and p["logic"] == nat["lut4"] + 2 * nat["ccu2c"] + nat["ff"]
     scene = by_id["fixed-scene"]
     assert scene["resources"] == data["hardware"]["resources"]     # the scene's unit: the synthesis of the report
     assert scene["latency"] == structure(plan_.unit).latency == data["hardware"]["latency_cycles"]
@@ -422,7 +425,7 @@ def test_hardware_without_a_measurement_is_labelled_assumed(small_plan):
     assert hw["clock_source"].startswith("assumed from the scene's hardware.clock_mhz")
     assert "<b>assumed from clock_mhz</b>" in _resources_html(hw)
     measured = rep._hardware(small_plan, {"fmax_mhz": 140.0, "source": "cached", "seeds": [7],
-                                          "resources": {"lut4": 11, "ccu2c": 3, "ff": 40, "mult18x18d": 2}})
+                                          "resources": {"lut": 11, "carry": 3, "ff": 40, "dsp": 2}})
     assert not measured["assumed"]
     assert "LUT4 11, CCU2C 3, FF 40, MULT18X18D 2, DP16KD 0" in _resources_html(measured)
 

@@ -259,10 +259,11 @@ def test_the_ecp5_primitives_are_proven_with_their_model(broken, tmp_path, monke
     """``dsp = "ecp5"``: the unit's MULT18X18D instances are proven with the
     simulation model, their input registers in the harness's invariant; a
     model whose registers ignore the clock enable breaks the induction."""
-    from cubispec.hw import mult18x18d
+    from cubispec.tools.targets.ecp5 import TARGET
+    mult = TARGET.vendor_dsp
     spec = unit(SHIFTED, 4).replace(dsp="ecp5")
     if broken:
-        monkeypatch.setattr(mult18x18d, "SIM_MODEL", mult18x18d.SIM_MODEL.replace("if (CE0) begin", "if (1'b1) begin"))
+        monkeypatch.setattr(mult, "sim_model", mult.sim_model.replace("if (CE0) begin", "if (1'b1) begin"))
     res = prove_formal(spec, tmp_path, reach=False)
     assert res.passed != broken, res.describe()
     if broken:

@@ -1,6 +1,7 @@
-"""FPGA synthesis and timing (``tools/ecp5.py``, ``analysis/synthesis.py``): Yosys and nextpnr-ecp5 end to
-end on a tiny scene (one seed), the cache, the depth chooser on a mocked
-timing table, the wrapper, the path summary and a failing tool's message."""
+"""FPGA synthesis and timing on the ECP5 (``tools/targets/ecp5.py`` through ``tools/targets/flow.py``,
+``analysis/synthesis.py``): Yosys and nextpnr-ecp5 end to end on a tiny scene (one seed), the cache, the
+depth chooser on a mocked timing table, the wrapper, the path summary, the resource record of a real
+Yosys count and a failing tool's message."""
 
 import argparse
 import json
@@ -10,9 +11,10 @@ import pytest
 
 from cubispec.analysis import synthesis
 from cubispec.cli import synth as cli_synth
-from cubispec.tools import ecp5
 from cubispec.model.errors import ConfigError
 from cubispec.model.scene import parse_scene, plan
+from cubispec.tools.targets import flow, parse_target
+from cubispec.tools.targets.ecp5 import TARGET as ECP5
 
 TINY = """
 [datapath]
@@ -50,9 +52,13 @@ def test_tiny_scene_end_to_end(tiny_run):
     unit = structure(p.unit)
     assert out["stages"] == 1 and out["choice"] is None
     r = u.resources
+    native = r["native"]
     # One material: constant coefficients; x*x, x2*x are real multipliers.
-    assert 1 <= r["mult18x18d"] <= 5
-    assert r["dp16kd"] == 0
+    assert 1 <= native["mult18x18d"] <= 5
+    assert native["dp16kd"] == 0
+    # the normalised record holds the same counts
+    assert (r["dsp"], r["lut"], r["carry"], r["ff"], r["bram"]) == (
+        native["mult18x18d"], native["lut4"], native["ccu2c"], native["ff"], native["dp16kd"])
     # Every pipeline register survives synthesis (nothing optimised away);
     # Yosys may only merge duplicates, never add more than a few.
     assert 0.6 * unit.register_bits <= r["ff"] <= unit.register_bits + 8
@@ -60,20 +66,23 @@ def test_tiny_scene_end_to_end(tiny_run):
     assert u.wrapped["ff"] >= r["ff"] + u.wrapped["wrapper_ff"] - 8
     # x*x and x2*x of a 10-bit input: each operand fits one 18-bit signed port with its zero sign bit;
     # the constant products are counted too (the rule is conservative)
-    assert out["dsp18_needed"] == len(unit.multipliers) and r["mult18x18d"] <= out["dsp18_needed"]
+    assert out["dsp18_needed"] == len(unit.multipliers) and native["mult18x18d"] <= out["dsp18_needed"]
     assert 20 < u.fmax_mhz < 500 and u.fmax_min <= u.fmax_mhz <= u.fmax_max
     assert u.latency_cycles == unit.latency == 5
     assert u.latency_ns == pytest.approx(5 * 1000 / u.fmax_mhz)
     assert u.throughput == pytest.approx(u.fmax_mhz * 1e6)
     assert u.clock_mhz == 50 and u.clock_met == (u.fmax_mhz >= 50)
     # The baseline: one DSP, 72 fabric flip-flops, nothing else.
-    assert b.resources["mult18x18d"] == 1 and b.resources["ff"] == 72 and b.resources["lut4"] == 0
+    bn = b.resources["native"]
+    assert bn["mult18x18d"] == 1 and bn["ff"] == 72 and bn["lut4"] == 0
+    assert b.resources["dsp"] == 1 and b.resources["ff"] == 72 and b.resources["lut"] == 0
     assert 60 < b.fmax_mhz < 400
     assert out["ratio"] == pytest.approx(u.fmax_mhz / b.fmax_mhz)
     cp = u.critical_path
     assert cp["delay_ns"] == pytest.approx(1000 / u.fmax_mhz, rel=0.05)
     assert cp["segments"][0]["kind"] in ("FF", "MULT18X18D", "DP16KD")
-    assert ecp5.path_text(cp).startswith(f"{cp['delay_ns']:.2f} ns")
+    assert flow.path_text(cp, ECP5).startswith(f"{cp['delay_ns']:.2f} ns")
+    assert u.target == b.target == "ecp5-25k" and u.fpga is ECP5
     assert any("yosys" in m for m in messages) and any("nextpnr" in m for m in messages)
 
 
@@ -86,7 +95,9 @@ def test_json_report_keys(tiny_run):
     assert set(d["unit"]) >= {"resources", "fmax_mhz", "latency_cycles", "latency_ns", "throughput_per_s",
                               "clock_met", "critical_path", "tools", "device", "package", "seeds"}
     assert set(d["unit"]["fmax_mhz"]) == {"median", "min", "max", "by_seed"}
-    assert set(d["unit"]["resources"]) >= {"lut4", "ccu2c", "ff", "mult18x18d", "dp16kd"}
+    assert set(d["unit"]["resources"]["native"]) >= {"lut4", "ccu2c", "ff", "mult18x18d", "dp16kd"}
+    assert set(d["unit"]["resources"]) == {"lut", "carry", "ff", "dsp", "bram", "native"}
+    assert d["unit"]["target"] == "ecp5-25k"
 
 
 def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
@@ -95,7 +106,7 @@ def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
     def no_tool(*args, **kwargs):
         raise AssertionError("a tool ran although every result is cached")
 
-    monkeypatch.setattr(ecp5, "run_tool", no_tool)
+    monkeypatch.setattr(flow, "run_tool", no_tool)
     again = synthesis.synth_scene(p, seeds=(1,), cache_dir=cache, progress=lambda m: None)
     assert again["unit"].cached and again["baseline"].cached
     assert again["unit"].as_dict()["fmax_mhz"] == out["unit"].as_dict()["fmax_mhz"]
@@ -105,54 +116,54 @@ def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
 @pytest.mark.parametrize("tool", ["yosys", "nextpnr-ecp5"])
 def test_a_result_of_other_tools_is_never_reused(tiny_run, monkeypatch, tool):
     p, cache, _, _ = tiny_run
-    real = ecp5.tool_versions()
-    monkeypatch.setattr(ecp5, "tool_versions", lambda: {**real, tool: f"{real[tool]}-other"})
+    real = flow.target_tools(ECP5)
+    monkeypatch.setattr(flow, "target_tools", lambda fpga: {**real, tool: f"{real[tool]}-other"})
 
     class Ran(Exception):
         pass
 
-    def ran(name, *args, **kwargs):
-        raise Ran(name)
+    def ran(tool, *args, **kwargs):
+        raise Ran(tool.name)
 
-    monkeypatch.setattr(ecp5, "run_tool", ran)
+    monkeypatch.setattr(flow, "run_tool", ran)
     with pytest.raises(Ran) as e:          # the cached result of the installed tools is not taken
         synthesis.synth_scene(p, seeds=(1,), cache_dir=cache, baseline=False, progress=lambda m: None)
     assert str(e.value) == tool
     unit = synthesis.unit_verilog(p.unit)[0]
-    assert ecp5.synthesize(unit, "specular", seeds=(1,), cache_dir=cache, cached_only=True,
+    assert flow.synthesize(unit, "specular", seeds=(1,), cache_dir=cache, cached_only=True,
                            progress=lambda m: None) is None
 
 
 def test_a_cached_result_is_found_whatever_seeds_were_asked_for(tiny_run, monkeypatch):
     p, cache, out, _ = tiny_run
-    monkeypatch.setattr(ecp5, "run_tool", lambda *a, **k: pytest.fail("a tool ran"))
+    monkeypatch.setattr(flow, "run_tool", lambda *a, **k: pytest.fail("a tool ran"))
     unit = synthesis.unit_verilog(p.unit)[0]
-    found = ecp5.synthesize(unit, "specular", seeds=None, cache_dir=cache, cached_only=True, progress=lambda m: None)
+    found = flow.synthesize(unit, "specular", seeds=None, cache_dir=cache, cached_only=True, progress=lambda m: None)
     assert found is not None and found.seeds == (1,) and found.cached
     assert found.fmax_mhz == out["unit"].fmax_mhz and found.resources == out["unit"].resources
     # asking for seeds the cache does not hold still finds nothing
-    assert ecp5.synthesize(unit, "specular", seeds=(1, 2), cache_dir=cache, cached_only=True,
+    assert flow.synthesize(unit, "specular", seeds=(1, 2), cache_dir=cache, cached_only=True,
                            progress=lambda m: None) is None
     with pytest.raises(ConfigError, match="cached_only"):
-        ecp5.synthesize(unit, "specular", seeds=None, cache_dir=cache)
+        flow.synthesize(unit, "specular", seeds=None, cache_dir=cache)
 
 
 def test_unit_resources_share_the_synthesis_yosys_run(tiny_run, monkeypatch, tmp_path):
     p, cache, out, _ = tiny_run
     unit = synthesis.unit_verilog(p.unit)[0]
-    assert ecp5.unit_resources(unit, "specular", cache_dir=tmp_path / "empty", cached_only=True,
+    assert flow.unit_resources(unit, "specular", cache_dir=tmp_path / "empty", cached_only=True,
                                progress=lambda m: None) is None
-    monkeypatch.setattr(ecp5, "run_tool", lambda *a, **k: pytest.fail("a tool ran"))
+    monkeypatch.setattr(flow, "run_tool", lambda *a, **k: pytest.fail("a tool ran"))
     # the synthesis's own Yosys result: the same counts, and no tool run
-    assert ecp5.unit_resources(unit, "specular", cache_dir=cache, progress=lambda m: None) == out["unit"].resources
+    assert flow.unit_resources(unit, "specular", cache_dir=cache, progress=lambda m: None) == out["unit"].resources
     other = unit.replace("module specular", "module specular2")   # another netlist: not in the cache
-    assert ecp5.unit_resources(other, "specular2", cache_dir=cache, cached_only=True, progress=lambda m: None) is None
+    assert flow.unit_resources(other, "specular2", cache_dir=cache, cached_only=True, progress=lambda m: None) is None
 
 
 def test_failing_tool_message(tmp_path):
     bad = "module specular(input clk, output y);\n  assign y = ;\nendmodule\n"
-    with pytest.raises(ecp5.SynthError) as e:
-        ecp5.synthesize(bad, "specular", seeds=(1,), cache_dir=tmp_path, progress=lambda m: None)
+    with pytest.raises(flow.SynthError) as e:
+        flow.synthesize(bad, "specular", seeds=(1,), cache_dir=tmp_path, progress=lambda m: None)
     msg = str(e.value)
     assert msg.startswith("yosys failed")
     assert "last lines" in msg and "syntax error" in msg.lower()
@@ -185,7 +196,7 @@ def test_synth_scene_depth_search_with_mocked_flow(monkeypatch):
     def fake_synthesize(text, top, clock_mhz=None, latency=None, label=None, **kw):
         k = int(label.rsplit("= ", 1)[1]) if label else None
         calls.append(k)
-        return ecp5.SynthResult(top, kw["device"], kw["package"], kw["seeds"], 250.0, clock_mhz,
+        return flow.SynthResult(top, kw["device"], kw["package"], kw["seeds"], 250.0, clock_mhz,
                                  {"ff": 100 * (k + 1)}, {}, {1: table[k]}, None, latency, {})
 
     monkeypatch.setattr(synthesis, "synthesize", fake_synthesize)
@@ -197,20 +208,20 @@ def test_synth_scene_depth_search_with_mocked_flow(monkeypatch):
 
 
 def test_ports_and_wrapper():
-    v = ecp5.bare_multiplier_verilog(18)
-    ports = ecp5.parse_ports(v, ecp5.BARE)
+    v = flow.bare_multiplier_verilog(18)
+    ports = flow.parse_ports(v, flow.BARE)
     assert ports == [("input", "clk", 1), ("input", "a", 18), ("input", "b", 18), ("output", "p", 36)]
-    text, facts = ecp5.wrapper_verilog(ecp5.BARE, ports)
+    text, facts = flow.wrapper_verilog(flow.BARE, ports)
     assert facts == {"in_bits": 36, "out_bits": 36, "pins": 9, "ff": 36 + 36 + 9}
     assert "sr[17:0]" in text and "sr[35:18]" in text and "dout[8] <= ^cap[35:32]" in text
     nonansi = ("module specular(clk, i_x, o_y);\n  (* src = \"a, b\" *)\n  input [15:0] i_x;\n"
                "  wire [15:0] i_x;\n  input clk;\n  output [7:0] o_y;\nendmodule\n")
-    assert ecp5.parse_ports(nonansi, "specular") == [("input", "i_x", 16), ("input", "clk", 1),
+    assert flow.parse_ports(nonansi, "specular") == [("input", "i_x", 16), ("input", "clk", 1),
                                                       ("output", "o_y", 8)]
     with pytest.raises(ConfigError, match="no module"):
-        ecp5.parse_ports(v, "nope")
+        flow.parse_ports(v, "nope")
     with pytest.raises(ConfigError, match="clock"):
-        ecp5.wrapper_verilog("m", [("input", "a", 1), ("output", "b", 1)])
+        flow.wrapper_verilog("m", [("input", "a", 1), ("output", "b", 1)])
 
 
 def test_path_summary_of_a_report():
@@ -231,12 +242,12 @@ def test_path_summary_of_a_report():
         step("setup", "u.s_TRELLIS_FF_Q", "M", "M", 0.0),
     ]}
     files = {"unit.v": ["reg [3:0] r;", "assign q = r + 1'h1;"]}
-    cp = ecp5._summarise_path(path, files)
+    cp = flow.summarise_path(path, ECP5, files)
     assert [g["kind"] for g in cp["segments"]] == ["FF", "CCU2C", "MULT18X18D", "FF"]
     assert cp["segments"][1]["cells"] == 2 and cp["carry_cells"] == 2 and cp["dsp_steps"] == 1
     assert cp["delay_ns"] == pytest.approx(8.5) and cp["routing_ns"] == pytest.approx(3.3)
     assert cp["segments"][1]["rtl"] == ["assign q = r + 1'h1;"]
-    text = ecp5.path_text(cp)
+    text = flow.path_text(cp, ECP5)
     assert "FF r" in text and "carry chain of 2 CCU2C" in text and "FF s" in text
 
 
@@ -262,12 +273,16 @@ def test_bad_flags(argv, needle):
 
 def test_bad_options():
     with pytest.raises(ConfigError, match="device"):
-        ecp5.synthesize("", "x", device="30k")
+        flow.synthesize("", "x", device="30k")
     with pytest.raises(ConfigError, match="seeds"):
-        ecp5.synthesize("", "x", seeds=())
+        flow.synthesize("", "x", seeds=())
     with pytest.raises(ConfigError, match="hardware.target"):
-        synthesis.device_from_target("ice40-up5k")
-    assert synthesis.device_from_target("ECP5-85k") == "85k"
+        parse_target("ice40-up5k")
+    assert parse_target("ECP5-85k") == (ECP5, "85k")
+    with pytest.raises(ConfigError, match="package"):
+        flow.synthesize("", "x", package="DIP40")
+    with pytest.raises(ConfigError, match="^target must be one of ecp5-12k, "):
+        flow.synthesize("", "x", target="ecp5-30k")
 
 
 def test_cli_synth(cli, tmp_path, monkeypatch):
@@ -291,3 +306,51 @@ def test_cli_synth(cli, tmp_path, monkeypatch):
     assert res.returncode == 1 and "NOT met" in res.stdout, res.stderr
     assert res.stderr.strip().splitlines()[-1].startswith("cubispec synth: the clock is not met: ")
     assert "below 5000 MHz" in res.stderr
+
+
+#: A small design with every kind of cell of the resource record: a RAM
+#: (block RAM), an 18x18 product (DSP), an adder (carry chain), registers, and
+#: a comparison (LUTs).
+PROBE = """
+module probe(input wire clk, input wire we, input wire [9:0] addr, input wire [15:0] d,
+             input wire signed [17:0] a, input wire signed [17:0] b,
+             output reg [15:0] q, output reg signed [35:0] p, output reg [31:0] s, output reg eq);
+  reg [15:0] mem [0:1023];
+  reg signed [17:0] ar, br;
+  always @(posedge clk) begin
+    if (we) mem[addr] <= d;
+    q <= mem[addr];
+    ar <= a; br <= b; p <= ar * br;
+    s <= s + {d, d};
+    eq <= d == s[15:0];
+  end
+endmodule
+"""
+
+
+def test_the_resource_record_of_a_real_yosys_count(tmp_path):
+    """Yosys ``stat -json`` of the probe after the ECP5's own synthesis
+    commands: the record's counts are the counts of the family's cells in
+    that output, every cell type is kept in the native counts, and the text
+    names them as the family does."""
+    from cubispec.tools.yowasp import YOSYS, run_tool
+    (tmp_path / "probe.v").write_text(PROBE)
+    (tmp_path / "s.ys").write_text("\n".join(["read_verilog -sv probe.v", *ECP5.synth_commands("probe"),
+                                              "tee -q -o stat.json stat -json"]) + "\n")
+    run_tool(YOSYS, ["-q", "-s", "s.ys"], tmp_path, "yosys.out")
+    stat = json.loads((tmp_path / "stat.json").read_text())
+    (mod,) = stat["modules"].values()
+    cells = mod["num_cells_by_type"]
+    native = ECP5.native_cells(cells)
+    record = ECP5.normalise(native)
+    assert record["native"] == native and json.loads(json.dumps(record)) == record
+    want = {"lut": "LUT4", "carry": "CCU2C", "ff": "TRELLIS_FF", "dsp": "MULT18X18D", "bram": "DP16KD"}
+    assert {k: record[k] for k in want} == {k: cells[c] for k, c in want.items()}
+    assert min(record[k] for k in want) >= 1, cells          # the probe uses every kind
+    # nothing Yosys counted is lost: named counts plus the others are every cell
+    named = sum(v for k, v in native.items() if k != "other")
+    assert named + sum(native["other"].values()) == sum(cells.values())
+    assert flow.resources_text(record, ECP5) == (
+        f"LUT4 {cells['LUT4']}, CCU2C {cells['CCU2C']}, FF {cells['TRELLIS_FF']}, "
+        f"MULT18X18D {cells['MULT18X18D']}, DP16KD {cells['DP16KD']}")
+    assert ECP5.logic_cells(record) == cells["LUT4"] + 2 * cells["CCU2C"] + cells["TRELLIS_FF"]
