@@ -28,8 +28,8 @@ from cubispec.tools.targets import default_target, vendor_dsp
 
 from .arith import fit, round_to, round_window
 
-__all__ = ["LIMB", "SIGNED_LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels", "Timed",
-           "schedule_for", "register_name", "csd_digits"]
+__all__ = ["LIMB", "SIGNED_LIMB", "LEVEL_NAMES", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels",
+           "Timed", "schedule_for", "register_name", "csd_digits"]
 
 LIMB = default_target().dsp.limb_bits
 """Bits of an unsigned limb of an inferred multiplier operand in the timed

@@ -62,7 +62,7 @@ def test_tiny_scene_end_to_end(tiny_run):
     # Every pipeline register survives synthesis (nothing optimised away);
     # Yosys may only merge duplicates, never add more than a few.
     assert 0.6 * unit.register_bits <= r["ff"] <= unit.register_bits + 8
-    assert 0 < r["lut4"] + r["ccu2c"] < 2000
+    assert 0 < native["lut4"] + native["ccu2c"] < 2000
     assert u.wrapped["ff"] >= r["ff"] + u.wrapped["wrapper_ff"] - 8
     # x*x and x2*x of a 10-bit input: each operand fits one 18-bit signed port with its zero sign bit;
     # the constant products are counted too (the rule is conservative)
