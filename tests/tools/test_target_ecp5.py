@@ -148,6 +148,25 @@ def test_a_cached_result_is_found_whatever_seeds_were_asked_for(tiny_run, monkey
         flow.synthesize(unit, "specular", seeds=None, cache_dir=cache)
 
 
+def test_no_cache_dir_is_the_default_cache_and_no_progress_is_silent(tiny_run, monkeypatch, tmp_path, capsys):
+    """``cache_dir=None`` is the one cache (under ``$CUBISPEC_CACHE``), never
+    "no cache"; ``progress=None`` prints nothing."""
+    import shutil
+    p, cache, out, _ = tiny_run
+    monkeypatch.setenv("CUBISPEC_CACHE", str(tmp_path / "root"))
+    assert flow.default_cache_dir() == tmp_path / "root" / "synth"
+    unit = synthesis.unit_verilog(p.unit)[0]
+    assert flow.synthesize(unit, "specular", seeds=(1,), cache_dir=None, cached_only=True) is None
+    shutil.copytree(cache, flow.default_cache_dir())
+    monkeypatch.setattr(flow, "run_tool", lambda *a, **k: pytest.fail("a tool ran"))
+    capsys.readouterr()
+    found = flow.synthesize(unit, "specular", seeds=(1,), cache_dir=None)
+    again = synthesis.synth_scene(p, seeds=(1,), cache_dir=None)
+    assert found.cached and found.fmax_mhz == out["unit"].fmax_mhz and again["unit"].cached
+    assert flow.unit_resources(unit, "specular") == out["unit"].resources
+    assert capsys.readouterr() == ("", "")
+
+
 def test_unit_resources_share_the_synthesis_yosys_run(tiny_run, monkeypatch, tmp_path):
     p, cache, out, _ = tiny_run
     unit = synthesis.unit_verilog(p.unit)[0]

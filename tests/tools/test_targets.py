@@ -26,7 +26,7 @@ def test_the_registry_lists_every_family_module():
     """Every module of the package but the shared ones is a family, registered
     under its own name, in the order of the module names."""
     folder = Path(targets.__file__).parent
-    modules = sorted(p.stem for p in folder.glob("*.py") if p.stem != "__init__" and p.stem not in targets.SHARED)
+    modules = sorted(p.stem for p in folder.glob("*.py") if not p.stem.startswith("_") and p.stem not in targets.SHARED)
     assert modules and list(TARGETS) == [TARGETS[m].family for m in modules]
     for name, t in TARGETS.items():
         assert t.family == name and type(t).__module__ == f"{targets.__name__}.{name}"

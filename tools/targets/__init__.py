@@ -1,7 +1,8 @@
 """The FPGA targets: one module per family, found here.
 
 Every module of this package but :data:`SHARED` (``base``, the contract, and
-``flow``, the flow every family shares) is one FPGA family: it defines
+``flow``, the flow every family shares) and those named ``_*`` (a family's
+private helpers) is one FPGA family: it defines
 ``TARGET``, an instance of its :class:`Target` subclass
 (``tools/targets/base.py`` says what a target gives). :data:`TARGETS` maps
 each family's name to it; the one flagged ``default`` is
@@ -37,7 +38,7 @@ def _families():
     # The registry names no family, so that a family is one module and nothing
     # else: the modules are imported by the names this package's folder lists.
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name in SHARED:
+        if info.name in SHARED or info.name.startswith("_"):
             continue
         target = importlib.import_module(f"{__name__}.{info.name}").TARGET
         if not isinstance(target, Target):

@@ -609,7 +609,7 @@ def synthesize_vendor_baseline(target=None, device=None, package=None, seeds=(1,
     fpga, _ = parse_target(target, key="target")
     vendor = fpga.vendor_dsp
     if vendor is None:
-        raise ConfigError(f"the {fpga.title} target has no vendor multiplier primitive")
+        raise ValueError(f"the {fpga.title} target has no vendor multiplier primitive")
     w = vendor.operand_bits
     return synthesize(vendor.baseline_verilog(BARE_DSP), BARE_DSP, target=target, device=device, package=package,
                       seeds=seeds, cache_dir=cache_dir, progress=progress, latency=2, target_mhz=target_mhz,
