@@ -10,9 +10,8 @@ non-integer), ``n = 1``, ``n = 2``, ``n = 1 + 1e-9``, the paper's ``n = 45``;
 case :func:`analyse_case` measures
 
 * the float64 coefficients of each variant against a 50-digit mpmath solution
-  of the same conditions (mpmath is a *dev* dependency, imported lazily: when
-  it is missing the reference columns are empty and the output says so), and
-  the 2-norm condition number of the fit's 3x3 system;
+  of the same conditions, and the 2-norm condition number of the fit's 3x3
+  system;
 * the coefficient magnitudes in the direct form ``a x^3 + b x^2 + c x`` and in
   the shifted basis ``1 + q1 z + q2 z^2 + q3 z^3``, ``z = (1 - x) 2^k``,
   ``k = floor(log2(1 / (1 - l)))``, by an exact (rational) change of basis;
@@ -21,39 +20,49 @@ case :func:`analyse_case` measures
   the top code, ``1 - (1 - h)^n`` (``x^n - (x-h)^n`` grows with ``x``); and the
   input fraction bits needed to bring it under the budget;
 * the widths the direct form needs for the budget, estimated from
-  ``paper/SUMMARY.md``'s rules and checked with the golden model, and whether
-  the scene's own widths still meet it;
+  ``paper/SUMMARY.md``'s rules and checked with the golden model
+  (:func:`cubispec.model.golden.output_codes`) from that estimate by the width
+  search's :func:`cubispec.model.widths.fewest_bits`, and whether the scene's
+  own widths still meet it;
 * edge input codes (0, the cutoff code and its neighbours, 1.0, the largest
   code): the numpy golden path against the exact path, output in range.
 
-The budget is a whole-range absolute error *on top of the float fit's error*:
-the fixed-point unit's outputs may differ from the float unit's by at most
-the budget on every input code, and the input floor must be under it too.
-Every case either meets it or exceeds it, with the causes named in numbers
-and the width that would meet it (the verdict words: :mod:`cubispec.model.verdicts`);
-a case whose fit cannot be made is refused.
+The study's budget is one number, the *allowance*: a whole-range absolute
+error *on top of the float fit's error*. The fixed-point unit's outputs may
+differ from the float unit's by at most the allowance on every input code,
+and the input floor must be under it too. It is given, or read from the
+scene's ``[budget] total_abs`` (:func:`scene_budget`), or
+:data:`DEFAULT_ALLOWANCE`. Every case either meets it or exceeds it, with the
+causes named in numbers and the width that would meet it (the verdict words:
+:mod:`cubispec.model.verdicts`); a case whose fit cannot be made is refused.
 """
 
 import math
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
+import mpmath
 import numpy as np
 
+from cubispec.model.budget import parse_budget
 from cubispec.model.codes import edge_codes
+from cubispec.model.datapath import STRUCTURES
 from cubispec.model.errors import ConfigError
-from cubispec.model.fit import DEFAULT_G, DEFAULT_Q, fit, zone_bounds
+from cubispec.model.fit import DEFAULT_G, DEFAULT_Q, exact_coefficients, fit, zone_bounds
 from cubispec.model.fixedpoint import Format
-from cubispec.model.golden import check_int64, evaluate, evaluate_exact
-from cubispec.model.metrics import dense_grid, power_step as float_power_step, zone_errors
+from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
+from cubispec.model.metrics import dense_grid, zone_errors
 from cubispec.model.quantize import build_rom, cutoff_code, shift_for_cutoff, shifted_coefficients
-from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config
+from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, output_format
 from cubispec.model.verdicts import EXCEEDS, MEETS, REFUSED, floor_cause
+from cubispec.model.widths import fewest_bits
 
-__all__ = ["DEFAULT_BUDGET", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_magnitudes", "power_step", "power_step_on_codes", "input_frac_needed", "direct_estimate", "check_unit", "check_edge_codes", "analyse_case", "stability", "planned_widths", "scene_budget"]
+__all__ = ["DEFAULT_ALLOWANCE", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_magnitudes",
+           "power_step", "power_step_on_codes", "input_frac_needed", "direct_estimate", "check_unit",
+           "check_edge_codes", "analyse_case", "stability", "planned_widths", "scene_budget"]
 
 
-DEFAULT_BUDGET = 1e-3
+DEFAULT_ALLOWANCE = 1e-3
 """Whole-range absolute error allowed on top of the float fit's error."""
 
 
@@ -74,19 +83,7 @@ AGREE_CODES = 256
 """Codes on which the numpy golden path is compared with the exact path."""
 
 
-_EXACT_N = {1: (0.0, 0.0, 1.0), 2: (0.0, 1.0, 0.0), 3: (1.0, 0.0, 0.0)}
-
-
-_FIT_TOL = 0.1   # the float fit's own coefficient error may use this share of the budget
-
-
-def _mp():
-    """The mpmath module, or ``None`` when it is not installed (a dev dependency)."""
-    try:
-        import mpmath
-    except ImportError:
-        return None
-    return mpmath
+_FIT_TOL = 0.1   # the float fit's own coefficient error may use this share of the allowance
 
 
 @dataclass(frozen=True)
@@ -126,47 +123,48 @@ def _levels(q, g):
     return (DEFAULT_Q if q is None else float(q)), (DEFAULT_G if g is None else float(g))
 
 
-def _cond2(mp, rows):
-    s = mp.svd_r(mp.matrix(rows), compute_uv=False)
+def _cond2(rows):
+    s = mpmath.svd_r(mpmath.matrix(rows), compute_uv=False)
     return float(s[0] / s[len(s) - 1]) if s[len(s) - 1] != 0 else math.inf
 
 
-def reference_coefficients(n, variant, q=None, g=None, mp=None):
+def reference_coefficients(n, variant, q=None, g=None):
     """The coefficients the float fit of ``variant`` should have, in ``MP_DIGITS`` digits.
 
     ``interp`` (and ``tuned``, given its chosen ``q``, ``g``): the solution of
     ``f(1) = 1, f(r) = Q, f(l) = G`` by LU in mpmath; ``minzero``: its closed
-    form ``a x (x - m)^2``; ``n`` in {1, 2, 3}: the exact cubic. ``minimax``
-    has no closed form (``None``).
+    form ``a x (x - m)^2``; ``n`` in {1, 2, 3}: the exact cubic
+    (:func:`cubispec.model.fit.exact_coefficients`). ``minimax`` has no
+    closed form (``None``).
 
     Returns
     -------
     dict or None
         ``a, b, c`` (mpf), ``cond`` (2-norm condition number of the variant's
         3x3 system: ``[x^3, x^2, x]`` at the nodes 1, r, l for interp; at 1, m
-        and the slope at m for minzero), or ``None`` without mpmath or for
-        minimax.
+        and the slope at m for minzero), or ``None`` for minimax.
     """
-    mp = mp or _mp()
-    if mp is None or variant == "minimax":
+    if variant == "minimax":
         return None
     q, g = _levels(q, g)
+    mp = mpmath
     with mp.workdps(MP_DIGITS):
         N, Q, G = mp.mpf(n), mp.mpf(q), mp.mpf(g)
         r, l = Q ** (1 / N), G ** (1 / N)
         interp_rows = [[1, 1, 1], [r ** 3, r ** 2, r], [l ** 3, l ** 2, l]]
-        if n == int(n) and int(n) in _EXACT_N:
-            a, b, c = (mp.mpf(v) for v in _EXACT_N[int(n)])
-            return {"a": a, "b": b, "c": c, "cond": _cond2(mp, interp_rows), "exact": True}
+        exact = exact_coefficients(n)
+        if exact is not None:
+            a, b, c = (mp.mpf(v) for v in exact)
+            return {"a": a, "b": b, "c": c, "cond": _cond2(interp_rows), "exact": True}
         if variant in ("interp", "tuned"):
             sol = mp.lu_solve(mp.matrix(interp_rows), mp.matrix([1, Q, G]))
             a, b, c = sol[0], sol[1], sol[2]
-            cond = _cond2(mp, interp_rows)
+            cond = _cond2(interp_rows)
         elif variant == "minzero":
             m = (mp.sqrt(Q) - r ** mp.mpf(1.5)) / (mp.sqrt(Q) - mp.sqrt(r))
             a = 1 / (1 - m) ** 2
             b, c = -2 * a * m, a * m * m
-            cond = _cond2(mp, [[1, 1, 1], [m ** 3, m ** 2, m], [3 * m ** 2, 2 * m, 1]])
+            cond = _cond2([[1, 1, 1], [m ** 3, m ** 2, m], [3 * m ** 2, 2 * m, 1]])
         else:
             raise ConfigError(f"variant must be interp, minzero, tuned or minimax, not {variant!r}")
         return {"a": a, "b": b, "c": c, "cond": cond, "exact": False}
@@ -179,10 +177,10 @@ def _mpf_fraction(v):
     return Fraction(man * 2 ** int(exp)) if exp >= 0 else Fraction(man, 2 ** int(-exp))
 
 
-def _coefficient_errors(cubic, ref, mp):
+def _coefficient_errors(cubic, ref):
     """Normwise and componentwise relative errors of the float coefficients."""
-    with mp.workdps(MP_DIGITS):
-        got = [mp.mpf(cubic.a), mp.mpf(cubic.b), mp.mpf(cubic.c)]
+    with mpmath.workdps(MP_DIGITS):
+        got = [mpmath.mpf(cubic.a), mpmath.mpf(cubic.b), mpmath.mpf(cubic.c)]
         want = [ref["a"], ref["b"], ref["c"]]
         diff = [abs(x - y) for x, y in zip(got, want)]
         scale = max(abs(y) for y in want)
@@ -221,22 +219,20 @@ def _int_bits(value, frac_bits=12):
     return Format.for_range(code, code, frac_bits).int_bits
 
 
-def power_step(n, frac_bits, step=1.0, mp=None):
+def power_step(n, frac_bits, step=1.0):
     """``1 - (1 - step 2^-frac_bits)^n``: the largest change of ``x^n`` over
     ``step`` input codes (not :func:`cubispec.model.widths.input_floor`, the
     least error any unit can have, which is half a step's change per zone).
 
     ``x^n - (x - h)^n`` increases with ``x`` for ``n >= 1``, so its maximum over
     the codes is at the top code ``x = 1``. ``step = 0.5`` gives the floor of a
-    round-to-nearest input (half a step). Computed in mpmath when available,
-    else with ``expm1``/``log1p`` (both to full float64 accuracy).
+    round-to-nearest input (half a step). Computed in ``MP_DIGITS`` digits of
+    mpmath, the reference of :func:`cubispec.model.metrics.power_step`'s
+    float64 ``expm1``/``log1p``.
     """
-    mp = mp if mp is not None else _mp()
-    if mp is None:
-        return float_power_step(n, frac_bits, step)
     h = step * 2.0 ** -int(frac_bits)
-    with mp.workdps(MP_DIGITS):
-        return float(1 - (1 - mp.mpf(h)) ** mp.mpf(n))
+    with mpmath.workdps(MP_DIGITS):
+        return float(1 - (1 - mpmath.mpf(h)) ** mpmath.mpf(n))
 
 
 def power_step_on_codes(n, frac_bits, step=1):
@@ -253,25 +249,21 @@ def power_step_on_codes(n, frac_bits, step=1):
     return float(d[k]), float(x[k + step])
 
 
-def input_frac_needed(n, budget, step=1.0):
-    """The fewest input fraction bits whose :func:`power_step` is ``<= budget``."""
-    # (1 - h)^n >= 1 - budget  <=>  h <= -expm1(log1p(-budget) / n)
-    hmax = -math.expm1(math.log1p(-budget) / float(n)) / step
-    w = max(0, math.ceil(-math.log2(hmax)))
-    while w > 0 and power_step(n, w - 1, step) <= budget:
-        w -= 1
-    while power_step(n, w, step) > budget:
-        w += 1
-    return w
+def input_frac_needed(n, allowance, step=1.0):
+    """The fewest input fraction bits whose :func:`power_step` is ``<= allowance``."""
+    # (1 - h)^n >= 1 - allowance  <=>  h <= -expm1(log1p(-allowance) / n): the estimate
+    hmax = -math.expm1(math.log1p(-allowance) / float(n)) / step
+    return fewest_bits(lambda w: power_step(n, w, step) <= allowance, max(0, math.ceil(-math.log2(hmax))),
+                       lo=0, hi=None)
 
 
-def direct_estimate(n, budget):
-    """The direct form's widths for ``budget`` by ``paper/SUMMARY.md``'s rules (for 1e-3, scaled by log2).
+def direct_estimate(n, allowance):
+    """The direct form's widths for ``allowance`` by ``paper/SUMMARY.md``'s rules (for 1e-3, scaled by log2).
 
     ``x`` needs about ``log2(n) + 9`` fractional bits, ``x2``/``x3`` about
     ``2 log2(n) + 8``, the coefficients about ``log2(0.18 n^2)`` integer bits.
     """
-    extra = math.log2(1e-3 / budget)
+    extra = math.log2(1e-3 / allowance)
     ln = math.log2(float(n))
     return {
         "input_frac": max(1, math.ceil(ln + 9 + extra)),
@@ -293,27 +285,24 @@ def _codes_to_check(cutoff, one, max_codes=MAX_CODES):
 
 
 def _golden(cfg, rom, codes):
-    """Output codes by the numpy path (checked against the exact path on a subset) or the exact path.
+    """Output codes of material 0 by the golden model's one dispatch
+    (:func:`~cubispec.model.golden.output_codes`), the numpy path checked
+    against the exact path on a subset of ``codes``.
 
     Returns ``(y, info)``: ``info`` has ``path`` (numpy / exact), ``int64``
-    (None, or check_int64's refusal) and ``agree`` (numpy == exact on the
+    (None, or the numpy path's refusal) and ``agree`` (numpy == exact on the
     compared codes, or None when numpy refused).
     """
-    try:
-        check_int64(cfg)
-        refused = None
-    except ConfigError as e:
-        refused = str(e)
-    if refused is None:
-        y = evaluate(cfg, rom, 0, codes)
-        sub = codes if codes.size <= AGREE_CODES else codes[np.unique(
-            np.round(np.linspace(0, codes.size - 1, AGREE_CODES)).astype(int))]
-        ex = np.array(evaluate_exact(cfg, rom, 0, sub.tolist()), dtype=object)
-        got = y[np.searchsorted(codes, sub)]
-        agree = bool(all(int(u) == int(v) for u, v in zip(got, ex)))
-        return y.astype(np.int64), {"path": "numpy", "int64": None, "agree": agree, "compared": int(sub.size)}
-    y = evaluate_exact(cfg, rom, 0, codes.tolist())
-    return np.array(y, dtype=np.int64), {"path": "exact", "int64": refused, "agree": None, "compared": 0}
+    refused = numpy_refusal(cfg)
+    y = output_codes(cfg, rom, 0, codes).astype(np.int64)
+    if refused is not None:
+        return y, {"path": "exact", "int64": refused, "agree": None, "compared": 0}
+    sub = codes if codes.size <= AGREE_CODES else codes[np.unique(
+        np.round(np.linspace(0, codes.size - 1, AGREE_CODES)).astype(int))]
+    ex = evaluate_exact(cfg, rom, 0, sub.tolist())
+    got = y[np.searchsorted(codes, sub)]
+    agree = bool(all(int(u) == int(v) for u, v in zip(got, ex)))
+    return y, {"path": "numpy", "int64": None, "agree": agree, "compared": int(sub.size)}
 
 
 def check_edge_codes(cfg, rom, index=0):
@@ -333,12 +322,10 @@ def check_edge_codes(cfg, rom, index=0):
     picks = edge_codes(cfg, rom, index)
     codes = [c for c, _ in picks]
     exact = evaluate_exact(cfg, rom, index, codes)
-    try:
-        check_int64(cfg)
-        refused = None
-        fast = evaluate(cfg, rom, index, np.array(codes, dtype=np.int64)).tolist()
-    except ConfigError as e:
-        refused, fast = str(e), [None] * len(codes)
+    # Both paths, not the dispatch: comparing them is what this check is for.
+    refused = numpy_refusal(cfg)
+    fast = ([None] * len(codes) if refused is not None
+            else evaluate(cfg, rom, index, np.array(codes, dtype=np.int64)).tolist())
     rows, problems = [], []
     for (code, what), ye, yn in zip(picks, exact, fast):
         in_range = 0 <= ye <= cfg.out.max_code
@@ -354,7 +341,7 @@ def check_edge_codes(cfg, rom, index=0):
     return {"codes": rows, "ok": not problems, "int64": refused, "problems": problems}
 
 
-def check_unit(cfg, cubic, budget, name="case", max_codes=MAX_CODES):
+def check_unit(cfg, cubic, allowance, name="case", max_codes=MAX_CODES):
     """Quantize ``cubic`` in ``cfg`` and measure its unit against the float unit and ``x^n``.
 
     Returns
@@ -365,7 +352,7 @@ def check_unit(cfg, cubic, budget, name="case", max_codes=MAX_CODES):
         ``total_abs`` (max |fixed - x^n| on the checked codes), ``codes_checked``,
         ``codes_total`` (codes from the cutoff to 1.0; below the cutoff both
         units output 0), ``golden`` (:func:`_golden`'s info), ``edges``
-        (:func:`check_edge_codes`), ``meets`` (quant_err <= budget), ``widths``.
+        (:func:`check_edge_codes`), ``meets`` (quant_err <= allowance), ``widths``.
     """
     try:
         rom = build_rom(cfg, [(name, cubic)])
@@ -381,16 +368,10 @@ def check_unit(cfg, cubic, budget, name="case", max_codes=MAX_CODES):
     edges = check_edge_codes(cfg, rom)
     return {"ok": True, "quant_err": quant, "total_abs": tot, "codes_checked": int(codes.size),
             "codes_total": int(total), "golden": info, "edges": edges,
-            "meets": quant <= budget and info["agree"] is not False and edges["ok"],
+            "meets": quant <= allowance and info["agree"] is not False and edges["ok"],
             "widths": {"structure": cfg.structure, "x": repr(cfg.x), "x2": repr(cfg.x2_format), "x3": repr(cfg.x3_format),
                        "a": repr(cfg.a), "b": repr(cfg.b), "c": repr(cfg.c), "out": repr(cfg.out),
                        "raw_bits": cfg.raw_bits()}}
-
-
-def _structures():
-    """The evaluation structures the datapath has (``model.datapath.STRUCTURES``)."""
-    from cubispec.model.datapath import STRUCTURES
-    return tuple(STRUCTURES)
 
 
 def _base_scene(scene):
@@ -410,37 +391,30 @@ def planned_widths(plan):
     dp = dict(plan.scene.datapath)
     dp.update({"input_bits": cfg.x.width, "coef_frac": cfg.a.frac_bits, "x2_frac": cfg.x2.frac_bits,
                "x3_frac": cfg.x3.frac_bits, "product_frac": cfg.pa.frac_bits})
-    if cfg.structure != "exact":
-        dp["structure"] = cfg.structure
+    # The structure key stays the plan's scene's: a plan's configuration is
+    # what its scene's [datapath] resolves to (a budget's search puts the
+    # structure it chose there), so the same key gives the same structure.
     return replace(plan.scene, datapath=dp, budget=None)
 
 
 def scene_budget(scene):
-    """The scene's whole-range budget as an amount on top of the float fit, or ``None``.
+    """The scene's whole-range allowance on top of the float fit, or ``None``.
 
-    From ``[budget] total_abs`` (``model/budget.py``): ``"fit + X"`` gives
-    ``X`` (output ulps converted); a plain bound ``T`` is used as the
-    allowance on top of the fit too (``note`` says so). ``None`` when the
-    scene gives no such bound.
+    From the scene's :class:`~cubispec.model.budget.Budget` bound on
+    ``total_abs``: ``"fit + X"`` gives ``X`` (output ulps converted); a plain
+    bound ``T`` is used as the allowance on top of the fit too (the reason
+    says so). ``None`` when the scene gives no such bound, or one outside (0, 1).
 
     Returns
     -------
     (float, str) or None
+        The allowance and where it comes from.
     """
-    table = scene.budget or {}
-    value = table.get("total_abs")
-    if value is None:
-        return None
-    from cubispec.model.budget import parse_term
-    try:
-        term = parse_term("total_abs", value)
-    except ConfigError:
-        return None
+    budget = parse_budget(scene.budget)
+    term = budget.get("total_abs")
     if term is None:
         return None
-    dp = scene.datapath
-    out_frac = dp["output_bits"] - (1 if dp.get("output_one_bit") else 0)
-    amount = term.threshold(2.0 ** -out_frac, 0.0)
+    amount = budget.threshold("total_abs", 1.0 / output_format(scene.datapath).one, 0.0)
     if not 0 < amount < 1:
         return None
     if term.relative_to_fit:
@@ -455,35 +429,26 @@ def _config(base, cubic, **overrides):
     return datapath_config(sc, [cubic])
 
 
-def _search_x23(base, cubic, budget, input_bits, start):
-    """The fewest x2 = x3 fraction bits meeting ``budget`` at ``input_bits``, from ``start``.
+def _x23_widths(base, cubic, allowance, input_bits, start):
+    """The fewest x2 = x3 fraction bits of the direct form meeting ``allowance``
+    at ``input_bits`` (:func:`~cubispec.model.widths.fewest_bits` from ``start``).
 
     Returns ``(bits or None, checks)`` with checks ``{bits: check_unit dict}``.
     """
     checks = {}
 
     def meets(bits):
-        if bits not in checks:
-            try:
-                cfg = _config(base, cubic, input_bits=input_bits, x2_frac=bits, x3_frac=bits, structure="direct")
-                checks[bits] = check_unit(cfg, cubic, budget)
-            except ConfigError as e:
-                checks[bits] = {"ok": False, "error": str(e), "meets": False}
+        try:
+            cfg = _config(base, cubic, input_bits=input_bits, x2_frac=bits, x3_frac=bits, structure="direct")
+            checks[bits] = check_unit(cfg, cubic, allowance)
+        except ConfigError as e:
+            checks[bits] = {"ok": False, "error": str(e), "meets": False}
         return checks[bits]["meets"]
 
-    bits = min(max(start, 1), MAX_BITS)
-    if meets(bits):
-        while bits > 1 and meets(bits - 1):
-            bits -= 1
-        return bits, checks
-    while bits < MAX_BITS:
-        bits += 1
-        if meets(bits):
-            return bits, checks
-    return None, checks
+    return fewest_bits(meets, start, lo=1, hi=MAX_BITS), checks
 
 
-def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "minzero", "tuned")):
+def analyse_case(case, scene=None, allowance=DEFAULT_ALLOWANCE, variants=("interp", "minzero", "tuned")):
     """Everything :mod:`cubispec.analysis.stability` measures for one :class:`Case` (module docstring).
 
     Returns
@@ -496,13 +461,9 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
         :mod:`cubispec.model.verdicts`), ``causes`` (list of str), ``notes``, ``message``.
     """
     base = _base_scene(scene)
-    mp = _mp()
     n = float(case.n)
     q, g = _levels(case.q, case.g)
     causes, notes = [], []
-    if mp is None:
-        notes.append("mpmath is not installed (a dev dependency: pip install mpmath): "
-                     "no 50-digit reference for the coefficients")
     try:
         main_cubic = fit(n, case.variant, q=None if case.variant == "tuned" else case.q,
                          g=None if case.variant == "tuned" else case.g)
@@ -519,10 +480,10 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
         cu = main_cubic if v == case.variant else fit(n, v, q=None if v == "tuned" else case.q,
                                                       g=None if v == "tuned" else case.g)
         entry = {"a": cu.a, "b": cu.b, "c": cu.c, "cutoff": cu.cutoff, "q": cu.q, "g": cu.g}
-        ref = reference_coefficients(n, v, cu.q if v == "tuned" else q, cu.g if v == "tuned" else g, mp)
+        ref = reference_coefficients(n, v, cu.q if v == "tuned" else q, cu.g if v == "tuned" else g)
         if ref is not None:
             refs[v] = ref
-            entry.update(_coefficient_errors(cu, ref, mp))
+            entry.update(_coefficient_errors(cu, ref))
             entry["cond"] = ref["cond"]
         else:
             entry["cond"] = None
@@ -530,7 +491,7 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
                 entry["note"] = "no closed-form reference (a Remez optimum)"
         fits[v] = entry
     mine = fits[case.variant]
-    if mine.get("function_bound") is not None and mine["function_bound"] > _FIT_TOL * budget:
+    if mine.get("function_bound") is not None and mine["function_bound"] > _FIT_TOL * allowance:
         causes.append(f"float64 fit inaccurate: the coefficients' error changes f by up to "
                       f"{mine['function_bound']:.3g} (> {_FIT_TOL:g} x budget; condition number "
                       f"{mine['cond']:.3g})")
@@ -562,21 +523,21 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
 
     # -- the input floor
     w_scene = base.datapath["input_bits"] - 1
-    need_full = input_frac_needed(n, budget, 1.0)
-    need_half = input_frac_needed(n, budget, 0.5)
-    inp = {"scene_frac": w_scene, "floor": power_step(n, w_scene, 1.0, mp),
-           "floor_half_step": power_step(n, w_scene, 0.5, mp),
+    need_full = input_frac_needed(n, allowance, 1.0)
+    need_half = input_frac_needed(n, allowance, 0.5)
+    inp = {"scene_frac": w_scene, "floor": power_step(n, w_scene, 1.0),
+           "floor_half_step": power_step(n, w_scene, 0.5),
            "frac_needed": need_full, "frac_needed_round_to_nearest": need_half,
-           "rule_log2n_plus_9": math.log2(n) + 9 + math.log2(1e-3 / budget)}
+           "rule_log2n_plus_9": math.log2(n) + 9 + math.log2(1e-3 / allowance)}
     if w_scene <= 16:
         inp["floor_on_codes"], inp["floor_at_x"] = power_step_on_codes(n, w_scene)
-    if inp["floor"] > budget:
+    if inp["floor"] > allowance:
         # input_bits = 1 integer bit + the fraction bits
-        causes.append(floor_cause(n, inp["floor"], budget, w_scene + 1, need_full + 1, need_half + 1))
+        causes.append(floor_cause(n, inp["floor"], allowance, w_scene + 1, need_full + 1, need_half + 1))
 
     # -- the scene's own widths for this cubic
     try:
-        sc = check_unit(_config(base, main_cubic), main_cubic, budget, case.label)
+        sc = check_unit(_config(base, main_cubic), main_cubic, allowance, case.label)
     except ConfigError as e:
         sc = {"ok": False, "error": str(e), "meets": False}
     if not sc["ok"]:
@@ -584,8 +545,8 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
     else:
         if sc["golden"]["int64"]:
             notes.append(f"scene widths: {sc['golden']['int64']} (checked with the exact path)")
-        if sc["quant_err"] > budget:
-            causes.append(f"datapath quantization error {sc['quant_err']:.3g} > budget {budget:g} "
+        if sc["quant_err"] > allowance:
+            causes.append(f"datapath quantization error {sc['quant_err']:.3g} > budget {allowance:g} "
                           f"with the scene's widths (x2 {sc['widths']['x2']}, x3 {sc['widths']['x3']})")
         if sc["golden"]["agree"] is False:
             causes.append("numpy golden path disagrees with the exact path (silent overflow)")
@@ -597,14 +558,14 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
     own = sc.get("widths", {}).get("structure") if sc.get("ok") else None
     wide_bits = max(base.datapath["input_bits"], need_full + 1)
     structures = {}
-    for name in _structures():
+    for name in STRUCTURES:
         entry = {}
         for key, over in (("scene_input", {}), ("wide_input", {"input_bits": wide_bits})):
             if key == "scene_input" and name == own:
                 entry[key] = _summary_check(sc)
                 continue
             try:
-                chk = check_unit(_config(base, main_cubic, structure=name, **over), main_cubic, budget,
+                chk = check_unit(_config(base, main_cubic, structure=name, **over), main_cubic, allowance,
                                  case.label, max_codes=STRUCTURE_CODES)
             except ConfigError as e:
                 chk = {"ok": False, "error": str(e), "meets": False}
@@ -613,9 +574,9 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
         structures[name] = entry
 
     # -- the widths the direct form needs, estimated and checked
-    est = direct_estimate(n, budget)
+    est = direct_estimate(n, allowance)
     in_bits = max(need_full, 1) + 1
-    found, checks = _search_x23(base, main_cubic, budget, in_bits, est["x23_frac"])
+    found, checks = _x23_widths(base, main_cubic, allowance, in_bits, est["x23_frac"])
     widths = {"estimate": est, "input_frac": need_full, "x23_frac": found,
               "checks": {str(k): _brief(v) for k, v in sorted(checks.items())}}
     if found is not None:
@@ -627,14 +588,14 @@ def analyse_case(case, scene=None, budget=DEFAULT_BUDGET, variants=("interp", "m
         if chk["golden"]["int64"]:
             notes.append(f"needed widths: numpy refuses ({chk['golden']['int64']}); checked with the exact path")
     else:
-        widths["error"] = "no x2/x3 width up to 64 bits meets the budget"
+        widths["error"] = f"no x2/x3 width up to {MAX_BITS} bits meets the budget"
 
     status = MEETS if not causes else EXCEEDS
     message = (f"{MEETS} the budget with the scene's widths" if status == MEETS
                else f"{EXCEEDS}: " + "; ".join(causes))
     return {
         "label": case.label, "group": case.group, "n": n, "q": q, "g": g, "variant": case.variant,
-        "budget": budget, "fits": fits, "float_total_abs": fe.total_abs, "direct": direct,
+        "budget": allowance, "fits": fits, "float_total_abs": fe.total_abs, "direct": direct,
         "shifted": sh, "input": inp, "scene_config": _summary_check(sc), "structures": structures,
         "widths": widths,
         "status": status, "causes": causes, "notes": notes, "message": message,
@@ -657,7 +618,7 @@ def _summary_check(chk):
             "edge_problems": chk["edges"]["problems"], "widths": chk["widths"]}
 
 
-def stability(scene=None, plan=None, budget=None, cases=None, progress=None):
+def stability(scene=None, plan=None, allowance=None, cases=None, progress=None):
     """Run every case and the edge-code checks of the scene's own unit.
 
     Parameters
@@ -668,9 +629,9 @@ def stability(scene=None, plan=None, budget=None, cases=None, progress=None):
     plan : Plan, optional
         The scene's plan: its materials' edge codes are checked in its own
         configuration and ROM.
-    budget : float, optional
+    allowance : float, optional
         Whole-range absolute error on top of the float fit's error, in (0, 1);
-        default the scene's (:func:`scene_budget`), else :data:`DEFAULT_BUDGET`.
+        default the scene's (:func:`scene_budget`), else :data:`DEFAULT_ALLOWANCE`.
     cases : list of Case, optional
         Default :func:`default_cases`.
     progress : callable, optional
@@ -679,36 +640,36 @@ def stability(scene=None, plan=None, budget=None, cases=None, progress=None):
     Returns
     -------
     dict
-        ``budget``, ``scene``, ``mpmath`` (version or None), ``cases`` (list of
+        ``budget`` (the allowance), ``budget_source``, ``scene``, ``mpmath``
+        (its version), ``mp_digits``, ``cases`` (list of
         :func:`analyse_case` dicts), ``edges`` (per material of ``plan``),
         ``breaks`` (a short summary of where each structure stops working).
     """
     source = "given"
-    if budget is None:
+    if allowance is None:
         found = scene_budget(scene) if scene is not None else None
-        budget, source = found if found is not None else (DEFAULT_BUDGET, "the default")
-    if (isinstance(budget, bool) or not isinstance(budget, (int, float)) or not math.isfinite(budget)
-            or not 0 < budget < 1):
-        raise ConfigError(f"budget must be a number in (0, 1), not {budget!r}")
+        allowance, source = found if found is not None else (DEFAULT_ALLOWANCE, "the default")
+    if (isinstance(allowance, bool) or not isinstance(allowance, (int, float)) or not math.isfinite(allowance)
+            or not 0 < allowance < 1):
+        raise ConfigError(f"budget must be a number in (0, 1), not {allowance!r}")
     progress = progress or (lambda msg: None)
     cases = default_cases(scene) if cases is None else list(cases)
-    mp = _mp()
     base = planned_widths(plan) if plan is not None else scene
     out = []
     for i, case in enumerate(cases, 1):
         progress(f"stability {i}/{len(cases)}: {case.label}")
-        out.append(analyse_case(case, base, budget))
+        out.append(analyse_case(case, base, allowance))
     edges = []
     if plan is not None:
         for i, (name, _) in enumerate(plan.cubics):
             e = check_edge_codes(plan.cfg, plan.rom, i)
             edges.append({"material": name, **e})
-    return {"budget": budget, "budget_source": source, "scene": None if scene is None else scene.path,
-            "mpmath": None if mp is None else mp.__version__, "mp_digits": MP_DIGITS,
-            "cases": out, "edges": edges, "breaks": _breaks(out, budget)}
+    return {"budget": allowance, "budget_source": source, "scene": None if scene is None else scene.path,
+            "mpmath": mpmath.__version__, "mp_digits": MP_DIGITS,
+            "cases": out, "edges": edges, "breaks": _breaks(out, allowance)}
 
 
-def _breaks(cases, budget):
+def _breaks(cases, allowance):
     """Where each structure stops meeting the budget, from the n-grid cases."""
     grid = sorted((c for c in cases if c["group"] == "n" and "input" in c), key=lambda c: c["n"])
     lines = []
@@ -719,7 +680,7 @@ def _breaks(cases, budget):
                 return c["n"]
         return None
 
-    n_floor = first(lambda c: c["input"]["floor"] > budget)
+    n_floor = first(lambda c: c["input"]["floor"] > allowance)
     n_int64 = first(lambda c: c["scene_config"].get("ok") and c["scene_config"]["int64"])
     n_int64_needed = first(lambda c: c["widths"].get("int64"))
     worst_fit = max((c["fits"][c["variant"]].get("normwise_rel") or 0.0 for c in grid), default=0.0)
@@ -737,10 +698,10 @@ def _breaks(cases, budget):
         lines.append(f"float64 fit: worst normwise coefficient error {worst_fit:.2g} on the n grid")
         lines.append(f"coefficient integer bits (with sign): direct form {min(direct)} .. {max(direct)}, "
                      f"shifted basis {min(shifted)} .. {max(shifted)}")
-    for name in _structures():
+    for name in STRUCTURES:
         def fails(c, key, name=name):
             chk = c.get("structures", {}).get(name, {}).get(key, {})
-            return not chk.get("ok") or chk["quant_err"] > budget
+            return not chk.get("ok") or chk["quant_err"] > allowance
         n_scene = first(lambda c: fails(c, "scene_input"))
         n_wide = first(lambda c: fails(c, "wide_input"))
         n_np = first(lambda c, name=name: c.get("structures", {}).get(name, {}).get("wide_input", {}).get("int64"))

@@ -44,7 +44,9 @@ def add_parser(subparsers):
     p.add_argument("--min-seconds", type=number("--min-seconds", 0, 10), default=MIN_MEASUREMENT_S,
                    help="the least time of one measurement: the batch is run as many times over as that takes "
                         f"(default {MIN_MEASUREMENT_S:g})")
-    p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None, help="stability budget (default 1e-3)")
+    p.add_argument("--budget", dest="allowance", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None,
+                   help="the stability section's whole-range allowance on top of each fit (default: the scene's "
+                        "[budget] total_abs, else 1e-3)")
     p.add_argument("--fmax", type=number("--fmax", lo=0, lo_open=True, unit="of MHz"), default=None, help="the hardware row's clock in MHz (a measured Fmax)")
     p.add_argument("--synth-json", default=None, help="read the Fmax from 'cubispec synth --json' output")
     p.add_argument("--no-synth", action="store_true",
@@ -75,7 +77,7 @@ def cmd_report(args):
         fmax = fmax_from_json(args.synth_json)
     try:
         rep = build_report(p, args.output, deltas=args.deltas, batch_log2=args.batch_log2, repeats=args.repeats,
-                           budget=args.budget, claims=not args.no_claims, stability=not args.no_stability,
+                           allowance=args.allowance, claims=not args.no_claims, stability=not args.no_stability,
                            render=not args.no_render, fmax=fmax, progress=_progress, min_seconds=args.min_seconds,
                            synth=not args.no_synth)
     except SynthError as e:

@@ -21,8 +21,7 @@ def render_text(res):
     """The human summary of :func:`stability`'s result."""
     lines = [f"stability: budget {res['budget']:g} ({res.get('budget_source', 'given')}) whole-range abs on top "
              "of the float fit's error; "
-             f"widths of {res['scene'] or 'the defaults'}; reference mpmath "
-             + (f"{res['mpmath']} ({res['mp_digits']} digits)" if res["mpmath"] else "NOT installed (dev dependency)")]
+             f"widths of {res['scene'] or 'the defaults'}; reference mpmath {res['mpmath']} ({res['mp_digits']} digits)"]
     head = (f"{'case':44} {'coef rel':>9} {'cond':>9} {'max|abc|':>9} {'max|q|':>7} {'k':>3} "
             f"{'floor':>9} {'x bits':>6} {'x2/x3':>7} {'scene err':>9}  verdict")
     lines += [head, "-" * len(head)]
@@ -69,7 +68,7 @@ def cmd_stability(args):
         from cubispec.hw.cost import plan_scene
         scene = load_scene(args.scene)
         plan = plan_scene(scene, _progress)
-    res = stability(scene, plan, args.budget, progress=_progress)
+    res = stability(scene, plan, args.allowance, progress=_progress)
     if args.json:
         print(json.dumps(jsonable(res), indent=2, allow_nan=False))
     else:
@@ -82,7 +81,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser("stability", description='Study the numerical stability of the fit and of the fixed-point datapath over n: which widths hold a budget, where the input floor or the coefficient growth exceeds it.', help="numerical stability of the fit and the direct form, "
                                                 "n from 1 to 1e5, Q and G near their limits")
     p.add_argument("scene", nargs="?", default=None, help="scene whose widths are judged (default: the defaults)")
-    p.add_argument("--budget", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None,
+    p.add_argument("--budget", dest="allowance", type=number("--budget", 0, 1, lo_open=True, hi_open=True), default=None,
                    help="whole-range abs error allowed on top of the float fit's (default: the scene's "
                         "[budget] total_abs, else 1e-3)")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")

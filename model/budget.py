@@ -26,11 +26,12 @@ Each value is ``"none"`` (no bound), a positive number, or a string:
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from .errors import ConfigError
 
-__all__ = ["METRICS", "Term", "parse_term", "parse_budget", "has_budget", "searched_keys"]
+__all__ = ["METRICS", "Term", "Budget", "parse_term", "parse_budget", "has_budget", "searched_keys"]
 
 #: The bounded metrics, in the order reports list them.
 METRICS = ("epicentre_rel", "blooming_abs", "total_abs")
@@ -105,19 +106,57 @@ def parse_term(key, value):
     return Term(False, amount, unit, text)
 
 
+class Budget(Mapping):
+    """A scene's ``[budget]`` table, parsed: a read-only mapping from each
+    bounded metric to its :class:`Term`, in the table's order (metrics given
+    as ``"none"`` are not in it). Empty (false) when nothing is bounded.
+
+    :func:`parse_budget` makes one from a table; every parameter named
+    ``budget`` holds one.
+    """
+
+    def __init__(self, terms=()):
+        terms = dict(terms)
+        for metric, term in terms.items():
+            if metric not in METRICS:
+                raise ValueError(f"a budget metric must be one of {', '.join(METRICS)}, not {metric!r}")
+            if not isinstance(term, Term):
+                raise TypeError(f"a budget term must be a Term, not {term!r}")
+        self._terms = terms
+
+    def __getitem__(self, metric):
+        return self._terms[metric]
+
+    def __iter__(self):
+        return iter(self._terms)
+
+    def __len__(self):
+        return len(self._terms)
+
+    def __repr__(self):
+        return "Budget({" + ", ".join(f"{k!r}: {str(t)!r}" for k, t in self._terms.items()) + "})"
+
+    def threshold(self, metric, ulp, fit_error=0.0):
+        """The bound on ``metric`` (:meth:`Term.threshold`), or ``None`` when
+        the budget does not bound it."""
+        term = self._terms.get(metric)
+        return None if term is None else term.threshold(ulp, fit_error)
+
+
 def parse_budget(table):
-    """``{metric: Term}`` of a ``[budget]`` table (metrics given as ``"none"`` left out)."""
+    """The :class:`Budget` of a ``[budget]`` table (``None``: no table, nothing bounded);
+    :class:`ConfigError` (without the key) for a bad value."""
     out = {}
-    for key, value in table.items():
+    for key, value in (table or {}).items():
         term = parse_term(key, value)
         if term is not None:
             out[key] = term
-    return out
+    return Budget(out)
 
 
 def has_budget(table):
     """Whether a ``[budget]`` table bounds anything."""
-    return bool(parse_budget(table or {}))
+    return bool(parse_budget(table))
 
 
 def searched_keys(datapath_defaults):

@@ -32,6 +32,8 @@ __all__ = [
     "DEFAULT_G",
     "MAX_N",
     "VARIANTS",
+    "EXACT_CUBICS",
+    "exact_coefficients",
     "fit",
     "fit_interp",
     "fit_minzero",
@@ -55,7 +57,9 @@ past 1e15 they fail outright (``l`` rounds to 1.0)."""
 VARIANTS = ("interp", "minzero", "tuned", "minimax")
 """The fitting variants :func:`fit` accepts."""
 
-_EXACT = {1: (0.0, 0.0, 1.0), 2: (0.0, 1.0, 0.0), 3: (1.0, 0.0, 0.0)}
+EXACT_CUBICS = {1: (0.0, 0.0, 1.0), 2: (0.0, 1.0, 0.0), 3: (1.0, 0.0, 0.0)}
+"""The integer ``n`` whose ``x**n`` is a cubic, with its coefficients ``(a, b, c)``:
+every variant fits them exactly (cutoff 0)."""
 
 
 # ---------------------------------------------------------------- arguments
@@ -87,10 +91,11 @@ def _check_levels(q, g):
     return q, g
 
 
-def _exact(n):
-    """The coefficients of ``x**n`` when that is a cubic, else ``None``."""
-    if n == int(n) and int(n) in _EXACT:
-        return _EXACT[int(n)]
+def exact_coefficients(n):
+    """The coefficients ``(a, b, c)`` of ``x**n`` when that is a cubic
+    (:data:`EXACT_CUBICS`), else ``None``."""
+    if n == int(n) and int(n) in EXACT_CUBICS:
+        return EXACT_CUBICS[int(n)]
     return None
 
 
@@ -180,7 +185,7 @@ def fit_interp(n, q=None, g=None):
 
 def _interp(n, q, g):
     r, l, _, _ = _bounds(n, q, g)
-    exact = _exact(n)
+    exact = exact_coefficients(n)
     if exact is not None:
         return Cubic(n, "interp", *exact, 0.0, q, g, r, l)
     a, b, c, r, l = _interp_coefficients(n, q, g)
@@ -228,7 +233,7 @@ def fit_minzero(n, q=None, g=None):
 
 def _minzero(n, q, g):
     r, l, _, _ = _bounds(n, q, g)
-    exact = _exact(n)
+    exact = exact_coefficients(n)
     if exact is not None:
         return Cubic(n, "minzero", *exact, 0.0, q, None, r, l)
     m, one_minus_m = _minzero_m(n, q)
@@ -364,7 +369,7 @@ def fit_tuned(n):
 
 
 def _tuned(n):
-    if _exact(n) is not None:
+    if exact_coefficients(n) is not None:
         c = _interp(n, DEFAULT_Q, DEFAULT_G)
         return Cubic(n, "tuned", c.a, c.b, c.c, c.cutoff, c.q, c.g, c.r, c.l)
     found = _tune(n)
@@ -579,7 +584,7 @@ def fit_minimax(n, q=None, g=None, monotone=False, margin=_MONO_MARGIN):
 
 def _minimax_cubic(n, q, g, monotone=False, margin=_MONO_MARGIN):
     r, l, _, _ = _bounds(n, q, g)
-    exact = _exact(n)
+    exact = exact_coefficients(n)
     if exact is not None:
         return Cubic(n, "minimax", *exact, 0.0, None, None, r, l)
     P, R, Z, t = (float(v) for v in _minimax(n, monotone, margin))

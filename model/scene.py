@@ -20,7 +20,7 @@ from .quantize import build_rom, coefficient_formats, resolve_structure
 from .unit import DSPS, MAX_USER_BITS, TIMED_STAGES, UnitSpec
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
-           "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
+           "output_format", "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
 
 
 class SceneError(ConfigError):
@@ -267,12 +267,18 @@ def _check_budget(budget, given_datapath, bad):
                           "(remove it, or remove the budget)")
 
 
+def output_format(datapath):
+    """The output :class:`Format` a ``[datapath]`` table asks for: ``UQ0.output_bits``,
+    or ``UQ1.(output_bits - 1)`` with ``output_one_bit``."""
+    bits = datapath["output_bits"]
+    return Format(False, 1, bits - 1) if datapath["output_one_bit"] else Format(False, 0, bits)
+
+
 def datapath_config(scene, cubics):
     """The :class:`DatapathConfig` a scene asks for, sized for its cubics."""
     dp = scene.datapath
     rounding = dict.fromkeys(STEP_NAMES, dp["rounding"]) | dp["step_rounding"]
-    out = (Format(False, 1, dp["output_bits"] - 1) if dp["output_one_bit"]
-           else Format(False, 0, dp["output_bits"]))
+    out = output_format(dp)
     coef_int = None if dp["coef_int"] == "auto" else dp["coef_int"]
     x = Format(False, 1, dp["input_bits"] - 1)
     structure = dp["structure"]

@@ -44,14 +44,15 @@ VERDICTS = {
 }
 
 
-def floor_cause(n, floor, budget, input_bits, bits_needed, bits_rounded=None):
-    """The line for a budget below the input floor, e.g. ``"input floor
+def floor_cause(n, floor, bound, input_bits, bits_needed, bits_rounded=None):
+    """The line for an error bound below the input floor, e.g. ``"input floor
     0.00137 > 0.001 at n = 45 with input_bits = 16: needs input_bits >= 17"``.
 
     ``floor``: the largest change of the output over one input code step;
-    ``bits_needed``: the fewest ``input_bits`` whose floor is under the
-    budget (``bits_rounded``: the same with a round-to-nearest input)."""
-    text = (f"input floor {floor:.3g} > {budget:g} at n = {n:g} with input_bits = {input_bits}: "
+    ``bound``: the error allowed; ``bits_needed``: the fewest ``input_bits``
+    whose floor is under ``bound`` (``bits_rounded``: the same with a
+    round-to-nearest input)."""
+    text = (f"input floor {floor:.3g} > {bound:g} at n = {n:g} with input_bits = {input_bits}: "
             f"needs input_bits >= {bits_needed}")
     if bits_rounded is not None and bits_rounded != bits_needed:
         text += f" ({bits_rounded} with a round-to-nearest input)"

@@ -37,11 +37,10 @@ from .fit import VARIANTS, fit
 from .golden import check_int64
 from .metrics import code_errors
 from .quantize import build_rom
-from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config
-from .scene import plan_widths as plan_scene
+from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config, plan_widths
 
 __all__ = ["Requirement", "Drop", "StructureOutcome", "WidthChoice", "requirements", "input_floor",
-           "measure", "violations", "search", "MAX_INPUT_BITS", "WIDTH_CAP"]
+           "measure", "violations", "fewest_bits", "search", "MAX_INPUT_BITS", "WIDTH_CAP"]
 
 #: No searched key goes above this many bits.
 WIDTH_CAP = 48
@@ -197,16 +196,16 @@ def input_floor(n, r, l, frac_bits, metric):
     return s / 2, x, s
 
 
-def requirements(plan, terms):
-    """The :class:`Requirement` list of ``plan``'s materials for the budget
-    ``terms`` (``{metric: Term}``)."""
+def requirements(plan, budget):
+    """The :class:`Requirement` list of ``plan``'s materials for ``budget``
+    (a :class:`~cubispec.model.budget.Budget`)."""
     cfg = plan.cfg
     ulp = 1.0 / cfg.out.one
     reqs = []
     for name, cubic in plan.cubics:
         fe = _float_errors(cubic, cfg).as_dict()
         for metric in METRICS:
-            term = terms.get(metric)
+            term = budget.get(metric)
             if term is None:
                 continue
             floor, _, _ = input_floor(cubic.n, cubic.r, cubic.l, cfg.x.frac_bits, metric)
@@ -235,6 +234,43 @@ def violations(errors, reqs, names):
 
 def _fail_text(req, e):
     return f"{req.material} {req.metric} {e:.5g} > {req.threshold:.5g}"
+
+
+# -- one width at a time --------------------------------------------------------
+def fewest_bits(meets, start, lo=0, hi=WIDTH_CAP):
+    """The fewest bits ``b`` in ``lo .. hi`` for which ``meets(b)`` holds,
+    walked to from the estimate ``start``: down while one bit less still
+    meets, else up until one meets.
+
+    For a ``meets`` that holds from some width on (one more bit never
+    breaks it) this is that width, after ``|start - b| + 1`` or 2 calls of
+    ``meets``: a good estimate makes it cheap.
+
+    Parameters
+    ----------
+    meets : callable
+        ``meets(bits) -> bool``.
+    start : int
+        The first width tried (clamped to ``lo .. hi``).
+    lo : int
+    hi : int or None
+        The widest width tried (``None``: no limit; then some width must meet).
+
+    Returns
+    -------
+    int or None
+        ``None`` when no width up to ``hi`` meets.
+    """
+    bits = max(start, lo) if hi is None else min(max(start, lo), hi)
+    if meets(bits):
+        while bits > lo and meets(bits - 1):
+            bits -= 1
+        return bits
+    while hi is None or bits < hi:
+        bits += 1
+        if meets(bits):
+            return bits
+    return None
 
 
 # -- feasibility before searching ---------------------------------------------
@@ -269,8 +305,8 @@ def _precheck(scene, plan, reqs):
         if req.floor > req.threshold:
             cu = cubics[req.material]
             _, xs, step = input_floor(cu.n, cu.r, cu.l, f, req.metric)
-            wider = next((w for w in range(cfg.x.width + 1, MAX_INPUT_BITS + 1)
-                          if input_floor(cu.n, cu.r, cu.l, w - 1, req.metric)[0] <= req.threshold), None)
+            wider = fewest_bits(lambda w: input_floor(cu.n, cu.r, cu.l, w - 1, req.metric)[0] <= req.threshold,
+                                cfg.x.width + 1, lo=cfg.x.width + 1, hi=MAX_INPUT_BITS)
             fix = (f"input_bits >= {wider}" if wider is not None
                    else f"a budget >= {req.floor:.4g} (no input up to {MAX_INPUT_BITS} bits reaches it)")
             raise SceneError(f"{where}: the bound {req.threshold:.4g} is below the floor {req.floor:.4g} that "
@@ -287,7 +323,7 @@ class _Space:
         self.progress = progress
         self.cache = {}
         self.costs = {}
-        base = plan_scene(scene)
+        base = plan_widths(scene)
         self.cubics = base.cubics
         self.names = [name for name, _ in base.cubics]
         self.fast = True
@@ -303,7 +339,7 @@ class _Space:
 
     def plan_for(self, widths):
         s = self.scene_for(widths)
-        return self._fast_plan(s) if self.fast else plan_scene(s)
+        return self._fast_plan(s) if self.fast else plan_widths(s)
 
     def cost_of(self, p):
         """The cost key of widths ``p`` without measuring errors (``None`` if impossible)."""
@@ -517,13 +553,13 @@ def search(scene, cost, structures=None, progress=None):
     """
     # The scene's own plan first: a scene it refuses (too few input codes in
     # a zone, say) gets the refusal every other command gives it.
-    base_plan = plan_scene(scene)
-    terms = parse_budget(scene.budget or {})
-    if not terms:
+    base_plan = plan_widths(scene)
+    budget = parse_budget(scene.budget)
+    if not budget:
         raise SceneError(f"{scene.path}: budget: the scene gives no [budget] bound")
     keys = searched_keys(DEFAULTS["datapath"])
     structures = tuple(STRUCTURES if structures is None else structures)
-    reqs = requirements(base_plan, terms)
+    reqs = requirements(base_plan, budget)
     _precheck(scene, base_plan, reqs)
 
     outcomes, best, failed = [], None, []
@@ -534,7 +570,7 @@ def search(scene, cost, structures=None, progress=None):
         s_scene = replace(scene, datapath={**scene.datapath, "structure": s})
         try:
             space = _Space(s_scene, keys, reqs, cost, progress)
-            cost(plan_scene(s_scene))          # can the RTL build (and cost) it at all?
+            cost(plan_widths(s_scene))          # can the RTL build (and cost) it at all?
         except ConfigError as e:
             outcomes.append([s, "unavailable", None, None, str(e)])
             continue
@@ -572,7 +608,7 @@ def search(scene, cost, structures=None, progress=None):
             o[4] = f"cheapest: cost {cost_key}"
     chosen = space(p)
     widths = dict(zip(keys, p))
-    plan = plan_scene(space.scene_for(widths))
+    plan = plan_widths(space.scene_for(widths))
     errors, digest = measure(plan)           # the certificate, from a fresh plan
     if digest != chosen["digest"]:
         raise AssertionError("the chosen configuration's outputs changed when re-planned")

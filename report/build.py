@@ -458,7 +458,7 @@ def time_section(sec, own, golden):
     return sec
 
 
-def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
+def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, allowance=None,
                  claims=True, stability=True, render=True, fmax=None, progress=None, structures=None,
                  measured=None, min_seconds=MIN_MEASUREMENT_S, formal=None, synth="cached"):
     """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
@@ -479,8 +479,10 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         median, least and greatest are kept).
     min_seconds : float
         The least time of one measurement (:func:`time_methods`).
-    budget : float, optional
-        The stability section's error budget (default 1e-3).
+    allowance : float, optional
+        The stability section's whole-range error allowed on top of each fit
+        (default: the scene's ``[budget] total_abs``, else 1e-3;
+        :func:`cubispec.analysis.stability.stability`).
     claims, stability, render : bool
         Include the paper's claims, the stability section, the rendered spheres.
     fmax : dict, optional
@@ -595,7 +597,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         report["render"] = rr
     if stability:
         from cubispec.analysis.stability import stability as run_stability
-        stab = run_stability(plan.scene, plan, budget, progress=progress)
+        stab = run_stability(plan.scene, plan, allowance, progress=progress)
         png = _plot_stability(stab)
         if png is not None:
             stab["plot"] = "stability"

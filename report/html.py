@@ -152,14 +152,14 @@ def _material_html(sec, images):
     return "\n".join(parts)
 
 
-def _structures_cell(case, budget):
+def _structures_cell(case, allowance):
     parts = []
     for name, entry in case.get("structures", {}).items():
         chk = entry.get("wide_input", {})
         if not chk.get("ok"):
             parts.append(f"{_esc(name)}: <span class=\"bad\">{REFUSED}</span>")
             continue
-        ok = chk["quant_err"] <= budget
+        ok = chk["quant_err"] <= allowance
         parts.append(f"{_esc(name)}: <span class=\"{'good' if ok else 'bad'}\">{chk['quant_err']:.2g}</span>"
                      + (" (exact path)" if chk.get("int64") else ""))
     return "<br>".join(parts) or "-"

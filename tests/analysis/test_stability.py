@@ -19,6 +19,7 @@ from cubispec.model.datapath import DatapathConfig, Step
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import fit
 from cubispec.model.fixedpoint import Format
+from cubispec.model.metrics import power_step as float_power_step
 from cubispec.model.quantize import build_rom
 from cubispec.model.scene import parse_scene, plan as make_plan
 
@@ -193,12 +194,15 @@ def test_numpy_path_agrees_with_exact(scene):
     assert sc["golden_path"] == "numpy" and sc["numpy_agrees_with_exact"] is True
 
 
-def test_without_mpmath(monkeypatch, scene):
-    monkeypatch.setattr(st, "_mp", lambda: None)
+def test_the_reference_needs_no_optional_package(scene):
+    # mpmath is a runtime dependency: every result has its 50-digit reference
+    # (there was a path without it, whose results differed).
     c = analyse_case(Case("n = 45", 45.0), scene)
-    assert any("mpmath is not installed" in s for s in c["notes"])
-    assert "normwise_rel" not in c["fits"]["interp"] and c["fits"]["interp"]["cond"] is None
+    assert not any("mpmath" in s for s in c["notes"])
+    assert c["fits"]["interp"]["normwise_rel"] < 1e-14 and c["fits"]["interp"]["cond"] > 1
+    # the 50-digit input floor is the float64 closed form of model.metrics to 12 digits
     assert c["input"]["floor"] == pytest.approx(power_step(45.0, 15), rel=1e-12)
+    assert c["input"]["floor"] == pytest.approx(float_power_step(45.0, 15), rel=1e-12)
 
 
 def test_default_cases(scene):
@@ -250,12 +254,12 @@ def test_cli(scene, tmp_path, capsys):
     assert cli_main(["stability", str(tmp_path / "missing.toml")]) == 2
     assert "no such scene file" in capsys.readouterr().err
     with pytest.raises(ConfigError):
-        stability(budget=0.0)
+        stability(allowance=0.0)
 
 
 def test_budget_changes_the_verdict(scene):
-    loose = analyse_case(Case("n = 45", 45.0), scene, budget=0.01)
-    tight = analyse_case(Case("n = 45", 45.0), scene, budget=1e-3)
+    loose = analyse_case(Case("n = 45", 45.0), scene, allowance=0.01)
+    tight = analyse_case(Case("n = 45", 45.0), scene, allowance=1e-3)
     assert loose["status"] == "meets"
     assert tight["status"] == "exceeds" and tight["causes"][0].startswith("input floor ")
     assert np.isfinite(loose["input"]["floor"])
@@ -286,7 +290,7 @@ def test_structures_compared(full):
 
 def test_a_floor_above_the_budget_says_the_numbers_and_the_input_width_that_meets_it(scene):
     # n = 45 at 16 input bits (UQ1.15): one code step at x = 1 moves x^45 by 1 - (1 - 2^-15)^45
-    c = analyse_case(Case("n = 45", 45.0), scene, budget=1e-3)
+    c = analyse_case(Case("n = 45", 45.0), scene, allowance=1e-3)
     floor = 1 - (1 - 2.0 ** -15) ** 45
     assert floor == pytest.approx(0.001372, abs=1e-6)
     # the fewest fraction bits whose step is under the budget, plus the integer bit
