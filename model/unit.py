@@ -11,7 +11,6 @@ separately, so none of them can be lost on the way (a unit synthesised with
 from dataclasses import dataclass, replace
 
 from .datapath import DatapathConfig
-from .errors import ConfigError
 from .rom import Rom
 
 __all__ = ["TIMED_STAGES", "MAX_USER_BITS", "SCHEDULES", "DSPS", "dsp_at", "UnitSpec", "require_spec"]
@@ -81,25 +80,32 @@ class UnitSpec:
     dsp: str = "inferred"
 
     def __post_init__(self):
+        # Every field comes from a checked scene or flag (model/scene.py,
+        # cli/args.py): a bad one here is a bug of the caller, so these are
+        # TypeError/ValueError, never the user's ConfigError (exit 2).
         if not isinstance(self.cfg, DatapathConfig):
-            raise ConfigError(f"cfg must be a DatapathConfig, not {self.cfg!r}")
+            raise TypeError(f"cfg must be a DatapathConfig, not {self.cfg!r}")
         if not isinstance(self.rom, Rom):
-            raise ConfigError(f"rom must be a Rom, not {self.rom!r}")
+            raise TypeError(f"rom must be a Rom, not {self.rom!r}")
         if self.rom.cfg != self.cfg:
-            raise ConfigError("rom must be coded in the same DatapathConfig as the unit")
+            raise ValueError("rom must be coded in the same DatapathConfig as the unit")
         k = self.multiplier_stages
-        if not isinstance(k, int) or isinstance(k, bool) or not 0 <= k <= TIMED_STAGES:
-            raise ConfigError(f"multiplier_stages must be an integer in 0 .. {TIMED_STAGES}, not {k!r}")
+        if not isinstance(k, int) or isinstance(k, bool):
+            raise TypeError(f"multiplier_stages must be an integer in 0 .. {TIMED_STAGES}, not {k!r}")
+        if not 0 <= k <= TIMED_STAGES:
+            raise ValueError(f"multiplier_stages must be an integer in 0 .. {TIMED_STAGES}, not {k!r}")
         if not isinstance(self.prune, bool):
-            raise ConfigError(f"prune must be True or False, not {self.prune!r}")
+            raise TypeError(f"prune must be True or False, not {self.prune!r}")
         u = self.user_bits
-        if not isinstance(u, int) or isinstance(u, bool) or not 0 <= u <= MAX_USER_BITS:
-            raise ConfigError(f"user_bits must be an integer in 0 .. {MAX_USER_BITS}, not {u!r}")
+        if not isinstance(u, int) or isinstance(u, bool):
+            raise TypeError(f"user_bits must be an integer in 0 .. {MAX_USER_BITS}, not {u!r}")
+        if not 0 <= u <= MAX_USER_BITS:
+            raise ValueError(f"user_bits must be an integer in 0 .. {MAX_USER_BITS}, not {u!r}")
         if self.dsp not in DSPS:
-            raise ConfigError(f"dsp must be one of {', '.join(map(repr, DSPS))}, not {self.dsp!r}")
+            raise ValueError(f"dsp must be one of {', '.join(map(repr, DSPS))}, not {self.dsp!r}")
         if self.dsp != "inferred" and self.schedule != "timed":
-            raise ConfigError(f"dsp = {self.dsp!r} needs the timed schedule (multiplier_stages = {TIMED_STAGES}), "
-                              f"not multiplier_stages = {k}")
+            raise ValueError(f"dsp = {self.dsp!r} needs the timed schedule (multiplier_stages = {TIMED_STAGES}), "
+                             f"not multiplier_stages = {k}")
 
     @property
     def schedule(self):
@@ -122,7 +128,8 @@ class UnitSpec:
 
 
 def require_spec(spec):
-    """``spec``, or a :class:`ConfigError` when it is not a :class:`UnitSpec`."""
+    """``spec``, or a :class:`TypeError` when it is not a :class:`UnitSpec`
+    (our own code passed something else: a bug, not the user's input)."""
     if not isinstance(spec, UnitSpec):
-        raise ConfigError(f"a unit must be described by a UnitSpec, not {spec!r}")
+        raise TypeError(f"a unit must be described by a UnitSpec, not {spec!r}")
     return spec

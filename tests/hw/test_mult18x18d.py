@@ -142,12 +142,14 @@ def test_the_proof_fails_when_the_models_registers_are_bypassed(tmp_path, monkey
 @pytest.mark.parametrize("depth", [0, 1, 3])
 def test_the_primitives_need_the_timed_schedule(depth):
     cfg, rom = scene(["n5"])
-    with pytest.raises(ConfigError, match=r"dsp = 'ecp5' needs the timed schedule"):
+    with pytest.raises(ValueError, match=r"dsp = 'ecp5' needs the timed schedule") as e:
         UnitSpec(cfg, rom, depth, dsp="ecp5")
+    assert not isinstance(e.value, ConfigError)     # a caller's bug: scenes and flags are checked before
     assert UnitSpec(cfg, rom, 4, dsp="ecp5").at_depth(depth).dsp == "inferred"
 
 
 def test_bad_dsp_is_refused():
     cfg, rom = scene(["n5"])
-    with pytest.raises(ConfigError, match=r"dsp must be one of 'inferred', 'ecp5', not 'xilinx'"):
+    with pytest.raises(ValueError, match=r"dsp must be one of 'inferred', 'ecp5', not 'xilinx'") as e:
         UnitSpec(cfg, rom, 4, dsp="xilinx")
+    assert not isinstance(e.value, ConfigError)

@@ -237,20 +237,23 @@ def test_signature_and_structure():
 @pytest.mark.parametrize("bad", [-1, 5, 1.5, True, "1", None])
 def test_multiplier_stages_checked(bad):
     cfg, rom = scene(["n45"])
-    with pytest.raises(ConfigError, match=r"multiplier_stages must be an integer in 0 \.\. 4, not"):
+    # a bad UnitSpec is a caller's bug (TypeError/ValueError), not the user's ConfigError (exit 2)
+    with pytest.raises((TypeError, ValueError), match=r"multiplier_stages must be an integer in 0 \.\. 4, not") as e:
         UnitSpec(cfg, rom, bad)
+    assert not isinstance(e.value, ConfigError)
 
 
 def test_arguments_checked():
     cfg, rom = scene(["n45"])
-    with pytest.raises(ConfigError, match="cfg must be a DatapathConfig"):
+    with pytest.raises(TypeError, match="cfg must be a DatapathConfig"):
         UnitSpec("cfg", rom)
-    with pytest.raises(ConfigError, match="rom must be a Rom"):
+    with pytest.raises(TypeError, match="rom must be a Rom"):
         UnitSpec(cfg, [1, 2])
     other, _ = scene(["n45"], frac=10)
-    with pytest.raises(ConfigError, match="same DatapathConfig"):
+    with pytest.raises(ValueError, match="same DatapathConfig") as e:
         UnitSpec(other, rom)
-    with pytest.raises(ConfigError, match="a unit must be described by a UnitSpec, not"):
+    assert not isinstance(e.value, ConfigError)
+    with pytest.raises(TypeError, match="a unit must be described by a UnitSpec, not"):
         SpecularUnit(cfg)
 
 

@@ -845,7 +845,7 @@ def test_pruned_direct_modular_sum():
 
 def test_prune_argument_and_manifest(tmp_path):
     cfg, rom, _ = setup("shifted", "default", ((1, "interp"), (2, "interp")))
-    with pytest.raises(ConfigError, match="prune must be True or False"):
+    with pytest.raises(TypeError, match="prune must be True or False"):
         SpecularUnit(UnitSpec(cfg, rom, 1, prune="yes"))
     data = emit(UnitSpec(cfg, rom, 1), tmp_path / "p")
     assert data == manifest(UnitSpec(cfg, rom, 1))

@@ -237,7 +237,7 @@ def test_refuses_a_file(tmp_path):
 
 def test_bad_arguments_write_nothing(tmp_path):
     cfg, rom = scene(["n45"])
-    with pytest.raises(ConfigError, match="multiplier_stages"):
+    with pytest.raises(ValueError, match="multiplier_stages"):
         emit(UnitSpec(cfg, rom, multiplier_stages=-1), tmp_path / "out")
     with pytest.raises(ConfigError, match="materials_meta"):
         emit(UnitSpec(cfg, rom), tmp_path / "out", materials_meta=[{}, {}])
