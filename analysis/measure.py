@@ -5,7 +5,7 @@ simulated RTL unit delivered (:func:`rtl_accuracy` of an exhaustive proof).
 
 import math
 
-from cubispec.model.metrics import code_errors
+from cubispec.model.metrics import code_errors, defined
 
 __all__ = ["material_rows", "rtl_accuracy"]
 
@@ -13,10 +13,12 @@ __all__ = ["material_rows", "rtl_accuracy"]
 def material_rows(plan):
     """One dictionary per material: fit, codes, and the unit's errors against x^n
     on every input code (the golden model streamed in blocks,
-    :func:`~cubispec.model.metrics.code_errors`)."""
+    :func:`~cubispec.model.metrics.code_errors`). A metric whose zone holds
+    too few codes is ``None`` in ``errors`` and ``float_errors``, its reason
+    in ``undefined`` (``{metric: reason}``, :attr:`~cubispec.model.scene.Plan.undefined`)."""
     cfg, rom = plan.cfg, plan.rom
     rows = []
-    for i, ((name, cubic), codes) in enumerate(zip(plan.cubics, rom.materials)):
+    for i, ((name, cubic), codes, undefined) in enumerate(zip(plan.cubics, rom.materials, plan.undefined)):
         fixed, ideal = code_errors(cfg, rom, i, cubic.n, cubic.r, cubic.l, ideal=cubic.unit)
         rows.append({
             "index": i, "name": name, "n": cubic.n, "variant": cubic.variant,
@@ -24,8 +26,9 @@ def material_rows(plan):
                     "r": cubic.r, "l": cubic.l, "q": cubic.q, "g": cubic.g},
             "codes": {"a": codes.a, "b": codes.b, "c": codes.c, "cutoff": codes.cutoff,
                       "adjust": codes.adjust},
-            "errors": fixed.as_dict(),
-            "float_errors": ideal.as_dict(),
+            "errors": defined(fixed.as_dict(), undefined),
+            "float_errors": defined(ideal.as_dict(), undefined),
+            "undefined": dict(undefined),
         })
     return rows
 

@@ -396,6 +396,8 @@ def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None, synth_s
 
 
 def _cell(v):
+    if v is None:                  # a metric that is n/a (model.scene.undefined_metrics)
+        return ""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):

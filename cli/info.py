@@ -21,9 +21,24 @@ def cmd_info(args):
     print(f"{'material':12} {'n':>8} {'epi abs':>9} {'epi rel':>9} {'bloom abs':>9} {'total abs':>9} {'mean abs':>9}")
     for r in rows:
         e = r["errors"]
-        print(f"{r['name']:12} {r['n']:8g} {e['epicentre_abs']:9.5f} {100 * e['epicentre_rel']:8.3f}% "
-              f"{e['blooming_abs']:9.5f} {e['total_abs']:9.5f} {e['mean_abs']:9.6f}")
+        rel = "n/a" if e["epicentre_rel"] is None else f"{100 * e['epicentre_rel']:8.3f}%"
+        print(f"{r['name']:12} {r['n']:8g} {_cell(e['epicentre_abs'], '9.5f')} {rel:>9} "
+              f"{_cell(e['blooming_abs'], '9.5f')} {e['total_abs']:9.5f} {e['mean_abs']:9.6f}")
+    for r in rows:
+        for reason, metrics in _by_reason(r["undefined"]).items():
+            print(f"n/a: {r['name']} {', '.join(metrics)}: {reason}")
     return 0
+
+
+def _cell(v, fmt):
+    return f"{'n/a':>{fmt.split('.')[0]}}" if v is None else format(v, fmt)
+
+
+def _by_reason(undefined):
+    out = {}
+    for metric, reason in undefined.items():
+        out.setdefault(reason, []).append(metric)
+    return out
 
 
 def add_parser(sub):

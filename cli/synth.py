@@ -38,7 +38,8 @@ def add_parser(subparsers):
 def cmd_synth(args):
     """``cubispec synth``: returns the exit status (1 when a tool fails or the clock is not met)."""
     from cubispec.hw.cost import plan_scene
-    p = plan_scene(args.scene)
+    from cubispec.tools.output import progress
+    p = plan_scene(args.scene, progress)     # progress: a metric that is n/a is said once
     try:
         out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,
                           seeds=tuple(range(1, args.seeds + 1)))

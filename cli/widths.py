@@ -45,13 +45,18 @@ def report_text(choice):
     for r in choice.requirements:
         by_mat.setdefault(r.material, {})[r.metric] = r
     lines.append(f"  {'material':12} {'n':>8} {'epicentre rel':>24} {'blooming abs':>22} {'total abs':>22}")
-    for (name, cu), e in zip(p.cubics, choice.errors):
+    reasons = []
+    for (name, cu), e, undefined in zip(p.cubics, choice.errors, p.undefined):
         cells = []
         for metric in ("epicentre_rel", "blooming_abs", "total_abs"):
             rel = metric == "epicentre_rel"
             req = by_mat.get(name, {}).get(metric)
-            cells.append(f"{_num(e[metric], rel)} ({_num(req.threshold, rel) if req else 'none'})")
+            value = "n/a" if metric in undefined else _num(e[metric], rel)
+            cells.append(f"{value} ({_num(req.threshold, rel) if req else 'none'})")
         lines.append(f"  {name:12} {cu.n:8g} {cells[0]:>24} {cells[1]:>22} {cells[2]:>22}")
+        reasons += [f"  n/a: {name} {metric}: {why}" for metric, why in undefined.items()
+                    if metric in ("epicentre_rel", "blooming_abs")]
+    lines += reasons
     lines.append("minimal: one bit less in any step breaks the budget:")
     for d in choice.drops:
         step = f"{d.key} {d.value} -> {d.value - 1}" if d.value > 0 else f"{d.key} 0"

@@ -23,8 +23,8 @@ from .baselines import exact, schlick
 from .errors import ConfigError
 from .golden import code_blocks, output_codes
 
-__all__ = ["interval_weights", "ZoneErrors", "ZoneAccumulator", "SUM_BLOCK", "zone_errors", "code_errors", "dense_grid", "artifacts", "compare", "power_step",
-           "cos_power_bound"]
+__all__ = ["interval_weights", "ZoneErrors", "ZONE_METRICS", "defined", "ZoneAccumulator", "SUM_BLOCK", "zone_errors",
+           "code_errors", "dense_grid", "artifacts", "compare", "power_step", "cos_power_bound"]
 
 _COARSE_POINTS = 1 << 14     # uniform points on [0, zone start)
 _ZONE_POINTS = 1 << 16       # uniform points on [zone start, 1]
@@ -64,6 +64,19 @@ class ZoneErrors:
     def as_dict(self):
         """All fields as a plain ``dict`` (floats and bools)."""
         return asdict(self)
+
+
+#: The metrics of each zone: a maximum over the points of that zone only
+#: (the others are over every point).
+ZONE_METRICS = {"epicentre": ("epicentre_abs", "epicentre_rel"), "blooming": ("blooming_abs",)}
+
+
+def defined(errors, undefined):
+    """``errors`` (a :meth:`ZoneErrors.as_dict`) with the value of each metric
+    of ``undefined`` (``{metric: reason}``,
+    :func:`cubispec.model.scene.undefined_metrics`) ``None``: n/a, the reason
+    beside it in ``undefined``."""
+    return {k: (None if k in undefined else v) for k, v in errors.items()}
 
 
 def _check_n(n):

@@ -16,11 +16,13 @@ from .datapath import STRUCTURES, DatapathConfig, Step
 from .errors import ConfigError
 from .fit import MAX_N, VARIANTS, fit
 from .fixedpoint import Format, Rounding
+from .metrics import ZONE_METRICS
 from .quantize import build_rom, coefficient_formats, resolve_structure
 from .unit import DSPS, MAX_USER_BITS, TIMED_STAGES, UnitSpec
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
-           "output_format", "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes"]
+           "output_format", "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes",
+           "undefined_metrics", "undefined_lines"]
 
 
 class SceneError(ConfigError):
@@ -75,9 +77,10 @@ MAX_INPUT_BITS = 32
 #: (``r`` and ``l`` are its interpolation nodes, and at 1.0 every unit gives
 #: full scale), so the code nearest each end of a zone lies within one step of
 #: a zero of the error whatever the datapath does. Four codes leave at least
-#: two inside the zone for its maximum to be taken over; with fewer, the
-#: metric is NaN (no code) or looks excellent only because the few codes
-#: checked sit next to the nodes.
+#: two inside the zone for its maximum to be taken over; with fewer the
+#: metric looks excellent only because the few codes checked sit next to the
+#: nodes, so it is undefined (n/a, :func:`undefined_metrics`), though the unit
+#: is built. A zone without any code is refused (:func:`check_zone_codes`).
 MIN_ZONE_CODES = 4
 
 
@@ -116,6 +119,12 @@ class Plan:
     def prune(self):
         """Whether the RTL leaves out what the ROM proves idle (``[hardware] prune``)."""
         return self.scene.hardware["prune"]
+
+    @property
+    def undefined(self):
+        """Per material (ROM order), ``{metric: reason}`` of its zone metrics
+        that are undefined at the plan's input width (:func:`undefined_metrics`)."""
+        return tuple(undefined_metrics(cu, self.cfg.x.width) for _, cu in self.cubics)
 
     @property
     def unit(self):
@@ -324,27 +333,81 @@ def zone_codes(cubic, frac_bits):
     return {"epicentre": one + 1 - first_epicentre, "blooming": first_epicentre - first_blooming}
 
 
+def _fewest_input_bits(cubic, bits):
+    """The fewest ``input_bits`` above ``bits`` that give every zone of ``cubic``
+    :data:`MIN_ZONE_CODES` codes."""
+    # The counts never fall as the input widens (each step splits every code
+    # interval in two), so the first width that suffices is the fix; there is
+    # one: n = MAX_N needs 24 bits.
+    return next(w for w in range(bits + 1, MAX_INPUT_BITS + 1)
+                if min(zone_codes(cubic, w - 1).values()) >= MIN_ZONE_CODES)
+
+
+def _zone_span(cubic, zone):
+    return f"x >= {cubic.r:.6g}" if zone == "epicentre" else f"{cubic.l:.6g} <= x < {cubic.r:.6g}"
+
+
+def undefined_metrics(cubic, input_bits):
+    """The zone metrics of ``cubic`` that are undefined (n/a) at ``input_bits``,
+    each with its reason.
+
+    A metric of :data:`~cubispec.model.metrics.ZONE_METRICS` is undefined when
+    its zone holds fewer than :data:`MIN_ZONE_CODES` input codes: it is then
+    measured only next to the zone's ends, where the error is small whatever
+    the datapath does. The unit is the same; only the number would mislead.
+
+    Returns
+    -------
+    dict
+        ``{metric: reason}``, empty when every metric is defined. The reason
+        names the zone, its code count and the fewest ``input_bits`` that
+        gives every zone of the material enough codes.
+    """
+    counts = zone_codes(cubic, input_bits - 1)
+    out = {}
+    for zone, count in counts.items():
+        if count >= MIN_ZONE_CODES:
+            continue
+        reason = (f"the {zone} zone ({_zone_span(cubic, zone)}) holds {count} input code{'' if count == 1 else 's'} "
+                  f"at input_bits = {input_bits}, fewer than the {MIN_ZONE_CODES} its error needs to mean "
+                  f"something; input_bits >= {_fewest_input_bits(cubic, input_bits)} gives it enough")
+        out.update(dict.fromkeys(ZONE_METRICS[zone], reason))
+    return out
+
+
+def undefined_lines(plan):
+    """One line per material and zone whose metrics are undefined
+    (:attr:`Plan.undefined`): what a command that builds the unit anyway says
+    once on stderr."""
+    lines = []
+    for (name, cu), undefined in zip(plan.cubics, plan.undefined):
+        by_reason = {}
+        for metric, reason in undefined.items():
+            by_reason.setdefault(reason, []).append(metric)
+        for reason, metrics in by_reason.items():
+            lines.append(f"{plan.scene.path}: material {name!r} (n = {cu.n:g}): {', '.join(metrics)} "
+                         f"n/a: {reason}")
+    return lines
+
+
 def check_zone_codes(scene, cubics):
-    """A :class:`SceneError` unless every zone of every material of ``cubics``
-    (``(name, Cubic)`` pairs) holds at least :data:`MIN_ZONE_CODES` input
-    codes at the scene's ``input_bits``; the message names the material, the
-    zone, its count and the smallest ``input_bits`` that gives every zone of
-    the material enough."""
+    """A :class:`SceneError` when a zone of a material of ``cubics``
+    (``(name, Cubic)`` pairs) holds no input code at all at the scene's
+    ``input_bits``: the unit could not mean anything there. The message
+    names the material, the zone, its count and the smallest ``input_bits``
+    that gives every zone of the material :data:`MIN_ZONE_CODES` codes. (A
+    zone with a few codes, but fewer than that, is built with its metrics
+    n/a: :func:`undefined_metrics`.)"""
     bits = scene.datapath["input_bits"]
     for name, cu in cubics:
         counts = zone_codes(cu, bits - 1)
         zone = min(counts, key=counts.get)
-        if counts[zone] >= MIN_ZONE_CODES:
+        if counts[zone] > 0:
             continue
-        # The counts never fall as the input widens (each step splits every
-        # code interval in two), so the first width that suffices is the fix;
-        # there is one: n = MAX_N needs 24 bits.
-        need = next(w for w in range(bits + 1, MAX_INPUT_BITS + 1)
-                    if min(zone_codes(cu, w - 1).values()) >= MIN_ZONE_CODES)
-        span = f"x >= {cu.r:.6g}" if zone == "epicentre" else f"{cu.l:.6g} <= x < {cu.r:.6g}"
+        need = _fewest_input_bits(cu, bits)
         raise SceneError(f"{scene.path}: datapath.input_bits: material {name!r} (n = {cu.n:g}): the {zone} zone "
-                         f"({span}) must hold at least {MIN_ZONE_CODES} input codes for its error to mean "
-                         f"something, not {counts[zone]} at input_bits = {bits}; fix: input_bits >= {need}")
+                         f"({_zone_span(cu, zone)}) must hold at least {MIN_ZONE_CODES} input codes for its error "
+                         f"to mean something, not {counts[zone]} at input_bits = {bits}; fix: input_bits >= {need}")
 
 
 def plan(scene, cost=None, progress=None):
@@ -354,15 +417,22 @@ def plan(scene, cost=None, progress=None):
     meet it (:func:`cubispec.model.widths.search`), by ``cost``: the cost of
     a plan's circuit, which only ``hw/`` knows. Without ``cost`` such a scene
     is refused; :func:`cubispec.hw.cost.plan_scene` passes the circuit's.
+    ``progress`` also gets, once, a line per zone metric that is n/a
+    (:func:`undefined_lines`).
     """
     from .budget import has_budget
     if not has_budget(scene.budget):
-        return plan_widths(scene)
-    if cost is None:
+        p = plan_widths(scene)
+    elif cost is None:
         raise SceneError(f"{scene.path}: [budget]: choosing widths for a budget needs the circuit's cost; "
                          "plan the scene with cubispec.hw.cost.plan_scene")
-    from .widths import search
-    return search(scene, cost, progress=progress).plan
+    else:
+        from .widths import search
+        p = search(scene, cost, progress=progress).plan
+    if progress is not None:
+        for line in undefined_lines(p):
+            progress(line)
+    return p
 
 
 def plan_widths(scene):

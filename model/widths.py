@@ -35,7 +35,7 @@ from .datapath import STRUCTURES
 from .errors import ConfigError
 from .fit import VARIANTS, fit
 from .golden import check_int64
-from .metrics import code_errors
+from .metrics import code_errors, defined
 from .quantize import build_rom
 from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config, plan_widths
 
@@ -116,7 +116,9 @@ class WidthChoice:
     requirements : tuple of Requirement
     errors : tuple of dict
         Per material, its :class:`~cubispec.model.metrics.ZoneErrors` as a dict,
-        measured at every input code (the certificate).
+        measured at every input code (the certificate). A metric that is n/a
+        (``plan.undefined``) has its measured value here, ``None`` in
+        :meth:`as_dict`.
     drops : tuple of Drop
         One per searched key: dropping one bit breaks the budget.
     structures : tuple of StructureOutcome
@@ -146,8 +148,8 @@ class WidthChoice:
             "datapath": cfg.describe(),
             "cost": dict(self.cost),
             "requirements": [r.as_dict() for r in self.requirements],
-            "materials": [{"name": name, "n": cu.n, "errors": e}
-                          for (name, cu), e in zip(self.plan.cubics, self.errors)],
+            "materials": [{"name": name, "n": cu.n, "errors": defined(e, na), "undefined": dict(na)}
+                          for (name, cu), e, na in zip(self.plan.cubics, self.errors, self.plan.undefined)],
             "minimal": [d.as_dict() for d in self.drops],
             "structures": [s.as_dict() for s in self.structures],
             "evaluations": self.evaluations,
@@ -547,9 +549,10 @@ def search(scene, cost, structures=None, progress=None):
     ------
     SceneError
         A scene :func:`~cubispec.model.scene.plan_widths` refuses at its own
-        widths (such as an input too narrow for a zone's codes: the search
-        never changes ``input_bits``), no budget, or an infeasible one (the
-        message names the material, the floor and the fix).
+        widths (such as an input with no code in a zone: the search never
+        changes ``input_bits``), no budget, a bound on a metric that is n/a
+        at the scene's input width (:func:`~cubispec.model.scene.undefined_metrics`),
+        or an infeasible budget (the message names the material, the floor and the fix).
     """
     # The scene's own plan first: a scene it refuses (too few input codes in
     # a zone, say) gets the refusal every other command gives it.
@@ -557,6 +560,13 @@ def search(scene, cost, structures=None, progress=None):
     budget = parse_budget(scene.budget)
     if not budget:
         raise SceneError(f"{scene.path}: budget: the scene gives no [budget] bound")
+    # A zone with too few input codes leaves its metrics undefined (n/a): no
+    # widths can be shown to meet a bound on one.
+    for (name, cu), undefined in zip(base_plan.cubics, base_plan.undefined):
+        for metric in budget:
+            if metric in undefined:
+                raise SceneError(f"{scene.path}: budget.{metric}: material {name!r} (n = {cu.n:g}): the width search "
+                                 f"cannot meet a bound on {metric}, which is n/a: {undefined[metric]}")
     keys = searched_keys(DEFAULTS["datapath"])
     structures = tuple(STRUCTURES if structures is None else structures)
     reqs = requirements(base_plan, budget)

@@ -59,7 +59,7 @@ from cubispec.model.baselines import exact, schlick
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
-from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
+from cubispec.model.metrics import code_errors, defined, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.versions import versions
 from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, pareto_front
@@ -399,10 +399,12 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, pro
             continue
         if rid == "fixed-scene" and index not in fixed_cache:
             fixed_cache[index] = fixed_outputs(p.cfg, p.rom, index)
-        err = code_errors(p.cfg, p.rom, index, n, r, l)[0].as_dict()
+        undefined = p.undefined[index]        # n/a: a zone with too few input codes
+        err = defined(code_errors(p.cfg, p.rom, index, n, r, l)[0].as_dict(), undefined)
         path = golden_path(p.cfg)
         codes = p.rom.codes(index)
         rows.append({"id": rid, "label": label, "kind": "fixed", "structure": p.cfg.structure, "errors": err,
+                     "undefined": dict(undefined),
                      "grid": f"every input code ({p.cfg.x_sat.one + 1} codes)", "golden_path": path,
                      "pareto_error": err["total_abs"],
                      "widths": _widths_text(p.cfg), "datapath": p.cfg.describe(),
@@ -417,11 +419,12 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, pro
                   "on every input code by 'cubispec sim --exhaustive')")
     else:
         mine = measured["materials"][index]
-        hw_errors = dict(mine["measured"])
+        hw_errors = defined(mine["measured"], plan.undefined[index])
         source = ("errors measured on the output codes the simulated RTL delivered (exhaustive Verilator "
                   "proof), " + ("equal to the golden model's" if mine["equal"] else "NOT equal to the golden model's"))
     rows.append({"id": "hardware", "label": f"hardware unit ({hardware['clock_mhz']:g} MHz)", "kind": "hardware",
-                 "errors": hw_errors, "grid": scene_fixed["grid"], "errors_measured_on_rtl": measured is not None,
+                 "errors": hw_errors, "undefined": scene_fixed["undefined"], "grid": scene_fixed["grid"],
+                 "errors_measured_on_rtl": measured is not None,
                  **_timed(hardware["time_per_result_s"]), "pareto_error": hw_errors["total_abs"],
                  "latency_cycles": hardware["latency_cycles"], "latency_s": hardware["latency_s"],
                  "results_per_s": hardware["results_per_s"], "clock_mhz": hardware["clock_mhz"],

@@ -128,7 +128,9 @@ def _material_html(sec, images):
     rows, classes = [], []
     for row in sec["rows"]:
         e = row["errors"] or {}
+        na = row.get("undefined") or {}
         notes = [row.get("note") or ""]
+        notes += [f"{k} n/a: {why}" for k, why in na.items() if k in ("epicentre_rel", "blooming_abs")]
         if row.get("widths"):
             notes.append(row["widths"])
         if row.get("time_note"):
@@ -138,8 +140,10 @@ def _material_html(sec, images):
                          f"{_time(row['latency_s'])}; clock: {row['clock_source']}")
         ties = [str(numbers.get(t, t)) for t in row.get("ties_with", [])]
         front = ("yes" if row.get("on_front") else "") + (f" (ties with #{', #'.join(ties)})" if ties else "")
-        rows.append([str(numbers.get(row["id"], "-")), _esc(row["label"]), _num(e.get("total_abs")), _pct(e.get("epicentre_rel")),
-                     _num(e.get("blooming_abs")), _num(e.get("mean_abs")), _time_spread(row),
+        rows.append([str(numbers.get(row["id"], "-")), _esc(row["label"]), _num(e.get("total_abs")),
+                     "n/a" if "epicentre_rel" in na else _pct(e.get("epicentre_rel")),
+                     "n/a" if "blooming_abs" in na else _num(e.get("blooming_abs")), _num(e.get("mean_abs")),
+                     _time_spread(row),
                      _esc(front), _esc(row.get("grid", "-")),
                      "<br>".join(_esc(s) for s in notes if s)])
         classes.append(" ".join(c for c in ("front" if row.get("on_front") else "",

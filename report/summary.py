@@ -38,9 +38,14 @@ def summary_markdown(plan, rows, accuracy=None):
               f"The fixed-point errors are {source}.", "",
               "| material | epicentre max abs | epicentre max rel | blooming max abs | whole max abs | mean abs |",
               "|---|---|---|---|---|---|"]
+    notes = []
     for r in rows:
-        e, fe = r["errors"], r["float_errors"]
-        cells = [f"{e[k]:.4g} ({fe[k]:.4g})" if k != "epicentre_rel" else f"{100 * e[k]:.2f} % ({100 * fe[k]:.2f} %)"
+        e, fe, na = r["errors"], r["float_errors"], r.get("undefined", {})
+        cells = ["n/a" if k in na else
+                 f"{e[k]:.4g} ({fe[k]:.4g})" if k != "epicentre_rel" else f"{100 * e[k]:.2f} % ({100 * fe[k]:.2f} %)"
                  for k in ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs", "mean_abs")]
         lines.append(f"| {r['name']} | " + " | ".join(cells) + " |")
+        notes += [f"n/a: {r['name']} {k}: {why}" for k, why in na.items()]
+    if notes:
+        lines += [""] + [f"- {s}" for s in notes]
     return "\n".join(lines) + "\n"

@@ -175,7 +175,7 @@ def test_zone_codes_count_what_the_metrics_measure(n, variant):
 
 @pytest.mark.parametrize("n,extra", [(1, ""), (5, ""), (45, ""), (45, 'variant = "tuned"\n'), (1000, ""),
                                      (1e4, ""), (60, "q = 0.9\ng = 0.8\n")])
-def test_too_few_zone_codes_refused_with_the_fewest_input_bits(n, extra):
+def test_too_few_zone_codes_na_and_no_code_refused_with_the_fewest_input_bits(n, extra):
     cu = plan(parse_scene(_one(n, 32, extra), "z.toml")).cubics[0][1]
     fewest = next(b for b in range(2, 33) if min(_zone_counts(cu, b)) >= MIN_ZONE_CODES)
     p = plan(parse_scene(_one(n, fewest, extra), "z.toml"))
@@ -183,15 +183,31 @@ def test_too_few_zone_codes_refused_with_the_fewest_input_bits(n, extra):
     y = output_codes(p.cfg, p.rom, np.zeros_like(codes), codes) / p.cfg.out.one
     errors = zone_errors(codes / p.cfg.x_sat.one, y, cu.n, cu.r, cu.l).as_dict()
     assert all(np.isfinite(v) for v in errors.values()), errors
+    assert p.undefined == ({},)
     assert fewest > 2
+    # One bit fewer: a zone holds a few codes, too few for its metrics, which are n/a; the unit is built.
     epi, bloom = _zone_counts(cu, fewest - 1)
     zone, count = ("epicentre", epi) if epi <= bloom else ("blooming", bloom)
+    assert 0 < count < MIN_ZONE_CODES
+    short = plan(parse_scene(_one(n, fewest - 1, extra), "z.toml"))
+    [undefined] = short.undefined
+    metrics = {"epicentre": {"epicentre_abs", "epicentre_rel"}, "blooming": {"blooming_abs"}}
+    assert metrics[zone] <= set(undefined) <= metrics["epicentre"] | metrics["blooming"]
+    why = undefined[sorted(metrics[zone])[0]]
+    assert f"the {zone} zone" in why and f"fewer than the {MIN_ZONE_CODES}" in why, why
+    assert f"holds {count} input code" in why and f"at input_bits = {fewest - 1}," in why, why
+    assert why.endswith(f"input_bits >= {fewest} gives it enough"), why
+    # A zone without any code: refused, with the input that gives every zone enough.
+    empty = max(b for b in range(2, fewest) if min(_zone_counts(cu, b)) == 0)
+    epi, bloom = _zone_counts(cu, empty)
+    zone, count = ("epicentre", epi) if epi <= bloom else ("blooming", bloom)
     with pytest.raises(SceneError) as e:
-        plan(parse_scene(_one(n, fewest - 1, extra), "z.toml"))
+        plan(parse_scene(_one(n, empty, extra), "z.toml"))
     msg = str(e.value)
     assert msg.startswith("z.toml: datapath.input_bits: material 'a' "), msg
     assert f"the {zone} zone" in msg and f"at least {MIN_ZONE_CODES} input codes" in msg, msg
-    assert f"not {count} at input_bits = {fewest - 1};" in msg and msg.endswith(f"fix: input_bits >= {fewest}")
+    assert f"not {count} at input_bits = {empty};" in msg and msg.endswith(f"fix: input_bits >= {fewest}")
+    assert plan(parse_scene(_one(n, empty + 1, extra), "z.toml")).undefined != ({},)
 
 
 def test_zone_rule_names_the_first_material_short_of_codes():
@@ -206,9 +222,14 @@ def test_zone_rule_always_has_a_fix():
     for variant in VARIANTS:
         cu = fit(MAX_N, variant)
         assert min(zone_codes(cu, MAX_INPUT_BITS - 1).values()) >= MIN_ZONE_CODES, variant
-    with pytest.raises(SceneError, match=r"\(n = 1e\+06\): the epicentre zone \(x >= 0.999999\) .* "
+    # at 23 bits the epicentre holds 3 codes: its metrics are n/a, with the fix
+    [undefined] = plan(parse_scene(_one(MAX_N, 23), "z.toml")).undefined
+    assert re.match(r"the epicentre zone \(x >= 0.999999\) .* input_bits >= 24 gives it enough$",
+                    undefined["epicentre_rel"]), undefined
+    # at 19 bits the blooming zone holds no code: refused, with the same fix
+    with pytest.raises(SceneError, match=r"\(n = 1e\+06\): the blooming zone \(.*\) .* "
                                          r"fix: input_bits >= 24$"):
-        plan(parse_scene(_one(MAX_N, 23), "z.toml"))
+        plan(parse_scene(_one(MAX_N, 19), "z.toml"))
 
 
 def test_zone_rule_documented(root):
@@ -218,9 +239,12 @@ def test_zone_rule_documented(root):
         plan(parse_scene(_one(5, 2), "scenes/coarse.toml"))
     assert str(e.value) == example
     assert f"fewer than {MIN_ZONE_CODES} codes" in doc
-    head, counts = re.search(r"^\| `n` \|(.*)\|\n\|[-| ]*\|\n\| fewest `input_bits` \|(.*)\|$", doc, re.M).groups()
-    for n, bits in zip(head.split("|"), counts.split("|")):
+    head, counts, accepted = re.search(r"^\| `n` \|(.*)\|\n\|[-| ]*\|\n\| every metric defined from `input_bits` \|(.*)\|"
+                                       r"\n\| accepted from `input_bits` \|(.*)\|$", doc, re.M).groups()
+    for n, bits, least in zip(head.split("|"), counts.split("|"), accepted.split("|")):
         n = float(n.strip().replace("10^4", "1e4"))
-        plan(parse_scene(_one(n, int(bits)), "z.toml"))
+        assert plan(parse_scene(_one(n, int(bits)), "z.toml")).undefined == ({},)
+        assert plan(parse_scene(_one(n, int(bits) - 1), "z.toml")).undefined != ({},)   # n/a, built
+        assert plan(parse_scene(_one(n, int(least)), "z.toml")).undefined != ({},)
         with pytest.raises(SceneError, match="datapath.input_bits"):
-            plan(parse_scene(_one(n, int(bits) - 1), "z.toml"))
+            plan(parse_scene(_one(n, int(least) - 1), "z.toml"))
