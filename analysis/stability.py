@@ -41,10 +41,10 @@ import math
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
-import mpmath
+import mpmath as mp
 import numpy as np
 
-from cubispec.model.budget import parse_budget
+from cubispec.model.budget import Budget
 from cubispec.model.codes import edge_codes
 from cubispec.model.datapath import STRUCTURES
 from cubispec.model.errors import ConfigError
@@ -124,7 +124,7 @@ def _levels(q, g):
 
 
 def _cond2(rows):
-    s = mpmath.svd_r(mpmath.matrix(rows), compute_uv=False)
+    s = mp.svd_r(mp.matrix(rows), compute_uv=False)
     return float(s[0] / s[len(s) - 1]) if s[len(s) - 1] != 0 else math.inf
 
 
@@ -147,7 +147,6 @@ def reference_coefficients(n, variant, q=None, g=None):
     if variant == "minimax":
         return None
     q, g = _levels(q, g)
-    mp = mpmath
     with mp.workdps(MP_DIGITS):
         N, Q, G = mp.mpf(n), mp.mpf(q), mp.mpf(g)
         r, l = Q ** (1 / N), G ** (1 / N)
@@ -179,8 +178,8 @@ def _mpf_fraction(v):
 
 def _coefficient_errors(cubic, ref):
     """Normwise and componentwise relative errors of the float coefficients."""
-    with mpmath.workdps(MP_DIGITS):
-        got = [mpmath.mpf(cubic.a), mpmath.mpf(cubic.b), mpmath.mpf(cubic.c)]
+    with mp.workdps(MP_DIGITS):
+        got = [mp.mpf(cubic.a), mp.mpf(cubic.b), mp.mpf(cubic.c)]
         want = [ref["a"], ref["b"], ref["c"]]
         diff = [abs(x - y) for x, y in zip(got, want)]
         scale = max(abs(y) for y in want)
@@ -231,8 +230,8 @@ def power_step(n, frac_bits, step=1.0):
     float64 ``expm1``/``log1p``.
     """
     h = step * 2.0 ** -int(frac_bits)
-    with mpmath.workdps(MP_DIGITS):
-        return float(1 - (1 - mpmath.mpf(h)) ** mpmath.mpf(n))
+    with mp.workdps(MP_DIGITS):
+        return float(1 - (1 - mp.mpf(h)) ** mp.mpf(n))
 
 
 def power_step_on_codes(n, frac_bits, step=1):
@@ -394,7 +393,7 @@ def planned_widths(plan):
     # The structure key stays the plan's scene's: a plan's configuration is
     # what its scene's [datapath] resolves to (a budget's search puts the
     # structure it chose there), so the same key gives the same structure.
-    return replace(plan.scene, datapath=dp, budget=None)
+    return replace(plan.scene, datapath=dp, budget=Budget())
 
 
 def scene_budget(scene):
@@ -410,11 +409,10 @@ def scene_budget(scene):
     (float, str) or None
         The allowance and where it comes from.
     """
-    budget = parse_budget(scene.budget)
-    term = budget.get("total_abs")
+    term = scene.budget.get("total_abs")
     if term is None:
         return None
-    amount = budget.threshold("total_abs", 1.0 / output_format(scene.datapath).one, 0.0)
+    amount = scene.budget.threshold("total_abs", 1.0 / output_format(scene.datapath).one, 0.0)
     if not 0 < amount < 1:
         return None
     if term.relative_to_fit:
@@ -602,12 +600,6 @@ def analyse_case(case, scene=None, allowance=DEFAULT_ALLOWANCE, variants=("inter
     }
 
 
-def _brief(chk):
-    if not chk.get("ok"):
-        return {"ok": False, "error": chk.get("error"), "meets": False}
-    return {"ok": True, "meets": chk["meets"], "quant_err": chk["quant_err"], "golden_path": chk["golden"]["path"]}
-
-
 def _summary_check(chk):
     if not chk.get("ok"):
         return {"ok": False, "error": chk.get("error"), "meets": False}
@@ -616,6 +608,11 @@ def _summary_check(chk):
             "golden_path": chk["golden"]["path"], "int64": chk["golden"]["int64"],
             "numpy_agrees_with_exact": chk["golden"]["agree"], "edges_ok": chk["edges"]["ok"],
             "edge_problems": chk["edges"]["problems"], "widths": chk["widths"]}
+
+
+def _brief(chk):
+    s = _summary_check(chk)
+    return {k: s[k] for k in (("ok", "meets", "quant_err", "golden_path") if s["ok"] else ("ok", "error", "meets"))}
 
 
 def stability(scene=None, plan=None, allowance=None, cases=None, progress=None):
@@ -665,7 +662,7 @@ def stability(scene=None, plan=None, allowance=None, cases=None, progress=None):
             e = check_edge_codes(plan.cfg, plan.rom, i)
             edges.append({"material": name, **e})
     return {"budget": allowance, "budget_source": source, "scene": None if scene is None else scene.path,
-            "mpmath": mpmath.__version__, "mp_digits": MP_DIGITS,
+            "mpmath": mp.__version__, "mp_digits": MP_DIGITS,
             "cases": out, "edges": edges, "breaks": _breaks(out, allowance)}
 
 

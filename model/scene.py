@@ -9,9 +9,10 @@ every key and its default; :data:`DEFAULTS` is where the defaults live.
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from .budget import Budget, parse_budget, parse_term, searched_keys
 from .datapath import STRUCTURES, DatapathConfig, Step
 from .errors import ConfigError
 from .fit import MAX_N, VARIANTS, fit
@@ -99,7 +100,7 @@ class Scene:
     materials: tuple
     datapath: dict
     hardware: dict
-    budget: dict | None = None   # [budget] with defaults (None: as DEFAULTS, no bound)
+    budget: Budget = field(default_factory=Budget)   # [budget] parsed (empty: no bound)
 
 
 @dataclass(frozen=True)
@@ -209,7 +210,7 @@ def parse_scene(text, path="<scene>"):
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
     if not isinstance(hw["target"], str):
         raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
-    _check_budget(tables["budget"], data.get("datapath", {}), bad)
+    budget = _check_budget(tables["budget"], data.get("datapath", {}), bad)
 
     mats = data.get("material")
     if mats is None:
@@ -246,7 +247,7 @@ def parse_scene(text, path="<scene>"):
         if qq <= gg:
             raise bad(f"{where}.q", f"Q must be greater than G, not Q = {qq!r} <= G = {gg!r}")
         materials.append(MaterialSpec(name, float(n), variant, q, g))
-    return Scene(path, tuple(materials), dp, hw, tables["budget"])
+    return Scene(path, tuple(materials), dp, hw, budget)
 
 
 def _finite(v):
@@ -260,20 +261,21 @@ def _finite(v):
     return v if math.isfinite(v) else None
 
 
-def _check_budget(budget, given_datapath, bad):
-    """Each ``[budget]`` value parses; a budget and the widths it chooses
-    are not both given."""
-    from .budget import has_budget, parse_term, searched_keys
-    for key, value in budget.items():
+def _check_budget(table, given_datapath, bad):
+    """The :class:`~cubispec.model.budget.Budget` of the ``[budget]`` table:
+    each value parses, and a budget and the widths it chooses are not both given."""
+    for key, value in table.items():
         try:
             parse_term(key, value)
         except ConfigError as e:
             raise bad(f"budget.{key}", str(e)) from None
-    if has_budget(budget):
+    budget = parse_budget(table)
+    if budget:
         for key in searched_keys(DEFAULTS["datapath"]):
             if key in given_datapath:
                 raise bad(f"datapath.{key}", "cannot be given with a [budget]: the width search chooses it "
                           "(remove it, or remove the budget)")
+    return budget
 
 
 def output_format(datapath):
@@ -420,8 +422,7 @@ def plan(scene, cost=None, progress=None):
     ``progress`` also gets, once, a line per zone metric that is n/a
     (:func:`undefined_lines`).
     """
-    from .budget import has_budget
-    if not has_budget(scene.budget):
+    if not scene.budget:
         p = plan_widths(scene)
     elif cost is None:
         raise SceneError(f"{scene.path}: [budget]: choosing widths for a budget needs the circuit's cost; "

@@ -30,7 +30,7 @@ import hashlib
 import math
 from dataclasses import dataclass, field, replace
 
-from .budget import METRICS, parse_budget, searched_keys
+from .budget import METRICS, searched_keys
 from .datapath import STRUCTURES
 from .errors import ConfigError
 from .fit import VARIANTS, fit
@@ -557,7 +557,7 @@ def search(scene, cost, structures=None, progress=None):
     # The scene's own plan first: a scene it refuses (too few input codes in
     # a zone, say) gets the refusal every other command gives it.
     base_plan = plan_widths(scene)
-    budget = parse_budget(scene.budget)
+    budget = scene.budget
     if not budget:
         raise SceneError(f"{scene.path}: budget: the scene gives no [budget] bound")
     # A zone with too few input codes leaves its metrics undefined (n/a): no

@@ -152,7 +152,7 @@ def test_generate_without_a_scene_file(cli, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["scene.toml", "shade.json", "shade.v", "shade_inst.v",
                                                      "summary.md", "testbench.v", "vectors.hex"]
     scene = load_scene(out / "scene.toml")
-    assert [m.n for m in scene.materials] == [5, 45, 200] and scene.budget["total_abs"] == "fit + 4 ulp"
+    assert [m.n for m in scene.materials] == [5, 45, 200] and str(scene.budget["total_abs"]) == "fit + 4 ulp"
     p = plan_scene(scene)
     data = json.loads((out / "shade.json").read_text())
     assert data["datapath"] == json.loads(json.dumps(p.cfg.describe())) and data["user_bits"] == 3
