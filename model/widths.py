@@ -245,8 +245,8 @@ def fewest_bits(meets, start, lo=0, hi=WIDTH_CAP):
     meets, else up until one meets.
 
     For a ``meets`` that holds from some width on (one more bit never
-    breaks it) this is that width, after ``|start - b| + 1`` or 2 calls of
-    ``meets``: a good estimate makes it cheap.
+    breaks it) this is that width, found in at most ``|start - b| + 2``
+    calls of ``meets``: a good estimate makes it cheap.
 
     Parameters
     ----------

@@ -14,7 +14,7 @@ from cubispec.model.budget import parse_term
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate, evaluate_exact
 from cubispec.model.scene import SceneError, parse_scene, plan
-from cubispec.model.widths import input_floor
+from cubispec.model.widths import fewest_bits, input_floor
 
 HEAD = """
 [datapath]
@@ -226,3 +226,24 @@ def test_budget_no_width_can_meet_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "'dull'" in err and "even at generous widths" in err and "output_bits" in err
+
+
+@pytest.mark.parametrize("lo,hi", [(0, 48), (1, 64), (3, 20), (0, None)])
+def test_fewest_bits_is_the_first_width_that_meets_from_any_estimate(lo, hi):
+    top = 64 if hi is None else hi
+    for first in list(range(lo, top + 1)) + [None]:         # meets from `first` on (None: never)
+        if first is None and hi is None:
+            continue                                          # unbounded: some width must meet
+        for start in range(max(lo - 2, 0), top + 3):
+            calls = []
+
+            def meets(b):
+                assert lo <= b and (hi is None or b <= hi), b  # never outside lo .. hi
+                calls.append(b)
+                return first is not None and b >= first
+            got = fewest_bits(meets, start, lo=lo, hi=hi)
+            assert got == first, (first, start)
+            s = max(start, lo) if hi is None else min(max(start, lo), hi)
+            if first is not None:
+                assert len(calls) <= abs(s - first) + 2, (first, start, calls)
+                assert len(set(calls)) == len(calls)           # no width evaluated twice
