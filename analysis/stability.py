@@ -165,7 +165,7 @@ def reference_coefficients(n, variant, q=None, g=None):
             b, c = -2 * a * m, a * m * m
             cond = _cond2([[1, 1, 1], [m ** 3, m ** 2, m], [3 * m ** 2, 2 * m, 1]])
         else:
-            raise ConfigError(f"variant must be interp, minzero, tuned or minimax, not {variant!r}")
+            raise ValueError(f"variant must be interp, minzero, tuned or minimax, not {variant!r}")
         return {"a": a, "b": b, "c": c, "cond": cond, "exact": False}
 
 
@@ -240,7 +240,7 @@ def power_step_on_codes(n, frac_bits, step=1):
     The direct check of :func:`power_step`'s closed form.
     """
     if frac_bits > 22:
-        raise ConfigError(f"power_step_on_codes enumerates codes: frac_bits must be <= 22, not {frac_bits}")
+        raise ValueError(f"power_step_on_codes enumerates codes: frac_bits must be <= 22, not {frac_bits}")
     x = np.arange(0, (1 << frac_bits) + 1, dtype=float) / (1 << frac_bits)
     y = np.power(x, float(n))
     d = y[step:] - y[:-step]
