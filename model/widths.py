@@ -30,18 +30,17 @@ import hashlib
 import math
 from dataclasses import dataclass, field, replace
 
-from .budget import METRICS, parse_budget, searched_keys
+from .budget import METRICS, searched_keys
 from .datapath import STRUCTURES
 from .errors import ConfigError
 from .fit import VARIANTS, fit
 from .golden import check_int64
-from .metrics import code_errors
+from .metrics import code_errors, defined
 from .quantize import build_rom
-from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config
-from .scene import plan_widths as plan_scene
+from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config, plan_widths
 
 __all__ = ["Requirement", "Drop", "StructureOutcome", "WidthChoice", "requirements", "input_floor",
-           "measure", "violations", "search", "MAX_INPUT_BITS", "WIDTH_CAP"]
+           "measure", "violations", "fewest_bits", "search", "MAX_INPUT_BITS", "WIDTH_CAP"]
 
 #: No searched key goes above this many bits.
 WIDTH_CAP = 48
@@ -117,7 +116,9 @@ class WidthChoice:
     requirements : tuple of Requirement
     errors : tuple of dict
         Per material, its :class:`~cubispec.model.metrics.ZoneErrors` as a dict,
-        measured at every input code (the certificate).
+        measured at every input code (the certificate). A metric that is n/a
+        (``plan.undefined``) has its measured value here, ``None`` in
+        :meth:`as_dict`.
     drops : tuple of Drop
         One per searched key: dropping one bit breaks the budget.
     structures : tuple of StructureOutcome
@@ -147,8 +148,8 @@ class WidthChoice:
             "datapath": cfg.describe(),
             "cost": dict(self.cost),
             "requirements": [r.as_dict() for r in self.requirements],
-            "materials": [{"name": name, "n": cu.n, "errors": e}
-                          for (name, cu), e in zip(self.plan.cubics, self.errors)],
+            "materials": [{"name": name, "n": cu.n, "errors": defined(e, na), "undefined": dict(na)}
+                          for (name, cu), e, na in zip(self.plan.cubics, self.errors, self.plan.undefined)],
             "minimal": [d.as_dict() for d in self.drops],
             "structures": [s.as_dict() for s in self.structures],
             "evaluations": self.evaluations,
@@ -197,16 +198,16 @@ def input_floor(n, r, l, frac_bits, metric):
     return s / 2, x, s
 
 
-def requirements(plan, terms):
-    """The :class:`Requirement` list of ``plan``'s materials for the budget
-    ``terms`` (``{metric: Term}``)."""
+def requirements(plan, budget):
+    """The :class:`Requirement` list of ``plan``'s materials for ``budget``
+    (a :class:`~cubispec.model.budget.Budget`)."""
     cfg = plan.cfg
     ulp = 1.0 / cfg.out.one
     reqs = []
     for name, cubic in plan.cubics:
         fe = _float_errors(cubic, cfg).as_dict()
         for metric in METRICS:
-            term = terms.get(metric)
+            term = budget.get(metric)
             if term is None:
                 continue
             floor, _, _ = input_floor(cubic.n, cubic.r, cubic.l, cfg.x.frac_bits, metric)
@@ -235,6 +236,43 @@ def violations(errors, reqs, names):
 
 def _fail_text(req, e):
     return f"{req.material} {req.metric} {e:.5g} > {req.threshold:.5g}"
+
+
+# -- one width at a time --------------------------------------------------------
+def fewest_bits(meets, start, lo=0, hi=WIDTH_CAP):
+    """The fewest bits ``b`` in ``lo .. hi`` for which ``meets(b)`` holds,
+    walked to from the estimate ``start``: down while one bit less still
+    meets, else up until one meets.
+
+    For a ``meets`` that holds from some width on (one more bit never
+    breaks it) this is that width, found in at most ``|start - b| + 2``
+    calls of ``meets``: a good estimate makes it cheap.
+
+    Parameters
+    ----------
+    meets : callable
+        ``meets(bits) -> bool``.
+    start : int
+        The first width tried (clamped to ``lo .. hi``).
+    lo : int
+    hi : int or None
+        The widest width tried (``None``: no limit; then some width must meet).
+
+    Returns
+    -------
+    int or None
+        ``None`` when no width up to ``hi`` meets.
+    """
+    bits = max(start, lo) if hi is None else min(max(start, lo), hi)
+    if meets(bits):
+        while bits > lo and meets(bits - 1):
+            bits -= 1
+        return bits
+    while hi is None or bits < hi:
+        bits += 1
+        if meets(bits):
+            return bits
+    return None
 
 
 # -- feasibility before searching ---------------------------------------------
@@ -269,8 +307,8 @@ def _precheck(scene, plan, reqs):
         if req.floor > req.threshold:
             cu = cubics[req.material]
             _, xs, step = input_floor(cu.n, cu.r, cu.l, f, req.metric)
-            wider = next((w for w in range(cfg.x.width + 1, MAX_INPUT_BITS + 1)
-                          if input_floor(cu.n, cu.r, cu.l, w - 1, req.metric)[0] <= req.threshold), None)
+            wider = fewest_bits(lambda w: input_floor(cu.n, cu.r, cu.l, w - 1, req.metric)[0] <= req.threshold,
+                                cfg.x.width + 1, lo=cfg.x.width + 1, hi=MAX_INPUT_BITS)
             fix = (f"input_bits >= {wider}" if wider is not None
                    else f"a budget >= {req.floor:.4g} (no input up to {MAX_INPUT_BITS} bits reaches it)")
             raise SceneError(f"{where}: the bound {req.threshold:.4g} is below the floor {req.floor:.4g} that "
@@ -287,7 +325,7 @@ class _Space:
         self.progress = progress
         self.cache = {}
         self.costs = {}
-        base = plan_scene(scene)
+        base = plan_widths(scene)
         self.cubics = base.cubics
         self.names = [name for name, _ in base.cubics]
         self.fast = True
@@ -303,7 +341,7 @@ class _Space:
 
     def plan_for(self, widths):
         s = self.scene_for(widths)
-        return self._fast_plan(s) if self.fast else plan_scene(s)
+        return self._fast_plan(s) if self.fast else plan_widths(s)
 
     def cost_of(self, p):
         """The cost key of widths ``p`` without measuring errors (``None`` if impossible)."""
@@ -511,19 +549,27 @@ def search(scene, cost, structures=None, progress=None):
     ------
     SceneError
         A scene :func:`~cubispec.model.scene.plan_widths` refuses at its own
-        widths (such as an input too narrow for a zone's codes: the search
-        never changes ``input_bits``), no budget, or an infeasible one (the
-        message names the material, the floor and the fix).
+        widths (such as an input with no code in a zone: the search never
+        changes ``input_bits``), no budget, a bound on a metric that is n/a
+        at the scene's input width (:func:`~cubispec.model.scene.undefined_metrics`),
+        or an infeasible budget (the message names the material, the floor and the fix).
     """
     # The scene's own plan first: a scene it refuses (too few input codes in
     # a zone, say) gets the refusal every other command gives it.
-    base_plan = plan_scene(scene)
-    terms = parse_budget(scene.budget or {})
-    if not terms:
+    base_plan = plan_widths(scene)
+    budget = scene.budget
+    if not budget:
         raise SceneError(f"{scene.path}: budget: the scene gives no [budget] bound")
+    # A zone with too few input codes leaves its metrics undefined (n/a): no
+    # widths can be shown to meet a bound on one.
+    for (name, cu), undefined in zip(base_plan.cubics, base_plan.undefined):
+        for metric in budget:
+            if metric in undefined:
+                raise SceneError(f"{scene.path}: budget.{metric}: material {name!r} (n = {cu.n:g}): the width search "
+                                 f"cannot meet a bound on {metric}, which is n/a: {undefined[metric]}")
     keys = searched_keys(DEFAULTS["datapath"])
     structures = tuple(STRUCTURES if structures is None else structures)
-    reqs = requirements(base_plan, terms)
+    reqs = requirements(base_plan, budget)
     _precheck(scene, base_plan, reqs)
 
     outcomes, best, failed = [], None, []
@@ -534,7 +580,7 @@ def search(scene, cost, structures=None, progress=None):
         s_scene = replace(scene, datapath={**scene.datapath, "structure": s})
         try:
             space = _Space(s_scene, keys, reqs, cost, progress)
-            cost(plan_scene(s_scene))          # can the RTL build (and cost) it at all?
+            cost(plan_widths(s_scene))          # can the RTL build (and cost) it at all?
         except ConfigError as e:
             outcomes.append([s, "unavailable", None, None, str(e)])
             continue
@@ -572,7 +618,7 @@ def search(scene, cost, structures=None, progress=None):
             o[4] = f"cheapest: cost {cost_key}"
     chosen = space(p)
     widths = dict(zip(keys, p))
-    plan = plan_scene(space.scene_for(widths))
+    plan = plan_widths(space.scene_for(widths))
     errors, digest = measure(plan)           # the certificate, from a fresh plan
     if digest != chosen["digest"]:
         raise AssertionError("the chosen configuration's outputs changed when re-planned")

@@ -59,7 +59,7 @@ from cubispec.model.baselines import exact, schlick
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
-from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
+from cubispec.model.metrics import code_errors, defined, dense_grid, interval_weights, zone_errors
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.targets import flow, parse_target
 from cubispec.tools.versions import versions
@@ -406,10 +406,12 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, pro
             continue
         if rid == "fixed-scene" and index not in fixed_cache:
             fixed_cache[index] = fixed_outputs(p.cfg, p.rom, index)
-        err = code_errors(p.cfg, p.rom, index, n, r, l)[0].as_dict()
+        undefined = p.undefined[index]        # n/a: a zone with too few input codes
+        err = defined(code_errors(p.cfg, p.rom, index, n, r, l)[0].as_dict(), undefined)
         path = golden_path(p.cfg)
         codes = p.rom.codes(index)
         rows.append({"id": rid, "label": label, "kind": "fixed", "structure": p.cfg.structure, "errors": err,
+                     "undefined": dict(undefined),
                      "grid": f"every input code ({p.cfg.x_sat.one + 1} codes)", "golden_path": path,
                      "pareto_error": err["total_abs"],
                      "widths": _widths_text(p.cfg), "datapath": p.cfg.describe(),
@@ -424,11 +426,12 @@ def material_section(plan, index, width_plans, fixed_cache, hardware, batch, pro
                   "on every input code by 'cubispec sim --exhaustive')")
     else:
         mine = measured["materials"][index]
-        hw_errors = dict(mine["measured"])
+        hw_errors = defined(mine["measured"], plan.undefined[index])
         source = ("errors measured on the output codes the simulated RTL delivered (exhaustive Verilator "
                   "proof), " + ("equal to the golden model's" if mine["equal"] else "NOT equal to the golden model's"))
     rows.append({"id": "hardware", "label": f"hardware unit ({hardware['clock_mhz']:g} MHz)", "kind": "hardware",
-                 "errors": hw_errors, "grid": scene_fixed["grid"], "errors_measured_on_rtl": measured is not None,
+                 "errors": hw_errors, "undefined": scene_fixed["undefined"], "grid": scene_fixed["grid"],
+                 "errors_measured_on_rtl": measured is not None,
                  **_timed(hardware["time_per_result_s"]), "pareto_error": hw_errors["total_abs"],
                  "latency_cycles": hardware["latency_cycles"], "latency_s": hardware["latency_s"],
                  "results_per_s": hardware["results_per_s"], "clock_mhz": hardware["clock_mhz"],
@@ -465,7 +468,7 @@ def time_section(sec, own, golden):
     return sec
 
 
-def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, budget=None,
+def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, allowance=None,
                  claims=True, stability=True, render=True, fmax=None, progress=None, structures=None,
                  measured=None, min_seconds=MIN_MEASUREMENT_S, formal=None, synth="cached"):
     """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
@@ -486,8 +489,10 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         median, least and greatest are kept).
     min_seconds : float
         The least time of one measurement (:func:`time_methods`).
-    budget : float, optional
-        The stability section's error budget (default 1e-3).
+    allowance : float, optional
+        The stability section's whole-range error allowed on top of each fit
+        (default: the scene's ``[budget] total_abs``, else 1e-3;
+        :func:`cubispec.analysis.stability.stability`).
     claims, stability, render : bool
         Include the paper's claims, the stability section, the rendered spheres.
     fmax : dict, optional
@@ -604,7 +609,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         report["render"] = rr
     if stability:
         from cubispec.analysis.stability import stability as run_stability
-        stab = run_stability(plan.scene, plan, budget, progress=progress)
+        stab = run_stability(plan.scene, plan, allowance, progress=progress)
         png = _plot_stability(stab)
         if png is not None:
             stab["plot"] = "stability"

@@ -129,7 +129,9 @@ def _material_html(sec, images):
     rows, classes = [], []
     for row in sec["rows"]:
         e = row["errors"] or {}
+        na = row.get("undefined") or {}
         notes = [row.get("note") or ""]
+        notes += [f"{k} n/a: {why}" for k, why in na.items() if k in ("epicentre_rel", "blooming_abs")]
         if row.get("widths"):
             notes.append(row["widths"])
         if row.get("time_note"):
@@ -139,8 +141,10 @@ def _material_html(sec, images):
                          f"{_time(row['latency_s'])}; clock: {row['clock_source']}")
         ties = [str(numbers.get(t, t)) for t in row.get("ties_with", [])]
         front = ("yes" if row.get("on_front") else "") + (f" (ties with #{', #'.join(ties)})" if ties else "")
-        rows.append([str(numbers.get(row["id"], "-")), _esc(row["label"]), _num(e.get("total_abs")), _pct(e.get("epicentre_rel")),
-                     _num(e.get("blooming_abs")), _num(e.get("mean_abs")), _time_spread(row),
+        rows.append([str(numbers.get(row["id"], "-")), _esc(row["label"]), _num(e.get("total_abs")),
+                     "n/a" if "epicentre_rel" in na else _pct(e.get("epicentre_rel")),
+                     "n/a" if "blooming_abs" in na else _num(e.get("blooming_abs")), _num(e.get("mean_abs")),
+                     _time_spread(row),
                      _esc(front), _esc(row.get("grid", "-")),
                      "<br>".join(_esc(s) for s in notes if s)])
         classes.append(" ".join(c for c in ("front" if row.get("on_front") else "",
@@ -153,14 +157,14 @@ def _material_html(sec, images):
     return "\n".join(parts)
 
 
-def _structures_cell(case, budget):
+def _structures_cell(case, allowance):
     parts = []
     for name, entry in case.get("structures", {}).items():
         chk = entry.get("wide_input", {})
         if not chk.get("ok"):
             parts.append(f"{_esc(name)}: <span class=\"bad\">{REFUSED}</span>")
             continue
-        ok = chk["quant_err"] <= budget
+        ok = chk["quant_err"] <= allowance
         parts.append(f"{_esc(name)}: <span class=\"{'good' if ok else 'bad'}\">{chk['quant_err']:.2g}</span>"
                      + (" (exact path)" if chk.get("int64") else ""))
     return "<br>".join(parts) or "-"
