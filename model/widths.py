@@ -104,8 +104,8 @@ class WidthChoice:
     Attributes
     ----------
     plan : Plan
-        The chosen unit, ready for ``hw/`` (its ``scene`` has the chosen
-        widths and structure in ``datapath``).
+        The chosen unit, ready for ``hw/`` (the ``datapath`` table of its
+        ``scene`` holds the chosen widths and the chosen structure).
     structure : str
     widths : dict
         The chosen value of every searched key.
