@@ -14,8 +14,9 @@ One function, :func:`unit_cost`, gives the cost facts that sweeps
 ``latency``
     clock cycles from input to output.
 
-The DSP rule (documented in ``docs/sweeps.md``): the default target's DSP
-block (:data:`DSP_SHAPE`, 18 x 18 *signed*) takes an unsigned operand of ``w``
+The DSP rule (documented in ``docs/sweeps.md``): the unit's target's DSP
+block (:func:`~cubispec.hw.schedule.dsp_shape`; the default target's,
+:data:`DSP_SHAPE`, is 18 x 18 *signed*) takes an unsigned operand of ``w``
 bits as ``w + 1`` bits (a zero sign bit) and a signed one as ``w``; a
 multiplier with operands of ``wa`` and ``wb`` such bits is tiled with
 ``ceil(wa / 18) * ceil(wb / 18)`` blocks
@@ -28,8 +29,12 @@ digits in adders, and its tiling in the others, where synthesis decides;
 ``const_multipliers`` says how many there are.
 """
 
+from cubispec.model.errors import ConfigError
 from cubispec.model.scene import Scene, SceneError, load_scene, plan
-from cubispec.tools.targets import default_target, dsp_modes
+from cubispec.model.unit import INFERRED
+from cubispec.tools.targets import default_target, dsp_modes, parse_target
+
+from .schedule import dsp_shape
 
 
 __all__ = ["DSP_SHAPE", "dsp18_blocks", "unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
@@ -58,7 +63,8 @@ def unit_cost(spec):
     muls = st.multipliers
     # The timed schedule builds a product by a constant from its signed digits
     # in adders (hw.schedule.Timed.mul): it needs no DSP block.
-    per = [0 if m.constant and spec.schedule == "timed" else dsp18_blocks(m.widths, m.signed) for m in muls]
+    shape = dsp_shape(spec)
+    per = [0 if m.constant and spec.schedule == "timed" else shape.blocks(m.widths, m.signed) for m in muls]
     return {
         "structure": cfg.structure,
         "multipliers": len(muls),
@@ -92,7 +98,9 @@ def plan_scene(scene, progress=None):
     Raises
     ------
     ConfigError
-        A bad scene (a ``hardware.dsp`` that no target provides included),
+        A bad scene (a ``hardware.dsp`` that no target provides, a
+        ``hardware.target`` that no family has, or the primitive of another
+        family than the target's, included),
         or a budget no widths meet (one line naming why).
     """
     if not isinstance(scene, Scene):
@@ -101,4 +109,11 @@ def plan_scene(scene, progress=None):
     if dsp not in dsp_modes():
         raise SceneError(f"{scene.path}: hardware.dsp: must be one of {', '.join(map(repr, dsp_modes()))}, "
                          f"not {dsp!r}")
+    try:
+        target, _ = parse_target(scene.hardware["target"])
+    except ConfigError as e:
+        raise SceneError(f"{scene.path}: {e}") from None
+    if dsp not in (INFERRED, target.family):
+        raise SceneError(f"{scene.path}: hardware.dsp: {dsp!r} is the primitive of another family than "
+                         f"hardware.target's {target.title}; must be {INFERRED!r} or {target.family!r}")
     return plan(scene, search_cost, progress=progress)

@@ -25,24 +25,12 @@ from dataclasses import dataclass
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 
 from ..model import structures
-from ..tools.targets import default_target, vendor_dsp
+from ..model.errors import ConfigError
+from ..tools.targets import parse_target, vendor_dsp
 from .arith import fit, round_to, round_window
 
-__all__ = ["LIMB", "SIGNED_LIMB", "Multiplier", "RegisterStage", "Staged", "Schedule", "Levels",
-           "Timed", "schedule_for", "register_name", "csd_digits"]
-
-LIMB = default_target().dsp.limb_bits
-"""Bits of an unsigned limb of an inferred multiplier operand in the timed
-schedule (:data:`SIGNED_LIMB` for a signed top limb): every partial product
-fits one DSP block of the default target
-(:attr:`~cubispec.tools.targets.base.DspShape.limb_bits`; 17 for an 18 x 18
-signed block). With a vendor primitive (``dsp = "<family>"``) a limb is
-:attr:`~cubispec.tools.targets.base.VendorDsp.limb_bits` unsigned or signed:
-the primitive's signedness inputs say which."""
-
-SIGNED_LIMB = default_target().dsp.signed_limb_bits
-"""Bits of a signed top limb of an inferred multiplier operand (18 for an
-18 x 18 signed block)."""
+__all__ = ["Multiplier", "RegisterStage", "Staged", "Schedule", "Levels",
+           "Timed", "dsp_shape", "schedule_for", "register_name", "csd_digits"]
 
 @dataclass(frozen=True)
 class Multiplier:
@@ -115,7 +103,7 @@ def _mod(value, n):
     return Cat(value, ext.replicate(n - len(value)))
 
 
-def _limbs(value, limb=LIMB, signed_limb=SIGNED_LIMB):
+def _limbs(value, limb, signed_limb):
     """``(limb, shift)`` pairs with ``value == sum(limb << shift)``: unsigned
     ``limb``-bit limbs and a top limb of the value's signedness (up to
     ``signed_limb`` bits when signed). A constant is one limb."""
@@ -390,22 +378,29 @@ class Levels(Schedule):
 class Timed(Schedule):
     """Timing-driven ranks: limb-split DSP products, one carry chain per rank.
 
-    ``dsp``: ``"inferred"`` registers each DSP's operands in fabric flip-flops
-    beside a ``*``, with :data:`LIMB`-bit limbs; a family's name makes each
-    limb product that family's primitive whose input registers hold them
+    Every partial product fits one DSP block of the unit's target
+    (``shape``, a :class:`~cubispec.tools.targets.base.DspShape`). ``dsp``:
+    ``"inferred"`` registers each DSP's operands in fabric flip-flops beside
+    a ``*``, with limbs of :attr:`~cubispec.tools.targets.base.DspShape.limb_bits`
+    unsigned (17 for an 18 x 18 signed block) and a signed top limb of
+    :attr:`~cubispec.tools.targets.base.DspShape.signed_limb_bits`; a
+    family's name makes each limb product that family's primitive whose
+    input registers hold them
     (:meth:`~cubispec.tools.targets.base.VendorDsp.product`; the vendor
     primitive when ``primitive``, else its Amaranth behaviour), with its
-    limbs, unsigned or signed (18 bits for the ``MULT18X18D``): fewer limb
-    products where an operand has 18 bits per limb, and so sometimes a
-    shorter adder tree. A ``dsp`` no family provides is a :class:`ValueError`.
+    limbs, unsigned or signed alike
+    (:attr:`~cubispec.tools.targets.base.VendorDsp.limb_bits`; the
+    primitive's signedness inputs say which): fewer limb products where an
+    operand has that many bits per limb, and so sometimes a shorter adder
+    tree. A ``dsp`` no family provides is a :class:`ValueError`.
     """
 
-    def __init__(self, m, structure, dsp="inferred", primitive=False):
+    def __init__(self, m, structure, shape, dsp="inferred", primitive=False):
         super().__init__(m, structure)
         self.dsp, self.primitive = dsp, primitive
         self.vendor = vendor_dsp(dsp)
         if self.vendor is None:
-            self.limb, self.signed_limb = LIMB, SIGNED_LIMB
+            self.limb, self.signed_limb = shape.limb_bits, shape.signed_limb_bits
         else:
             self.limb = self.signed_limb = self.vendor.limb_bits
         self.dsp_count = 0
@@ -510,10 +505,22 @@ def csd_digits(c):
     return out
 
 
+def dsp_shape(spec):
+    """The DSP block shape of the unit ``spec``'s target
+    (:attr:`~cubispec.model.unit.UnitSpec.target`; ``None``: the default
+    target's): what its timed schedule's limbs and its DSP cost follow."""
+    try:
+        return parse_target(spec.target)[0].dsp
+    except ConfigError as e:
+        # Scenes are checked when planned (hw.cost.plan_scene): a unit that
+        # gets here with an unknown target is a bug of its caller.
+        raise ValueError(str(e)) from None
+
+
 def schedule_for(spec, m, primitive=False):
     """The :class:`Schedule` of the unit ``spec`` (``spec.schedule``);
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, spec.cfg.structure, spec.dsp, primitive)
+        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive)
     return Levels(m, spec.cfg.structure, spec.multiplier_stages)

@@ -130,9 +130,11 @@ class Plan:
     @property
     def unit(self):
         """The :class:`~cubispec.model.unit.UnitSpec` of the scene: its
-        configuration, ROM, ``multiplier_stages`` and ``prune``, whole."""
-        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune, self.scene.hardware["user_bits"],
-                        self.scene.hardware["dsp"])
+        configuration, ROM, ``multiplier_stages``, ``prune``, user bits, DSP
+        form and target, whole."""
+        hw = self.scene.hardware
+        return UnitSpec(self.cfg, self.rom, self.multiplier_stages, self.prune, hw["user_bits"], hw["dsp"],
+                        hw["target"])
 
 
 def load_scene(path):

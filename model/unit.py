@@ -80,6 +80,13 @@ class UnitSpec:
         primitives with their input registers (only with the timed schedule,
         see :meth:`at_depth`). The outputs are the same either way; the
         latency may be a rank shorter with a primitive.
+    target : str or None
+        The FPGA the unit is built for, as a scene's ``[hardware] target``
+        (``"<family>-<device>"``); ``None``: the target registry's default
+        (``cubispec.tools.targets``). Its family's DSP block shape decides
+        the timed schedule's limbs and the DSP cost rule; which targets exist
+        is the registry's to say (here ``target`` is only checked to be a
+        string).
 
     The defaults are the scene file's (:data:`cubispec.model.scene.DEFAULTS`).
     """
@@ -90,6 +97,7 @@ class UnitSpec:
     prune: bool = True
     user_bits: int = 0
     dsp: str = INFERRED
+    target: str | None = None
 
     def __post_init__(self):
         # Every field comes from a checked scene or flag (model/scene.py,
@@ -118,6 +126,8 @@ class UnitSpec:
         if self.dsp != INFERRED and self.schedule != "timed":
             raise ValueError(f"dsp = {self.dsp!r} needs the timed schedule (multiplier_stages = {TIMED_STAGES}), "
                              f"not multiplier_stages = {k}")
+        if self.target is not None and not isinstance(self.target, str):
+            raise TypeError(f"target must be a string or None, not {self.target!r}")
 
     @property
     def schedule(self):

@@ -35,7 +35,10 @@ def test_require_spec_raises_type_error(spec):
     ({"prune": 1}, TypeError, "prune must be True or False"),
     ({"user_bits": 65}, ValueError, r"user_bits must be an integer in 0 \.\. 64, not 65"),
     ({"user_bits": "3"}, TypeError, "user_bits must be an integer"),
-    ({"dsp": "xilinx"}, ValueError, "dsp must be one of 'inferred', 'ecp5', not 'xilinx'"),
+    # Which families have a primitive is the target registry's to say, when the
+    # unit is built (tests/hw/test_mult18x18d.py); the model checks a name.
+    ({"dsp": "No Such"}, ValueError, "dsp must be 'inferred' or the name of an FPGA family, not 'No Such'"),
+    ({"target": 5}, TypeError, "target must be a string or None, not 5"),
     ({"dsp": "ecp5", "multiplier_stages": 2}, ValueError, "dsp = 'ecp5' needs the timed schedule"),
 ])
 def test_a_bad_unit_spec_is_a_bug_not_bad_input(spec, changes, kind, match):
