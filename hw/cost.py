@@ -30,7 +30,8 @@ digits in adders, and its tiling in the others, where synthesis decides;
 """
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.scene import Scene, SceneError, load_scene, plan
+from cubispec.model.scene import Scene, SceneError, announce_undefined, load_scene, plan
+from cubispec.model.widths import search
 from cubispec.model.unit import INFERRED
 from cubispec.tools.targets import default_target, dsp_modes, parse_target
 
@@ -116,4 +117,6 @@ def plan_scene(scene, progress=None):
     if dsp not in (INFERRED, target.family):
         raise SceneError(f"{scene.path}: hardware.dsp: {dsp!r} is the primitive of another family than "
                          f"hardware.target's {target.title}; must be {INFERRED!r} or {target.family!r}")
-    return plan(scene, search_cost, progress=progress)
+    if scene.budget:
+        return announce_undefined(search(scene, search_cost, progress=progress).plan, progress)
+    return plan(scene, progress=progress)

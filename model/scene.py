@@ -23,7 +23,7 @@ from .unit import INFERRED, MAX_USER_BITS, TIMED_STAGES, UnitSpec, is_dsp_name
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
            "output_format", "DEFAULTS", "MAX_INPUT_BITS", "MIN_ZONE_CODES", "zone_codes", "check_zone_codes",
-           "undefined_metrics", "undefined_lines"]
+           "undefined_metrics", "undefined_lines", "announce_undefined"]
 
 
 class SceneError(ConfigError):
@@ -416,28 +416,29 @@ def check_zone_codes(scene, cubics):
                          f"to mean something, not {counts[zone]} at input_bits = {bits}; fix: input_bits >= {need}")
 
 
-def plan(scene, cost=None, progress=None):
-    """Fit, size and quantize a scene: a :class:`Plan`, or a :class:`SceneError`.
+def plan(scene, progress=None):
+    """Fit, size and quantize a scene at its own widths: a :class:`Plan`, or
+    a :class:`SceneError`.
 
-    A scene with a ``[budget]`` gets the cheapest widths and structure that
-    meet it (:func:`cubispec.model.widths.search`), by ``cost``: the cost of
-    a plan's circuit, which only ``hw/`` knows. Without ``cost`` such a scene
-    is refused; :func:`cubispec.hw.cost.plan_scene` passes the circuit's.
+    A scene with a ``[budget]`` is refused: the cheapest widths and structure
+    that meet it are chosen by the cost of a plan's circuit, which only
+    ``hw/`` knows (:func:`cubispec.hw.cost.plan_scene` plans every scene).
     ``progress`` also gets, once, a line per zone metric that is n/a
-    (:func:`undefined_lines`).
+    (:func:`announce_undefined`).
     """
-    if not scene.budget:
-        p = plan_widths(scene)
-    elif cost is None:
+    if scene.budget:
         raise SceneError(f"{scene.path}: [budget]: choosing widths for a budget needs the circuit's cost; "
                          "plan the scene with cubispec.hw.cost.plan_scene")
-    else:
-        from .widths import search
-        p = search(scene, cost, progress=progress).plan
+    return announce_undefined(plan_widths(scene), progress)
+
+
+def announce_undefined(plan, progress):
+    """``plan``, after giving ``progress`` (``None``: silent) each of its
+    :func:`undefined_lines`: what every planner says once."""
     if progress is not None:
-        for line in undefined_lines(p):
+        for line in undefined_lines(plan):
             progress(line)
-    return p
+    return plan
 
 
 def plan_widths(scene):

@@ -123,11 +123,10 @@ def test_chosen_structure_is_the_cheapest_feasible(choice):
 
 def test_plan_honours_the_budget(choice):
     """Every way of planning a scene with a budget gets the search's widths:
-    the hw planner, model's plan given the cost, and (without a cost) a
-    one-line refusal, never the default widths."""
+    the hw planner does; model's plan, which has no circuit cost, refuses in
+    one line, never giving the default widths."""
     p = plan_scene(_scene(BUDGET))
     assert p.cfg == choice.plan.cfg and p.rom == choice.plan.rom
-    assert plan(_scene(BUDGET), search_cost).cfg == choice.plan.cfg
     with pytest.raises(SceneError, match=r"\[budget\].*plan_scene"):
         plan(_scene(BUDGET))
     plain = _scene("")
