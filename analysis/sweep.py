@@ -303,7 +303,7 @@ def grid(scene_path, varies, progress=None):
 
 # -- one point ------------------------------------------------------------------
 def _synth_columns(plan, seeds):
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     from cubispec.hw.verilog import verilog_text
     res = synthesize(verilog_text(plan.unit), "specular", target=plan.scene.hardware["target"], seeds=seeds,
                      clock_mhz=plan.scene.hardware["clock_mhz"], latency=pipeline(plan.unit).latency)

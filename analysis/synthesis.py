@@ -65,7 +65,7 @@ def choose_depth(fmax_by_depth, register_bits_by_depth, clock_mhz):
 
 def unit_verilog(spec):
     """The Verilog text and the latency of the unit ``spec``, whole."""
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     from cubispec.hw.verilog import verilog_text
     return verilog_text(spec), pipeline(spec).latency
 

@@ -1,4 +1,4 @@
-"""What a unit costs, from the structure the RTL builds (``hw/unit.py``).
+"""What a unit costs, from the pipeline the RTL builds (``hw/pipeline.py``).
 
 One function, :func:`unit_cost`, gives the cost facts that sweeps
 (``analysis/sweep.py``) and the width search (``analysis/widths.py``) compare:
@@ -30,6 +30,7 @@ digits in adders, and its tiling in the others, where synthesis decides;
 
 from cubispec.model.scene import Scene, SceneError, load_scene, plan
 from cubispec.tools.targets import default_target, dsp_modes
+from cubispec.hw.pipeline import pipeline
 
 
 __all__ = ["DSP_SHAPE", "dsp18_blocks", "unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
@@ -50,9 +51,8 @@ def dsp18_blocks(widths, signed):
 
 def unit_cost(spec):
     """The cost facts of the unit ``spec`` (a :class:`~cubispec.model.unit.UnitSpec`),
-    a dictionary with stable keys, from :func:`cubispec.hw.unit.pipeline`.
+    a dictionary with stable keys, from :func:`cubispec.hw.pipeline.pipeline`.
     An assertion of the RTL is a bug of cubispec and surfaces as one."""
-    from cubispec.hw.unit import pipeline
     st = pipeline(spec)
     cfg = spec.cfg
     muls = st.multipliers

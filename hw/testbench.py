@@ -28,7 +28,7 @@ import numpy as np
 from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.unit import require_spec
-from .unit import material_width, pipeline
+from .pipeline import material_width, pipeline
 from .vendor import sim_models
 from .verilog import TOP, check_name, check_ports, file_names, port_table, tdata_layout
 

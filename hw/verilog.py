@@ -30,7 +30,7 @@ from ..model.errors import ConfigError
 from ..tools.files import replace_dir
 from ..tools.versions import versions
 from .vendor import sim_models
-from .unit import UnitPorts, build_unit, material_width, pipeline
+from .pipeline import UnitPorts, build_unit, material_width, pipeline
 
 __all__ = ["TOP", "VERILOG_NAME", "MANIFEST_NAME", "GENERATOR", "MANIFEST_VERSION", "PORTS", "AXIS_PORTS",
            "PORT_STYLES", "check_name", "check_ports", "file_names", "tdata_layout", "port_table", "verilog_text", "manifest",
@@ -360,7 +360,7 @@ def _axis_ports(spec, st):
 def port_table(spec, ports="native", st=None):
     """``{port: {direction, width, role, ...}}`` of the unit ``spec`` in the
     port style ``ports``, in header order: the manifest's ``ports`` (``st``:
-    the unit's :class:`~cubispec.hw.unit.Pipeline`, when the caller has it)."""
+    the unit's :class:`~cubispec.hw.pipeline.Pipeline`, when the caller has it)."""
     st = pipeline(spec) if st is None else st
     return (_native_ports if check_ports(ports) == "native" else _axis_ports)(spec, st)
 

@@ -37,7 +37,7 @@ by at least :data:`~cubispec.report.front.TIME_RESOLUTION` in the medians
 exact time, which does not drift with the machine)
 (:func:`~cubispec.report.front.pareto_front`); else the two tie. The hardware
 row is a pipelined unit with one result per clock: time per result
-``1 / clock``, latency in cycles from ``hw.unit.pipeline``. The clock is the
+``1 / clock``, latency in cycles from ``hw.pipeline.pipeline``. The clock is the
 measured median Fmax of this unit (``cubispec report`` synthesises it, with
 the cache of ``tools/targets/flow.py``, on the scene's target, whose result for the same unit and tools is
 reused whatever seeds made it), or the one ``--fmax`` / ``--synth-json``
@@ -307,7 +307,7 @@ def _time_note(path, t):
 
 def _hardware(plan, fmax=None):
     """Latency, clock and throughput of the RTL unit."""
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     st = pipeline(plan.unit)
     clock = float(plan.scene.hardware["clock_mhz"])
     source = ("assumed from the scene's hardware.clock_mhz, not measured: no synthesis of this unit was run "
@@ -337,7 +337,7 @@ def _scene_target(plan):
 
 def _unit_synthesis(plan, cached_only, progress=None):
     from cubispec.hw.cost import unit_cost
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     from cubispec.hw.verilog import verilog_text
     res = flow.synthesize(verilog_text(plan.unit), "specular", target=_scene_target(plan),
                           clock_mhz=plan.scene.hardware["clock_mhz"], cached_only=cached_only,

@@ -19,7 +19,7 @@ other structure. Per unit:
     2 x CCU2C + FF, a CCU2C carry cell being two LUT4s and their carry), or
     ``None`` without a synthesis;
 ``latency``
-    clock cycles from input to output (:func:`cubispec.hw.unit.pipeline`).
+    clock cycles from input to output (:func:`cubispec.hw.pipeline.pipeline`).
 
 Resources come from Yosys alone (:func:`cubispec.tools.targets.flow.unit_resources`):
 they do not depend on the placement seed, so no unit but the scene's is placed

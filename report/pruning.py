@@ -1,6 +1,6 @@
 """Evidence for pruning: the generic unit and the pruned one, synthesised.
 
-``SpecularUnit(prune=True)`` (``hw/unit.py``) leaves out what a scene's
+``SpecularUnit(prune=True)`` (its plan is ``hw/pipeline.py``) leaves out what a scene's
 configuration and ROM prove can never change an output: the cutoff
 comparator, the clamp's sides, ROM fields that are the same for every
 material, the square of an ``exact`` unit whose materials are all ``n = 1``.
@@ -117,7 +117,7 @@ def synth_stat(verilog, top="specular"):
 
 def run_case(case, progress=None):
     """``(generic, pruned)`` :class:`Synth` of one :class:`Case`."""
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     from cubispec.hw.verilog import verilog_text
     from cubispec.model.scene import parse_scene, plan
     p = plan(parse_scene(case.scene, f"{case.name}.toml"))

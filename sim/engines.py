@@ -123,7 +123,8 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         Verilator build was cached).
     """
     _check_args(spec, engine, vectors)
-    from ..hw.unit import SpecularUnit, pipeline
+    from ..hw.pipeline import pipeline
+    from ..hw.unit import SpecularUnit
 
     cfg, rom = spec.cfg, spec.rom
     t_build = time.perf_counter()

@@ -265,7 +265,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
         and the rest of what :func:`~cubispec.sim.engines.simulate` reports,
         are its to add.
     """
-    from ..hw.unit import pipeline
+    from ..hw.pipeline import pipeline
     from ..hw.vendor import with_sim_model
     from ..hw.verilog import verilog_text
     if workers is None:

@@ -9,7 +9,7 @@ import pytest
 
 from cubispec.analysis import sweep
 from cubispec.cli.main import main as cli_main
-from cubispec.hw.unit import pipeline
+from cubispec.hw.pipeline import pipeline
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate
 from cubispec.model.scene import parse_scene, plan

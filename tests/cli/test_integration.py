@@ -11,7 +11,7 @@ from amaranth.hdl import Fragment
 
 from cubispec.cli.main import build_parser
 from cubispec.hw.cost import plan_scene
-from cubispec.hw.unit import pipeline
+from cubispec.hw.pipeline import pipeline
 from cubispec.model.scene import load_scene, plan
 from util import run_main
 

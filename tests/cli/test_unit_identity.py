@@ -11,7 +11,7 @@ from cubispec.analysis import synthesis
 from cubispec.report import build as rep
 from cubispec.tools.targets import flow
 from cubispec.hw.cost import unit_cost
-from cubispec.hw.unit import pipeline
+from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import verilog_text
 from cubispec.model.scene import parse_scene, plan
 from cubispec.model.unit import UnitSpec

@@ -5,7 +5,7 @@ from math import ceil
 import pytest
 
 from cubispec.hw.cost import dsp18_blocks, unit_cost
-from cubispec.hw.unit import pipeline
+from cubispec.hw.pipeline import pipeline
 from cubispec.model.scene import parse_scene, plan
 
 

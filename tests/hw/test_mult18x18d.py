@@ -16,7 +16,8 @@ import subprocess
 import pytest
 
 from cubispec.hw.cost import unit_cost
-from cubispec.hw.unit import SpecularUnit, pipeline
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.unit import SpecularUnit
 from cubispec.hw.verilog import emit, manifest, verilog_text
 from cubispec.model.datapath import DatapathConfig
 from cubispec.model.errors import ConfigError

@@ -17,7 +17,8 @@ from amaranth.lib import data, stream, wiring
 from amaranth.sim import Simulator
 
 from cubispec.hw.arith import clamp, round_to, round_window, shift_round
-from cubispec.hw.unit import SpecularUnit, material_width
+from cubispec.hw.pipeline import material_width
+from cubispec.hw.unit import SpecularUnit
 from cubispec.model.cubic import Cubic
 from cubispec.model.datapath import DatapathConfig, Step
 from cubispec.model.errors import ConfigError
@@ -396,7 +397,7 @@ def test_csd_digits_are_signed_nonadjacent_and_exact():
 def test_constant_coefficients_at_depth_4_random_stalls(structure_name):
     """One material: the coefficients are constants, and the timed schedule
     builds their products from signed digits in an adder tree (no DSP)."""
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     cfg, rom = scene(["n45"], DatapathConfig(structure=structure_name))
     spec = UnitSpec(cfg, rom, 4)
     consts = [m for m in pipeline(spec).multipliers if m.constant]

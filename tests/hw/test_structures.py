@@ -26,7 +26,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cubispec.hw.unit import SpecularUnit, pipeline
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.unit import SpecularUnit
 from cubispec.hw.verilog import VERILOG_NAME, emit, manifest, ports_of, verilog_text
 from cubispec.model.datapath import ALL_STRUCTURES, STRUCTURES, DatapathConfig, Step
 from cubispec.model.errors import ConfigError

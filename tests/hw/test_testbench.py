@@ -14,7 +14,7 @@ import pytest
 
 from cubispec.hw.testbench import TESTBENCH_NAME, VECTORS_NAME, stimulus, template_name
 from cubispec.hw.testbench import testbench_files as bench_files   # not collected as a test
-from cubispec.hw.unit import material_width
+from cubispec.hw.pipeline import material_width
 from cubispec.hw.verilog import emit
 from cubispec.model.golden import evaluate_exact
 from cubispec.model.scene import parse_scene, plan

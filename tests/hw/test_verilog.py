@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from cubispec.hw.unit import pipeline
+from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import (GENERATOR, MANIFEST_NAME, PORTS, TOP, VERILOG_NAME, emit, manifest,
                                  ports_of, verilog_text)
 from cubispec.model.cubic import Cubic

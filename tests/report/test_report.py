@@ -200,7 +200,7 @@ def test_json_agrees_with_the_model(run, small_plan):
         hw = _row(sec, "hardware")
         assert hw["errors"] == fixed["errors"]
         assert hw["time_per_eval_s"] == pytest.approx(1 / (data["hardware"]["clock_mhz"] * 1e6))
-        from cubispec.hw.unit import pipeline
+        from cubispec.hw.pipeline import pipeline
         assert hw["latency_cycles"] == pipeline(UnitSpec(small_plan.cfg, small_plan.rom, 1)).latency
         # the exact row is the reference: zero error
         assert _row(sec, "exact")["errors"]["total_abs"] == 0.0
@@ -365,7 +365,7 @@ def _exact_front(points, axis):
 
 
 def test_the_cost_chart_gives_each_width_set_its_measured_cost_and_error(run):
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     data = run["json"]
     cost = data["cost"]
     by_id = {p["id"]: p for p in cost["points"]}

@@ -19,7 +19,7 @@ from cubispec.sim.cocotb_bench import ANGLE_STEPS, cocotb_stimulus, run_cocotb
 from cubispec.sim.engines import expected_codes
 from cubispec.model.golden import evaluate_exact
 from cubispec.model.unit import UnitSpec
-from cubispec.hw.unit import pipeline
+from cubispec.hw.pipeline import pipeline
 
 BENCH_TESTS = {"stream_random_handshake", "full_throughput", "reset_flushes_pipeline", "angle_sweep"}
 

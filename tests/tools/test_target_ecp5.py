@@ -46,7 +46,7 @@ def tiny_run(tmp_path_factory):
 
 
 def test_tiny_scene_end_to_end(tiny_run):
-    from cubispec.hw.unit import pipeline
+    from cubispec.hw.pipeline import pipeline
     p, _, out, messages = tiny_run
     u, b = out["unit"], out["baseline"]
     unit = pipeline(p.unit)
