@@ -8,6 +8,8 @@ Bitwuzla's own parser, and flushes the answer before reading on.
 
 import sys
 
+import bitwuzla
+
 __all__ = ["main"]
 
 
@@ -38,7 +40,6 @@ def main(argv=None):
         # smtbmc looks for this option in the help to choose how to call the solver.
         print("usage: bitwuzla --lang smt2 (SMT-LIB 2 on stdin; cubispec's wrapper of the bitwuzla package)")
         return 0
-    import bitwuzla
     options = bitwuzla.Options()
     options.set(bitwuzla.Option.PRODUCE_MODELS, True)
     parser = bitwuzla.Parser(bitwuzla.TermManager(), options)

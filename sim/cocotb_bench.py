@@ -46,13 +46,20 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from xml.etree import ElementTree
 
 import cocotb
+import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, ReadOnly
+from cocotb_tools.check_results import get_results
+from cocotb_tools.runner import get_runner
 
+from ..model.golden import output_codes
+from ..model.metrics import cos_power_bound
 from ..tools.files import cache_root, content_key, parts_key
-from .stream import StreamChecker
+from .stream import StreamChecker, random_stimulus
+from .toolchain import verilator_env, verilator_version
 
 __all__ = ["DATA_ENV", "REPORT_ENV", "CocotbResult", "run_cocotb"]
 
@@ -358,8 +365,6 @@ def _environment(env):
 
 
 def _failures(xml_path):
-    from xml.etree import ElementTree
-
     out = {}
     if not Path(xml_path).is_file():
         return out
@@ -371,8 +376,6 @@ def _failures(xml_path):
 
 
 def _runtime_archive(cache_dir, waves):
-    from .toolchain import verilator_version
-
     key = content_key(" ".join((verilator_version(), *COCOTB_MAKE_OPTIONS, str(bool(waves)))).encode(), 16)
     return cache_dir / f"runtime-{key}" / "libverilated_cocotb.a"
 
@@ -425,8 +428,6 @@ def _build(runner, sources, build_dir, cache_dir, build_args, waves, log_file):
 
 def cocotb_stimulus(cfg, rom, vectors=2000, seed=0):
     """The bench's ``(material, x)``: every material's edge codes, then ``vectors`` random ones."""
-    from .stream import random_stimulus
-
     return random_stimulus(cfg, rom, vectors, seed, edges=True)
 
 
@@ -439,11 +440,6 @@ def angle_sweep_data(spec, bounds=None, steps=ANGLE_STEPS):
     ``steps + 1`` angles from 0 to 90 degrees, ``x = cos(gamma)`` rounded to
     the nearest input code, the golden codes, and the error budget of each
     material (:func:`cubispec.model.metrics.cos_power_bound`, or ``bounds``)."""
-    import numpy as np
-
-    from ..model.golden import output_codes
-    from ..model.metrics import cos_power_bound
-
     cfg, rom = spec.cfg, spec.rom
     one, xf = cfg.x_sat.one, cfg.x.frac_bits
     gamma = np.linspace(0.0, 90.0, steps + 1)
@@ -499,13 +495,11 @@ def run_cocotb(spec, *, vectors=2000, seed=0, work_dir=None, cache_dir=None,
         ``passed`` is false if any cocotb test failed or the simulator did
         not finish.
     """
-    import numpy as np
-    from cocotb_tools.check_results import get_results
-    from cocotb_tools.runner import get_runner
-
+    # Not at module top: the simulator imports this module as its cocotb test
+    # module, where Amaranth (through hw.verilog and sim.engines) would only
+    # add 0.2 s to every run.
     from ..hw.verilog import emit
     from .engines import expected_codes
-    from .toolchain import verilator_env, verilator_version
 
     cache_dir = cache_root() / "cocotb" if cache_dir is None else Path(cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)

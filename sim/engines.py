@@ -21,11 +21,19 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from amaranth.hdl import ClockDomain, Elaboratable, Module
+from amaranth.sim import Simulator
 
 from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.unit import require_spec
+from ..hw.pipeline import pipeline
+from ..hw.unit import SpecularUnit
+from ..hw.vendor import with_sim_model
+from ..hw.verilog import verilog_text
+from .proof import prove
 from .stream import StreamChecker, random_stimulus
+from .verilator import build_harness, run_harness
 
 __all__ = ["ENGINES", "expected_codes", "exhaustive_stimulus", "simulate"]
 
@@ -123,8 +131,6 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         Verilator build was cached).
     """
     _check_args(spec, engine, vectors)
-    from ..hw.pipeline import pipeline
-    from ..hw.unit import SpecularUnit
 
     cfg, rom = spec.cfg, spec.rom
     t_build = time.perf_counter()
@@ -137,7 +143,6 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
         if expected is not None:
             raise ValueError("an exhaustive Verilator proof computes its expected codes range by range; "
                              "give golden_rom instead of expected")
-        from .proof import prove
         res = prove(spec, zones, seed=seed, ready_prob=ready_prob, valid_prob=valid_prob, reset_at=reset_at,
                     golden_rom=golden_rom, vcd=vcd, workers=workers, scheduler=scheduler, counter=counter,
                     cache_dir=cache_dir)
@@ -179,10 +184,6 @@ def simulate(spec, engine="verilator", exhaustive=True, vectors=10_000, seed=0, 
 
 def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at,
                    cache_dir, counter, t_build):
-    from ..hw.vendor import with_sim_model
-    from ..hw.verilog import verilog_text
-    from .verilator import build_harness, run_harness
-
     if any(int(v) < 0 or int(v) >= 1 << 64 for v in (np.min(expected), np.max(expected))):
         raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
     with tempfile.TemporaryDirectory(prefix="cubispec-v-") as tmp:
@@ -199,9 +200,6 @@ def _run_verilator(spec, latency, material, x, expected, *, seed, vcd, ready_pro
 
 def _run_amaranth(unit, material, x, expected, *, seed, vcd, ready_prob, valid_prob, reset_at, counter,
                   t_build, reset_cycles=2, stall_limit=100_000):
-    from amaranth.hdl import ClockDomain, Elaboratable, Module
-    from amaranth.sim import Simulator
-
     class Top(Elaboratable):
         """The unit with its `sync` domain made explicit, so that the bench can drive reset."""
 

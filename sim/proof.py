@@ -33,6 +33,7 @@ from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.metrics import SUM_BLOCK, ZoneAccumulator
 from .result import SimResult
+from .verilator import build_harness, run_harness
 
 __all__ = ["RANGE_VECTORS", "ProofJob", "code_ranges", "run_range", "prove"]
 
@@ -117,7 +118,6 @@ _BINARIES = {}
 
 
 def _binary(job, trace):
-    from .verilator import build_harness
     key = (job.verilog, trace, job.cache_dir)
     if key not in _BINARIES:
         with tempfile.TemporaryDirectory(prefix="cubispec-proof-") as tmp:
@@ -144,7 +144,6 @@ def run_range(job, index, lo, hi, first_vector=0):
         accumulators of the range's codes ``<= 1.0`` (``None`` when the run
         did not deliver every vector or the job measures nothing).
     """
-    from .verilator import run_harness
     spec = job.spec
     cfg, nm = spec.cfg, len(spec.rom)
     codes = np.arange(lo, hi, dtype=np.int64)
@@ -199,6 +198,7 @@ def _pool(workers, scheduler):
     ``None`` when the ranges run in this process."""
     if scheduler is not None:
         try:
+            # Dask is optional (a dev extra; 0.35 s to import): only --scheduler needs it.
             from distributed import Client
         except ImportError:
             raise ConfigError("--scheduler needs Dask's distributed package (pip install distributed)") from None
@@ -218,7 +218,7 @@ def _pool(workers, scheduler):
 
 
 def _dask_done(futures):
-    from distributed import as_completed as dask_completed
+    from distributed import as_completed as dask_completed  # optional, as in _pool
     return dask_completed(futures)
 
 
@@ -265,6 +265,10 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
         and the rest of what :func:`~cubispec.sim.engines.simulate` reports,
         are its to add.
     """
+    # Not at module top: the workers import this module for run_range (the
+    # forkserver preloads it, Dask workers unpickle it) and need neither
+    # Amaranth nor the Verilog writer (0.2 s and 9 MB more per worker; their
+    # memory is what docs/proof.md measures).
     from ..hw.pipeline import pipeline
     from ..hw.vendor import with_sim_model
     from ..hw.verilog import verilog_text

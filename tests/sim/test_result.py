@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from cubispec.cli.sim import report_sim, run_sim
-from cubispec.hw.mult18x18d import with_sim_model
+from cubispec.hw.vendor import with_sim_model
 from cubispec.hw.verilog import verilog_text
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
