@@ -29,9 +29,15 @@ import re
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
+from cubispec.model.scene import DEFAULTS, STEP_NAMES, load_scene, parse_scene, plan as make_plan
 from cubispec.model.unit import dsp_at
 from cubispec.tools.targets import RESOURCE_KEYS
 from cubispec.tools.targets.flow import synthesize
+from cubispec.hw.cost import unit_cost
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.verilog import verilog_text
+from cubispec.analysis.measure import material_rows
+from cubispec.analysis.widths import formats_of
 
 __all__ = ["MAX_POINTS", "COLUMNS", "SYNTH_COLUMNS", "PARAMETERS", "parse_vary", "toml_text", "grid", "sweep_point", "run_sweep", "csv_text", "plot_width", "plot_cost"]
 
@@ -69,7 +75,6 @@ SYNTH_COLUMNS = (*(f"synth_{key}" for key in RESOURCE_KEYS), "synth_fmax_mhz", "
 
 def _parameters():
     """``{name: (where, key, kind)}`` of every parameter ``--vary`` takes."""
-    from cubispec.model.scene import DEFAULTS, STEP_NAMES
     params = {}
     for key, default in DEFAULTS["datapath"].items():
         if isinstance(default, dict):
@@ -211,7 +216,6 @@ def _raw_scene(path):
     """The scene file as TOML data, once it has passed as a scene whole: a
     bad scene is refused with its own key and reason (an unknown key, a
     ``[datapath]`` that is not a table, a NaN), not as a grid point's."""
-    from cubispec.model.scene import load_scene
     load_scene(path)
     return tomllib.loads(Path(path).read_bytes().decode("utf-8"))
 
@@ -239,9 +243,8 @@ def _apply(raw, assignment, params):
 
 
 def _plan_point(raw, path, assignment, params):
-    from cubispec.model.scene import parse_scene, plan
     text = toml_text(_apply(raw, assignment, params))
-    return plan(parse_scene(text, str(path)))
+    return make_plan(parse_scene(text, str(path)))
 
 
 def point_text(assignment):
@@ -303,8 +306,6 @@ def grid(scene_path, varies, progress=None):
 
 # -- one point ------------------------------------------------------------------
 def _synth_columns(plan, seeds):
-    from cubispec.hw.pipeline import pipeline
-    from cubispec.hw.verilog import verilog_text
     res = synthesize(verilog_text(plan.unit), "specular", target=plan.scene.hardware["target"], seeds=seeds,
                      clock_mhz=plan.scene.hardware["clock_mhz"], latency=pipeline(plan.unit).latency)
     cols = {f"synth_{key}": res.resources[key] for key in RESOURCE_KEYS}
@@ -317,12 +318,9 @@ def sweep_point(index, assignment, plan, synth_seeds=None):
     a worker process (or a Dask worker): it only needs the arguments. With
     ``synth_seeds``, the point's unit is also synthesised (cached by
     ``tools/targets/flow.py``) and :data:`SYNTH_COLUMNS` are filled."""
-    from cubispec.hw.cost import unit_cost
-    from cubispec.analysis.measure import material_rows
     cfg = plan.cfg
     cost = unit_cost(plan.unit)
     cost["multiplier_stages"] = plan.multiplier_stages
-    from cubispec.analysis.widths import formats_of
     has = formats_of(cfg)       # the steps this structure has; the others stay empty
     formats = {"structure": cfg.structure, **{k: has.get(k, "") for k in FORMAT_COLUMNS[1:]}}
     synth = _synth_columns(plan, synth_seeds) if synth_seeds else {}
@@ -346,6 +344,8 @@ def _run_local(points, jobs, progress, synth_seeds=None):
             results[i] = sweep_point(i, assignment, plan, synth_seeds)
             progress(len(results))
         return results
+    # The process pool (multiprocessing, logging: about 8 ms) only for jobs > 1,
+    # not on the start of every command (cli/main imports this module).
     from concurrent.futures import ProcessPoolExecutor, as_completed
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(sweep_point, i, a, p, synth_seeds): i for i, (a, p) in enumerate(points)}
@@ -357,6 +357,7 @@ def _run_local(points, jobs, progress, synth_seeds=None):
 
 def _run_dask(points, address, progress, synth_seeds=None):
     try:
+        # Dask is optional (a dev extra; 0.35 s to import): only --scheduler needs it.
         from distributed import Client
     except ImportError:
         raise ConfigError("--scheduler needs the 'distributed' package (pip install dask distributed)") from None
@@ -419,6 +420,7 @@ def csv_text(rows, names):
 
 
 def _figure(ncols, width=5.2, height=4.0):
+    # matplotlib (about 0.45 s) only when a plot is drawn: every command imports this module (cli/main).
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     fig = Figure(figsize=(width * ncols, height), dpi=100, layout="constrained")

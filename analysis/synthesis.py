@@ -11,6 +11,9 @@ from cubispec.tools.targets import default_target, dsp_modes, parse_target
 from cubispec.tools.targets.flow import TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.output import progress as _progress
+from cubispec.hw.cost import plan_scene, unit_cost
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.verilog import verilog_text
 
 __all__ = ["DepthChoice", "choose_depth", "scene_target", "synth_scene", "scene_report", "MATRIX",
            "matrix_scenes", "matrix_unit", "synth_matrix"]
@@ -65,8 +68,6 @@ def choose_depth(fmax_by_depth, register_bits_by_depth, clock_mhz):
 
 def unit_verilog(spec):
     """The Verilog text and the latency of the unit ``spec``, whole."""
-    from cubispec.hw.pipeline import pipeline
-    from cubispec.hw.verilog import verilog_text
     return verilog_text(spec), pipeline(spec).latency
 
 
@@ -139,7 +140,6 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
         stages = depths[0]
     base = synthesize_baseline(**opts) if baseline else None
     unit = tried[stages]
-    from cubispec.hw.cost import unit_cost
     return {"unit": unit, "stages": stages, "tried": tried, "choice": choice, "baseline": base,
             "ratio": unit.fmax_mhz / base.fmax_mhz if base else None,
             "dsp18_needed": unit_cost(spec.at_depth(stages))["dsp18"]}
@@ -191,7 +191,6 @@ def _matrix_row(job):
     ``progress``: ``None`` or, in a worker process (which a caller's callable
     cannot reach), ``True`` for :func:`cubispec.tools.output.progress`."""
     path, seeds, cache_dir, target, dsp, progress = job
-    from cubispec.hw.cost import plan_scene
     plan = plan_scene(path)
     unit = matrix_unit(plan, dsp)
     name = Path(path).stem
@@ -224,6 +223,8 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
         multiplier's median, resources, ``dsp18_needed``, latency and critical
         path) and ``worst`` (the row of the lowest ratio).
     """
+    # The process pool (multiprocessing, logging: about 8 ms) only here, not
+    # on the start of every command (cli/main imports this module).
     from concurrent.futures import ProcessPoolExecutor
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")

@@ -18,6 +18,8 @@ __all__ = ["choose", "formats_of"]
 
 def choose(scene, progress=None):
     """:func:`cubispec.model.widths.search` with the RTL's cost."""
+    # Not at module top: cli/main imports every command, and the search adds
+    # about 8 ms to the start of each; only `widths` (and a [budget]) runs it.
     from cubispec.model.widths import search
     return search(scene, search_cost, progress=progress)
 
