@@ -48,6 +48,8 @@ hardware number is labelled assumed.
 import io
 import json
 import math
+import os
+import platform
 import statistics
 import time
 from dataclasses import replace
@@ -56,16 +58,25 @@ from pathlib import Path
 import numpy as np
 
 from cubispec.model.baselines import exact, schlick
+from cubispec.model.datapath import STRUCTURES
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
 from cubispec.model.metrics import code_errors, dense_grid, interval_weights, zone_errors
+from cubispec.model.scene import MAX_BITS, plan as make_plan
 from cubispec.tools.output import jsonable, quiet as _quiet
 from cubispec.tools.targets import flow, parse_target
 from cubispec.tools.versions import versions
+from cubispec.hw.cost import unit_cost
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.verilog import verilog_text
+from cubispec.analysis.claims import paper_claims
+from cubispec.analysis.stability import planned_widths, stability as run_stability
+from cubispec.report.cost import unit_costs
 from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, pareto_front
 from cubispec.report.html import image_entries, render_html
 from cubispec.report.plots import _plot_cost, _plot_curves, _plot_errors, _plot_pareto, _plot_stability
+from cubispec.report.render import render_scene
 
 __all__ = ["DEFAULT_DELTAS", "BATCH_LOG2", "REPEATS", "MIN_MEASUREMENT_S", "ERROR_KEYS", "fixed_outputs",
            "time_methods", "time_section", "machine", "material_section", "cached_fmax",
@@ -176,8 +187,6 @@ def machine():
     """What the software rows were timed on: CPU, cores, Python and numpy,
     and the threads a numpy elementwise function uses (one: ufuncs do not
     split their loops over threads)."""
-    import os
-    import platform
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as f:
@@ -256,8 +265,6 @@ def _width_plans(plan, deltas, structures, progress):
     (``fixed-4``, ``fixed+4``); the scene in each other evaluation structure
     of ``structures`` at its own widths (``fixed-horner``, ...).
     """
-    from cubispec.analysis.stability import planned_widths
-    from cubispec.model.scene import MAX_BITS, plan as make_plan
     out = [("fixed-scene", f"golden model, the scene's widths ({plan.cfg.structure})", plan, None)]
     base = planned_widths(plan)   # the widths the plan has (a [budget]'s search may have chosen them)
     dp = base.datapath
@@ -307,7 +314,6 @@ def _time_note(path, t):
 
 def _hardware(plan, fmax=None):
     """Latency, clock and throughput of the RTL unit."""
-    from cubispec.hw.pipeline import pipeline
     st = pipeline(plan.unit)
     clock = float(plan.scene.hardware["clock_mhz"])
     source = ("assumed from the scene's hardware.clock_mhz, not measured: no synthesis of this unit was run "
@@ -336,9 +342,6 @@ def _scene_target(plan):
 
 
 def _unit_synthesis(plan, cached_only, progress=None):
-    from cubispec.hw.cost import unit_cost
-    from cubispec.hw.pipeline import pipeline
-    from cubispec.hw.verilog import verilog_text
     res = flow.synthesize(verilog_text(plan.unit), "specular", target=_scene_target(plan),
                           clock_mhz=plan.scene.hardware["clock_mhz"], cached_only=cached_only,
                           seeds=None if cached_only else SYNTH_SEEDS, latency=pipeline(plan.unit).latency,
@@ -521,7 +524,6 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     if not all(isinstance(d, int) and not isinstance(d, bool) and -64 <= d <= 64 for d in deltas):
         raise ConfigError(f"deltas must be integers in -64 .. 64, not {deltas!r}")
     if structures is None:
-        from cubispec.model.datapath import STRUCTURES
         structures = STRUCTURES
     structures = tuple(structures)
     progress = progress or _quiet
@@ -568,7 +570,6 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         sec["plots"] = files
         materials.append(sec)
 
-    from cubispec.report.cost import unit_costs
     progress("hardware cost of each width set: Yosys resources" + {True: " (cached)", "cached": " from the cache",
                                                                    False: ": not synthesised (--no-synth)"}[synth])
     cost = unit_costs(width_plans, materials, synth, scene_resources=hardware["resources"], progress=progress,
@@ -595,7 +596,6 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         "formal": None if formal is None else {k: formal[k] for k in ("verdict", "passed", "solver", "checks")},
     }
     if render:
-        from cubispec.report.render import render_scene
         progress("rendering spheres")
         png = io.BytesIO()
         rr = render_scene(plan, png)
@@ -603,7 +603,6 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         rr["image"] = "render"
         report["render"] = rr
     if stability:
-        from cubispec.analysis.stability import stability as run_stability
         stab = run_stability(plan.scene, plan, budget, progress=progress)
         png = _plot_stability(stab)
         if png is not None:
@@ -611,7 +610,6 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
             images["stability"] = png
         report["stability"] = stab
     if claims:
-        from cubispec.analysis.claims import paper_claims
         progress("the paper's claims (n = 45, and the 17x search over n)")
         report["claims"] = paper_claims()
     report["plots"] = image_entries(images)

@@ -27,9 +27,11 @@ and routed. Each axis has its own Pareto front of (cost, error), costs being
 exact counts.
 """
 
-from cubispec.report.front import pareto_front
 from cubispec.tools.targets import default_target, parse_target
 from cubispec.tools.targets.flow import unit_resources
+from cubispec.hw.cost import unit_cost
+from cubispec.hw.verilog import verilog_text
+from cubispec.report.front import pareto_front
 
 __all__ = ["AXES", "axes", "logic_cells", "unit_costs", "fronts_line"]
 
@@ -51,7 +53,6 @@ def logic_cells(resources, target=None):
 
 
 def _resources(unit, synth, progress, label, target):
-    from cubispec.hw.verilog import verilog_text
     if not synth:
         return None
     return unit_resources(verilog_text(unit), "specular", target=target, cached_only=synth == "cached",
@@ -86,7 +87,6 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
         ``logic``, ``resources``, ``latency``, ``register_bits``) and
         ``fronts`` (per axis of :data:`AXES`, the ids on its front).
     """
-    from cubispec.hw.cost import unit_cost
     fpga, device = parse_target(target, key="target")
     target = fpga.name(device)
     points = []

@@ -13,6 +13,8 @@ from pathlib import Path
 
 from cubispec.tools.output import progress
 from cubispec.tools.files import write_atomic
+from cubispec.analysis.claims import paper_claims, render_markdown
+from cubispec.report import pruning, synthesis
 
 __all__ = ["GENERATED", "generate", "main"]
 
@@ -21,18 +23,15 @@ DEFAULT_SCENE = "scenes/default.toml"
 
 
 def _claims(scene):
-    from cubispec.analysis.claims import paper_claims, render_markdown
     return render_markdown(paper_claims())
 
 
 def _pruning(scene):
-    from cubispec.report.pruning import doc_markdown, results
-    return doc_markdown(results(progress=progress))
+    return pruning.doc_markdown(pruning.results(progress=progress))
 
 
 def _synthesis(scene):
-    from cubispec.report.synthesis import doc_markdown
-    return doc_markdown(scene, progress=progress)
+    return synthesis.doc_markdown(scene, progress=progress)
 
 
 #: ``{path relative to the repository: generator(scene) -> text}``.

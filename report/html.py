@@ -15,6 +15,8 @@ import struct
 
 from cubispec.model.verdicts import MEETS, REFUSED, VERDICTS
 from cubispec.tools.targets import RESOURCE_KEYS, parse_target
+from cubispec.analysis.claims import METRICS
+from cubispec.report.cost import AXES
 from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION
 from cubispec.report.plots import point_numbers
 
@@ -219,7 +221,6 @@ def _stability_html(stab, images):
 
 
 def _claims_html(cl):
-    from cubispec.analysis.claims import METRICS
     desc = {k: d for k, d, _, _ in METRICS}
     parts = ["<h2 id=\"claims\">The paper's claims</h2>",
              f"<p>Variant 1 (interp) at n = {cl['n']:g}, Q = {cl['q']:g}, G = 1/18: a = {cl['cubic']['a']:.6g}, "
@@ -285,7 +286,6 @@ def _resources_html(hw):
 
 def _cost_html(cost, images):
     """The error-against-hardware-cost section: its chart and its table."""
-    from cubispec.report.cost import AXES
     fpga, _ = parse_target(cost.get("target"), key="target")
     how = (f"resources from Yosys {fpga.synth_pass} of each unit alone (seed-independent; only the scene's unit "
            "is also placed and routed)" if cost["measured"] else

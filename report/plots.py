@@ -19,6 +19,7 @@ import numpy as np
 
 from cubispec.model import structures
 from cubispec.model.baselines import exact, schlick
+from cubispec.report.cost import AXES
 
 __all__ = ["OKABE_ITO", "METHOD_STYLE", "point_numbers", "png_bytes", "pareto_figure", "curves_figure",
            "errors_figure", "cost_figure", "stability_figure"]
@@ -53,6 +54,7 @@ def _style(rid):
 
 
 def _figure(w, h, left=0.95, right=0.45, bottom=0.6, top=0.4, wspace=0.28):
+    # matplotlib (about 0.45 s) only when a plot is drawn: every command imports this module (cli/main).
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     fig = Figure(figsize=(w, h), dpi=100)
@@ -214,7 +216,7 @@ def _label_points(ax, pts, fontsize=8):
     Each label takes the first free place on rings of growing distance; a
     label set away from its points gets a thin leader line.
     """
-    from matplotlib.transforms import Bbox
+    from matplotlib.transforms import Bbox  # only when drawing, as in _figure
     renderer = ax.figure.canvas.get_renderer()
     frame = ax.get_window_extent(renderer)
     screen = [(k, *ax.transData.transform((x, y))) for k, x, y in pts]
@@ -307,7 +309,7 @@ def pareto_figure(sec):
 def _numbered_key(fig, entries, ring, width):
     """The key of a plot whose points are numbered: ``entries`` are
     ``(number, label, style)``; ``ring`` says what a ringed point is."""
-    from matplotlib.lines import Line2D
+    from matplotlib.lines import Line2D  # only when drawing, as in _figure
     handles = [Line2D([], [], ls="none", marker=st["marker"], color=st["color"], markeredgecolor=OKABE_ITO["black"],
                       markeredgewidth=0.6, markersize=9 if st["marker"] == "*" else 6.5, label=f"{k}  {label}")
                for k, label, st in entries]
@@ -330,7 +332,6 @@ STRUCTURE_STYLE = {name: {"color": OKABE_ITO[colour], "marker": marker}
 def cost_figure(cost):
     """Worst error against each hardware cost (:data:`cubispec.report.cost.AXES`), every unit a
     numbered point, each axis's front ringed; ``None`` without points."""
-    from cubispec.report.cost import AXES
     pts = cost["points"]
     if not pts:
         return None

@@ -22,8 +22,11 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
+from cubispec.model.scene import parse_scene, plan as make_plan
 from cubispec.tools.versions import stamp
 from cubispec.tools.yowasp import YOSYS, run_tool
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.verilog import verilog_text
 
 __all__ = ["CASES", "Case", "Synth", "synth_stat", "run_case", "results", "doc_markdown", "main"]
 
@@ -117,10 +120,7 @@ def synth_stat(verilog, top="specular"):
 
 def run_case(case, progress=None):
     """``(generic, pruned)`` :class:`Synth` of one :class:`Case`."""
-    from cubispec.hw.pipeline import pipeline
-    from cubispec.hw.verilog import verilog_text
-    from cubispec.model.scene import parse_scene, plan
-    p = plan(parse_scene(case.scene, f"{case.name}.toml"))
+    p = make_plan(parse_scene(case.scene, f"{case.name}.toml"))
     out = []
     for prune in (False, True):
         if progress:
@@ -138,7 +138,6 @@ def results(cases=CASES, progress=None):
 
 
 def _scene_text(case):
-    from cubispec.model.scene import parse_scene
     s = parse_scene(case.scene, case.name)
     mats = ", ".join(f"{m.name} n = {m.n:g}" + (f" ({m.variant})" if m.variant != "interp" else "")
                      for m in s.materials)

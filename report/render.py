@@ -124,6 +124,8 @@ def render_figure(plan, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
     rows : list of dict
         :func:`specular_images` of each material.
     """
+    # matplotlib (about 0.45 s) only when a figure is drawn: the report's modules
+    # are imported by every command (cli/main).
     import matplotlib.style
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -188,7 +190,7 @@ def render_scene(plan, out, size=SIZE, light=LIGHT, view=VIEW, dpi=100):
         ``mean_diff_fixed``, ``mean_diff_schlick`` over the sphere's pixels)
         and ``highlight_pixels``; ``file`` too when ``out`` is a path.
     """
-    import matplotlib.style
+    import matplotlib.style  # only when drawing, as in render_figure
     fig, rows = render_figure(plan, size, light, view, dpi)
     with matplotlib.style.context("default"):
         fig.savefig(out, format="png", dpi=dpi, metadata=png_metadata())

@@ -2,12 +2,16 @@
 the baseline multipliers, every number measured by the run that writes the page (``make docs``).
 """
 
-from cubispec.analysis.synthesis import MATRIX, matrix_scenes, scene_target, synth_matrix, unit_verilog
+from dataclasses import replace
+
+from cubispec.model.scene import load_scene, plan as make_plan
 from cubispec.model.unit import INFERRED
 from cubispec.tools.targets import default_target, parse_target
 from cubispec.tools.targets.flow import (TARGET_MHZ, path_text, synthesize, synthesize_baseline,
                                          synthesize_vendor_baseline)
 from cubispec.tools.versions import stamp
+from cubispec.analysis.measure import material_rows
+from cubispec.analysis.synthesis import MATRIX, matrix_scenes, scene_target, synth_matrix, unit_verilog
 
 __all__ = ["DOC_WIDTHS", "DOC_TOOLS", "doc_tools", "whole_range_error", "matrix_markdown", "doc_markdown"]
 
@@ -17,16 +21,13 @@ def whole_range_error(plan):
     """The worst material's whole-range maximum absolute error against x^n,
     over every input code 0 .. 1.0, from the golden model
     (:func:`cubispec.analysis.measure.material_rows`)."""
-    from cubispec.analysis.measure import material_rows
     return max(r["errors"]["total_abs"] for r in material_rows(plan))
 
 
 def _variant_plan(base_plan, overrides):
     """The plan of ``base_plan``'s scene with some ``[datapath]`` keys replaced."""
-    from dataclasses import replace
-    from cubispec.model.scene import plan
     scene = base_plan.scene
-    return plan(replace(scene, datapath={**scene.datapath, **overrides}))
+    return make_plan(replace(scene, datapath={**scene.datapath, **overrides}))
 
 
 #: The width sets of ``docs/synthesis.md``: the scene's own, and one with
@@ -89,8 +90,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
     ``package``: default the family's), with the baseline multipliers, every
     number measured now; ``matrix``: and every scene of the synthesis matrix,
     in ``jobs`` worker processes."""
-    from cubispec.model.scene import load_scene, plan
-    base_plan = plan(load_scene(scene_path))
+    base_plan = make_plan(load_scene(scene_path))
     target = scene_target(base_plan, device)
     fpga, device = parse_target(target)
     package = fpga.check_package(fpga.default_package if package is None else package)
