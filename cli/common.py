@@ -6,6 +6,7 @@ from pathlib import Path
 
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import dumps, progress as _progress
+from cubispec.hw.cost import plan_scene
 
 __all__ = ["UsageError", "Counter", "print_json", "plan_of", "output_dir"]
 
@@ -53,7 +54,6 @@ def print_json(obj):
 
 def plan_of(path):
     # A scene with a [budget] gets the cheapest widths that meet it.
-    from cubispec.hw.cost import plan_scene
     return plan_scene(path, progress=_progress)
 
 

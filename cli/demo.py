@@ -6,8 +6,13 @@ from pathlib import Path
 
 from cubispec.cli.common import output_dir, plan_of
 from cubispec.model.verdicts import MEETS
+from cubispec.tools.files import write_atomic
 from cubispec.tools.targets.flow import SynthError
-from cubispec.tools.output import progress as _progress
+from cubispec.tools.output import dumps, progress as _progress
+from cubispec.hw.verilog import emit
+from cubispec.analysis.measure import material_rows
+from cubispec.report.build import build_report
+from cubispec.report.summary import summary_markdown
 from cubispec.cli.prove import RECORD, formal_files, run_formal
 from cubispec.cli.sim import measure, report_sim, run_sim, verdict
 from cubispec.report.cost import fronts_line
@@ -16,12 +21,6 @@ __all__ = ["add_parser"]
 
 
 def cmd_demo(args):
-    from cubispec.report.build import build_report
-    from cubispec.tools.output import dumps
-    from cubispec.tools.files import write_atomic
-    from cubispec.analysis.measure import material_rows
-    from cubispec.report.summary import summary_markdown
-    from cubispec.hw.verilog import emit
     t0 = time.perf_counter()
     output_dir(args.output)
     p = plan_of(args.scene)  # a bad scene stops here, before any output

@@ -7,6 +7,7 @@ import numpy as np
 
 from cubispec.cli.common import plan_of
 from cubispec.model.errors import ConfigError
+from cubispec.model.golden import output_codes
 
 __all__ = ["add_parser"]
 
@@ -39,7 +40,6 @@ def _read_codes(text, source, n_materials, x_max):
 
 
 def cmd_eval(args):
-    from cubispec.model.golden import output_codes
     p = plan_of(args.scene)
     if args.codes is None or args.codes == "-":
         data, source = sys.stdin.buffer.read(), "<stdin>"

@@ -2,13 +2,13 @@
 
 from cubispec.cli.args import number
 from cubispec.cli.common import print_json
+from cubispec.model.fit import MAX_N, VARIANTS, fit
+from cubispec.model.metrics import compare
 
 __all__ = ["add_parser"]
 
 
 def cmd_fit(args):
-    from cubispec.model.fit import fit
-    from cubispec.model.metrics import compare
     cubic = fit(args.n, args.variant, q=args.q, g=args.g)
     report = compare(cubic)
     if args.json:
@@ -26,7 +26,6 @@ def cmd_fit(args):
 
 def add_parser(sub):
     """Add ``fit`` to the CLI's subparsers; returns the parser (``func`` set)."""
-    from cubispec.model.fit import MAX_N, VARIANTS
     p = sub.add_parser("fit", description="Fit the cubic a x^3 + b x^2 + c x to x^n for one exponent n (the paper's fit, or a variant), and print its zone errors next to x^n's and Schlick's approximation.", help="fit the cubic for one n and compare it with x^n and Schlick")
     p.add_argument("--n", required=True, type=number("--n", lo=1, hi=MAX_N),
                    help=f"shininess exponent, real in [1, {MAX_N}]")

@@ -11,12 +11,17 @@ import argparse
 import json
 import re
 
+from cubispec.analysis.measure import material_rows
 from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir
 from cubispec.cli.verilog import add_unit_options, depth_for_clock, depth_status, write_unit
-from cubispec.model.budget import METRICS, parse_term
+from cubispec.hw.cost import plan_scene
+from cubispec.model.budget import METRICS, parse_term, searched_keys
 from cubispec.model.errors import ConfigError
+from cubispec.model.fit import MAX_N
+from cubispec.model.scene import DEFAULTS, parse_scene
 from cubispec.model.structures import SELECTABLE
+from cubispec.report.summary import summary_markdown
 from cubispec.tools.output import progress as _progress
 
 __all__ = ["add_parser", "scene_text"]
@@ -92,10 +97,6 @@ def _check(args):
 
 
 def cmd_generate(args):
-    from cubispec.analysis.measure import material_rows
-    from cubispec.hw.cost import plan_scene
-    from cubispec.model.scene import parse_scene
-    from cubispec.report.summary import summary_markdown
     _check(args)
     output_dir(args.output)
     where = f"{args.output}/{SCENE_NAME}"
@@ -105,8 +106,6 @@ def cmd_generate(args):
         spec, choice = depth_for_clock(p, args.clock, args.seeds)
     chosen = None
     if args.budget:
-        from cubispec.model.budget import searched_keys
-        from cubispec.model.scene import DEFAULTS
         chosen = {"structure": p.cfg.structure,
                   **{k: p.scene.datapath[k] for k in searched_keys(DEFAULTS["datapath"])}}
     text = scene_text(args, stages=spec.multiplier_stages, chosen=chosen)
@@ -133,7 +132,6 @@ def add_parser(sub):
                                    "structure for --budget and a depth for --clock, and write the unit as "
                                    "`cubispec verilog` does, with summary.md. Example: cubispec generate --n 5 "
                                    "--n 45 --n 1000 --budget 'fit + 4 ulp' --testbench -o unit")
-    from cubispec.model.fit import MAX_N
     p.add_argument("--n", type=number("--n", lo=1, hi=MAX_N), action="append", required=True, metavar="N",
                    help=f"a material's shininess exponent (in [1, {MAX_N}]); repeat for more materials")
     p.add_argument("--input-bits", type=integer("--input-bits", 2, 32), default=None,

@@ -1,11 +1,14 @@
 """``cubispec prove``: the unit's stream protocol, proven formally (``docs/formal.md``)."""
 
+import argparse
 import sys
 import tempfile
+from importlib import metadata
 from pathlib import Path
 
 from cubispec.cli.args import integer
 from cubispec.cli.common import output_dir, plan_of, print_json
+from cubispec.hw.verilog import emit
 from cubispec.model.errors import ConfigError
 from cubispec.model.unit import TIMED_STAGES
 from cubispec.tools.output import dumps, progress as _progress
@@ -17,10 +20,12 @@ __all__ = ["RECORD", "add_parser", "run_formal", "formal_record", "formal_files"
 RECORD = "proof-formal.json"
 
 
+# sim.formal is imported where it is used, not at module top: cli/main imports
+# every command, and the simulators (sim/) would add about 35 ms to the start
+# of each, `cubispec fit` included.
 def _solver(text):
     from cubispec.sim.formal import SOLVERS
     if text not in SOLVERS:
-        import argparse
         raise argparse.ArgumentTypeError(f"--solver must be one of {', '.join(SOLVERS)}, not {text!r}")
     return text
 
@@ -30,7 +35,7 @@ def run_formal(spec, solver="yices", bmc_depth=None, progress=_progress, verilog
     files to keep: ``{name: text}`` (the harnesses, the cover's trace, and on
     a failure the counterexample as VCD and as a table). ``verilog``: the
     text to prove instead of the unit's own (:func:`~cubispec.sim.formal.prove_formal`)."""
-    from cubispec.sim.formal import FormalError, prove_formal, read_vcd, trace_table
+    from cubispec.sim.formal import FormalError, prove_formal, read_vcd, trace_table  # see _solver
     with tempfile.TemporaryDirectory(prefix="cubispec-formal-") as tmp:
         work = Path(tmp)
         try:
@@ -51,8 +56,7 @@ def run_formal(spec, solver="yices", bmc_depth=None, progress=_progress, verilog
 
 def formal_record(res, spec, scene):
     """The JSON record of a formal proof (``proof-formal.json``)."""
-    from importlib import metadata
-    from cubispec.sim.formal import SOLVERS
+    from cubispec.sim.formal import SOLVERS  # see _solver
     d = res.as_dict()
     d.update(verdict=res.verdict, summary=res.describe(), scene=str(scene),
              multiplier_stages=spec.multiplier_stages, prune=spec.prune, user_bits=spec.user_bits, dsp=spec.dsp,
@@ -71,7 +75,6 @@ def formal_files(res, spec, scene, files):
 
 
 def cmd_prove(args):
-    from cubispec.hw.verilog import emit
     output_dir(args.output)
     p = plan_of(args.scene)
     spec = p.unit if args.depth is None else p.unit.at_depth(args.depth)

@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from cubispec.analysis.measure import rtl_accuracy
 from cubispec.cli.args import integer
 from cubispec.cli.common import Counter, UsageError, plan_of, print_json
 from cubispec.model.errors import ConfigError
@@ -14,6 +15,9 @@ def run_sim(p, engine, exhaustive, vectors, seed, vcd, workers=None, scheduler=N
     """Simulate plan ``p``'s unit, its progress counted on stderr; a
     :class:`~cubispec.sim.result.SimResult` (measured on the zones when an
     exhaustive Verilator run)."""
+    # Not at module top: cli/main imports every command, and the simulators
+    # (sim/: the Verilator harness, the proof's process pool, amaranth.sim)
+    # would add about 35 ms to the start of each, `cubispec fit` included.
     from cubispec.sim.engines import simulate
     return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
                     vcd=vcd, counter=Counter(f"{engine} vectors"), workers=workers, scheduler=scheduler,
@@ -25,7 +29,6 @@ def measure(p, res):
     Verilator run), or ``None`` when the run measured none."""
     if res.measured is None:
         return None
-    from cubispec.analysis.measure import rtl_accuracy
     return rtl_accuracy(p, res.measured, res.predicted)
 
 

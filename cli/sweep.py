@@ -4,6 +4,7 @@
 from cubispec.cli.args import integer
 from cubispec.cli.common import output_dir
 from cubispec.model.errors import ConfigError
+from cubispec.tools.files import write_atomic
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.sweep import point_text, csv_text, plot_cost, plot_width, run_sweep
 
@@ -12,7 +13,6 @@ __all__ = ["add_parser"]
 
 def cmd_sweep(args):
     """``cubispec sweep``: returns the exit status."""
-    from cubispec.tools.files import write_atomic
     if args.scheduler and args.jobs != 1:
         raise ConfigError("sweep: give --jobs N or --scheduler ADDRESS, not both")
     out = output_dir(args.output)

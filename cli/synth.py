@@ -6,6 +6,7 @@ import sys
 
 from cubispec.cli.args import integer, number
 from cubispec.analysis.synthesis import scene_report, synth_scene
+from cubispec.hw.cost import plan_scene
 from cubispec.tools.output import progress as _progress
 from cubispec.tools.targets import TARGETS, default_target
 from cubispec.tools.targets.flow import SynthError, path_text, resources_text
@@ -46,7 +47,6 @@ def add_parser(subparsers):
 
 def cmd_synth(args):
     """``cubispec synth``: returns the exit status (1 when a tool fails or the clock is not met)."""
-    from cubispec.hw.cost import plan_scene
     p = plan_scene(args.scene)
     try:
         out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,

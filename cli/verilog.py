@@ -5,7 +5,10 @@ import argparse
 import sys
 
 from cubispec.cli.args import integer, number
+from cubispec.analysis.synthesis import synth_scene
 from cubispec.cli.common import output_dir, plan_of
+from cubispec.hw.testbench import check_vectors, testbench_files
+from cubispec.hw.verilog import check_name, check_ports, emit
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 
@@ -13,7 +16,6 @@ __all__ = ["add_parser", "add_unit_options", "depth_for_clock", "depth_status", 
 
 
 def _module_name(text):
-    from cubispec.hw.verilog import check_name
     try:
         return check_name(text)
     except ConfigError as e:
@@ -21,7 +23,6 @@ def _module_name(text):
 
 
 def _port_style(text):
-    from cubispec.hw.verilog import check_ports
     try:
         return check_ports(text)
     except ConfigError as e:
@@ -55,15 +56,12 @@ def add_unit_options(p):
 def depth_for_clock(p, clock, seeds):
     """``(plan's unit at the depth chosen for clock, DepthChoice)``; the
     synthesis of :func:`cubispec.analysis.synthesis.synth_scene`."""
-    from cubispec.analysis.synthesis import synth_scene
     out = synth_scene(p, clock_mhz=clock, seeds=tuple(range(1, seeds + 1)), baseline=False, progress=_progress)
     return p.unit.at_depth(out["stages"]), out["choice"]
 
 
 def write_unit(p, args, extra=None, spec=None):
     """Write the unit of plan ``p`` (or ``spec``) as ``args`` asks; returns the manifest."""
-    from cubispec.hw.testbench import check_vectors, testbench_files
-    from cubispec.hw.verilog import emit
     spec = spec or p.unit
     files = dict(extra or {})
     if args.testbench:
