@@ -23,6 +23,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from cubispec.hw.cost import plan_scene
+from cubispec.model.scene import parse_scene, plan
+from cubispec.sim.formal import prove_formal
+
 ROOT = Path(__file__).resolve().parent.parent
 
 #: name -> scene text (or a scene file of the repository).
@@ -41,8 +45,6 @@ SCENES = {
 
 
 def _spec(scene):
-    from cubispec.hw.cost import plan_scene
-    from cubispec.model.scene import parse_scene, plan
     if isinstance(scene, Path):
         return plan_scene(scene).unit
     return plan(parse_scene(scene, "bench.toml")).unit
@@ -50,7 +52,6 @@ def _spec(scene):
 
 def prove_one(job):
     """One proof: ``job`` = (scene name, depth, solver); returns its row."""
-    from cubispec.sim.formal import prove_formal
     name, depth, solver = job
     spec = _spec(SCENES[name]).at_depth(depth)
     with tempfile.TemporaryDirectory(prefix="bench-formal-") as tmp:

@@ -23,6 +23,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+from cubispec.model.scene import load_scene, plan as make_plan
+from cubispec.report.build import build_report
+from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -60,9 +64,6 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args(argv)
-    from cubispec.model.scene import load_scene, plan as make_plan
-    from cubispec.report.build import build_report
-    from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION
     all_same = True
     for path in args.scenes:
         plan = make_plan(load_scene(path))

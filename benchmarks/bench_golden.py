@@ -23,6 +23,7 @@ import sys
 import time
 from collections import defaultdict
 
+import apytypes
 import numpy as np
 
 from cubispec.model import fixedpoint as fp_mod
@@ -77,11 +78,6 @@ def float64_unit(coef, x_codes, mat, one):
 
 
 # -- apytypes ------------------------------------------------------------------
-
-def apy_setup():
-    import apytypes
-    return apytypes
-
 
 APY_Q = {Rounding.FLOOR: "TRN", Rounding.HALF_UP: "RND", Rounding.HALF_EVEN: "RND_CONV"}
 
@@ -202,7 +198,7 @@ def main(argv=None):
           f"median of {args.repeats}; numpy {np.__version__}")
 
     # ---- correctness before timing -------------------------------------
-    apy = apy_setup()
+    apy = apytypes
     sample = slice(0, 1 << 16)
     ref = evaluate(cfg, rom, mat[sample], x[sample])
     ex = np.array(evaluate_exact(cfg, rom, mat[:4096].tolist(), x[:4096].tolist()))
