@@ -13,6 +13,7 @@ a cycle only hides it.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -146,6 +147,13 @@ def test_the_tree_has_modules_in_every_folder():
     files = module_files()
     assert {folder(name) for name in files} == set(ORDER)
     assert "cubispec.tools.targets.ecp5" in files and "cubispec.cli.main" in files
+
+
+def test_order_is_the_readmes():
+    # README.md's table of folders, in the order data flows, is the rule this file checks.
+    text = (ROOT / "README.md").read_text().split("## The folders", 1)[1].split("\n## ", 1)[0]
+    listed = re.findall(r"^\| `(\w+)/` \|", text, flags=re.M)
+    assert tuple(f for f in listed if (ROOT / f / "__init__.py").is_file()) == ORDER
 
 
 def test_no_cycle_at_import_time():
