@@ -4,8 +4,8 @@ on request its testbench, vectors and instantiation template."""
 import argparse
 import sys
 
-from cubispec.cli.args import integer, number
 from cubispec.analysis.synthesis import synth_scene
+from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir, plan_of
 from cubispec.hw.testbench import check_vectors, testbench_files
 from cubispec.hw.verilog import check_name, check_ports, emit
