@@ -344,7 +344,7 @@ def _run_local(points, jobs, progress, synth_seeds=None):
             results[i] = sweep_point(i, assignment, plan, synth_seeds)
             progress(len(results))
         return results
-    # The process pool (multiprocessing, logging: about 8 ms) only for jobs > 1,
+    # The process pool (multiprocessing, logging: 5 to 10 ms) only for jobs > 1,
     # not on the start of every command (cli/main imports this module).
     from concurrent.futures import ProcessPoolExecutor, as_completed
     with ProcessPoolExecutor(max_workers=jobs) as pool:

@@ -223,8 +223,8 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
         multiplier's median, resources, ``dsp18_needed``, latency and critical
         path) and ``worst`` (the row of the lowest ratio).
     """
-    # The process pool (multiprocessing, logging: about 8 ms) only here, not
-    # on the start of every command (cli/main imports this module).
+    # The process pool (multiprocessing, logging: 5 to 10 ms) only here, not on
+    # the start of every command (cli/main imports this module).
     from concurrent.futures import ProcessPoolExecutor
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, not {jobs!r}")

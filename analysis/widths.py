@@ -18,8 +18,9 @@ __all__ = ["choose", "formats_of"]
 
 def choose(scene, progress=None):
     """:func:`cubispec.model.widths.search` with the RTL's cost."""
-    # Not at module top: cli/main imports every command, and the search adds
-    # about 8 ms to the start of each; only `widths` (and a [budget]) runs it.
+    # Not at module top: cli/main imports every command, and the search would
+    # add 5 ms to the start of each (15 ms without bytecode caches); only
+    # `widths` and a scene with a [budget] run it.
     from cubispec.model.widths import search
     return search(scene, search_cost, progress=progress)
 

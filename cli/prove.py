@@ -21,8 +21,8 @@ RECORD = "proof-formal.json"
 
 
 # sim.formal is imported where it is used, not at module top: cli/main imports
-# every command, and the simulators (sim/) would add about 35 ms to the start
-# of each, `cubispec fit` included.
+# every command, and the simulators (sim/) would add 20 ms to the start of
+# each (30 ms without bytecode caches).
 def _solver(text):
     from cubispec.sim.formal import SOLVERS
     if text not in SOLVERS:

@@ -17,7 +17,7 @@ def run_sim(p, engine, exhaustive, vectors, seed, vcd, workers=None, scheduler=N
     exhaustive Verilator run)."""
     # Not at module top: cli/main imports every command, and the simulators
     # (sim/: the Verilator harness, the proof's process pool, amaranth.sim)
-    # would add about 35 ms to the start of each, `cubispec fit` included.
+    # would add 20 ms to the start of each (30 ms without bytecode caches).
     from cubispec.sim.engines import simulate
     return simulate(p.unit, engine=engine, exhaustive=exhaustive, vectors=vectors or 10000, seed=seed,
                     vcd=vcd, counter=Counter(f"{engine} vectors"), workers=workers, scheduler=scheduler,
