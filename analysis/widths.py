@@ -12,13 +12,13 @@ minimal. The other commands plan a scene that gives a budget with
 import re
 
 from cubispec.hw.cost import search_cost
+from cubispec.model.widths import search
 
 __all__ = ["choose", "formats_of"]
 
 
 def choose(scene, progress=None):
     """:func:`cubispec.model.widths.search` with the RTL's cost."""
-    from cubispec.model.widths import search
     return search(scene, search_cost, progress=progress)
 
 

@@ -1,12 +1,12 @@
 """``cubispec info``: a scene's codes, formats and fixed-point errors."""
 
+from cubispec.analysis.measure import material_rows
 from cubispec.cli.common import plan_of, print_json
 
 __all__ = ["add_parser"]
 
 
 def cmd_info(args):
-    from cubispec.analysis.measure import material_rows
     p = plan_of(args.scene)
     rows = material_rows(p)
     cfg = p.cfg

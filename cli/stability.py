@@ -6,6 +6,7 @@ import sys
 from cubispec.cli.args import number
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.stability import stability
+from cubispec.hw.cost import plan_scene
 from cubispec.model.scene import load_scene
 from cubispec.model.verdicts import EXCEEDS, MEETS, REFUSED, legend_lines
 from cubispec.tools.output import jsonable
@@ -65,7 +66,6 @@ def cmd_stability(args):
     """``cubispec stability``: 0 when every case ran (a case that exceeds the budget is a finding, not a failure)."""
     scene = plan = None
     if args.scene is not None:
-        from cubispec.hw.cost import plan_scene
         scene = load_scene(args.scene)
         plan = plan_scene(scene, _progress)
     res = stability(scene, plan, args.allowance, progress=_progress)

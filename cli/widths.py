@@ -5,6 +5,7 @@ import math
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.widths import choose, formats_of
 from cubispec.hw.cost import COST_ORDER
+from cubispec.model.scene import load_scene
 from cubispec.tools.output import dumps
 
 __all__ = ["add_parser"]
@@ -68,7 +69,6 @@ def report_text(choice):
 def cmd_widths(args):
     """``cubispec widths``: exit status 0, or ConfigError (exit 2) for a bad
     or infeasible budget."""
-    from cubispec.model.scene import load_scene
     scene = load_scene(args.scene)
     choice = choose(scene, progress=None if args.quiet else _progress)
     if args.json:
