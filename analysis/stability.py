@@ -56,6 +56,7 @@ from cubispec.model.quantize import build_rom, cutoff_code, shift_for_cutoff, sh
 from cubispec.model.scene import DEFAULTS, MAX_BITS, Scene, datapath_config, output_format
 from cubispec.model.verdicts import EXCEEDS, MEETS, REFUSED, floor_cause
 from cubispec.model.widths import fewest_bits
+from cubispec.tools.output import quiet
 
 __all__ = ["DEFAULT_ALLOWANCE", "MP_DIGITS", "Case", "default_cases", "reference_coefficients", "shifted_magnitudes",
            "power_step", "power_step_on_codes", "input_frac_needed", "direct_estimate", "check_unit",
@@ -649,7 +650,7 @@ def stability(scene=None, plan=None, allowance=None, cases=None, progress=None):
     if (isinstance(allowance, bool) or not isinstance(allowance, (int, float)) or not math.isfinite(allowance)
             or not 0 < allowance < 1):
         raise ConfigError(f"budget must be a number in (0, 1), not {allowance!r}")
-    progress = progress or (lambda msg: None)
+    progress = progress or quiet
     cases = default_cases(scene) if cases is None else list(cases)
     base = planned_widths(plan) if plan is not None else scene
     out = []

@@ -31,6 +31,7 @@ from pathlib import Path
 from cubispec.model.errors import ConfigError
 from cubispec.model.scene import DEFAULTS, STEP_NAMES, load_scene, parse_scene, plan as make_plan
 from cubispec.model.unit import dsp_at
+from cubispec.tools.output import quiet
 from cubispec.tools.targets import RESOURCE_KEYS
 from cubispec.tools.targets.flow import synthesize
 from cubispec.hw.cost import unit_cost
@@ -380,7 +381,7 @@ def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None, synth_s
     """All rows of a sweep, in grid order (point, then ROM order), and the
     names of the varied parameters. ``synth_seeds``: also synthesise every
     point with these nextpnr seeds (:data:`SYNTH_COLUMNS`)."""
-    say = progress or (lambda msg: None)
+    say = progress or quiet
     points = grid(scene_path, varies, progress=say)
     names = [n for n, _ in points[0][0]]
     n = len(points)

@@ -26,6 +26,7 @@ from pathlib import Path
 
 from cubispec.model.errors import ConfigError
 from cubispec.tools.files import cache_root, content_key, write_atomic
+from cubispec.tools.output import quiet
 from cubispec.tools.yowasp import YOSYS, ToolError, run_tool, tool_versions
 
 from . import default_target, parse_target
@@ -436,10 +437,6 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     return ydata, netlist_path, False
 
 
-def _silent(message):
-    pass
-
-
 def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None, label=None, cached_only=False,
                    clock="clk"):
     """The resources (:func:`~cubispec.tools.targets.base.resource_record`) of
@@ -454,7 +451,7 @@ def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None
     wrapper, facts = wrapper_verilog(top, parse_ports(verilog_text, top), clock=clock)
     with tempfile.TemporaryDirectory(prefix="cubispec-synth-") as work:
         step = _yosys(fpga, verilog_text, top, wrapper, facts, target_tools(fpga), cache_dir, cached_only,
-                      progress or _silent, label or top, Path(work))
+                      progress or quiet, label or top, Path(work))
     return None if step is None else fpga.normalise(step[0]["resources"])
 
 
@@ -513,7 +510,7 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
         raise ConfigError("seeds=None (whichever the cache holds) needs cached_only=True")
     fpga, device, package, seeds = check_options(target, device, package, (0,) if any_seeds else seeds,
                                                  clock_mhz, target_mhz)
-    progress = progress or _silent
+    progress = progress or quiet
     cache_dir = default_cache_dir() if cache_dir is None else cache_dir
     label = label or top
     tools = target_tools(fpga)
