@@ -177,8 +177,7 @@ def _stability_html(stab, images):
              f"<p>Budget ({_esc(stab.get('budget_source', 'given'))}): {stab['budget']:g} whole-range absolute error on top of the float fit's error (the "
              "fixed-point unit may differ from the float unit by at most this on every input code), and the "
              "input-quantization floor must be under it too. Reference: "
-             + (f"mpmath {_esc(stab['mpmath'])}, {stab['mp_digits']} digits." if stab["mpmath"] else
-                "<span class=\"bad\">mpmath is not installed (a dev dependency): no reference columns.</span>")
+             + f"mpmath {_esc(stab['mpmath'])}, {stab['mp_digits']} digits."
              + " The input floor is the largest change of x^n over one input step, 1 - (1 - 2^-w)^n at x = 1 "
                "(x^n - (x - h)^n grows with x); a round-to-nearest input halves the step. x2/x3 bits are measured "
                "with the golden model at the input width the floor needs (the fewest meeting the budget), next "
