@@ -232,7 +232,7 @@ def test_api_defaults_are_the_scene_defaults(root):
     from cubispec.model.scene import DEFAULTS
     from cubispec.model.unit import UnitSpec
     defaults = {f.name: f.default for f in dataclasses.fields(UnitSpec) if f.default is not dataclasses.MISSING}
-    assert defaults == {k: DEFAULTS["hardware"][k] for k in ("multiplier_stages", "prune", "user_bits", "dsp")}
+    assert defaults == {k: DEFAULTS["hardware"][k] for k in ("multiplier_stages", "prune", "user_bits", "dsp", "target")}
     unit = SpecularUnit.from_scene(root / "scenes" / "budget.toml")
     Fragment.get(unit, None)         # it elaborates (and is used)
     chosen = plan_scene(root / "scenes" / "budget.toml")
