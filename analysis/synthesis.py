@@ -107,8 +107,8 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
         (depth -> :class:`SynthResult`), ``choice`` (:class:`DepthChoice` or
         ``None``), ``baseline`` (:class:`SynthResult` or ``None``) and
         ``ratio`` (unit median Fmax / baseline median Fmax), ``dsp18_needed``
-        (the 18x18 blocks its product widths need by the rule of
-        :func:`cubispec.hw.cost.dsp18_blocks`, against the DSP blocks it uses).
+        (the DSP blocks of its target that its product widths need by the rule of
+        :func:`cubispec.hw.cost.unit_cost`, against the DSP blocks it uses).
     """
     target = scene_target(plan, device) if target is None else target
     fpga, device, package, seeds = check_options(target, device, package, seeds, clock_mhz, target_mhz)

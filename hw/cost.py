@@ -6,7 +6,9 @@ One function, :func:`unit_cost`, gives the cost facts that sweeps
 ``multipliers``
     how many multipliers the datapath has, and each one's operand widths;
 ``dsp18``
-    18x18 DSP blocks needed, by the rule of :func:`dsp18_blocks`;
+    DSP blocks needed, by the tiling rule of the unit's target's block
+    (:meth:`~cubispec.tools.targets.base.DspShape.blocks`; 18 x 18 on the
+    default target, hence the key's name);
 ``register_bits``
     pipeline flip-flops (valid bits and the ROM read register included);
 ``rom_bits``
@@ -15,8 +17,8 @@ One function, :func:`unit_cost`, gives the cost facts that sweeps
     clock cycles from input to output.
 
 The DSP rule (documented in ``docs/sweeps.md``): the unit's target's DSP
-block (:func:`~cubispec.hw.schedule.dsp_shape`; the default target's,
-:data:`DSP_SHAPE`, is 18 x 18 *signed*) takes an unsigned operand of ``w``
+block (:func:`~cubispec.hw.schedule.dsp_shape`; the default target's is
+18 x 18 *signed*) takes an unsigned operand of ``w``
 bits as ``w + 1`` bits (a zero sign bit) and a signed one as ``w``; a
 multiplier with operands of ``wa`` and ``wb`` such bits is tiled with
 ``ceil(wa / 18) * ceil(wb / 18)`` blocks
@@ -33,25 +35,16 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.scene import Scene, SceneError, announce_undefined, load_scene, plan
 from cubispec.model.widths import search
 from cubispec.model.unit import INFERRED
-from cubispec.tools.targets import default_target, dsp_modes, parse_target
+from cubispec.tools.targets import dsp_modes, parse_target
 from cubispec.hw.pipeline import pipeline
 from cubispec.hw.schedule import dsp_shape
 
 
-__all__ = ["DSP_SHAPE", "dsp18_blocks", "unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
+__all__ = ["unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
 
-#: The operand shape of one DSP block: the default target's (18 x 18, signed).
-DSP_SHAPE = default_target().dsp
 #: The order costs are compared in by the width search: fewer DSP blocks
 #: first, then fewer register bits, then fewer ROM bits.
 COST_ORDER = ("dsp18", "register_bits", "rom_bits")
-
-
-def dsp18_blocks(widths, signed):
-    """:data:`DSP_SHAPE` blocks for one multiplier with operand ``widths`` and
-    signedness ``signed`` (pairs): ``ceil(wa'/18) * ceil(wb'/18)`` with
-    ``w' = w + 1`` for an unsigned operand and ``w`` for a signed one."""
-    return DSP_SHAPE.blocks(widths, signed)
 
 
 def unit_cost(spec):

@@ -11,8 +11,8 @@ other structure. Per unit:
 ``dsp``
     the target's DSP blocks after its Yosys synthesis (``MULT18X18D`` after
     ``synth_<family>`` on the default target), or without a synthesis the
-    18x18 blocks that the product widths need
-    (:func:`cubispec.hw.cost.dsp18_blocks`), labelled so;
+    DSP blocks of the target that the product widths need
+    (:func:`cubispec.hw.cost.unit_cost`), labelled so;
 ``logic``
     LUTs + carry cells (as many LUTs as one stands for) + flip-flops after
     Yosys (:meth:`~cubispec.tools.targets.base.Target.logic_cells`: LUT4 +
