@@ -128,10 +128,6 @@ class Rom:
         return slices, words
 
     @property
-    def cutoff_width(self):
-        return self.cfg.x_sat.width
-
-    @property
     def word_width(self):
         return sum(self.field_widths().values())
 

@@ -26,12 +26,23 @@ from ..golden import evaluate_exact
 from ..rom import COEFFICIENTS, MaterialCodes, Rom
 
 __all__ = ["Structure", "COEFFICIENTS", "MAX_ADJUST", "cutoff_code", "coefficient_codes", "bounded_product_format",
-           "column", "clamp_output", "clamp_output_exact", "adjusted_codes", "wrap_format"]
+           "column", "cutoff_width", "coefficient_fields", "clamp_output", "clamp_output_exact", "adjusted_codes", "wrap_format"]
 
 #: The full-scale adjust of ``c`` gives up after this many ulps of the
 #: coarsest rounding step (``docs/fixed-point.md``, "From float coefficients
 #: to codes").
 MAX_ADJUST = 8
+
+
+def cutoff_width(cfg):
+    """Bits of the ROM's cutoff field: the saturated input code (``cfg.x_sat``)."""
+    return cfg.x_sat.width
+
+
+def coefficient_fields(cfg):
+    """``{field: width}`` of a ROM word that holds the coefficient codes
+    :data:`COEFFICIENTS` in their formats, then the cutoff."""
+    return {**{n: getattr(cfg, n).width for n in COEFFICIENTS}, "cutoff": cutoff_width(cfg)}
 
 
 class Structure(ABC):
@@ -129,8 +140,9 @@ class Structure(ABC):
     def rom_fields(self, cfg):
         """``{field: width}`` of a ROM word, in word order (LSB first;
         ``docs/fixed-point.md``, "ROM word"). The cutoff field is
-        ``cfg.x_sat.width`` wide; :data:`COEFFICIENTS` are signed, the rest
-        unsigned."""
+        :func:`cutoff_width` wide; :data:`COEFFICIENTS` are signed, the rest
+        unsigned (:func:`coefficient_fields` is the word of ``a, b, c`` and the
+        cutoff)."""
 
     def check_material(self, cfg, m):
         """Raise :class:`ConfigError` when the codes ``m`` (a

@@ -7,7 +7,8 @@ clamped to [0, 1].
 """
 
 from ..fixedpoint import Format, rescale, shift_round
-from .base import (COEFFICIENTS, Structure, adjusted_codes, bounded_product_format, column, wrap_format)
+from .base import (COEFFICIENTS, Structure, adjusted_codes, bounded_product_format, coefficient_fields, column,
+                   wrap_format)
 
 __all__ = ["Direct", "DIRECT"]
 
@@ -67,7 +68,7 @@ class Direct(Structure):
 
     # -- the ROM word ---------------------------------------------------------
     def rom_fields(self, cfg):
-        return {"a": cfg.a.width, "b": cfg.b.width, "c": cfg.c.width, "cutoff": cfg.x_sat.width}
+        return coefficient_fields(cfg)
 
     def codes_text(self, cfg, m):
         return f"a={m.a} b={m.b} c={m.c} cutoff={m.cutoff}"

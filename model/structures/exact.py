@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..fixedpoint import Format, rescale, shift_round
 from ..rom import MaterialCodes
-from .base import Structure, bounded_product_format, coefficient_codes, column, cutoff_code
+from .base import Structure, bounded_product_format, coefficient_codes, column, cutoff_code, cutoff_width
 
 __all__ = ["Exact", "EXACT", "exact_power"]
 
@@ -70,7 +70,7 @@ class Exact(Structure):
 
     # -- the ROM word ---------------------------------------------------------
     def rom_fields(self, cfg):
-        return {"square": 1, "cutoff": cfg.x_sat.width}
+        return {"square": 1, "cutoff": cutoff_width(cfg)}
 
     def check_material(self, cfg, m):
         super().check_material(cfg, m)

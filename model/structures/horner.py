@@ -12,7 +12,7 @@ from functools import lru_cache
 from math import ceil, floor
 
 from ..fixedpoint import Format, rescale, shift_round
-from .base import Structure, adjusted_codes, column, wrap_format
+from .base import Structure, adjusted_codes, coefficient_fields, column, wrap_format
 
 __all__ = ["Horner", "HORNER"]
 
@@ -115,7 +115,7 @@ class Horner(Structure):
 
     # -- the ROM word ---------------------------------------------------------
     def rom_fields(self, cfg):
-        return {"a": cfg.a.width, "b": cfg.b.width, "c": cfg.c.width, "cutoff": cfg.x_sat.width}
+        return coefficient_fields(cfg)
 
     def codes_text(self, cfg, m):
         return f"a={m.a} b={m.b} c={m.c} cutoff={m.cutoff}"
