@@ -200,6 +200,9 @@ class ECP5(Target):
     # nextpnr-ecp5 times a MULT18X18D, its input registers as a clocked cell.
     dsp_timed = True
     dsp = DspShape(18, 18, signed=True)
+    # MULT18X18D is only a blackbox in Yosys' ECP5 library (cells_bb.v): a
+    # netlist that keeps one takes :attr:`Mult18x18d.sim_model` besides.
+    cell_models = ("ecp5/cells_sim.v",)
     vendor_dsp = Mult18x18d()
     labels = {"lut": "LUT4", "carry": "CCU2C", "ff": "FF", "dsp": "MULT18X18D", "bram": "DP16KD"}
     lut_kinds = ("LUT4", "PFUMX")
