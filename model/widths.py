@@ -30,11 +30,14 @@ import hashlib
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
+from .baselines import exact
 from .budget import METRICS, searched_keys
 from .datapath import STRUCTURES
 from .errors import ConfigError
 from .fit import VARIANTS, fit
-from .golden import check_int64
+from .golden import check_int64, code_blocks, output_codes
 from .metrics import code_errors, defined
 from .quantize import build_rom
 from .scene import DEFAULTS, MAX_INPUT_BITS, Plan, SceneError, datapath_config, plan_widths
@@ -317,10 +320,209 @@ def _precheck(scene, plan, reqs):
 
 
 # -- the search ---------------------------------------------------------------
-class _Space:
-    """Evaluations of one structure's configurations, memoised by widths."""
+class _Codes:
+    """The input codes ``0 .. 1.0`` of a search and, per material, ``x**n``
+    of their values, computed once for every configuration the search
+    evaluates (the input width never changes), with the codes of each zone.
 
-    def __init__(self, scene, keys, reqs, cost, progress):
+    The values are those :func:`~cubispec.model.metrics.code_errors`
+    computes (the same expressions, element by element), so a maximum over
+    them is the :class:`ZoneErrors` maximum, bit for bit. They are kept while
+    there are at most :data:`KEEP_CODES` codes per material; beyond that
+    they are computed again, block by block, for each configuration.
+    """
+
+    #: Codes per material whose references stay in memory (8 bytes each).
+    KEEP_CODES = 1 << 24
+
+    def __init__(self, cfg, cubics):
+        self.one, self.full = cfg.x_sat.one, cfg.out.one
+        self.cfg = cfg
+        self.n = [cu.n for cu in cubics]
+        self.keep = self.one + 1 <= self.KEEP_CODES
+        if self.keep:
+            self.x = np.arange(self.one + 1, dtype=np.int64) / self.one
+            self.ref = [exact(self.x, n) for n in self.n]
+        # A zone is a run of codes (their values increase with them): it
+        # starts at the first code whose value reaches its bound.
+        self.zones = [(min(i_l, i_r), i_r) for i_l, i_r in
+                      ((self._first(cu.l), self._first(cu.r)) for cu in cubics)]
+
+    def matches(self, cfg, cubics):
+        """Whether these codes serve a unit of ``cfg`` with ``cubics``."""
+        return (cfg.x_sat.one, cfg.out.one, [cu.n for cu in cubics]) == (self.one, self.full, self.n)
+
+    def _first(self, bound):
+        if self.keep:
+            return int(np.searchsorted(self.x, bound, side="left"))
+        return _first_at_least(self.one, bound)
+
+    def blocks(self, material):
+        """``(codes, ref)`` blocks over every code ``0 .. 1.0``."""
+        for codes in code_blocks(self.cfg):
+            if self.keep:
+                yield codes, self.ref[material][codes[0]:codes[-1] + 1]
+            else:
+                yield codes, exact(codes / self.one, self.n[material])
+
+    def at(self, material, codes):
+        """The references at the sorted codes ``codes``."""
+        return self.ref[material][codes] if self.keep else exact(codes / self.one, self.n[material])
+
+
+def _first_at_least(one, bound):
+    """The first code whose value ``code / one`` (float64) is ``>= bound``."""
+    k = min(one + 1, max(0, math.ceil(bound * one)))
+    while k > 0 and (k - 1) / one >= bound:
+        k -= 1
+    while k <= one and k / one < bound:
+        k += 1
+    return k
+
+
+class _MaxErrors:
+    """The maxima of :class:`~cubispec.model.metrics.ZoneErrors` (NaN for a
+    zone without a code): all a budget bounds (:data:`METRICS`)."""
+
+    __slots__ = ("values", "where")
+
+    def __init__(self, values, where):
+        self.values = values          # metric -> maximum
+        self.where = where            # metric -> code of the maximum (None: empty zone)
+
+    def as_dict(self):
+        return dict(self.values)
+
+
+def _max_errors(plan, codes, material, codes_at=None):
+    """The :class:`_MaxErrors` of ``material`` at every code (``codes_at``
+    ``None``) or at the sorted codes ``codes_at`` only (then a lower bound of
+    each maximum: the maxima of a subset)."""
+    cfg, rom = plan.cfg, plan.rom
+    lo_z, hi_z = codes.zones[material]
+    best = {k: (-math.inf, None) for k in ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs")}
+
+    def take(key, values, at):
+        if values.size:
+            i = int(np.argmax(values))
+            if values[i] > best[key][0]:
+                best[key] = (float(values[i]), int(at[i]))
+
+    parts = codes.blocks(material) if codes_at is None else [(codes_at, codes.at(material, codes_at))]
+    for c, ref in parts:
+        y = output_codes(cfg, rom, material, c) / codes.full
+        err = np.abs(y - ref)
+        # The zones as slices of the block: its codes are sorted.
+        e0, b0 = (int(np.searchsorted(c, t, side="left")) for t in (hi_z, lo_z))
+        take("total_abs", err, c)
+        take("epicentre_abs", err[e0:], c[e0:])
+        take("epicentre_rel", err[e0:] / ref[e0:], c[e0:])
+        take("blooming_abs", err[b0:e0], c[b0:e0])
+    return _MaxErrors({k: (v if v > -math.inf else math.nan) for k, (v, _) in best.items()},
+                      {k: w for k, (_, w) in best.items()})
+
+
+class _Record:
+    """One configuration's evaluation, computed as far as it is asked.
+
+    Keys, as a mapping: ``ok``, ``excess``, ``fails``, ``cost`` (key tuple),
+    ``facts``, ``digest``, ``errors`` or ``error`` (why the configuration is
+    impossible). Each has the value that evaluating every input code of
+    every material gives; ``ok`` is first decided on the space's deciding
+    codes (:meth:`_Space.deciding_codes`): a budget bounds maxima, so a bound
+    broken there is broken on every code, and only a configuration that
+    passes them (or whose exact excess is asked for) is evaluated on every
+    code.
+    """
+
+    def __init__(self, space, p):
+        self.space, self.p = space, p
+        self.values = {}
+        self.screened = None            # True: fails on the deciding codes
+        self.plan = None
+
+    def _impossible(self, e):
+        self.values = {"ok": False, "excess": math.inf, "fails": [], "cost": None, "facts": None,
+                       "digest": None, "errors": None, "error": str(e)}
+
+    def _planned(self):
+        """The plan (``None`` if impossible: then every value is set)."""
+        if self.plan is None and "error" not in self.values:
+            try:
+                plan = self.space.plan_for(dict(zip(self.space.keys, self.p)))
+                check_int64(plan.cfg)
+            except ConfigError as e:
+                self._impossible(e)
+            else:
+                self.plan = plan
+        return self.plan
+
+    def _cost(self):
+        if "cost" not in self.values and self._planned() is not None:
+            try:
+                key, facts = self.space.cost(self.plan)
+            except ConfigError as e:
+                self._impossible(e)
+            else:
+                self.values.update(cost=tuple(key), facts=facts, error=None)
+
+    def _full(self):
+        self._cost()
+        if "excess" in self.values:
+            return
+        space = self.space
+        errors = [_max_errors(self.plan, space.codes, i) for i in range(len(space.names))]
+        excess, fails = violations(errors, space.reqs, space.names)
+        self.values.update(ok=not fails, excess=excess, fails=fails, errors=errors)
+        space.learn(errors)
+
+    def _screen(self):
+        """Whether a bound is broken on the deciding codes (then ``ok`` is False)."""
+        if self.screened is None:
+            space = self.space
+            if self._planned() is None:
+                self.screened = True
+                return True
+            errors = [_max_errors(self.plan, space.codes, i, codes_at=space.deciding_codes(i))
+                      for i in range(len(space.names))]
+            self.screened = bool(violations(errors, space.reqs, space.names)[1])
+            space.screened += self.screened
+        return self.screened
+
+    def __getitem__(self, key):
+        if key not in self.values:
+            if key == "ok" and self._screen():
+                return False
+            if key == "digest":
+                self._cost()
+                if "digest" not in self.values:
+                    self.values["digest"] = _digest(self.plan)
+            elif key in ("cost", "facts", "error"):
+                self._cost()
+            if key not in self.values:
+                self._full()
+        return self.values[key]
+
+
+def _digest(plan):
+    """The digest :func:`measure` gives: every output code, in code order."""
+    digest = hashlib.sha256()
+    for i in range(len(plan.rom)):
+        for codes in code_blocks(plan.cfg):
+            digest.update(np.ascontiguousarray(output_codes(plan.cfg, plan.rom, i, codes)).tobytes())
+    return digest.hexdigest()
+
+
+class _Space:
+    """Evaluations of one structure's configurations, memoised by widths.
+
+    ``codes`` (a :class:`_Codes`) is shared by the structures of one search.
+    """
+
+    #: Deciding codes per material: a stride over every code, at most this many.
+    SAMPLE = 1 << 12
+
+    def __init__(self, scene, keys, reqs, cost, progress, codes=None):
         self.scene, self.keys, self.reqs, self.cost = scene, keys, reqs, cost
         self.progress = progress
         self.cache = {}
@@ -331,6 +533,39 @@ class _Space:
         self.fast = True
         probe = self._fast_plan(scene)
         self.fast = probe.cfg == base.cfg and probe.rom == base.rom
+        cubics = [cu for _, cu in base.cubics]
+        self.codes = codes if codes is not None and codes.matches(base.cfg, cubics) else _Codes(base.cfg, cubics)
+        self.screened = 0
+        one = self.codes.one
+        stride = max(1, (one + 1) // self.SAMPLE)
+        self._fixed = []
+        for lo, hi in self.codes.zones:
+            edges = [0, one, lo, hi, max(lo - 1, 0), max(hi - 1, 0), min(hi + 1, one)]
+            self._fixed.append(np.union1d(np.arange(0, one + 1, stride, dtype=np.int64),
+                                          np.array(edges, dtype=np.int64)))
+        self._peaks = [set() for _ in self.names]
+        self._deciding = [None] * len(self.names)
+
+    def learn(self, errors):
+        """Add the codes where a full evaluation's errors peaked (and their
+        neighbours) to the deciding codes: the next configurations tend to
+        break their bounds there first."""
+        one = self.codes.one
+        for i, e in enumerate(errors):
+            for at in e.where.values():
+                if at is not None:
+                    new = {c for c in (at - 1, at, at + 1) if 0 <= c <= one} - self._peaks[i]
+                    if new:
+                        self._peaks[i] |= new
+                        self._deciding[i] = None
+
+    def deciding_codes(self, material):
+        """The sorted codes a configuration is screened on: a stride over
+        every code, the zone edges, and where earlier evaluations peaked."""
+        if self._deciding[material] is None:
+            peaks = np.fromiter(self._peaks[material], dtype=np.int64)
+            self._deciding[material] = np.union1d(self._fixed[material], peaks)
+        return self._deciding[material]
 
     def _fast_plan(self, scene):
         cfg = datapath_config(scene, [cu for _, cu in self.cubics])
@@ -355,23 +590,13 @@ class _Space:
         return self.costs[p]
 
     def __call__(self, p):
-        """``p``: tuple of values of ``keys``. Returns a dict: ``ok``,
-        ``excess``, ``fails``, ``cost`` (key tuple), ``facts``, ``digest``,
-        ``errors`` or ``error`` (why the configuration is impossible)."""
+        """``p``: tuple of values of ``keys``. Returns the configuration's
+        :class:`_Record` (a mapping: ``ok``, ``excess``, ``fails``, ``cost``
+        (key tuple), ``facts``, ``digest``, ``errors`` or ``error``, why the
+        configuration is impossible), evaluated as far as its keys are read."""
         if p in self.cache:
             return self.cache[p]
-        widths = dict(zip(self.keys, p))
-        try:
-            plan = self.plan_for(widths)
-            errors, digest = measure(plan)
-            key, facts = self.cost(plan)
-        except ConfigError as e:
-            r = {"ok": False, "excess": math.inf, "fails": [], "cost": None, "facts": None,
-                 "digest": None, "errors": None, "error": str(e)}
-        else:
-            excess, fails = violations(errors, self.reqs, self.names)
-            r = {"ok": not fails, "excess": excess, "fails": fails, "cost": tuple(key), "facts": facts,
-                 "digest": digest, "errors": errors, "error": None}
+        r = _Record(self, p)
         self.cache[p] = r
         if self.progress and len(self.cache) % 10 == 0:
             self.progress(f"widths: {self.scene.datapath['structure']}: {len(self.cache)} configurations evaluated")
@@ -497,7 +722,7 @@ def _search_structure(space):
     unused = {}
     for j, k in enumerate(space.keys):
         r = space(_with(g, j, 0))
-        if r["digest"] == top["digest"] and r["cost"] == top["cost"]:
+        if r["cost"] == top["cost"] and r["digest"] == top["digest"]:
             unused[k] = j
     active = [j for j in range(len(g)) if space.keys[j] not in unused]
     base = list(g)
@@ -574,12 +799,13 @@ def search(scene, cost, structures=None, progress=None):
 
     outcomes, best, failed = [], None, []
     total_evals = 0
+    codes = _Codes(base_plan.cfg, [cu for _, cu in base_plan.cubics])
     for s in structures:
         if progress:
             progress(f"widths: searching structure {s}")
         s_scene = replace(scene, datapath={**scene.datapath, "structure": s})
         try:
-            space = _Space(s_scene, keys, reqs, cost, progress)
+            space = _Space(s_scene, keys, reqs, cost, progress, codes)
             cost(plan_widths(s_scene))          # can the RTL build (and cost) it at all?
         except ConfigError as e:
             outcomes.append([s, "unavailable", None, None, str(e)])

@@ -246,3 +246,69 @@ def test_fewest_bits_is_the_first_width_that_meets_from_any_estimate(lo, hi):
             if first is not None:
                 assert len(calls) <= abs(s - first) + 2, (first, start, calls)
                 assert len(set(calls)) == len(calls)           # no width evaluated twice
+
+
+# The search's choices before it screened candidates on their deciding codes
+# (cubispec widths --json at commit a584ae9, which evaluated every configuration
+# on every input code): each structure's widths, the configurations evaluated
+# and the minimality table's reasons. The screened search must find the same.
+_BEFORE = {
+    "13-bit": ("""[datapath]
+input_bits = 13
+output_bits = 12
+[budget]
+epicentre_rel = "6 %"
+blooming_abs = "fit + 4 ulp"
+[[material]]
+name = "rubber"
+n = 5
+[[material]]
+name = "chrome"
+n = 200
+""", "shifted", 90, {"direct": {"x2_frac": 18, "x3_frac": 19, "coef_frac": 7, "product_frac": 11},
+                      "horner": {"coef_frac": 7, "product_frac": 10}, "shifted": {"coef_frac": 8, "product_frac": 10}},
+               ["breaks rubber blooming_abs 0.017243 > 0.016574", "breaks rubber blooming_abs 0.017144 > 0.016574"]),
+    "14-bit": ("""[datapath]
+input_bits = 14
+output_bits = 16
+[budget]
+total_abs = "fit + 2 ulp"
+[[material]]
+name = "chrome"
+n = 1000
+""", "shifted", 85, {"direct": {"x2_frac": 26, "x3_frac": 24, "coef_frac": 0, "product_frac": 10},
+                      "horner": {"coef_frac": 1, "product_frac": 9}, "shifted": {"coef_frac": 9, "product_frac": 8}},
+               ["breaks chrome total_abs 0.10964 > 0.10798", "breaks chrome total_abs 0.11031 > 0.10798"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_BEFORE))
+def test_screened_search_finds_what_the_exhaustive_search_found(case, tmp_path, capsys):
+    text, structure, evaluations, widths, whys = _BEFORE[case]
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    assert cli_main(["widths", str(path), "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["structure"] == structure
+    assert {s["structure"]: s["widths"] for s in d["structures"]} == widths
+    assert d["evaluations"] == evaluations
+    assert [m["why"] for m in d["minimal"]] == whys
+
+
+def test_screening_maxima_are_the_zone_errors_maxima():
+    """The search's own maxima (every code, and a subset's) against
+    code_errors' ZoneErrors of the same plan: equal bit for bit on every
+    code, never above them on a subset."""
+    from cubispec.model import widths as model_widths
+    from cubispec.model.metrics import code_errors
+
+    p = plan(_scene("", head=HEAD.replace("= 9", "= 12")))
+    codes = model_widths._Codes(p.cfg, [cu for _, cu in p.cubics])
+    subset = np.unique(np.random.default_rng(3).integers(0, p.cfg.x_sat.one + 1, 300))
+    for i, (_, cu) in enumerate(p.cubics):
+        want = code_errors(p.cfg, p.rom, i, cu.n, cu.r, cu.l)[0].as_dict()
+        got = model_widths._max_errors(p, codes, i).as_dict()
+        part = model_widths._max_errors(p, codes, i, codes_at=subset).as_dict()
+        for k in ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs"):
+            assert got[k] == want[k] or (math.isnan(got[k]) and math.isnan(want[k])), k
+            assert not part[k] > want[k], k
