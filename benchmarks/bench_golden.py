@@ -13,7 +13,7 @@ default scene's widths and rounding):
   thread, and also with apytypes' default thread pool)
 
 Prints values/s, the ratios numpy/float64 and numpy/apytypes, whether the
-floors (numpy >= 1/3 of float64, numpy >= 3x apytypes) are met, and, if the
+floors (numpy >= float64, numpy >= 3x apytypes) are met, and, if the
 first floor is missed, a line-level profile of ``evaluate``.
 """
 
@@ -245,15 +245,15 @@ def main(argv=None):
     r_apy1 = v_np / v_apy1
     r_apyn = v_np / v_apyn
     print()
-    print(f"  numpy / float64            = {r_fl:7.3f}   floor >= 0.333: {'MET' if r_fl >= 1 / 3 else 'MISSED'}")
+    print(f"  numpy / float64            = {r_fl:7.3f}   floor >= 1:     {'MET' if r_fl >= 1 else 'MISSED'}")
     print(f"  numpy / apytypes (1 thr)   = {r_apy1:7.3f}   floor >= 3:     {'MET' if r_apy1 >= 3 else 'MISSED'}")
     print(f"  numpy / apytypes ({threads} thr)   = {r_apyn:7.3f}   floor >= 3:     "
           f"{'MET' if r_apyn >= 3 else 'MISSED'}")
     print(f"  numpy / exact              = {v_np / v_ex:7.1f}")
 
-    if r_fl < 1 / 3 or args.profile:
-        why = "misses" if r_fl < 1 / 3 else "meets"
-        print(f"\nnumpy path {why} 1/3 of float64; line profile of golden.evaluate "
+    if r_fl < 1 or args.profile:
+        why = "misses" if r_fl < 1 else "meets"
+        print(f"\nnumpy path {why} float64's rate; line profile of golden.evaluate "
               f"(one call, 2^{args.log2n} inputs)")
         files = {golden_mod.__file__, fp_mod.__file__}
         total, acc, hits = line_profile(lambda: evaluate(cfg, rom, mat, x), files)

@@ -85,10 +85,36 @@ def evaluate(cfg, rom, material, x):
     check_int64(cfg)
     if x is not None and np.any(np.asarray(x) > cfg.x.max_code):
         raise ConfigError(f"x codes must be <= {cfg.x.max_code} for {cfg.x!r}, not {int(np.max(x))}")
+    one_material = np.ndim(material) == 0
     material, x = _as_arrays(rom, material, x)
+    if one_material:
+        # One ROM index for every input: the structures gather a scalar
+        # (broadcast) instead of one code per input.
+        material = material.reshape(-1)[:1].reshape(()) if material.size else material
+    cutoffs = rom.column("cutoff")
+    if x.ndim != 1 or x.size <= EVAL_BLOCK:
+        return _evaluate_block(cfg, rom, material, x, cutoffs)
+    # In blocks: the temporaries of every step of a block stay in the CPU's
+    # cache, where a whole-array step would stream each through memory.
+    y = np.empty(x.shape, dtype=np.int64)
+    for lo in range(0, x.size, EVAL_BLOCK):
+        hi = lo + EVAL_BLOCK
+        y[lo:hi] = _evaluate_block(cfg, rom, material if one_material else material[lo:hi], x[lo:hi], cutoffs)
+    return y
+
+
+#: Inputs per block of :func:`evaluate` (a few hundred kB per temporary).
+EVAL_BLOCK = 1 << 16
+
+
+def _evaluate_block(cfg, rom, material, x, cutoffs):
     xs = np.minimum(x, cfg.x_sat.one)
-    y = _numpy_arith(cfg, rom, material, xs)
-    return np.where(xs < rom.column("cutoff")[material], np.int64(0), y)
+    y = np.asarray(_numpy_arith(cfg, rom, material, xs))
+    # The cutoff: y is a fresh array of the structure's, written in place.
+    if y.shape != xs.shape or y.dtype != np.int64:
+        return np.where(xs < cutoffs[material], np.int64(0), y)
+    y[xs < np.take(cutoffs, material)] = 0
+    return y
 
 
 # -- the structure's arithmetic ---------------------------------------------------
@@ -278,7 +304,7 @@ def _scan(cfg, rom):
     xs = np.arange(one + 1, dtype=np.int64).astype(dtype)
     out = []
     for i in range(len(rom)):
-        mat = np.full(xs.shape, i, dtype=np.int64)
+        mat = np.array(i, dtype=np.int64)     # one material: its codes broadcast
         total = _numpy_sum(cfg, rom, mat, xs)
         y = _numpy_arith(cfg, rom, mat, xs)
         out.append((total, y))

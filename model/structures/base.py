@@ -271,8 +271,9 @@ def column(rom, name, material, like):
     array ``like`` (an object array of Python ints stays one)."""
     col = rom.column(name)
     if like.dtype == object:
-        col = col.astype(object)
-    return col[material]
+        return col.astype(object)[material]
+    # np.take: a faster gather than fancy indexing (same values).
+    return np.take(col, material) if col.dtype == np.int64 else col[material]
 
 
 def clamp_output(cfg, total):
