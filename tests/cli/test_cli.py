@@ -255,3 +255,27 @@ def test_progress_counter_gives_the_rate_and_the_time_left(monkeypatch, capsys):
         "[cubispec] vectors: 10,000 / 100,000 (10 %), 1,000/s, ETA 1 min 30 s",
         "[cubispec] vectors: 50,000 / 100,000 (50 %), 1,613/s, ETA 31 s",
         "[cubispec] vectors: 100,000 / 100,000 (100 %)"]
+
+
+def test_eval_streams_blocks_of_lines(root, monkeypatch):
+    """Blocks of a few bytes (cut inside lines, UTF-8 characters and blank
+    lines): the same codes as the exact model, and a bad line or byte in a
+    late block named by its place in the whole input, with no output."""
+    from cubispec.cli import eval as eval_cmd
+    monkeypatch.setattr(eval_cmd, "BLOCK_BYTES", 7)
+    p = plan(load_scene(root / SCENE))
+    rng = np.random.default_rng(11)
+    pairs = list(zip(rng.integers(0, len(p.rom), 200).tolist(), rng.integers(0, p.cfg.x.max_code + 1, 200).tolist()))
+    text = "".join(f"{m} {x}\n" + ("\n" if i % 17 == 0 else "") for i, (m, x) in enumerate(pairs))
+    res = run_main(["eval", root / SCENE], stdin=text)
+    assert res.returncode == 0, res
+    assert [int(v) for v in res.stdout.split()] == [evaluate_exact(p.cfg, p.rom, m, x) for m, x in pairs]
+    lines = text.splitlines()
+    bad = run_main(["eval", root / SCENE], stdin="\n".join(lines[:150] + ["0 x"] + lines[150:]) + "\n")
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.error_lines() == ["cubispec: <stdin>:151: expected integers, not 'x'"], bad.stderr
+    data = text.encode()[:900] + "\u00e9".encode() + b"\xff\n"
+    enc = run_main(["eval", root / SCENE], stdin=data)
+    assert enc.returncode == 2 and enc.stdout == ""
+    assert enc.error_lines() == [f"cubispec: <stdin>: the codes must be UTF-8 text, not bytes like b'\\xff\\n' "
+                                 f"at byte {900 + 2}"], enc.stderr
