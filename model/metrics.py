@@ -194,6 +194,45 @@ class ZoneAccumulator:
         self.count += x.size
         return self
 
+    def add_codes(self, x, y, ref):
+        """:meth:`add` for the values ``x`` of a run of consecutive input
+        codes (``codes / one``: sorted, finite, in [0, 1]), unit weights and
+        ``ref`` given, without :meth:`add`'s checks of what the caller built
+        so: the same accumulator, bit for bit, in fewer passes. A zone is
+        then a run of the points (a slice, not a mask), and a unit weight
+        changes no product (``1.0 * e`` is ``e``) nor a block's count."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        ref = np.asarray(ref, dtype=float)
+        if x.ndim != 1 or x.size == 0 or y.shape != x.shape or ref.shape != x.shape:
+            raise ValueError(f"x, y and ref must be non-empty 1-D arrays of one shape, not {x.shape}, "
+                             f"{y.shape}, {ref.shape}")
+        if self.last is not None and x[0] < self.last[0]:
+            raise ConfigError("x must be sorted in increasing order")
+        if self._ragged:
+            raise ValueError(f"every chunk but the last must hold a multiple of {SUM_BLOCK} points")
+        self._ragged = x.size % SUM_BLOCK != 0
+        err = np.abs(y - ref)
+        e0 = int(np.searchsorted(x, self.r, side="left"))          # x >= r from here on
+        b0 = min(int(np.searchsorted(x, self.l, side="left")), e0)  # l <= x < r: b0 .. e0
+        self._take("epicentre_abs", err[e0:])
+        self._take("epicentre_rel", err[e0:] / ref[e0:])
+        self._take("blooming_abs", err[b0:e0])
+        self._take("total_abs", err)
+        starts = np.arange(0, x.size, SUM_BLOCK)
+        self._sums["err"].append(np.add.reduceat(err, starts))
+        self._sums["err2"].append(np.add.reduceat(err * err, starts))
+        self._sums["w"].append(np.diff(np.append(starts, x.size)).astype(float))
+        self.zone_counts["epicentre"] += x.size - e0
+        self.zone_counts["blooming"] += e0 - b0
+        self.monotone = self.monotone and bool(np.all(np.diff(y) >= 0)) and (
+            self.last is None or y[0] >= self.last[1])
+        self.nonnegative = self.nonnegative and bool(y.min() >= 0)
+        self.first = self.first or (float(x[0]), float(y[0]))
+        self.last = (float(x[-1]), float(y[-1]))
+        self.count += x.size
+        return self
+
     def _take(self, key, values):
         if values.size:
             self._max[key] = max(self._max[key], float(np.max(values)))
@@ -302,7 +341,7 @@ def code_errors(cfg, rom, material, n, r, l, ideal=None, digest=None):
         x = codes / one
         if fixed is not None:
             y = output_codes(cfg, rom, material, codes)
-            fixed.add(x, y / full)
+            fixed.add_codes(x, y / full, exact(x, fixed.n))
             if digest is not None:
                 digest.update(np.ascontiguousarray(y).tobytes())
         if float_ is not None:

@@ -29,7 +29,10 @@
 // error), --reset-at C[,C...] and --reset-cycles K (rst high for K cycles at
 // those cycles; the vectors in flight are lost and sent again, so every
 // vector is still checked), --repeat R (stream the file R times), --progress N
-// ("progress done total" on stderr every N vectors), --stall-limit S, --vcd FILE.
+// ("progress done total" on stderr every N vectors), --stall-limit S, --vcd FILE,
+// --outputs FILE (the code delivered for each vector, in the file's order),
+// --shuffle N (stream the vectors in a random order seeded by N; positions,
+// outputs and reports keep the file's order).
 //
 // Checks, besides every output code: no output while no vector is in flight
 // (nothing from before a reset comes out after it), o_valid low in the first
@@ -85,12 +88,38 @@
 #ifndef HARNESS_DIRECT_EVAL
 #define HARNESS_DIRECT_EVAL (!HARNESS_TRACE)
 #endif
+//
+// The rising edge (HARNESS_EVAL_EDGE) skips the input-combinational region
+// too: the falling-edge evaluation just before it settled the same inputs
+// (only clk changes between them, and no logic reads clk but the clocked
+// processes), so that region would recompute what it holds; it was a
+// quarter of the model's time. Only the active and NBA regions run: the
+// edge's triggers, the clocked processes and what depends on them.
 #if HARNESS_DIRECT_EVAL
 #include "Vspecular___024root.h"
 void Vspecular___024root___eval(Vspecular___024root* vlSelf);
+bool Vspecular___024root___eval_phase__act(Vspecular___024root* vlSelf);
+bool Vspecular___024root___eval_phase__nba(Vspecular___024root* vlSelf);
+static inline void harness_eval_edge(Vspecular___024root* root) {
+    uint32_t rounds = 0;
+    do {
+        if (VL_UNLIKELY(++rounds > 10000)) {
+            std::fprintf(stderr, "harness: the NBA region did not converge\n");
+            std::exit(2);
+        }
+        root->__VactIterCount = 0;
+        do {
+            ++root->__VactIterCount;
+            root->__VactPhaseResult = Vspecular___024root___eval_phase__act(root);
+        } while (root->__VactPhaseResult);
+        root->__VnbaPhaseResult = Vspecular___024root___eval_phase__nba(root);
+    } while (root->__VnbaPhaseResult);
+}
 #define HARNESS_EVAL() Vspecular___024root___eval(root)
+#define HARNESS_EVAL_EDGE() harness_eval_edge(root)
 #else
 #define HARNESS_EVAL() top->eval()
+#define HARNESS_EVAL_EDGE() top->eval()
 #endif
 
 static_assert(HARNESS_X_WIDTH >= 1 && HARNESS_X_WIDTH <= 64, "i_x must be 1..64 bits");
@@ -153,6 +182,8 @@ struct Options {
     uint64_t min_latency = 0;
     std::vector<uint64_t> reset_at;
     uint64_t reset_cycles = 2;
+    bool shuffle = false;
+    uint64_t shuffle_seed = 0;
     uint64_t repeat = 1;
     uint64_t progress = 0;
     uint64_t stall_limit = 1000000;
@@ -165,7 +196,7 @@ struct Options {
                  "usage: harness --stim FILE [--seed N] [--ready-prob P] [--valid-prob P]\n"
                  "               [--latency L] [--reset-at C[,C...]] [--reset-cycles K]\n"
                  "               [--repeat R] [--progress N] [--stall-limit S]\n"
-                 "               [--max-report K] [--vcd FILE] [--outputs FILE]\n",
+                 "               [--max-report K] [--vcd FILE] [--outputs FILE] [--shuffle N]\n",
                  msg);
     std::exit(2);
 }
@@ -201,6 +232,10 @@ Options parse(int argc, char** argv) {
         if (a == "--stim") o.stim = v;
         else if (a == "--vcd") o.vcd = v;
         else if (a == "--outputs") o.outputs = v;
+        else if (a == "--shuffle") {
+            o.shuffle = true;
+            o.shuffle_seed = parse_u64("--shuffle", v);
+        }
         else if (a == "--seed") o.seed = parse_u64("--seed", v);
         else if (a == "--ready-prob") o.ready_prob = parse_prob("--ready-prob", v);
         else if (a == "--valid-prob") o.valid_prob = parse_prob("--valid-prob", v);
@@ -294,6 +329,31 @@ uint64_t threshold(double p) {
 int main(int argc, char** argv) {
     Options opt = parse(argc, argv);
     Stimulus st = load(opt.stim);
+    // --shuffle: stream the file's vectors in a random order (a seeded
+    // Fisher-Yates permutation); positions, outputs and reports stay the
+    // file's own.
+    std::vector<uint64_t> perm;
+    if (opt.shuffle) {
+        perm.resize(st.count);
+        for (uint64_t i = 0; i < st.count; ++i) perm[i] = i;
+        Rng order(opt.shuffle_seed ^ 0x5bd1e9955bd1e995ull);
+        for (uint64_t i = st.count - 1; i > 0; --i) {
+            // Lemire's multiply-shift: an index in 0 .. i, as good as the draw's top bits.
+            const uint64_t j = (uint64_t)(((unsigned __int128)order.next() * (i + 1)) >> 64);
+            std::swap(perm[i], perm[j]);
+        }
+        Stimulus sh;
+        sh.count = st.count;
+        sh.x.resize(st.count);
+        sh.expected.resize(st.count);
+        sh.material.resize(st.count);
+        for (uint64_t i = 0; i < st.count; ++i) {
+            sh.x[i] = st.x[perm[i]];
+            sh.expected[i] = st.expected[perm[i]];
+            sh.material[i] = st.material[perm[i]];
+        }
+        st = std::move(sh);
+    }
 
     auto ctx = std::make_unique<VerilatedContext>();
     ctx->commandArgs(argc, argv);
@@ -384,7 +444,7 @@ int main(int argc, char** argv) {
         if (!have_first) {
             have_first = true;
             f_index = out_idx;
-            f_pos = out_pos;
+            f_pos = opt.shuffle ? perm[out_pos] : out_pos;
             f_mat = ms[out_pos];
             f_x = xs[out_pos];
             f_exp = e;
@@ -506,7 +566,7 @@ int main(int argc, char** argv) {
         }
     clock:
         top->clk = 1;
-        HARNESS_EVAL();
+        HARNESS_EVAL_EDGE();
         HARNESS_DUMP();
         ++cycle;
         if (VL_UNLIKELY(cycle - last_progress > opt.stall_limit)) {
@@ -520,6 +580,12 @@ int main(int argc, char** argv) {
     if (tfp) tfp->close();
 #endif
 
+    if (record && opt.shuffle) {
+        // Back to the file's order.
+        std::vector<uint64_t> back(got.size());
+        for (uint64_t i = 0; i < got.size(); ++i) back[perm[i]] = got[i];
+        got.swap(back);
+    }
     if (record) {
         std::FILE* f = std::fopen(opt.outputs.c_str(), "wb");
         if (!f || std::fwrite(got.data(), sizeof(uint64_t), got.size(), f) != got.size() || std::fclose(f) != 0) {

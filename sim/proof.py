@@ -18,6 +18,7 @@ bit-identical to :func:`cubispec.model.metrics.code_errors` of the whole
 range, whatever the number of ranges or workers.
 """
 
+import copy
 import multiprocessing
 import os
 import tempfile
@@ -33,7 +34,7 @@ from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.metrics import SUM_BLOCK, ZoneAccumulator
 from .result import SimResult
-from .verilator import build_harness, run_harness
+from .verilator import build_harness, start_harness
 
 __all__ = ["RANGE_VECTORS", "ProofJob", "code_ranges", "run_range", "prove"]
 
@@ -148,29 +149,55 @@ def run_range(job, index, lo, hi, first_vector=0):
     cfg, nm = spec.cfg, len(spec.rom)
     codes = np.arange(lo, hi, dtype=np.int64)
     # x-major with the material changing fastest: material m's codes are
-    # every nm-th vector, in increasing order.
-    material = np.tile(np.arange(nm, dtype=np.int64), codes.size)
-    x = np.repeat(codes, nm)
-    expected = output_codes(cfg, spec.rom if job.golden_rom is None else job.golden_rom, material, x)
-    if expected.dtype == object:
-        raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
-    order = np.random.default_rng([job.seed, index]).permutation(x.size)
+    # every nm-th vector, in increasing order. Each material's golden codes
+    # come from its own run of codes (one ROM word for all: no gathers);
+    # the codes above 1.0 are the golden model's code at 1.0 (its first
+    # step saturates them to it), evaluated once.
+    rom = spec.rom if job.golden_rom is None else job.golden_rom
+    one = cfg.x_sat.one
+    below = codes[codes <= one]
+    expected = np.empty(codes.size * nm, dtype=np.int64)
+    for m in range(nm):
+        col = output_codes(cfg, rom, m, below)
+        top = output_codes(cfg, rom, m, np.array([one], dtype=np.int64)) if below.size < codes.size else col
+        if col.dtype == object or top.dtype == object:
+            raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
+        expected[m::nm][:below.size] = col
+        expected[m::nm][below.size:] = top[-1:] if below.size < codes.size else col[:0]
     trace = job.vcd is not None and index == 0
-    r = run_harness(_binary(job, trace), material[order], x[order], expected[order].astype(np.uint64),
-                    seed=job.seed + index, ready_prob=job.ready_prob, valid_prob=job.valid_prob,
-                    latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True)
+    # The harness streams the range in a random order it draws from the
+    # seed (a Fisher-Yates permutation) and gives the outputs back in this order.
+    run = start_harness(_binary(job, trace), np.tile(np.arange(nm, dtype=np.uint32), codes.size),
+                        np.repeat(codes.view(np.uint64), nm), expected.view(np.uint64),
+                        seed=job.seed + index, ready_prob=job.ready_prob, valid_prob=job.valid_prob,
+                        latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True,
+                        shuffle=_order_seed(job.seed, index))
+    # While the harness simulates: the golden model's own errors.
+    predicted = None if job.zones is None else _accumulate(cfg, job.zones, codes, expected)[0]
+    r = run.result()
     first = r.first_mismatch
     if first is not None:
         first = replace(first, index=first_vector + first.index, position=first_vector + first.position)
-    measured = predicted = None
-    if job.zones is not None and r.vectors == x.size and r.outputs is not None and r.outputs.size == x.size:
-        got = np.empty_like(r.outputs)
-        got[order] = r.outputs
-        measured, predicted = _accumulate(cfg, job.zones, codes, got, expected)
+    measured = None
+    if predicted is not None and r.vectors == expected.size and r.outputs is not None \
+            and r.outputs.size == expected.size:
+        if np.array_equal(r.outputs.view(np.int64), expected):
+            # Every output is its golden code (checked here again, apart from
+            # the harness): the errors of the outputs are those of the codes.
+            measured = copy.deepcopy(predicted)
+        else:
+            measured = _accumulate(cfg, job.zones, codes, r.outputs)[0]
+    if measured is None:
+        predicted = None
     # The outputs stay here: a worker sends back the verdict and the errors.
     return replace(r, first_mismatch=first, measured=measured, predicted=predicted, outputs=None,
                    ranges=({"lo": lo, "hi": hi, "vectors": r.vectors, "seconds": r.seconds,
                             "host": os.uname().nodename},))
+
+
+def _order_seed(seed, index):
+    """The seed of range ``index``'s streamed order (apart from its handshake's, ``seed + index``)."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0])
 
 
 def _accumulate(cfg, zones, codes, *outputs):
@@ -186,7 +213,7 @@ def _accumulate(cfg, zones, codes, *outputs):
         for accs, y in zip(out, outputs):
             acc = ZoneAccumulator(n, r, l)
             if k:
-                acc.add(x, y[m::nm][:k].astype(np.float64) / cfg.out.one, ref=ref)
+                acc.add_codes(x, y[m::nm][:k].astype(np.float64) / cfg.out.one, ref)
             accs.append(acc)
     return tuple(tuple(accs) for accs in out)
 

@@ -28,7 +28,7 @@ from .result import Mismatch, SimResult
 from .toolchain import verilator_bin, verilator_env, verilator_version
 
 __all__ = ["HARNESS_SOURCE", "HarnessError", "build_harness",
-           "default_cache_dir", "write_stimulus", "run_harness"]
+           "default_cache_dir", "write_stimulus", "run_harness", "start_harness", "HarnessRun"]
 
 HARNESS_SOURCE = Path(__file__).with_name("harness.cpp")
 BINARY_NAME = "harness"
@@ -254,16 +254,23 @@ def write_stimulus(path, material, x, expected):
     with open(path, "wb") as f:
         f.write(MAGIC)
         f.write(np.array([x.size, 0], dtype="<u8").tobytes())
-        f.write(x.astype("<u8").tobytes())
-        f.write(expected.astype("<u8").tobytes())
-        f.write(material.astype("<u4").tobytes())
+        # Written from the arrays' own memory (no copy on a little-endian host).
+        for a, t in ((x, "<u8"), (expected, "<u8"), (material, "<u4")):
+            f.write(memoryview(np.ascontiguousarray(a.astype(t, copy=False))).cast("B"))
     return Path(path)
+
+
+def _scratch_dir():
+    """Where a run's stimulus and outputs go: memory (``/dev/shm``) when the
+    host has it, so that neither is written to a disk."""
+    shm = Path("/dev/shm")
+    return str(shm) if shm.is_dir() and os.access(shm, os.W_OK | os.X_OK) else None
 
 
 def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
                 valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
                 counter=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
-                check=False, outputs=False):
+                check=False, outputs=False, shuffle=None):
     """Run every vector through the harness and return its verdict.
 
     Parameters
@@ -301,6 +308,10 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
     outputs : bool
         Also return the output code the unit delivered for every vector
         (:attr:`SimResult.outputs`, a uint64 array in stimulus order).
+    shuffle : int or None
+        Stream the vectors in a random order that this seeds (a permutation
+        drawn inside the harness) instead of the stimulus's; outputs and the
+        first mismatch's ``position`` stay in stimulus order.
 
     Returns
     -------
@@ -309,84 +320,131 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
         alone (inside the executable), ``wall_seconds`` with writing the
         stimulus and starting the process.
 
+    :func:`start_harness` takes the same arguments and returns at once with
+    the run under way: its :meth:`HarnessRun.result` is this function's
+    result, so that the caller can work while the harness simulates.
+
     Raises
     ------
     HarnessError
         If the executable did not run to a verdict (or with ``check``, if
         the run failed).
     """
-    binary = Path(binary)
-    if not binary.is_file():
-        raise HarnessError(f"no harness executable at {binary}")
-    if ready_prob is None:
-        ready_prob = 2.0 / 3.0 if backpressure else 1.0
-    t0 = time.perf_counter()
-    tmp = None
-    if work_dir is None:
-        tmp = tempfile.TemporaryDirectory(prefix="cubispec-harness-")
-        work_dir = tmp.name
-    try:
-        stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected)
-        count = int(np.asarray(x).size)
-        cmd = [str(binary), "--stim", str(stim), "--seed", str(int(seed)),
-               "--ready-prob", repr(float(ready_prob)), "--valid-prob", repr(float(valid_prob)),
-               "--reset-cycles", str(int(reset_cycles)), "--repeat", str(int(repeat)),
-               "--stall-limit", str(int(stall_limit)), "--max-report", str(int(max_report))]
-        if latency is not None:
-            cmd += ["--latency", str(int(latency))]
-        if len(reset_at):
-            cmd += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
-        if vcd is not None:
-            cmd += ["--vcd", str(Path(vcd).resolve())]
-        out_path = Path(work_dir) / "outputs.bin"
-        if outputs:
-            cmd += ["--outputs", str(out_path)]
-        if counter is not None:
-            step = max(1, count * repeat // 100)
-            cmd += ["--progress", str(step)]
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        err_lines = []
+    return start_harness(binary, material, x, expected, seed=seed, backpressure=backpressure,
+                         ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
+                         reset_cycles=reset_cycles, repeat=repeat, vcd=vcd, counter=counter,
+                         stall_limit=stall_limit, max_report=max_report, work_dir=work_dir, timeout=timeout,
+                         check=check, outputs=outputs, shuffle=shuffle).result()
+
+
+def start_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
+                  valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
+                  counter=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
+                  check=False, outputs=False, shuffle=None):
+    """Start :func:`run_harness`'s run and return its :class:`HarnessRun`
+    (the same arguments), without waiting for it."""
+    return HarnessRun(binary, material, x, expected, seed=seed, backpressure=backpressure, ready_prob=ready_prob,
+                      valid_prob=valid_prob, latency=latency, reset_at=reset_at, reset_cycles=reset_cycles,
+                      repeat=repeat, vcd=vcd, counter=counter, stall_limit=stall_limit, max_report=max_report,
+                      work_dir=work_dir, timeout=timeout, check=check, outputs=outputs, shuffle=shuffle)
+
+
+class HarnessRun:
+    """One harness run under way (:func:`start_harness`); :meth:`result`
+    waits for its verdict."""
+
+    def __init__(self, binary, material, x, expected, *, seed, backpressure, ready_prob, valid_prob, latency,
+                 reset_at, reset_cycles, repeat, vcd, counter, stall_limit, max_report, work_dir, timeout,
+                 check, outputs, shuffle):
+        binary = Path(binary)
+        if not binary.is_file():
+            raise HarnessError(f"no harness executable at {binary}")
+        if ready_prob is None:
+            ready_prob = 2.0 / 3.0 if backpressure else 1.0
+        self.t0 = time.perf_counter()
+        self.ready_prob, self.latency, self.counter = ready_prob, latency, counter
+        self.timeout, self.check, self.outputs = timeout, check, outputs
+        self.tmp = None
+        if work_dir is None:
+            self.tmp = tempfile.TemporaryDirectory(prefix="cubispec-harness-", dir=_scratch_dir())
+            work_dir = self.tmp.name
         try:
+            stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected)
+            count = int(np.asarray(x).size)
+            cmd = [str(binary), "--stim", str(stim), "--seed", str(int(seed)),
+                   "--ready-prob", repr(float(ready_prob)), "--valid-prob", repr(float(valid_prob)),
+                   "--reset-cycles", str(int(reset_cycles)), "--repeat", str(int(repeat)),
+                   "--stall-limit", str(int(stall_limit)), "--max-report", str(int(max_report))]
+            if latency is not None:
+                cmd += ["--latency", str(int(latency))]
+            if shuffle is not None:
+                cmd += ["--shuffle", str(int(shuffle))]
+            if len(reset_at):
+                cmd += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
+            if vcd is not None:
+                cmd += ["--vcd", str(Path(vcd).resolve())]
+            self.out_path = Path(work_dir) / "outputs.bin"
+            if outputs:
+                cmd += ["--outputs", str(self.out_path)]
             if counter is not None:
-                for line in proc.stderr:
-                    if line.startswith("progress "):
-                        _, done, total = line.split()
-                        counter(int(done), int(total))
-                    else:
-                        err_lines.append(line)
-                out = proc.stdout.read()
-                proc.wait(timeout=timeout)
-            else:
-                out, err = proc.communicate(timeout=timeout)
-                err_lines.append(err)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.communicate()
-            raise HarnessError(f"the harness ran longer than {timeout} s") from None
-        stderr = "".join(err_lines)
-        summary = None
-        for line in reversed(out.strip().splitlines()):
-            if line.startswith("{"):
-                summary = json.loads(line)
-                break
-        if summary is None:
-            raise HarnessError(f"the harness exited {proc.returncode} without a summary:\n{stderr.strip()}")
-        got = np.fromfile(out_path, dtype="<u8") if outputs else None
-    finally:
-        if tmp is not None:
-            tmp.cleanup()
-    if proc.returncode not in (0, 1):
-        raise HarnessError(f"the Verilator harness failed to run (exit {proc.returncode}): {stderr.strip()}")
-    first = summary.pop("first_mismatch")
-    ok = summary.pop("ok")
-    summary.pop("vectors_per_second")          # the record's own, from its vectors and seconds
-    result = SimResult(engine="verilator", first_mismatch=Mismatch(**first) if first else None,
-                       latency=None if latency is None else int(latency), backpressure=float(ready_prob) < 1.0,
-                       returncode=proc.returncode, wall_seconds=time.perf_counter() - t0, stderr=stderr,
-                       outputs=got, **summary)
-    if ok != result.passed or ok != (proc.returncode == 0):
-        raise HarnessError(f"the harness's verdict (ok {ok}, exit {proc.returncode}) is not that of its counts: "
-                           f"{result.describe()}")
-    if check and not result.passed:
-        raise HarnessError(result.describe())
-    return result
+                step = max(1, count * repeat // 100)
+                cmd += ["--progress", str(step)]
+            self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        except BaseException:
+            self._cleanup()
+            raise
+
+    def _cleanup(self):
+        if self.tmp is not None:
+            self.tmp.cleanup()
+            self.tmp = None
+
+    def result(self):
+        """Wait for the run; its :class:`SimResult` (see :func:`run_harness`)."""
+        proc, counter, timeout = self.proc, self.counter, self.timeout
+        try:
+            err_lines = []
+            try:
+                if counter is not None:
+                    for line in proc.stderr:
+                        if line.startswith("progress "):
+                            _, done, total = line.split()
+                            counter(int(done), int(total))
+                        else:
+                            err_lines.append(line)
+                    out = proc.stdout.read()
+                    proc.wait(timeout=timeout)
+                else:
+                    out, err = proc.communicate(timeout=timeout)
+                    err_lines.append(err)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
+                raise HarnessError(f"the harness ran longer than {timeout} s") from None
+            stderr = "".join(err_lines)
+            summary = None
+            for line in reversed(out.strip().splitlines()):
+                if line.startswith("{"):
+                    summary = json.loads(line)
+                    break
+            if summary is None:
+                raise HarnessError(f"the harness exited {proc.returncode} without a summary:\n{stderr.strip()}")
+            got = np.fromfile(self.out_path, dtype="<u8") if self.outputs else None
+        finally:
+            self._cleanup()
+        if proc.returncode not in (0, 1):
+            raise HarnessError(f"the Verilator harness failed to run (exit {proc.returncode}): {stderr.strip()}")
+        first = summary.pop("first_mismatch")
+        ok = summary.pop("ok")
+        summary.pop("vectors_per_second")          # the record's own, from its vectors and seconds
+        latency, ready_prob = self.latency, self.ready_prob
+        result = SimResult(engine="verilator", first_mismatch=Mismatch(**first) if first else None,
+                           latency=None if latency is None else int(latency), backpressure=float(ready_prob) < 1.0,
+                           returncode=proc.returncode, wall_seconds=time.perf_counter() - self.t0, stderr=stderr,
+                           outputs=got, **summary)
+        if ok != result.passed or ok != (proc.returncode == 0):
+            raise HarnessError(f"the harness's verdict (ok {ok}, exit {proc.returncode}) is not that of its counts: "
+                               f"{result.describe()}")
+        if self.check and not result.passed:
+            raise HarnessError(result.describe())
+        return result

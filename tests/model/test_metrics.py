@@ -290,3 +290,23 @@ def test_an_accumulator_given_x_to_the_n_gives_what_it_computes_itself():
     assert own.result().as_dict() == given.result().as_dict()
     with pytest.raises(ConfigError, match="ref must have the shape"):
         ZoneAccumulator(45, 0.5, 0.05).add(x, y, ref=x[:10])
+
+
+@pytest.mark.parametrize("n, r, l", [(45, 0.985, 0.94), (5, 0.87, 0.56), (1000, 0.9993, 0.9971)])
+def test_add_codes_is_add_bit_for_bit(n, r, l):
+    """The accumulator of consecutive codes (no checks, zones as slices)
+    against add's (checked, zones as masks), chunk by chunk, on a made-up
+    unit's outputs: every field of the result the same float."""
+    one = 1 << 14
+    codes = np.arange(one + 1)
+    x = codes / one
+    rng = np.random.default_rng(7)
+    y = np.clip(x ** n + rng.normal(0, 1e-3, x.size), 0, 1)
+    a, b = ZoneAccumulator(n, r, l), ZoneAccumulator(n, r, l)
+    for lo in range(0, x.size, 3 * SUM_BLOCK):
+        part = slice(lo, lo + 3 * SUM_BLOCK)
+        a.add(x[part], y[part])
+        b.add_codes(x[part], y[part], np.power(x[part], float(n)))
+    assert a.result().as_dict() == b.result().as_dict()
+    assert a.zone_counts == b.zone_counts and a.count == b.count
+    assert zone_errors(x, y, n, r, l).as_dict() == b.result().as_dict()
