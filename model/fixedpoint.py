@@ -17,7 +17,8 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["Rounding", "Overflow", "Format", "round_fraction", "shift_round", "div_round", "rescale"]
+__all__ = ["Rounding", "Overflow", "Format", "round_fraction", "shift_round", "shift_round_into", "div_round",
+           "rescale"]
 
 
 def _parse_choice(cls, what, value):
@@ -223,3 +224,22 @@ def shift_round(v, s, rounding):
     if isinstance(up, np.ndarray):
         return q + up.astype(q.dtype)
     return q + int(up)
+
+
+def shift_round_into(v, s, rounding):
+    """:func:`shift_round` of a numpy array ``v`` that the caller owns and
+    no longer needs, computed in ``v``'s own memory (no temporary array per
+    step); any other ``v`` goes to :func:`shift_round`."""
+    if not isinstance(v, np.ndarray) or v.ndim == 0 or s == 0:
+        return shift_round(v, s, rounding)
+    if s < 0:
+        v <<= -s
+        return v
+    if rounding is Rounding.FLOOR:
+        v >>= s
+        return v
+    if rounding is Rounding.HALF_UP:
+        v += 1 << (s - 1)
+        v >>= s
+        return v
+    return shift_round(v, s, rounding)

@@ -113,7 +113,7 @@ def _evaluate_block(cfg, rom, material, x, cutoffs):
     # The cutoff: y is a fresh array of the structure's, written in place.
     if y.shape != xs.shape or y.dtype != np.int64:
         return np.where(xs < cutoffs[material], np.int64(0), y)
-    y[xs < np.take(cutoffs, material)] = 0
+    np.copyto(y, 0, where=xs < np.take(cutoffs, material))
     return y
 
 

@@ -21,7 +21,7 @@ from math import ceil
 import numpy as np
 
 from ..errors import ConfigError
-from ..fixedpoint import Format, Overflow, rescale, shift_round
+from ..fixedpoint import Format, Overflow, rescale, shift_round_into
 from ..golden import evaluate_exact
 from ..rom import COEFFICIENTS, MaterialCodes, Rom
 
@@ -280,9 +280,10 @@ def clamp_output(cfg, total):
     """The numpy path's steps after the sum: the clamp to [0, 1], the output
     rounding, the saturation to the largest code."""
     s = cfg.sum_format.frac_bits
-    clamped = np.clip(total, 0, 1 << s)
-    y = shift_round(clamped, s - cfg.out.frac_bits, cfg.out_rounding)
-    return np.minimum(y, cfg.out.max_code)
+    clamped = np.clip(total, 0, 1 << s)        # a fresh array: rounded and saturated in place
+    y = shift_round_into(clamped, s - cfg.out.frac_bits, cfg.out_rounding)
+    return np.minimum(y, cfg.out.max_code, out=y) if isinstance(y, np.ndarray) and y.ndim else \
+        np.minimum(y, cfg.out.max_code)
 
 
 def clamp_output_exact(cfg, total):

@@ -6,7 +6,7 @@ own step (``pa = a x3``, ``pb = b x2``, ``pc = c x``), and their exact sum is
 clamped to [0, 1].
 """
 
-from ..fixedpoint import Format, rescale, shift_round
+from ..fixedpoint import Format, rescale, shift_round_into
 from .base import (COEFFICIENTS, Structure, adjusted_codes, bounded_product_format, coefficient_fields, column,
                    wrap_format)
 
@@ -82,18 +82,22 @@ class Direct(Structure):
     def numpy_sum(self, cfg, rom, material, xs):
         a, b, c = (column(rom, n, material, xs) for n in COEFFICIENTS)
         xf = cfg.x.frac_bits
-        x2 = shift_round(xs * xs, 2 * xf - cfg.x2.frac_bits, cfg.x2.rounding)
-        x3 = shift_round(x2 * xs, cfg.x2.frac_bits + xf - cfg.x3.frac_bits, cfg.x3.rounding)
+        # Each product is a fresh array: rounded in place (shift_round_into).
+        x2 = shift_round_into(xs * xs, 2 * xf - cfg.x2.frac_bits, cfg.x2.rounding)
+        x3 = shift_round_into(x2 * xs, cfg.x2.frac_bits + xf - cfg.x3.frac_bits, cfg.x3.rounding)
 
         s = self.sum_format(cfg).frac_bits
         total = None
         for coef, factor, name in ((a, x3, "a"), (b, x2, "b"), (c, xs, "c")):
             step = getattr(cfg, "p" + name)
             fmt, _ = self.factor(cfg, name)
-            p = shift_round(coef * factor, getattr(cfg, name).frac_bits + fmt.frac_bits - step.frac_bits,
-                            step.rounding)
-            p = shift_round(p, step.frac_bits - s, step.rounding)  # align: an exact left shift (or none)
-            total = p if total is None else total + p
+            p = shift_round_into(coef * factor, getattr(cfg, name).frac_bits + fmt.frac_bits - step.frac_bits,
+                                 step.rounding)
+            p = shift_round_into(p, step.frac_bits - s, step.rounding)  # align: an exact left shift (or none)
+            if total is None:
+                total = p
+            else:
+                total += p
         return total
 
     def exact_sum(self, cfg, codes, xs):
