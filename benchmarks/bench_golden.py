@@ -12,6 +12,8 @@ default scene's widths and rounding):
   asserted bit-exact against the golden model before it is timed (single
   thread, and also with apytypes' default thread pool)
 
+Rates are per CPU-second of this process (per wall second for the
+multi-threaded apytypes row): a shared machine's other work does not count.
 Prints values/s, the ratios numpy/float64 and numpy/apytypes, whether the
 floors (numpy >= float64, numpy >= 3x apytypes) are met, and, if the
 first floor is missed, a line-level profile of ``evaluate``.
@@ -117,12 +119,15 @@ def apytypes_unit(apy, cfg, table, x_codes, mat):
 
 # -- timing --------------------------------------------------------------------
 
-def median_time(fn, repeats):
+def median_time(fn, repeats, clock=time.process_time):
+    """The median time of ``fn`` over ``repeats`` runs: CPU seconds of this
+    process by default (the machine may be shared: a core's own time is what
+    compares), wall seconds for a multi-threaded run (``time.perf_counter``)."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
@@ -225,7 +230,7 @@ def main(argv=None):
     apy.reset_thread_pool(0)
     threads = apy.n_threads()
     results[f"apytypes ({threads} threads)"] = n / median_time(lambda: apytypes_unit(apy, cfg, table, x, mat),
-                                                               args.repeats)
+                                                               args.repeats, clock=time.perf_counter)
     apy.reset_thread_pool(default_threads)
     m = min(args.exact_n, n)
     xl, ml = x[:m].tolist(), mat[:m].tolist()

@@ -32,6 +32,8 @@ from pathlib import Path
 
 import psutil
 
+from proof_rates import cpu_seconds, describe, proof_rates
+
 SCENE = """[datapath]
 input_bits = {bits}
 structure = "shifted"
@@ -116,6 +118,8 @@ def main(argv=None):
     ap.add_argument("--scaling-bits", type=int, default=24, help="width of the 1 vs 2 worker runs (default 24)")
     ap.add_argument("--repeats", type=int, default=2, help="runs per worker count at --scaling-bits (default 2)")
     ap.add_argument("--widths", default="", help="input widths to time the width search at (e.g. 20,24)")
+    ap.add_argument("--rates-bits", type=int, default=20,
+                    help="width of the harness-only against end-to-end comparison, in this process (default 20)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
     if args.repeats < 1:
@@ -154,6 +158,14 @@ def main(argv=None):
         say(f"\n{args.scaling_bits}-bit proof: 1 worker {one:,.0f} vectors/s, 2 workers {two:,.0f} vectors/s: "
             f"{two / one:.2f}x (median of {args.repeats} each, {rates})")
 
+        # The harness alone against the whole proof of the same unit, one
+        # worker, per second of wall time and of CPU time (a core's share).
+        rates = proof_rates(scene(args.rates_bits), proofs=1)
+        out["harness_vs_proof"] = rates
+        say("")
+        for line in describe(rates, f"{args.rates_bits}-bit unit, harness only against the exhaustive proof"):
+            say(line)
+
         base = rows[-1]["rate"] / rows[-1]["workers"] if rows else one
         vectors = 2 * 2 ** 32
         out["projection"] = {"vectors": vectors, "rate_per_worker": base,
@@ -161,19 +173,28 @@ def main(argv=None):
         say(f"\n32-bit, two materials ({vectors:,} vectors) at {base:,.0f} vectors/s per worker:")
         for n, h in out["projection"]["hours"].items():
             say(f"  {n:>4} workers: {h:8.2f} h")
+        per_core = rates["proof_cpu"]
+        out["projection"]["per_core_rate"] = per_core
+        out["projection"]["minutes_2_cores_per_core_rate"] = vectors / (2 * per_core) / 60
+        say(f"  at the {args.rates_bits}-bit proof's rate per CPU-second ({per_core:,.0f} vectors/s, what a core "
+            f"of its own gives): {vectors / (2 * per_core) / 60:.1f} min on 2 cores")
 
         if args.widths:
             say("\nwidth search (cubispec widths, two materials, total_abs <= fit + 4 ulp):")
             out["width_search"] = []
             for bits in (int(b) for b in args.widths.split(",")):
+                cpu0 = cpu_seconds()
                 res, wall, peak = run_measured([sys.executable, "-m", "cubispec.cli", "widths",
                                                 str(scene(bits, BUDGET_SCENE)), "--json", "--quiet"])
+                cpu = cpu_seconds() - cpu0
                 d = json.loads(res.stdout) if res.returncode == 0 else {}
                 evaluated = d.get("evaluations")
-                out["width_search"].append({"input_bits": bits, "seconds": wall, "peak_rss_mb": peak / 2 ** 20,
-                                            "evaluated": evaluated, "returncode": res.returncode})
-                say(f"  {bits} bits: {wall:.1f} s, peak RSS {peak / 2 ** 20:,.0f} MB, "
-                    f"{evaluated} configurations evaluated (exit {res.returncode})")
+                out["width_search"].append({"input_bits": bits, "seconds": wall, "cpu_seconds": cpu,
+                                            "peak_rss_mb": peak / 2 ** 20, "evaluated": evaluated,
+                                            "returncode": res.returncode})
+                say(f"  {bits} bits: {wall:.1f} s ({cpu:.1f} CPU-s), peak RSS {peak / 2 ** 20:,.0f} MB, "
+                    f"{evaluated} configurations evaluated (exit {res.returncode})"
+                    + (f"; goal <= 60 s: {'MET' if wall <= 60 else 'MISSED'}" if bits == 24 else ""))
     if args.json:
         print(json.dumps(out, indent=2))
 

@@ -11,6 +11,11 @@ output against the golden model:
 * cocotb + Verilator, its random-handshake stream test;
 * Amaranth's simulator, random handshake.
 
+Then the default scene's unit (scenes/default.toml): its harness alone
+beside the three-material depth-1 unit's, and its whole exhaustive proof
+end to end against its harness alone, per second of wall time and of CPU
+time (``proof_rates.py``).
+
 Rates are vectors checked per second of simulation, build time excluded and
 reported apart; ratios are against cocotb. Run::
 
@@ -32,6 +37,9 @@ from cubispec.model.unit import UnitSpec
 from cubispec.sim.cocotb_bench import run_cocotb
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim.verilator import build_harness, run_harness
+from proof_rates import describe, proof_rates
+
+DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
 
 
 CUBICS = {"n5": fit(5), "n45": fit(45), "n1000": fit(1000)}
@@ -52,6 +60,8 @@ def main(argv=None):
     ap.add_argument("--amaranth-vectors", type=int, default=2000, help="random vectors for Amaranth (default 2000)")
     ap.add_argument("--cache-dir", default="build/bench", help="build cache (default build/bench)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
+    ap.add_argument("--scene", default=str(DEFAULT_SCENE), help="the scene whose unit is proven end to end "
+                    "(default scenes/default.toml)")
     args = ap.parse_args(argv)
     cache = Path(args.cache_dir).resolve()
     say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
@@ -105,8 +115,10 @@ def main(argv=None):
     stalled = rows["harness, back-pressure"]["vectors_per_second"]
     free = rows["harness, ready high"]["vectors_per_second"]
 
+    scene_row = proof_rates(args.scene)
     if args.json:
-        print(json.dumps({"rows": rows, "builds": builds, "backpressure_cost": free / stalled}, indent=2))
+        print(json.dumps({"rows": rows, "builds": builds, "backpressure_cost": free / stalled,
+                          "scene_unit": scene_row}, indent=2))
         return 0
     print(f"\n{'engine':<42} {'vectors':>10} {'seconds':>9} {'vectors/s':>13} {'x cocotb':>10}")
     for name, row in rows.items():
@@ -118,6 +130,12 @@ def main(argv=None):
           f"per vector); latency {rows['harness, ready high']['latency'][0]} cycles")
     print(f"builds (not in the rates; about 1 s when cached): harness {harness_build:.1f} s, "
           f"cocotb {c.build_seconds:.1f} s")
+    print(f"\nharness only, back-pressure: {Path(args.scene).name}'s unit {scene_row['harness']:,.0f} vectors/s "
+          f"({scene_row['harness_cpu']:,.0f} per CPU-s), the depth-1 unit's {stalled:,.0f} vectors/s")
+    for line in describe(scene_row, f"{Path(args.scene).name}'s unit, exhaustive proof on one worker"):
+        print(line)
+    print(f"  floor 0.8: {'MET' if scene_row['ratio_cpu'] >= 0.8 else 'MISSED'} per core"
+          f" ({'MET' if scene_row['ratio'] >= 0.8 else 'MISSED'} wall)")
     return 0
 
 

@@ -1,0 +1,90 @@
+"""The harness alone against the whole exhaustive proof, on one unit, in one run.
+
+Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
+(its wide one-material units). For a scene:
+
+* **harness only**: the unit's bulk harness streaming every vector of the
+  exhaustive stimulus (its expected codes ready), with random back-pressure,
+  ``repeat`` passes: the simulation loop's own rate;
+* **end to end**: ``sim.proof.prove`` of the same unit on one worker (this
+  process): the golden codes, the stimulus, the harness runs, the outputs
+  and the zone errors of every range (the build and the Verilog excluded,
+  as the proof's own rate excludes them).
+
+Each is given per second of wall time and per second of CPU time (this
+process and its children: the harness processes), the second what a core
+gives when the machine is shared; the ratios are end to end over harness
+only.
+"""
+
+import resource
+
+import numpy as np
+
+from cubispec.hw.pipeline import pipeline
+from cubispec.model.golden import output_codes
+from cubispec.model.scene import load_scene, plan
+from cubispec.sim import proof
+from cubispec.sim.verilator import run_harness
+
+__all__ = ["cpu_seconds", "proof_rates", "describe"]
+
+
+def cpu_seconds():
+    """CPU seconds of this process and of its waited-for children so far."""
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
+def proof_rates(scene_path, repeat=4, proofs=2):
+    """``{"vectors", "harness", "proof", "ratio", "ratio_cpu", ...}`` of the
+    scene's unit (rates in vectors/s; the proof's the best of ``proofs`` runs)."""
+    p = plan(load_scene(scene_path))
+    spec = p.unit
+    zones = [(c.n, c.r, c.l) for _, c in p.cubics]
+    first = proof.prove(spec, zones, workers=1)           # builds (or finds) the harness
+    if not first.passed:
+        raise SystemExit(f"{scene_path}: the proof failed: {first.describe()}")
+    binary = list(proof._BINARIES.values())[-1]            # the one this process built (no trace)
+    nm = len(spec.rom)
+    codes = np.arange(spec.cfg.x.max_code + 1, dtype=np.int64)
+    material, x = np.tile(np.arange(nm), codes.size), np.repeat(codes, nm)
+    expected = output_codes(spec.cfg, spec.rom, material, x).astype(np.uint64)
+    c0 = cpu_seconds()
+    h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=pipeline(spec).latency,
+                    repeat=repeat)
+    h_cpu = cpu_seconds() - c0
+    if not h.passed:
+        raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
+    runs = []
+    orig = proof.run_range
+    spent = [0.0]
+
+    def timed(*a):
+        t = cpu_seconds()
+        try:
+            return orig(*a)
+        finally:
+            spent[0] += cpu_seconds() - t
+    proof.run_range = timed
+    try:
+        for _ in range(proofs):
+            spent[0] = 0.0
+            r = proof.prove(spec, zones, workers=1)
+            runs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
+    finally:
+        proof.run_range = orig
+    rate, rate_cpu, r = max(runs, key=lambda t: t[0])
+    harness, harness_cpu = h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0
+    return {"scene": str(scene_path), "vectors": r.vectors, "ranges": r.runs, "latency": r.latency,
+            "harness": harness, "harness_cpu": harness_cpu, "proof": rate, "proof_cpu": rate_cpu,
+            "ratio": rate / harness, "ratio_cpu": rate_cpu / harness_cpu if harness_cpu else None,
+            "cycles_per_vector": h.cycles / h.vectors}
+
+
+def describe(row, label):
+    """Lines for :func:`proof_rates`'s ``row``."""
+    return [f"{label}: {row['vectors']:,} vectors in {row['ranges']} ranges, latency {row['latency']}",
+            f"  harness only     {row['harness']:>13,.0f} vectors/s wall   {row['harness_cpu']:>13,.0f} per CPU-s",
+            f"  end to end       {row['proof']:>13,.0f} vectors/s wall   {row['proof_cpu']:>13,.0f} per CPU-s",
+            f"  end to end / harness only: {row['ratio']:.2f} (wall), {row['ratio_cpu']:.2f} (per core)"]
