@@ -53,12 +53,16 @@ demo: setup
 test: setup system
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15 $(PYTEST_ARGS)
 
+# The golden model against float64 numpy; the simulators against cocotb; the
+# default scene's unit: its harness alone beside the depth-1 unit's, and its
+# exhaustive proof end to end against its harness alone (per CPU-second too).
 bench: setup
 	$(PY) benchmarks/bench_golden.py
 	$(PY) benchmarks/bench_sim.py
 
 # The streamed exhaustive proof at 20 to 28 input bits: peak memory, rate on
-# 1 and 2 workers, the 32-bit projection, the width search's cost (minutes).
+# 1 and 2 workers, the harness alone against the proof end to end, the 32-bit
+# projection, the width search's time at 20 and 24 bits (minutes).
 bench-proof: setup
 	$(PY) benchmarks/bench_proof.py --widths 20,24
 

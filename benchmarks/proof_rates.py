@@ -57,23 +57,21 @@ def proof_rates(scene_path, repeat=4, proofs=2):
     if not h.passed:
         raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
     runs = []
-    orig = proof.run_range
+    orig = proof._in_order            # the ranges of a one-worker proof, in this process
     spent = [0.0]
 
     def timed(*a):
         t = cpu_seconds()
-        try:
-            return orig(*a)
-        finally:
-            spent[0] += cpu_seconds() - t
-    proof.run_range = timed
+        yield from orig(*a)
+        spent[0] += cpu_seconds() - t
+    proof._in_order = timed
     try:
         for _ in range(proofs):
             spent[0] = 0.0
             r = proof.prove(spec, zones, workers=1)
             runs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
     finally:
-        proof.run_range = orig
+        proof._in_order = orig
     rate, rate_cpu, r = max(runs, key=lambda t: t[0])
     harness, harness_cpu = h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0
     return {"scene": str(scene_path), "vectors": r.vectors, "ranges": r.runs, "latency": r.latency,

@@ -145,14 +145,19 @@ def run_range(job, index, lo, hi, first_vector=0):
         accumulators of the range's codes ``<= 1.0`` (``None`` when the run
         did not deliver every vector or the job measures nothing).
     """
+    return _finish(_start(job, index, _golden(job, lo, hi)), first_vector)
+
+
+def _golden(job, lo, hi):
+    """``(codes, expected)``: the range's codes and the golden model's output
+    codes of its vectors, x-major with the material changing fastest
+    (material m's codes are every nm-th vector, in increasing order)."""
     spec = job.spec
     cfg, nm = spec.cfg, len(spec.rom)
     codes = np.arange(lo, hi, dtype=np.int64)
-    # x-major with the material changing fastest: material m's codes are
-    # every nm-th vector, in increasing order. Each material's golden codes
-    # come from its own run of codes (one ROM word for all: no gathers);
-    # the codes above 1.0 are the golden model's code at 1.0 (its first
-    # step saturates them to it), evaluated once.
+    # Each material's golden codes come from its own run of codes (one ROM
+    # word for all: no gathers); the codes above 1.0 are the golden model's
+    # code at 1.0 (its first step saturates them to it), evaluated once.
     rom = spec.rom if job.golden_rom is None else job.golden_rom
     one = cfg.x_sat.one
     below = codes[codes <= one]
@@ -164,6 +169,13 @@ def run_range(job, index, lo, hi, first_vector=0):
             raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
         expected[m::nm][:below.size] = col
         expected[m::nm][below.size:] = top[-1:] if below.size < codes.size else col[:0]
+    return codes, expected
+
+
+def _start(job, index, golden):
+    """The range's harness run, started: ``(job, index, codes, expected, run)``."""
+    codes, expected = golden
+    nm = len(job.spec.rom)
     trace = job.vcd is not None and index == 0
     # The harness streams the range in a random order it draws from the
     # seed (a Fisher-Yates permutation) and gives the outputs back in this order.
@@ -172,6 +184,13 @@ def run_range(job, index, lo, hi, first_vector=0):
                         seed=job.seed + index, ready_prob=job.ready_prob, valid_prob=job.valid_prob,
                         latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True,
                         shuffle=_order_seed(job.seed, index))
+    return job, index, codes, expected, run
+
+
+def _finish(started, first_vector):
+    """:func:`run_range`'s result of a started range."""
+    job, index, codes, expected, run = started
+    cfg = job.spec.cfg
     # While the harness simulates: the golden model's own errors.
     predicted = None if job.zones is None else _accumulate(cfg, job.zones, codes, expected)[0]
     r = run.result()
@@ -191,8 +210,21 @@ def run_range(job, index, lo, hi, first_vector=0):
         predicted = None
     # The outputs stay here: a worker sends back the verdict and the errors.
     return replace(r, first_mismatch=first, measured=measured, predicted=predicted, outputs=None,
-                   ranges=({"lo": lo, "hi": hi, "vectors": r.vectors, "seconds": r.seconds,
-                            "host": os.uname().nodename},))
+                   ranges=({"lo": int(codes[0]), "hi": int(codes[-1]) + 1, "vectors": r.vectors,
+                            "seconds": r.seconds, "host": os.uname().nodename},))
+
+
+def _in_order(job, ranges, before):
+    """:func:`run_range` of every range in this process, in order, with the
+    next range's golden codes computed while the harness runs this one
+    (one harness at a time: one core for it, the rest of the work beside)."""
+    golden = _golden(job, *ranges[0]) if ranges else None
+    for i in range(len(ranges)):
+        started = _start(job, i, golden)
+        golden = _golden(job, *ranges[i + 1]) if i + 1 < len(ranges) else None
+        yield _finish(started, int(before[i]))
+
+
 
 
 def _order_seed(seed, index):
@@ -326,7 +358,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     t1 = time.perf_counter()
     try:
         if submit is None:
-            stream = (run_range(job, i, lo, hi, int(before[i])) for i, (lo, hi) in enumerate(ranges))
+            stream = _in_order(job, ranges, before)
         else:
             futures = [submit(job, i, lo, hi, int(before[i])) for i, (lo, hi) in enumerate(ranges)]
             stream = (f.result() for f in completed(futures))
