@@ -136,6 +136,24 @@ def test_reset_mid_stream_resends_and_checks_everything(three_binary, three_vect
     assert r.resent_after_reset > 0
 
 
+def test_shuffled_stream_keeps_the_files_order(three_binary, three_vectors):
+    """--shuffle: another streamed order (the first vector out is another
+    one), the same outputs in the stimulus's order, and a flipped expected
+    code named by its place in the stimulus, wherever it was streamed."""
+    material, x, good = three_vectors
+    plain = run_harness(three_binary, material, x, good, seed=3, outputs=True)
+    mixed = run_harness(three_binary, material, x, good, seed=3, outputs=True, shuffle=9)
+    assert plain.passed and mixed.passed, mixed.stderr
+    assert np.array_equal(mixed.outputs, good) and np.array_equal(plain.outputs, good)
+    k = x.size // 2 + 7
+    bad = good.copy()
+    bad[k] ^= 2
+    r = run_harness(three_binary, material, x, bad, seed=3, shuffle=9)
+    m = r.first_mismatch
+    assert r.mismatches == 1 and m.position == k and m.index != k
+    assert (m.material, m.x, m.expected, m.got) == (material[k], x[k], bad[k], good[k])
+
+
 # -- the checker can fail -----------------------------------------------------
 
 def test_corrupted_rom_word_is_caught(three, three_binary, three_vectors):
