@@ -28,12 +28,16 @@ def edge_codes(cfg, rom, material):
     wanted = [(0, "0"), (1, "1 code"), (cut - 2, "cutoff - 2"), (cut - 1, "cutoff - 1"), (cut, "cutoff"),
               (cut + 1, "cutoff + 1"), (cut + 2, "cutoff + 2"), ((cut + one) // 2, "between cutoff and 1.0"),
               (one - 2, "1.0 - 2 codes"), (one - 1, "1.0 - 1 code"), (one, "1.0")]
-    above = list(range(one + 1, top + 1))
-    if len(above) > EDGE_ABOVE_ONE:
-        n = len(above)
+    # The codes above 1.0 by arithmetic, never as a list: a wide input has
+    # hundreds of millions of them (listing them took seconds per call).
+    n = max(top - one, 0)
+    if n > EDGE_ABOVE_ONE:
         spread = EDGE_ABOVE_ONE - 16
-        picks = set(above[:8]) | set(above[-8:]) | {above[i * (n - 1) // (spread - 1)] for i in range(spread)}
+        picks = ({one + 1 + k for k in range(8)} | {top - k for k in range(8)}
+                 | {one + 1 + i * (n - 1) // (spread - 1) for i in range(spread)})
         above = sorted(picks)
+    else:
+        above = list(range(one + 1, top + 1))
     wanted += [(c, "largest code" if c == top else "above 1.0") for c in above]
     out = {}
     for code, what in wanted:
