@@ -16,6 +16,7 @@ from cubispec.report.summary import summary_markdown
 from cubispec.cli.prove import RECORD, formal_files, run_formal
 from cubispec.cli.sim import measure, report_sim, run_sim, verdict
 from cubispec.report.cost import fronts_line
+from cubispec.report.headline import headline_lines
 
 __all__ = ["add_parser"]
 
@@ -47,10 +48,14 @@ def cmd_demo(args):
     write_atomic(out / "rom.txt", p.rom.dump() + "\n")
     _progress("report: errors against run time and hardware cost, pictures, stability, the paper's claims")
     try:
-        rep = build_report(p, out / "report", progress=_progress, measured=accuracy, formal=formal_rec, synth=True)
+        rep = build_report(p, out / "report", progress=_progress, measured=accuracy, formal=formal_rec, synth=True,
+                           proof={"verdict": "PASS" if res.mismatches == 0 else "FAIL", "vectors": res.vectors,
+                                  "mismatches": res.mismatches})
     except SynthError as e:
         print(f"cubispec demo: synthesis of the unit for the report failed: {e}", file=sys.stderr)
         return 1
+    for line in headline_lines(rep["headline"]):
+        print(line)
     print(f"summary: {out / 'summary.md'}")
     print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
     print(f"proof:   {out / 'proof.json'} ({res.vectors} vectors, {res.mismatches} mismatches)")

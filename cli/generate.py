@@ -18,7 +18,7 @@ from cubispec.cli.verilog import add_unit_options, depth_for_clock, depth_status
 from cubispec.hw.cost import plan_scene
 from cubispec.model.budget import METRICS, parse_term, searched_keys
 from cubispec.model.errors import ConfigError
-from cubispec.model.fit import MAX_N
+from cubispec.model.fit import MAX_N, VARIANTS
 from cubispec.model.scene import DEFAULTS, parse_scene
 from cubispec.model.structures import SELECTABLE
 from cubispec.report.summary import summary_markdown
@@ -27,6 +27,9 @@ from cubispec.tools.output import progress as _progress
 __all__ = ["add_parser", "scene_text"]
 
 SCENE_NAME = "scene.toml"
+#: The fit of a scene that ``generate`` writes: minimax has the least whole-range
+#: max abs error of the four variants at every n, on the same datapath (docs/scenes.md).
+GENERATE_VARIANT = "minimax"
 SUMMARY_NAME = "summary.md"
 _BUDGET_KEY = re.compile(rf"^\s*({'|'.join(METRICS)})\s*=\s*(.+)$")
 
@@ -76,7 +79,8 @@ def scene_text(args, stages=None, chosen=None):
             lines.append("# the width search chose: " + ", ".join(f"{k} = {_toml(v)}" for k, v in chosen.items()))
         lines.append("")
     for n in args.n:
-        lines += ["[[material]]", f"name = {_toml(_material_name(n))}", f"n = {int(n) if n.is_integer() else n!r}", ""]
+        lines += ["[[material]]", f"name = {_toml(_material_name(n))}", f"n = {int(n) if n.is_integer() else n!r}",
+                  f"variant = {_toml(args.variant)}", ""]
     return "\n".join(lines)
 
 
@@ -118,7 +122,7 @@ def cmd_generate(args):
     print(f"wrote {', '.join(manifest['written'])} in {args.output}")
     print(f"unit: module {manifest['top']}, {manifest['port_style']} ports, {spec.cfg.structure} form, "
           f"input {spec.cfg.x!r}, output {spec.cfg.out!r}, multiplier_stages {spec.multiplier_stages}, "
-          f"latency {manifest['latency']} cycles, {len(spec.rom)} material(s)"
+          f"latency {manifest['latency']} cycles, {len(spec.rom)} material(s), variant {args.variant}"
           + (f", {spec.user_bits} user bits" if spec.user_bits else ""))
     if chosen:
         print("chosen for the budget: " + ", ".join(f"{k} = {v}" for k, v in chosen.items()))
@@ -134,6 +138,9 @@ def add_parser(sub):
                                    "--n 45 --n 1000 --budget 'fit + 4 ulp' --testbench -o unit")
     p.add_argument("--n", type=number("--n", lo=1, hi=MAX_N), action="append", required=True, metavar="N",
                    help=f"a material's shininess exponent (in [1, {MAX_N}]); repeat for more materials")
+    p.add_argument("--variant", choices=VARIANTS, default=GENERATE_VARIANT,
+                   help=f"the fit of every material (default {GENERATE_VARIANT}: the least whole-range error of "
+                        "the four on the same datapath; interp is the paper's variant 1; docs/scenes.md)")
     p.add_argument("--input-bits", type=integer("--input-bits", 2, 32), default=None,
                    help="x = cos(gamma) as UQ1.(bits - 1) (default 16; the width search's choice with --budget)")
     p.add_argument("--output-bits", type=integer("--output-bits", 1, 32), default=None,

@@ -9,6 +9,7 @@ from cubispec.cli.common import output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 from cubispec.report.cost import fronts_line
+from cubispec.report.headline import headline_lines
 from cubispec.report.build import BATCH_LOG2, DEFAULT_DELTAS, MIN_MEASUREMENT_S, REPEATS, build_report, fmax_from_json
 from cubispec.hw.cost import plan_scene
 from cubispec.tools.targets.flow import SynthError
@@ -84,6 +85,8 @@ def cmd_report(args):
         print(f"cubispec report: synthesis of the unit failed (--no-synth skips it): {e}", file=sys.stderr)
         return 1
     out = Path(args.output)
+    for line in headline_lines(rep["headline"]):
+        print(line)
     print(f"report: {out / 'index.html'} (one file, its {len(rep['plots'])} images inside; "
           f"numbers in {out / 'report.json'})")
     hw = rep["hardware"]
@@ -91,6 +94,8 @@ def cmd_report(args):
     for sec in rep["materials"]:
         front = ", ".join(next(r["label"] for r in sec["rows"] if r["id"] == i) for i in sec["pareto_front"])
         print(f"  {sec['name']:12} n = {sec['n']:<8g} Pareto front: {front}")
+    print("  phases: " + ", ".join(f"{k} {v['seconds']:.1f} s" for k, v in rep["phases"].items())
+          + f"; {rep['seconds']:.1f} s in all")
     print("  " + fronts_line(rep["cost"]))
     return 0
 

@@ -31,11 +31,13 @@ evaluations (numpy, vectorised: a time per evaluation, not a latency); the
 median is kept with the least and greatest measurement. Every method of the
 report is measured once per round, in turn (:func:`time_methods`), so that
 the machine's busy spells fall on all of them alike. A row dominates
-another only if it is at least as accurate and faster beyond both spreads,
-by at least :data:`~cubispec.report.front.TIME_RESOLUTION` in the medians
+another when it is at least as accurate and not measurably slower, and
+strictly more accurate or measurably faster: beyond both spreads and by at
+least :data:`~cubispec.report.front.TIME_RESOLUTION` in the medians
 (:data:`~cubispec.report.front.EXACT_RESOLUTION` against the hardware row's
-exact time, which does not drift with the machine)
-(:func:`~cubispec.report.front.pareto_front`); else the two tie. The hardware
+exact time, which does not drift with the machine); two times not told
+apart tie, and a tie decides nothing (:data:`cubispec.model.verdicts.FRONT_RULE`,
+:func:`~cubispec.report.front.front_verdicts`). The hardware
 row is a pipelined unit with one result per clock: time per result
 ``1 / clock``, latency in cycles from ``hw.pipeline.pipeline``. The clock is the
 measured median Fmax of this unit (``cubispec report`` synthesises it, with
@@ -71,9 +73,11 @@ from cubispec.hw.cost import unit_cost
 from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import verilog_text
 from cubispec.analysis.claims import paper_claims
-from cubispec.analysis.stability import planned_widths, stability as run_stability
+from cubispec.analysis.stability import DEFAULT_ALLOWANCE, planned_widths, scene_budget, stability as run_stability
 from cubispec.report.cost import unit_costs
-from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, pareto_front
+from cubispec.report.headline import headline, variant_errors
+from cubispec.model.verdicts import FRONT_RULE
+from cubispec.report.front import EXACT_RESOLUTION, TIME_RESOLUTION, front_verdicts
 from cubispec.report.html import image_entries, render_html
 from cubispec.report.plots import _plot_cost, _plot_curves, _plot_errors, _plot_pareto, _plot_stability
 from cubispec.report.render import render_scene
@@ -160,7 +164,9 @@ def time_methods(timers, repeats, min_seconds=MIN_MEASUREMENT_S, progress=_quiet
     dict
         Per key ``median``, ``lo`` and ``hi`` (the median, least and greatest
         of the measurements, seconds per evaluation), ``runs`` (``fn()`` calls
-        per measurement), ``repeats`` and ``batch``.
+        per measurement as sized; a measurement that would end sooner than
+        ``min_seconds`` runs on until it lasts that), ``shortest_s`` (the
+        shortest measurement), ``repeats`` and ``batch``.
     """
     runs = {}
     for key, (fn, _) in timers.items():
@@ -171,6 +177,7 @@ def time_methods(timers, repeats, min_seconds=MIN_MEASUREMENT_S, progress=_quiet
         runs[key] = max(1, math.ceil(min_seconds / once)) if once > 0 else 1
     keys = list(timers)
     times = {key: [] for key in keys}
+    shortest = {key: math.inf for key in keys}
     for k in range(repeats):
         progress(f"timing round {k + 1}/{repeats}: {len(keys)} methods")
         for key in keys[k % len(keys):] + keys[:k % len(keys)] if keys else ():
@@ -178,9 +185,17 @@ def time_methods(timers, repeats, min_seconds=MIN_MEASUREMENT_S, progress=_quiet
             t0 = time.perf_counter()
             for _ in range(runs[key]):
                 fn()
-            times[key].append((time.perf_counter() - t0) / (runs[key] * batch))
+            done, spent = runs[key], time.perf_counter() - t0
+            # a method that got faster since its sizing call runs on until the measurement lasts
+            # min_seconds (the tolerance: the timer's float sums)
+            while spent < min_seconds * (1 - 1e-9):
+                fn()
+                done, spent = done + 1, time.perf_counter() - t0
+            times[key].append(spent / (done * batch))
+            shortest[key] = min(shortest[key], spent)
     return {key: {"median": statistics.median(v), "lo": min(v), "hi": max(v), "runs": runs[key],
-                  "repeats": repeats, "batch": timers[key][1]} for key, v in times.items()}
+                  "repeats": repeats, "batch": timers[key][1], "shortest_s": shortest[key]}
+            for key, v in times.items()}
 
 
 def machine():
@@ -461,19 +476,41 @@ def time_section(sec, own, golden):
         elif row["id"] in golden:
             t, path = golden[row["id"]]
             row.update(_timed(t), time_note=_time_note(path, t))
-    front, ties = pareto_front([(row["id"], None if row["time_spread_s"] is None else
-                                 (row["time_spread_s"][0], row["time_per_eval_s"], row["time_spread_s"][1]),
-                                 row["pareto_error"]) for row in sec["rows"]])
+    front, ties, beaten = front_verdicts([(row["id"], None if row["time_spread_s"] is None else
+                                           (row["time_spread_s"][0], row["time_per_eval_s"], row["time_spread_s"][1]),
+                                           row["pareto_error"]) for row in sec["rows"]])
     for row in sec["rows"]:
         row["on_front"] = row["id"] in front
         row["ties_with"] = ties.get(row["id"], [])
+        row["dominated_by"] = beaten.get(row["id"], [])
     sec.update(pareto_front=front, pareto_ties=ties)
     return sec
 
 
+class _Phases:
+    """The report's phases, each timed (wall and CPU seconds) and closed by a
+    progress line with its time: ``start(name)`` ends the phase before."""
+
+    def __init__(self, progress):
+        self.progress, self.times, self._open = progress, {}, None
+
+    def start(self, name):
+        self.end()
+        self._open = (name, time.perf_counter(), time.process_time())
+
+    def end(self):
+        if self._open is None:
+            return
+        name, wall, cpu = self._open
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        self.times[name] = {"seconds": wall, "cpu_seconds": cpu}
+        self.progress(f"{name}: {wall:.1f} s ({cpu:.1f} s CPU)")
+        self._open = None
+
+
 def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, allowance=None,
                  claims=True, stability=True, render=True, fmax=None, progress=None, structures=None,
-                 measured=None, min_seconds=MIN_MEASUREMENT_S, formal=None, synth="cached"):
+                 measured=None, min_seconds=MIN_MEASUREMENT_S, formal=None, synth="cached", proof=None):
     """Measure, plot and write ``out_dir/index.html`` and ``out_dir/report.json``.
 
     Parameters
@@ -516,6 +553,9 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         The record of the unit's formal proof (``proof-formal.json``,
         :func:`cubispec.cli.prove.formal_record`): the page gives its verdict
         as one line.
+    proof : dict, optional
+        The exhaustive proof's ``verdict`` (``"PASS"`` / ``"FAIL"``),
+        ``vectors`` and ``mismatches``, for the headline.
 
     Returns
     -------
@@ -538,6 +578,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     batch = 1 << batch_log2
     if synth not in (True, False, "cached"):
         raise ConfigError(f"synth must be True, False or 'cached', not {synth!r}")
+    phases = _Phases(progress)
+    phases.start("synthesis")
     if fmax is None and synth == "cached":
         progress("looking for cached synthesis results (no tool is run)")
         fmax = cached_fmax(plan)
@@ -547,6 +589,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         fmax = synthesized_fmax(plan, progress)
     hardware = _hardware(plan, fmax)
 
+    phases.start("golden model and float rows")
     width_plans = _width_plans(plan, deltas, structures, progress)
     rng = np.random.default_rng(_SEED)
     timers, paths = {}, {}
@@ -558,11 +601,13 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         sec, cubics, own = material_section(plan, i, width_plans, fixed_cache, hardware, batch, progress, measured)
         timers.update({(i, rid): t for rid, t in own.items()})
         sections.append((sec, cubics))
+    phases.start("timing")
     progress(f"timing {len(timers)} software methods, interleaved: {repeats} rounds of at least "
              f"{min_seconds:g} s each per method")
     timed = time_methods(timers, repeats, min_seconds, progress)
     golden = {rid: (timed[("golden", rid)], paths[rid]) for rid in paths}
 
+    phases.start("plots")
     materials, images = [], {}
     for i, (sec, cubics) in enumerate(sections):
         time_section(sec, {rid: t for (k, rid), t in timed.items() if k == i}, golden)
@@ -575,6 +620,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         sec["plots"] = files
         materials.append(sec)
 
+    phases.start("hardware cost")
     progress("hardware cost of each width set: Yosys resources" + {True: " (cached)", "cached": " from the cache",
                                                                    False: ": not synthesised (--no-synth)"}[synth])
     cost = unit_costs(width_plans, materials, synth, scene_resources=hardware["resources"], progress=progress,
@@ -590,10 +636,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         "timing": {"batch": batch, "repeats": repeats, "min_measurement_s": min_seconds,
                    "statistic": ("per method, the median, least and greatest of the measurements, each the "
                                  "time of runs x batch evaluations / (runs x batch); the methods measured "
-                                 "in turn, once per round; a method dominates another only if it is at least "
-                                 "as accurate, its slowest measurement is faster than the other's fastest, and "
-                                 f"its median {TIME_RESOLUTION:g}x faster or more ({EXACT_RESOLUTION:g}x against the "
-                                 "hardware row's exact time), else the two tie"),
+                                 "in turn, once per round"),
+                   "front_rule": FRONT_RULE,
                    "time_resolution": TIME_RESOLUTION, "exact_resolution": EXACT_RESOLUTION,
                    "machine": machine(),
                    "exact_path_batch": EXACT_PATH_BATCH},
@@ -601,6 +645,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         "formal": None if formal is None else {k: formal[k] for k in ("verdict", "passed", "solver", "checks")},
     }
     if render:
+        phases.start("render")
         progress("rendering spheres")
         png = io.BytesIO()
         rr = render_scene(plan, png)
@@ -608,6 +653,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         rr["image"] = "render"
         report["render"] = rr
     if stability:
+        phases.start("stability")
         stab = run_stability(plan.scene, plan, allowance, progress=progress)
         png = _plot_stability(stab)
         if png is not None:
@@ -615,9 +661,19 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
             images["stability"] = png
         report["stability"] = stab
     if claims:
+        phases.start("claims")
         progress("the paper's claims (n = 45, and the 17x search over n)")
         report["claims"] = paper_claims()
+    phases.start("headline")
+    if stability:
+        budget = report["stability"]["budget"]
+    else:
+        budget = allowance if allowance is not None else (scene_budget(plan.scene) or (DEFAULT_ALLOWANCE,))[0]
+    report["headline"] = headline(report, plan, variant_errors(plan), budget, proof)
+    phases.end()
     report["plots"] = image_entries(images)
+    # wall and CPU seconds per phase; writing the page and report.json, after them, is not in them
+    report["phases"] = phases.times
     report["seconds"] = time.perf_counter() - t_start
     report = jsonable(report)
     text = json.dumps(report, indent=1, allow_nan=False)

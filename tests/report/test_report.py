@@ -211,23 +211,34 @@ def test_json_agrees_with_the_model(run, small_plan):
 
 
 def test_pareto_front_is_the_non_dominated_set(run):
+    """No row on a front is dominated by another row of the same front, under the issue's rule, and every
+    row off it is: A dominates B when A is at least as accurate and not measurably slower, with one strict."""
     assert run["json"]["timing"]["machine"]["numpy"] == np.__version__
     res, exact_res = run["json"]["timing"]["time_resolution"], run["json"]["timing"]["exact_resolution"]
+
+    def faster(p, q):      # p measurably faster than q: beyond both spreads, and the medians res apart
+        (lo, t, hi), (lo2, t2, hi2) = p, q
+        if lo == hi and lo2 == hi2:
+            return t < t2
+        return hi < lo2 and t2 >= (res if lo < hi and lo2 < hi2 else exact_res) * t
+
     for sec in run["json"]["materials"]:
-        pts = [(r["id"], r["time_spread_s"], r["time_per_eval_s"], r["pareto_error"]) for r in sec["rows"]
-               if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
+        pts = [(r["id"], (r["time_spread_s"][0], r["time_per_eval_s"], r["time_spread_s"][1]), r["pareto_error"])
+               for r in sec["rows"] if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
         front = set(sec["pareto_front"])
         assert front, "an empty front"
-        for i, (lo, hi), t, e in pts:
-            assert lo <= t <= hi
-            # dominated: another at least as accurate, exact times both and one better; or its slowest
-            # measurement beats this one's fastest with the medians res apart
-            dominated = any(e2 <= e and ((lo2 == hi2 and lo == hi and (t2 < t or e2 < e) and t2 <= t)
-                                         or (not (lo2 == hi2 and lo == hi) and hi2 < lo
-                                             and t >= (res if lo2 < hi2 and lo < hi else exact_res) * t2))
-                            for j, (lo2, hi2), t2, e2 in pts if j != i)
-            assert (i in front) == (not dominated), i
+        for i, c, e in pts:
+            assert c[0] <= c[1] <= c[2]
+            by = [j for j, c2, e2 in pts if j != i and e2 <= e and not faster(c, c2) and (e2 < e or faster(c2, c))]
+            assert (i in front) == (not by), i
+            assert _row(sec, i)["dominated_by"] == by, i
         assert {r["id"] for r in sec["rows"] if r["on_front"]} == front
+        # the rows tied in time with a more accurate one are off the front: a tie decides nothing
+        for r in sec["rows"]:
+            for j in r["ties_with"]:
+                other = _row(sec, j)
+                if other["pareto_error"] < r["pareto_error"]:
+                    assert not r["on_front"], (r["id"], j)
 
 
 def test_time_methods_sizes_each_measurement_and_interleaves_the_methods(monkeypatch):
