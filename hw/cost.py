@@ -109,6 +109,6 @@ def plan_scene(scene, progress=None):
     if dsp not in (INFERRED, target.family):
         raise SceneError(f"{scene.path}: hardware.dsp: {dsp!r} is the primitive of another family than "
                          f"hardware.target's {target.title}; must be {INFERRED!r} or {target.family!r}")
-    if scene.budget:
+    if scene.budget and not scene.budget_checked:
         return announce_undefined(search(scene, search_cost, progress=progress).plan, progress)
     return plan(scene, progress=progress)

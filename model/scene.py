@@ -101,6 +101,9 @@ class Scene:
     datapath: dict
     hardware: dict
     budget: Budget = field(default_factory=Budget)   # [budget] parsed (empty: no bound)
+    # True when [datapath] gives every width a budget's search would choose: the budget is then
+    # checked at those widths (the stability study, demo), not searched for
+    budget_checked: bool = False
 
 
 @dataclass(frozen=True)
@@ -214,7 +217,7 @@ def parse_scene(text, path="<scene>"):
         raise bad("hardware.clock_mhz", f"must be a positive number, not {clock!r}")
     if hw["target"] is not None and not isinstance(hw["target"], str):
         raise bad("hardware.target", f"must be a string, not {hw['target']!r}")
-    budget = _check_budget(tables["budget"], data.get("datapath", {}), bad)
+    budget, checked = _check_budget(tables["budget"], data.get("datapath", {}), bad)
 
     mats = data.get("material")
     if mats is None:
@@ -251,7 +254,7 @@ def parse_scene(text, path="<scene>"):
         if qq <= gg:
             raise bad(f"{where}.q", f"Q must be greater than G, not Q = {qq!r} <= G = {gg!r}")
         materials.append(MaterialSpec(name, float(n), variant, q, g))
-    return Scene(path, tuple(materials), dp, hw, budget)
+    return Scene(path, tuple(materials), dp, hw, budget, checked)
 
 
 def _finite(v):
@@ -266,20 +269,25 @@ def _finite(v):
 
 
 def _check_budget(table, given_datapath, bad):
-    """The :class:`~cubispec.model.budget.Budget` of the ``[budget]`` table:
-    each value parses, and a budget and the widths it chooses are not both given."""
+    """``(budget, checked)``: the :class:`~cubispec.model.budget.Budget` of the
+    ``[budget]`` table, each value parsed, and whether it is only checked:
+    ``[datapath]`` gives every width the search would choose, so none is
+    searched. A budget with some of those widths given is refused."""
     for key, value in table.items():
         try:
             parse_term(key, value)
         except ConfigError as e:
             raise bad(f"budget.{key}", str(e)) from None
     budget = parse_budget(table)
-    if budget:
-        for key in searched_keys(DEFAULTS["datapath"]):
+    keys = searched_keys(DEFAULTS["datapath"])
+    checked = bool(budget) and all(key in given_datapath for key in keys)
+    if budget and not checked:
+        for key in keys:
             if key in given_datapath:
                 raise bad(f"datapath.{key}", "cannot be given with a [budget]: the width search chooses it "
-                          "(remove it, or remove the budget)")
-    return budget
+                          "(remove it, or remove the budget; with every one of "
+                          f"{', '.join(keys)} given, the budget is checked at them instead)")
+    return budget, checked
 
 
 def output_format(datapath):
@@ -426,7 +434,7 @@ def plan(scene, progress=None):
     ``progress`` also gets, once, a line per zone metric that is n/a
     (:func:`announce_undefined`).
     """
-    if scene.budget:
+    if scene.budget and not scene.budget_checked:
         raise SceneError(f"{scene.path}: [budget]: choosing widths for a budget needs the circuit's cost; "
                          "plan the scene with cubispec.hw.cost.plan_scene")
     return announce_undefined(plan_widths(scene), progress)

@@ -298,3 +298,20 @@ def test_a_floor_above_the_budget_says_the_numbers_and_the_input_width_that_meet
     assert bits == 17
     assert c["status"] == "exceeds"
     assert f"input floor 0.00137 > 0.001 at n = 45 with input_bits = 16: needs input_bits >= {bits}" in c["message"]
+
+
+def test_the_default_scene_meets_the_budget_it_is_checked_against(root):
+    """The showcase is consistent: every material of scenes/default.toml meets its [budget], which its
+    given widths make a checked one; the input floor at its 16 bits, 1 - (1 - 2^-15)^n, is under it."""
+    from cubispec.hw.cost import plan_scene
+    p = plan_scene(root / "scenes" / "default.toml")
+    assert p.scene.budget_checked
+    allowance, _ = st.scene_budget(p.scene)
+    for c in st.default_cases(p.scene):
+        if c.group != "scene":
+            continue
+        floor = 1 - (1 - Fraction(1, 2 ** 15)) ** int(c.n) if c.n == int(c.n) else None
+        if floor is not None:
+            assert float(floor) < allowance, c.label
+        res = analyse_case(c, st.planned_widths(p), allowance)
+        assert res["status"] == "meets", res["message"]

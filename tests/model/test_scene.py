@@ -251,3 +251,23 @@ def test_zone_rule_documented(root):
         assert plan(parse_scene(_one(n, int(least)), "z.toml")).undefined != ({},)
         with pytest.raises(SceneError, match="datapath.input_bits"):
             plan(parse_scene(_one(n, int(least) - 1), "z.toml"))
+
+
+def test_a_budget_with_every_width_it_would_choose_is_checked_not_searched():
+    widths = "[datapath]\ncoef_frac = 10\nx2_frac = 24\nx3_frac = 24\nproduct_frac = 18\n"
+    mat = '[[material]]\nname = "p"\nn = 45\n'
+    sc = parse_scene(widths + '[budget]\ntotal_abs = "fit + 0.01"\n' + mat, "checked.toml")
+    assert sc.budget_checked and str(sc.budget["total_abs"]) == "fit + 0.01"
+    p = plan(sc)       # planned at the given widths: nothing is searched
+    assert (p.cfg.a.frac_bits, p.cfg.x2.frac_bits, p.cfg.x3.frac_bits, p.cfg.pa.frac_bits) == (10, 24, 24, 18)
+    # without a budget, the same widths
+    bare = plan(parse_scene(widths + mat, "bare.toml"))
+    assert bare.cfg == p.cfg and not bare.scene.budget_checked
+    # some of the widths but not all: refused as before, naming one given
+    with pytest.raises(SceneError, match=r"datapath\.coef_frac: cannot be given with a \[budget\]"):
+        parse_scene('[datapath]\ncoef_frac = 10\n[budget]\ntotal_abs = "fit + 0.01"\n' + mat, "some.toml")
+    # no widths: searched, which plan() leaves to hw.cost.plan_scene
+    searched = parse_scene('[budget]\ntotal_abs = "fit + 0.01"\n' + mat, "searched.toml")
+    assert not searched.budget_checked
+    with pytest.raises(SceneError, match="needs the circuit's cost"):
+        plan(searched)

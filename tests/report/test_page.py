@@ -14,7 +14,11 @@ import shutil
 
 import pytest
 
+import numpy as np
+
+from cubispec.model.golden import output_codes
 from cubispec.model.scene import load_scene, plan as make_plan
+from cubispec.tools.targets import resource_record
 from cubispec.report.build import build_report
 from util import REPORT_SCENE
 
@@ -32,6 +36,15 @@ return {
     data: im.getAttribute("src").startsWith("data:image/png;base64,")})),
   text: document.body.innerText,
 };
+"""
+
+
+_FIRST_SCREEN = """
+const h = document.getElementById("headline");
+if (!h) return null;
+const r = h.getBoundingClientRect();
+return {top: r.top, bottom: r.bottom, height: window.innerHeight, width: window.innerWidth, text: h.innerText,
+        before: Array.from(document.body.children).indexOf(h)};
 """
 
 
@@ -100,9 +113,13 @@ def report(tmp_path_factory):
         # the default cases reach n = 1e5 and cost minutes; three cases still draw the plot and the tables
         mp.setattr(stability, "default_cases",
                    lambda scene=None: [stability.Case(f"n = {n:g}", n) for n in (8.0, 45.0, 1000.0)])
-        data = build_report(plan, d / "out", batch_log2=8, repeats=1, claims=False,
-                            fmax={"fmax_mhz": 100.0, "source": "test"})
-    return {"out": d / "out", "json": data}
+        # a synthesis, a proof and a formal record as the demo hands them over, with counts of our own
+        fmax = {"fmax_mhz": 100.0, "source": "test",
+                "resources": resource_record({}, lut=11, carry=22, ff=33, dsp=4, bram=0)}
+        data = build_report(plan, d / "out", batch_log2=8, repeats=1, claims=False, fmax=fmax,
+                            proof={"verdict": "PASS", "vectors": 12345, "mismatches": 0},
+                            formal={"verdict": "PROVEN", "passed": True, "solver": "test", "checks": []})
+    return {"out": d / "out", "json": data, "plan": plan}
 
 
 def test_page_in_chromium(report, tmp_path):
@@ -149,3 +166,38 @@ def test_data_uris_are_the_images_report_json_lists(report):
     for e in entries:
         png = base64.b64decode(found[e["name"]], validate=True)
         assert len(png) == e["bytes"] and hashlib.sha256(png).hexdigest() == e["sha256"], e["name"]
+
+
+def first_screen(page, profile, size=(1280, 800)):
+    """What a reader sees of the headline on opening ``page`` in a ``size`` window, before scrolling."""
+    chrome = _chrome(profile)
+    try:
+        chrome.set_window_size(*size)
+        chrome.get(page.resolve().as_uri())
+        return chrome.execute_script(_FIRST_SCREEN)
+    finally:
+        chrome.quit()
+
+
+def test_the_headline_is_the_first_screen(report, tmp_path):
+    seen = first_screen(report["out"] / "index.html", tmp_path / "profile")
+    assert seen is not None, "no headline on the page"
+    # right under the title, and whole inside the window before any scrolling
+    assert seen["before"] == 1 and 0 <= seen["top"] < seen["bottom"] <= seen["height"], seen
+    text = seen["text"]
+    plan = report["plan"]
+    # the unit: structure, widths, depth, latency (the scene gives 14 input and 12 output bits, 1 stage)
+    assert "direct form, input UQ1.13, output UQ0.12" in text and "multiplier_stages 1" in text
+    assert f"latency {report['json']['hardware']['latency_cycles']} cycles" in text
+    # the Fmax on the target with the scene's clock, and the counts the synthesis record gave
+    assert "Fmax: 100.0 MHz on ECP5-25k (the scene's clock 125 MHz: NOT met)" in text
+    for cell in ("MULT18X18D 4", "LUT4 11", "FF 33", "DP16KD 0", "CCU2C 22"):
+        assert cell in text, cell
+    # the worst error against x^n over the materials: the golden outputs on every code, against pow
+    one = plan.cfg.x_sat.one
+    codes = np.arange(one + 1)
+    worst = max(float(np.max(np.abs(output_codes(plan.cfg, plan.rom, i, codes) / plan.cfg.out.one
+                                    - (codes / one) ** m.n))) for i, m in enumerate(plan.scene.materials))
+    assert f"worst error against x^n: {worst:.4g} whole-range max abs" in text
+    assert "proofs: exhaustive PASS (12345 vectors); formal PROVEN" in text
+    assert "cheapest for the budget" in text and "Better at the same hardware cost: minimax: " in text
