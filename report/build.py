@@ -50,9 +50,11 @@ hardware number is labelled assumed.
 import io
 import json
 import math
+import multiprocessing
 import os
 import platform
 import statistics
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -487,6 +489,47 @@ def time_section(sec, own, golden):
     return sec
 
 
+def _beside(fn):
+    """Start ``fn()`` in a forked process, beside this one; returns ``wait()``,
+    which gives its result (or raises its exception).
+
+    The report runs its stability study and the paper's claims so, after the
+    timing (which must have the machine to itself) and while the plots are
+    drawn: on two cores the two halves take about as long. Where ``fork`` is
+    not there, ``fn`` runs here, at once.
+    """
+    if "fork" not in multiprocessing.get_all_start_methods():
+        value = fn()
+        return lambda: value
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+
+    def child():
+        try:
+            send.send(("ok", fn()))
+        except BaseException as e:     # handed to the parent, which raises it
+            send.send(("error", e))
+
+    # buffered output would be written once by each process
+    sys.stdout.flush()
+    sys.stderr.flush()
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+
+    def wait():
+        try:
+            kind, value = recv.recv()
+        except EOFError:
+            proc.join()
+            raise RuntimeError(f"the report's second process ended (exit code {proc.exitcode}) without a result") from None
+        proc.join()
+        if kind == "error":
+            raise value
+        return value
+    return wait
+
+
 class _Phases:
     """The report's phases, each timed (wall and CPU seconds) and closed by a
     progress line with its time: ``start(name)`` ends the phase before."""
@@ -506,6 +549,11 @@ class _Phases:
         self.times[name] = {"seconds": wall, "cpu_seconds": cpu}
         self.progress(f"{name}: {wall:.1f} s ({cpu:.1f} s CPU)")
         self._open = None
+
+    def add(self, name, times, note):
+        """A phase timed elsewhere (``{"seconds", "cpu_seconds"}``)."""
+        self.times[name] = {**times, "note": note}
+        self.progress(f"{name}: {times['seconds']:.1f} s ({times['cpu_seconds']:.1f} s CPU), {note}")
 
 
 def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, repeats=REPEATS, allowance=None,
@@ -607,6 +655,22 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     timed = time_methods(timers, repeats, min_seconds, progress)
     golden = {rid: (timed[("golden", rid)], paths[rid]) for rid in paths}
 
+    def side():
+        out, times = {}, {}
+        for name, run, wanted in (("stability", lambda: run_stability(plan.scene, plan, allowance, progress=progress),
+                                   stability), ("claims", paper_claims, claims)):
+            if wanted:
+                wall, cpu = time.perf_counter(), time.process_time()
+                out[name] = run()
+                times[name] = {"seconds": time.perf_counter() - wall, "cpu_seconds": time.process_time() - cpu}
+        return out, times
+
+    phases.end()
+    if stability or claims:
+        progress("the stability study" + (" and the paper's claims (n = 45, and the 17x search over n)" if claims
+                                          else "") + ": in a second process, beside the plots")
+    waiting = _beside(side) if stability or claims else (lambda: ({}, {}))
+
     phases.start("plots")
     materials, images = [], {}
     for i, (sec, cubics) in enumerate(sections):
@@ -652,18 +716,21 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         images["render"] = png.getvalue()
         rr["image"] = "render"
         report["render"] = rr
+    phases.start("waiting for the second process")
+    side_out, side_times = waiting()
+    phases.end()
+    for name, t in side_times.items():
+        phases.add(name, t, "in the second process, beside the plots")
     if stability:
-        phases.start("stability")
-        stab = run_stability(plan.scene, plan, allowance, progress=progress)
+        phases.start("stability plot")
+        stab = side_out["stability"]
         png = _plot_stability(stab)
         if png is not None:
             stab["plot"] = "stability"
             images["stability"] = png
         report["stability"] = stab
     if claims:
-        phases.start("claims")
-        progress("the paper's claims (n = 45, and the 17x search over n)")
-        report["claims"] = paper_claims()
+        report["claims"] = side_out["claims"]
     phases.start("headline")
     if stability:
         budget = report["stability"]["budget"]

@@ -166,7 +166,31 @@ def test_generate_without_a_scene_file(cli, tmp_path):
     icarus_passes(out, "shade.v", 3000)
 
 
+def test_generate_variant(tmp_path):
+    """``--variant`` fits every material with it and writes it into scene.toml; minimax is the default."""
+    from cubispec.model.fit import fit
+    from cubispec.model.metrics import code_errors
+    from cubispec.model.fit import zone_bounds
+    errors = {}
+    for flags, want in (([], "minimax"), (["--variant", "minimax"], "minimax"), (["--variant", "interp"], "interp")):
+        out = tmp_path / f"gen-{want}-{len(flags)}"
+        res = run_main(["generate", "--n", "45", "--n", "1000", *flags, "-o", out])
+        assert res.returncode == 0, res.stderr
+        assert f"variant {want}" in res.stdout
+        scene = load_scene(out / "scene.toml")
+        assert [m.variant for m in scene.materials] == [want, want]
+        p = plan(scene)
+        for (_, cu), m in zip(p.cubics, scene.materials):
+            ref = fit(m.n, want)
+            assert (cu.a, cu.b, cu.c, cu.cutoff) == (ref.a, ref.b, ref.c, ref.cutoff)
+        r, l, _, _ = zone_bounds(45.0, None, None)
+        errors[want] = code_errors(p.cfg, p.rom, 0, 45.0, r, l)[0].total_abs
+    # the issue's numbers at n = 45 on the same widths: about half the error
+    assert errors["minimax"] < 0.5 * errors["interp"] and round(errors["interp"], 4) == 0.0915
+
+
 @pytest.mark.parametrize("args, needle", [
+    (("--n", "5", "--variant", "best"), "--variant"),
     (("--n", "5", "--n", "5"), "--n 5 is given twice"),
     (("--n", "0.5"), "--n must be a finite number in [1, 1000000]"),
     (("--n", "5", "--budget", "fit + 4 potatoes"), "--budget"),
