@@ -24,9 +24,10 @@ other structure. Per unit:
 Resources come from Yosys alone (:func:`cubispec.tools.targets.flow.unit_resources`):
 they do not depend on the placement seed, so no unit but the scene's is placed
 and routed. Each axis has its own Pareto front of (cost, error), costs being
-exact counts.
+exact counts, under the one rule of every front (:data:`cubispec.model.verdicts.FRONT_RULE`).
 """
 
+from cubispec.model.verdicts import FRONT_RULE
 from cubispec.tools.targets import default_target, parse_target
 from cubispec.tools.targets.flow import unit_resources
 from cubispec.hw.cost import unit_cost
@@ -112,7 +113,8 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
                                  for pt in points])
         fronts[axis] = front
     return {"target": target, "error": "worst whole-range max abs error over the materials", "points": points,
-            "fronts": fronts, "measured": all(pt["resources"] is not None for pt in points)}
+            "fronts": fronts, "front_rule": FRONT_RULE + " (here with the cost in place of the time)",
+            "measured": all(pt["resources"] is not None for pt in points)}
 
 
 def fronts_line(cost):
