@@ -1,5 +1,7 @@
 """``cubispec demo``: the main job (fit, summary, Verilog, exhaustive proof, report)."""
 
+import contextlib
+import io
 import sys
 import time
 from pathlib import Path
@@ -42,7 +44,9 @@ def cmd_demo(args):
     _progress("measuring the simulated unit's outputs against x^n")
     rows = material_rows(p)
     accuracy = measure(p, res)
-    proof = report_sim(res, accuracy=accuracy)
+    # the proof's lines come after the headline, which needs the report
+    with contextlib.redirect_stdout(io.StringIO()) as proof_lines:
+        proof = report_sim(res, accuracy=accuracy)
     write_atomic(out / "proof.json", dumps(proof) + "\n")
     write_atomic(out / "summary.md", summary_markdown(p, rows, accuracy))
     write_atomic(out / "rom.txt", p.rom.dump() + "\n")
@@ -52,10 +56,12 @@ def cmd_demo(args):
                            proof={"verdict": "PASS" if res.mismatches == 0 else "FAIL", "vectors": res.vectors,
                                   "mismatches": res.mismatches})
     except SynthError as e:
+        print(proof_lines.getvalue(), end="")
         print(f"cubispec demo: synthesis of the unit for the report failed: {e}", file=sys.stderr)
         return 1
     for line in headline_lines(rep["headline"]):
         print(line)
+    print(proof_lines.getvalue(), end="")
     print(f"summary: {out / 'summary.md'}")
     print(f"verilog: {vdir / 'specular.v'} (manifest {vdir / 'specular.json'}, latency {manifest['latency']})")
     print(f"proof:   {out / 'proof.json'} ({res.vectors} vectors, {res.mismatches} mismatches)")
