@@ -474,10 +474,10 @@ def time_section(sec, own, golden):
     """
     for row in sec["rows"]:
         if row["id"] in own:
-            row.update(_timed(own[row["id"]]))
+            row.update(_timed(own[row["id"]]), shortest_measurement_s=own[row["id"]]["shortest_s"])
         elif row["id"] in golden:
             t, path = golden[row["id"]]
-            row.update(_timed(t), time_note=_time_note(path, t))
+            row.update(_timed(t), time_note=_time_note(path, t), shortest_measurement_s=t["shortest_s"])
     front, ties, beaten = front_verdicts([(row["id"], None if row["time_spread_s"] is None else
                                            (row["time_spread_s"][0], row["time_per_eval_s"], row["time_spread_s"][1]),
                                            row["pareto_error"]) for row in sec["rows"]])

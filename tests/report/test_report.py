@@ -73,8 +73,8 @@ def run(small_scene, tmp_path_factory):
     import contextlib
     import io
     import cubispec.analysis.stability as stability
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), pytest.MonkeyPatch.context() as mp:
+    err, said = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(said), pytest.MonkeyPatch.context() as mp:
         # the default cases reach n = 1e5 and take 100 s here (tests/analysis/test_stability.py covers
         # them); three, and the scene's materials, still fill the section
         every = stability.default_cases
@@ -82,7 +82,7 @@ def run(small_scene, tmp_path_factory):
             c for c in every(scene) if c.group == "scene" or c.label in ("n = 10", "n = 45 (the paper's)", "n = 1000")])
         rc = cli_main(["report", str(small_scene), "-o", str(out), "--batch-log2", "12", "--repeats", "2"])
     data = json.loads((out / "report.json").read_text()) if rc == 0 else None
-    return {"rc": rc, "out": out, "stderr": err.getvalue(), "json": data}
+    return {"rc": rc, "out": out, "stderr": err.getvalue(), "stdout": said.getvalue(), "json": data}
 
 
 def _row(section, rid):
@@ -493,3 +493,26 @@ def test_the_page_defines_every_verdict_word_it_uses(run):
     # the stability table's verdicts are words of the legend
     for c in run["json"]["stability"]["cases"]:
         assert c["status"] in VERDICTS
+
+
+def test_the_console_and_report_json_give_the_headline_first_and_the_phase_times(run):
+    lines = run["stdout"].splitlines()
+    hw = run["json"]["hardware"]
+    assert lines[0].startswith(f"unit: {run['json']['datapath']['structure']} form, input UQ1.11")
+    assert f"latency {hw['latency_cycles']} cycles" in lines[0]
+    assert lines[1].startswith("Fmax: ")
+    worst = max(_row(sec, "hardware")["errors"]["total_abs"] for sec in run["json"]["materials"])
+    assert lines[2].startswith(f"worst error against x^n: {worst:.4g} whole-range max abs")
+    assert lines[3].startswith("proofs: exhaustive not run; formal not run")
+    assert lines[4].startswith("cheapest for the budget")
+    # every phase timed, wall and CPU, and said on stderr as it ended
+    phases = run["json"]["phases"]
+    for name in ("synthesis", "golden model and float rows", "timing", "plots", "hardware cost", "stability"):
+        assert phases[name]["seconds"] >= 0 and phases[name]["cpu_seconds"] >= 0, name
+        assert f"[cubispec] {name}: " in run["stderr"], name
+    # no measurement shorter than the least the report promises
+    least = run["json"]["timing"]["min_measurement_s"]
+    assert least == 0.2
+    timed = [r for sec in run["json"]["materials"] for r in sec["rows"] if r["kind"] in ("reference", "float", "fixed")
+             and r["time_per_eval_s"] is not None]
+    assert timed and all(r["shortest_measurement_s"] >= least * (1 - 1e-9) for r in timed)
