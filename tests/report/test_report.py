@@ -73,8 +73,8 @@ def run(small_scene, tmp_path_factory):
     import contextlib
     import io
     import cubispec.analysis.stability as stability
-    err = io.StringIO()
-    with contextlib.redirect_stderr(err), pytest.MonkeyPatch.context() as mp:
+    err, said = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(said), pytest.MonkeyPatch.context() as mp:
         # the default cases reach n = 1e5 and take 100 s here (tests/analysis/test_stability.py covers
         # them); three, and the scene's materials, still fill the section
         every = stability.default_cases
@@ -82,7 +82,7 @@ def run(small_scene, tmp_path_factory):
             c for c in every(scene) if c.group == "scene" or c.label in ("n = 10", "n = 45 (the paper's)", "n = 1000")])
         rc = cli_main(["report", str(small_scene), "-o", str(out), "--batch-log2", "12", "--repeats", "2"])
     data = json.loads((out / "report.json").read_text()) if rc == 0 else None
-    return {"rc": rc, "out": out, "stderr": err.getvalue(), "json": data}
+    return {"rc": rc, "out": out, "stderr": err.getvalue(), "stdout": said.getvalue(), "json": data}
 
 
 def _row(section, rid):
@@ -211,23 +211,34 @@ def test_json_agrees_with_the_model(run, small_plan):
 
 
 def test_pareto_front_is_the_non_dominated_set(run):
+    """No row on a front is dominated by another row of the same front, under the issue's rule, and every
+    row off it is: A dominates B when A is at least as accurate and not measurably slower, with one strict."""
     assert run["json"]["timing"]["machine"]["numpy"] == np.__version__
     res, exact_res = run["json"]["timing"]["time_resolution"], run["json"]["timing"]["exact_resolution"]
+
+    def faster(p, q):      # p measurably faster than q: beyond both spreads, and the medians res apart
+        (lo, t, hi), (lo2, t2, hi2) = p, q
+        if lo == hi and lo2 == hi2:
+            return t < t2
+        return hi < lo2 and t2 >= (res if lo < hi and lo2 < hi2 else exact_res) * t
+
     for sec in run["json"]["materials"]:
-        pts = [(r["id"], r["time_spread_s"], r["time_per_eval_s"], r["pareto_error"]) for r in sec["rows"]
-               if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
+        pts = [(r["id"], (r["time_spread_s"][0], r["time_per_eval_s"], r["time_spread_s"][1]), r["pareto_error"])
+               for r in sec["rows"] if r["time_per_eval_s"] is not None and r["pareto_error"] is not None]
         front = set(sec["pareto_front"])
         assert front, "an empty front"
-        for i, (lo, hi), t, e in pts:
-            assert lo <= t <= hi
-            # dominated: another at least as accurate, exact times both and one better; or its slowest
-            # measurement beats this one's fastest with the medians res apart
-            dominated = any(e2 <= e and ((lo2 == hi2 and lo == hi and (t2 < t or e2 < e) and t2 <= t)
-                                         or (not (lo2 == hi2 and lo == hi) and hi2 < lo
-                                             and t >= (res if lo2 < hi2 and lo < hi else exact_res) * t2))
-                            for j, (lo2, hi2), t2, e2 in pts if j != i)
-            assert (i in front) == (not dominated), i
+        for i, c, e in pts:
+            assert c[0] <= c[1] <= c[2]
+            by = [j for j, c2, e2 in pts if j != i and e2 <= e and not faster(c, c2) and (e2 < e or faster(c2, c))]
+            assert (i in front) == (not by), i
+            assert _row(sec, i)["dominated_by"] == by, i
         assert {r["id"] for r in sec["rows"] if r["on_front"]} == front
+        # the rows tied in time with a more accurate one are off the front: a tie decides nothing
+        for r in sec["rows"]:
+            for j in r["ties_with"]:
+                other = _row(sec, j)
+                if other["pareto_error"] < r["pareto_error"]:
+                    assert not r["on_front"], (r["id"], j)
 
 
 def test_time_methods_sizes_each_measurement_and_interleaves_the_methods(monkeypatch):
@@ -482,3 +493,26 @@ def test_the_page_defines_every_verdict_word_it_uses(run):
     # the stability table's verdicts are words of the legend
     for c in run["json"]["stability"]["cases"]:
         assert c["status"] in VERDICTS
+
+
+def test_the_console_and_report_json_give_the_headline_first_and_the_phase_times(run):
+    lines = run["stdout"].splitlines()
+    hw = run["json"]["hardware"]
+    assert lines[0].startswith(f"unit: {run['json']['datapath']['structure']} form, input UQ1.11")
+    assert f"latency {hw['latency_cycles']} cycles" in lines[0]
+    assert lines[1].startswith("Fmax: ")
+    worst = max(_row(sec, "hardware")["errors"]["total_abs"] for sec in run["json"]["materials"])
+    assert lines[2].startswith(f"worst error against x^n: {worst:.4g} whole-range max abs")
+    assert lines[3].startswith("proofs: exhaustive not run; formal not run")
+    assert lines[4].startswith("cheapest for the budget")
+    # every phase timed, wall and CPU, and said on stderr as it ended
+    phases = run["json"]["phases"]
+    for name in ("synthesis", "golden model and float rows", "timing", "plots", "hardware cost", "stability"):
+        assert phases[name]["seconds"] >= 0 and phases[name]["cpu_seconds"] >= 0, name
+        assert f"[cubispec] {name}: " in run["stderr"], name
+    # no measurement shorter than the least the report promises
+    least = run["json"]["timing"]["min_measurement_s"]
+    assert least == 0.2
+    timed = [r for sec in run["json"]["materials"] for r in sec["rows"] if r["kind"] in ("reference", "float", "fixed")
+             and r["time_per_eval_s"] is not None]
+    assert timed and all(r["shortest_measurement_s"] >= least * (1 - 1e-9) for r in timed)
