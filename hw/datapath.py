@@ -15,7 +15,7 @@ comes from the unit's pruning plan (``plan``: ``idle`` steps, ``stored`` and
 
 from types import SimpleNamespace
 
-from amaranth.hdl import Const, Mux, Signal, signed
+from amaranth.hdl import Cat, Const, Mux, Signal, signed
 from amaranth.lib.memory import Memory
 
 from ..model.fixedpoint import Format
@@ -61,6 +61,10 @@ def build(p, cfg, rom, ports, plan):
     # Rank "in": the input code, saturated; the ROM word, read in parallel.
     xs = p.enter(ports.i_x, lambda x: clamp(x, 0, cfg.x_sat.one, cfg.x_sat), name="xs")
     coef, rom_bits = _coefficients(p, rom, ports.i_material if plan.stored else None, plan)
+    # A structure that reads a table of its own (segmented) addresses it by
+    # the material, which enters with the input (rank 0, before its register).
+    plan.rom = rom
+    plan.material = None if ports.i_material is None else Staged(ports.i_material, 0, "material")
     cutoff = coef.get("cutoff")
     if cutoff is None or (isinstance(cutoff.value, Const) and cutoff.value.value == 0):
         keep = Staged(Const(1, 1), None, "keep")
@@ -92,5 +96,5 @@ def _output(p, cfg, total, plan):
 #: What a structure's datapath (:meth:`cubispec.model.structures.Structure.datapath`)
 #: builds with besides the schedule: ``model`` builds no circuit, so the
 #: Amaranth values and the rounding primitives come from here.
-PRIMITIVES = SimpleNamespace(Const=Const, Mux=Mux, fit=fit, align=align, round_to=round_to, output=_output,
+PRIMITIVES = SimpleNamespace(Const=Const, Mux=Mux, Cat=Cat, fit=fit, align=align, round_to=round_to, output=_output,
                              modular=_modular)

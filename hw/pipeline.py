@@ -189,7 +189,8 @@ def pipeline(spec):
     _, _, stages = build(p, cfg, rom, UnitPorts.signals(spec), plan)
     width = sum(rom.field_widths()[f] for f in plan.stored)
     return Pipeline(spec.multiplier_stages, spec.user_bits, len(rom) > 1, tuple(stages), tuple(p.multipliers),
-                     len(rom) * width if len(rom) > 1 else 0, cfg.structure, plan.pruned, plan.stored, spec.dsp)
+                     (len(rom) * width if len(rom) > 1 else 0) + getattr(p, "table_bits", 0), cfg.structure,
+                     plan.pruned, plan.stored, spec.dsp)
 
 
 def build_unit(m, spec, ports, primitive=False):

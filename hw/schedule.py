@@ -23,6 +23,7 @@ Rank 1 is the input register (``in``); the rank of the value written into
 from dataclasses import dataclass
 
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
+from amaranth.lib.memory import Memory
 
 from ..model import structures
 from ..model.errors import ConfigError
@@ -177,6 +178,39 @@ class Schedule:
         """A rank boundary after ``sv`` where the schedule wants one (timed: a
         value that would otherwise end in wiring)."""
         return sv
+
+    #: Whether :meth:`table` reads synchronously (a register rank after the
+    #: address, which block RAM absorbs) instead of combinationally.
+    sync_tables = False
+
+    def table(self, name, addr, words, width):
+        """The word of ``words`` (Python ints of ``width`` bits) at the
+        staged address ``addr`` (``None``: one word, a constant): a ROM read
+        combinationally (:class:`Levels`) or into a register of the next
+        rank (:class:`Timed`); its bits are counted in :attr:`table_bits`."""
+        self.table_bits = getattr(self, "table_bits", 0) + len(words) * width
+        if addr is None:
+            if len(words) != 1:
+                raise AssertionError(f"{name}: {len(words)} words need an address")
+            return Staged(Const(words[0], width), None, name)
+        rank = addr.rank if addr.rank is not None else 1
+        if self.sync_tables:
+            rank += 1
+        if self.m is None:
+            return Staged(Signal(width, name=name), rank, name)
+        mem = Memory(shape=width, depth=len(words), init=words)
+        self.m.submodules[name] = mem
+        if self.sync_tables:
+            port = mem.read_port(domain="sync")
+            self.m.d.comb += [port.addr.eq(self.at(addr, addr.rank)), port.en.eq(self.ce_at(rank))]
+            self.holds.setdefault(rank, []).append((name, width))
+            data = Signal(width, name=register_name(self.reg_prefix(rank), name))
+        else:
+            port = mem.read_port(domain="comb")
+            self.m.d.comb += port.addr.eq(self.at(addr, addr.rank))
+            data = Signal(width, name=name)
+        self.m.d.comb += data.eq(port.data)
+        return Staged(data, rank, name)
 
     def enter(self, value, fn, name):
         """The input ``value`` (a port) and ``fn`` of it, at rank ``in``: the
@@ -404,6 +438,8 @@ class Timed(Schedule):
         else:
             self.limb = self.signed_limb = self.vendor.limb_bits
         self.dsp_count = 0
+
+    sync_tables = True
 
     def reg_prefix(self, rank):
         return "in" if rank == 1 else f"t{rank}"

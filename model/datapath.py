@@ -14,13 +14,19 @@ from . import structures
 from .errors import ConfigError
 from .fixedpoint import Format, Rounding
 
-__all__ = ["Step", "DatapathConfig", "STRUCTURES", "ALL_STRUCTURES"]
+__all__ = ["Step", "DatapathConfig", "STRUCTURES", "ALL_STRUCTURES", "MAX_SEGMENTS"]
 
-#: The evaluation structures a scene may select for any materials, in
-#: registry order (:data:`cubispec.model.structures.SELECTABLE`):
+#: The most segments per material of the ``segmented`` structure
+#: (``segments``, a power of two).
+MAX_SEGMENTS = 1024
+
+#: The evaluation structures the width search tries for any materials, in
+#: registry order (:data:`cubispec.model.structures.SEARCHED`):
 #: ``direct`` the paper's 5 multiplies; ``horner`` ``((a x + b) x + c) x``;
-#: ``shifted`` ``1 + q1 z + q2 z^2 + q3 z^3`` in ``z = (1 - x) 2^k``.
-STRUCTURES = structures.SELECTABLE
+#: ``shifted`` ``1 + q1 z + q2 z^2 + q3 z^3`` in ``z = (1 - x) 2^k``. A
+#: scene may also select ``segmented``
+#: (:data:`cubispec.model.structures.SELECTABLE`).
+STRUCTURES = structures.SEARCHED
 
 #: Every structure a :class:`DatapathConfig` accepts
 #: (:data:`cubispec.model.structures.NAMES`): :data:`STRUCTURES` and
@@ -81,7 +87,11 @@ class DatapathConfig:
         and 2 adds; ``"horner"``: 3 multiplies, 2 adds; ``"shifted"``: a
         shift, 3 multiplies, 3 adds, coefficients O(1) at any ``n``;
         ``"exact"``: ``y = x`` or ``y = x*x`` per material, one multiplier
-        at most.
+        at most; ``"segmented"``: a cubic per segment of ``z = (1 - x) 2^k``
+        and per material, from a table.
+    segments : int
+        ``segmented`` only (1 in the others): the segments per material, a
+        power of two up to :data:`MAX_SEGMENTS`.
     """
 
     x: Format = Format(False, 1, 15)
@@ -97,6 +107,7 @@ class DatapathConfig:
     out_rounding: Rounding = Rounding.HALF_UP
     coef_rounding: Rounding = Rounding.HALF_EVEN
     structure: str = "direct"
+    segments: int = 1
 
     def __post_init__(self):
         for name in ("x", "a", "b", "c", "out"):
@@ -116,6 +127,14 @@ class DatapathConfig:
         object.__setattr__(self, "out_rounding", Rounding.parse(self.out_rounding))
         object.__setattr__(self, "coef_rounding", Rounding.parse(self.coef_rounding))
         structures.get(self.structure)
+        S = self.segments
+        if not isinstance(S, int) or isinstance(S, bool) or S < 1 or S & (S - 1) or S > MAX_SEGMENTS:
+            raise ConfigError(f"segments must be a power of two in 1 .. {MAX_SEGMENTS}, not {S!r}")
+        if S != 1 and self.structure != "segmented":
+            raise ConfigError(f"segments = {S} is only for the segmented structure, not {self.structure!r}")
+        if S.bit_length() - 1 > self.x.frac_bits:
+            raise ConfigError(f"segments = {S} needs at least {S.bit_length() - 1} input fractional bits, "
+                              f"not {self.x.frac_bits}")
 
     def replace(self, **changes):
         return replace(self, **changes)

@@ -31,7 +31,8 @@ def resolve_structure(cfg, cubics):
     return cfg if form is cfg.plugin else cfg.replace(structure=form.name)
 
 
-def coefficient_formats(cubics, frac_bits, rounding, int_bits=None, structure="direct", x=None):
+def coefficient_formats(cubics, frac_bits, rounding, int_bits=None, structure="direct", x=None, segments=1,
+                        out=None):
     """Formats for ``a``, ``b``, ``c`` with ``frac_bits`` fractional bits.
 
     With ``int_bits=None`` each gets the fewest integer bits that hold every
@@ -42,18 +43,22 @@ def coefficient_formats(cubics, frac_bits, rounding, int_bits=None, structure="d
     ``structure`` (a name of :mod:`cubispec.model.structures`) says what is
     coded (its ``coefficient_values``): for ``"shifted"`` the ``q3, q2, q1``
     of :func:`shifted_basis`, which depend on the input format ``x``
-    (required then; its cutoff codes choose ``k``).
+    (required then; its cutoff codes choose ``k``); for ``"segmented"``
+    every segment's coefficients (``segments`` of them per cubic; the input
+    ``x`` and the output ``out`` formats required), each coefficient with the
+    structure's fractional bits (``coefficient_frac``).
     """
     form = structures.get(structure)
     formats = {}
-    values = [form.coefficient_values(cu, x) for cu in cubics]
+    values = [v for cu in cubics for v in form.coefficient_samples(cu, x, segments, out)]
     for name in "abc":
+        frac = form.coefficient_frac(name, frac_bits, segments)
         if int_bits is not None:
-            formats[name] = Format(True, int_bits, frac_bits)
+            formats[name] = Format(True, int_bits, frac)
             continue
-        probe = Format(True, 64, frac_bits)
+        probe = Format(True, 64, frac)
         codes = [probe.quantize(v[name], rounding, what=f"coefficient {name}") for v in values]
-        formats[name] = Format.for_range(min(codes) - 2, max(codes) + 2, frac_bits)
+        formats[name] = Format.for_range(min(codes) - 2, max(codes) + 2, frac)
     return formats
 
 

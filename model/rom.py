@@ -30,6 +30,8 @@ class MaterialCodes:
     ``adjust`` is how many ulps of ``c`` were added so that ``x = 1.0`` gives
     exactly the full-scale output (0 when rounding already did). ``shift`` is
     the shifted structure's ``k`` (``z = (1 - x) 2^k``); 0 in the others.
+    ``table`` holds the segmented structure's codes ``(a, b, c, d)`` per
+    segment (``a, b, c`` are then 0); empty in the others.
     """
 
     name: str
@@ -40,6 +42,7 @@ class MaterialCodes:
     cutoff: int
     adjust: int = 0
     shift: int = 0
+    table: tuple = ()
 
 
 #: The coefficient fields of a ROM word that holds coefficients, coded in

@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .budget import Budget, parse_budget, parse_term, searched_keys
-from .datapath import STRUCTURES, DatapathConfig, Step
+from .datapath import MAX_SEGMENTS, DatapathConfig, Step
 from .errors import ConfigError
 from .fit import MAX_N, VARIANTS, fit
 from .fixedpoint import Format, Rounding
 from .metrics import ZONE_METRICS
 from .quantize import build_rom, coefficient_formats, resolve_structure
+from .structures import SELECTABLE
 from .unit import INFERRED, MAX_USER_BITS, TIMED_STAGES, UnitSpec, is_dsp_name
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
@@ -44,6 +45,7 @@ DEFAULTS = {
         "rounding": "half_up",   # every step not named in [datapath.step_rounding]
         "coef_rounding": "half_even",
         "structure": "direct",   # direct, horner, shifted or exact (docs/fixed-point.md)
+        "segments": 32,          # segmented only: segments per material, a power of two
         "exact_forms": True,     # every material n = 1 or 2: structure "exact" (y = x, y = x*x)
         "step_rounding": {},     # x2, x3, pa, pb, pc, out -> rounding
     },
@@ -194,7 +196,11 @@ def parse_scene(text, path="<scene>"):
             raise bad(f"{section}.{key}", f"must be true or false, not {tables[section][key]!r}")
     choice("datapath.rounding", dp["rounding"], roundings)
     choice("datapath.coef_rounding", dp["coef_rounding"], roundings)
-    choice("datapath.structure", dp["structure"], STRUCTURES)
+    choice("datapath.structure", dp["structure"], SELECTABLE)
+    segments = dp["segments"]
+    if (not isinstance(segments, int) or isinstance(segments, bool) or not 1 <= segments <= MAX_SEGMENTS
+            or segments & (segments - 1)):
+        raise bad("datapath.segments", f"must be a power of two in 1 .. {MAX_SEGMENTS}, not {segments!r}")
     if not isinstance(dp["step_rounding"], dict):
         raise bad("datapath.step_rounding", f"must be a table, not {dp['step_rounding']!r}")
     for key, value in dp["step_rounding"].items():
@@ -300,15 +306,16 @@ def datapath_config(scene, cubics):
     if dp["exact_forms"]:
         structure = resolve_structure(DatapathConfig(structure=structure), cubics).structure
     try:
+        segments = dp["segments"] if structure == "segmented" else 1
         formats = coefficient_formats(cubics, dp["coef_frac"], Rounding.parse(dp["coef_rounding"]), coef_int,
-                                      structure=structure, x=x)
+                                      structure=structure, x=x, segments=segments, out=out)
         return DatapathConfig(
             x=x,
             x2=Step(dp["x2_frac"], rounding["x2"]), x3=Step(dp["x3_frac"], rounding["x3"]),
             pa=Step(dp["product_frac"], rounding["pa"]), pb=Step(dp["product_frac"], rounding["pb"]),
             pc=Step(dp["product_frac"], rounding["pc"]),
             out=out, out_rounding=rounding["out"], coef_rounding=dp["coef_rounding"],
-            structure=structure, **formats)
+            structure=structure, segments=segments, **formats)
     except ConfigError as e:
         raise SceneError(f"{scene.path}: datapath: {e}") from None
 

@@ -17,12 +17,13 @@ from .base import Structure
 from .direct import DIRECT
 from .exact import EXACT
 from .horner import HORNER
+from .segmented import SEGMENTED
 from .shifted import SHIFTED
 
-__all__ = ["Structure", "REGISTRY", "NAMES", "SELECTABLE", "get", "resolve"]
+__all__ = ["Structure", "REGISTRY", "NAMES", "SELECTABLE", "SEARCHED", "get", "resolve"]
 
 #: ``{name: Structure}``, every structure, in order.
-REGISTRY = {s.name: s for s in (DIRECT, HORNER, SHIFTED, EXACT)}
+REGISTRY = {s.name: s for s in (DIRECT, HORNER, SHIFTED, SEGMENTED, EXACT)}
 
 #: The names of every structure a :class:`~cubispec.model.datapath.DatapathConfig` accepts.
 NAMES = tuple(REGISTRY)
@@ -30,6 +31,9 @@ NAMES = tuple(REGISTRY)
 #: The names a scene may select (``datapath.structure``, ``--structure``).
 #: The others are resolved from the materials (:func:`resolve`).
 SELECTABLE = tuple(name for name, s in REGISTRY.items() if s.selectable)
+
+#: The selectable names the width search tries (``Structure.searched``).
+SEARCHED = tuple(name for name in SELECTABLE if REGISTRY[name].searched)
 
 
 def get(name):

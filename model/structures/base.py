@@ -74,6 +74,9 @@ class Structure(ABC):
     clamped : bool
         The output is the clamp to [0, 1] of an exact sum
         (:meth:`numpy_sum`); ``False``: there is no sum and no clamp.
+    searched : bool
+        Whether the width search (``model/widths.py``) tries it
+        (:data:`cubispec.model.datapath.STRUCTURES`).
     prunable : frozenset of str
         The steps of :data:`~cubispec.model.golden.PRUNABLE` its RTL has, and
         so may leave out where :func:`~cubispec.model.golden.idle_steps`
@@ -82,6 +85,7 @@ class Structure(ABC):
 
     name = None
     selectable = True
+    searched = True
     docs = None
     formula = None
     title = None
@@ -169,6 +173,18 @@ class Structure(ABC):
         Fractions), given the input format ``x_format``. Default: the cubic's
         own coefficients."""
         return {n: getattr(cubic, n) for n in COEFFICIENTS}
+
+    def coefficient_samples(self, cubic, x_format, segments=1, out=None):
+        """Every ``{"a", "b", "c": value}`` the structure codes for ``cubic``
+        (what the coefficient formats must hold), given the input and output
+        formats and the segment count. Default: one,
+        :meth:`coefficient_values`."""
+        return [self.coefficient_values(cubic, x_format)]
+
+    def coefficient_frac(self, name, frac_bits, segments=1):
+        """The fractional bits of coefficient ``name`` for a scene's
+        ``coef_frac`` of ``frac_bits``. Default: ``frac_bits``."""
+        return frac_bits
 
     @abstractmethod
     def quantize(self, cubic, cfg, name):

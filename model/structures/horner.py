@@ -75,7 +75,12 @@ class Horner(Structure):
         "Derived widths of the Horner structures"): a product of ``[lo, hi]``
         with a factor in [0, 1] lies in ``[min(lo, 0), max(hi, 0)]``, rounded
         outwards to the step's grid; an exact sum adds the intervals."""
-        return dict(_formats(cfg, self.plus_one))
+        return dict(_formats(cfg, self.plus_one, self.constant_format(cfg)))
+
+    def constant_format(self, cfg):
+        """The format of a coefficient the sum adds after ``pc`` (a ROM
+        field), or ``None``: the sum is ``pc`` (or ``1 + pc``)."""
+        return None
 
     def product_format(self, cfg, name):
         return self.horner_formats(cfg)["p" + name]
@@ -193,7 +198,7 @@ def _grid(lo, hi, frac):
 
 
 @lru_cache(maxsize=256)
-def _formats(cfg, plus_one):
+def _formats(cfg, plus_one, constant=None):
     """The interval derivation of :meth:`Horner.horner_formats`."""
 
     def rng(fmt):
@@ -217,6 +222,8 @@ def _formats(cfg, plus_one):
     out["pc"], iv = product(iv, cfg.pc.frac_bits)
     if plus_one:
         out["sum"], _ = add(iv, cfg.pc.frac_bits, (Fraction(1), Fraction(1)), 0)
+    elif constant is not None:
+        out["sum"], _ = add(iv, cfg.pc.frac_bits, rng(constant), constant.frac_bits)
     else:
         out["sum"] = out["pc"]
     return out
