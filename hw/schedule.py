@@ -196,6 +196,7 @@ class Schedule:
         rank = addr.rank if addr.rank is not None else 1
         if self.sync_tables:
             rank += 1
+            self.holds.setdefault(rank, []).append((name, width))
         if self.m is None:
             return Staged(Signal(width, name=name), rank, name)
         mem = Memory(shape=width, depth=len(words), init=words)
@@ -203,7 +204,6 @@ class Schedule:
         if self.sync_tables:
             port = mem.read_port(domain="sync")
             self.m.d.comb += [port.addr.eq(self.at(addr, addr.rank)), port.en.eq(self.ce_at(rank))]
-            self.holds.setdefault(rank, []).append((name, width))
             data = Signal(width, name=register_name(self.reg_prefix(rank), name))
         else:
             port = mem.read_port(domain="comb")
