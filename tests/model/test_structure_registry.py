@@ -31,7 +31,7 @@ from cubispec.model.fit import fit
 from cubispec.model.fixedpoint import Format
 from cubispec.model.golden import PRUNABLE, check_int64, evaluate, evaluate_exact
 from cubispec.model.quantize import build_rom, coefficient_formats, resolve_structure
-from cubispec.model.structures import NAMES, REGISTRY, SELECTABLE, Structure, get
+from cubispec.model.structures import NAMES, REGISTRY, SEARCHED, SELECTABLE, Structure, get
 from util import ROOT, Doc, Spec
 
 UQ = lambda i, f: Format(False, i, f)  # noqa: E731
@@ -40,6 +40,12 @@ UQ = lambda i, f: Format(False, i, f)  # noqa: E731
 #: each). A structure added to the registry fails here until it has one.
 ORACLES = {"direct": Spec, "horner": Doc, "shifted": Doc, "exact": Doc}
 
+#: The structures whose independent model lives in a test module of their own
+#: (their codes are per segment, which Spec and Doc do not derive): the
+#: segmented structure's is tests/model/test_segmented.py (``reference``,
+#: from docs/fixed-point.md in Fractions, on every code of small units).
+OWN_ORACLES = {"segmented": "tests/model/test_segmented.py"}
+
 
 # =============================================================================
 # The registry
@@ -47,17 +53,18 @@ ORACLES = {"direct": Spec, "horner": Doc, "shifted": Doc, "exact": Doc}
 
 def test_registry_names_and_order():
     # the order the scene reference, the CLI and the reports show them in
-    assert NAMES == ("direct", "horner", "shifted", "exact") == tuple(REGISTRY)
-    assert SELECTABLE == ("direct", "horner", "shifted")
+    assert NAMES == ("direct", "horner", "shifted", "segmented", "exact") == tuple(REGISTRY)
+    assert SELECTABLE == ("direct", "horner", "shifted", "segmented")
     assert all(REGISTRY[n].name == n for n in NAMES)
     # the names model.datapath exports are the registry's, not a copy
-    assert STRUCTURES == SELECTABLE and ALL_STRUCTURES == NAMES
-    assert set(ORACLES) == set(NAMES)
+    assert STRUCTURES == SEARCHED == ("direct", "horner", "shifted") and ALL_STRUCTURES == NAMES
+    assert set(ORACLES) | set(OWN_ORACLES) == set(NAMES) and not set(ORACLES) & set(OWN_ORACLES)
+    assert all((ROOT / path).is_file() for path in OWN_ORACLES.values())
 
 
 @pytest.mark.parametrize("bad", ["horner2", "", "Direct", " direct", None, 3, ("direct",), ["direct"]])
 def test_unknown_names_are_refused(bad):
-    message = f"structure must be one of direct, horner, shifted, exact, not {bad!r}"
+    message = f"structure must be one of direct, horner, shifted, segmented, exact, not {bad!r}"
     with pytest.raises(ConfigError) as e:
         get(bad)
     assert str(e.value) == message
@@ -163,7 +170,7 @@ mode = st.sampled_from(["floor", "half_up", "half_even"])
 
 @st.composite
 def random_unit(draw):
-    name = draw(st.sampled_from(NAMES))
+    name = draw(st.sampled_from(tuple(ORACLES)))
     x = draw(st.sampled_from([UQ(1, 15), UQ(1, 12), UQ(2, 12), UQ(1, 10), UQ(1, 22)]))
     out = UQ(draw(st.integers(0, 1)), draw(st.integers(6, 16)))
     kw = dict(structure=name, x=x, out=out, out_rounding=draw(mode), coef_rounding=draw(mode))
