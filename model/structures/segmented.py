@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..fixedpoint import Format, rescale, shift_round
 from ..rom import MaterialCodes
-from .base import coefficient_codes, column, wrap_format
+from .base import coefficient_codes, wrap_format
 from .shifted import Shifted, shift_for_cutoff
 
 __all__ = ["Segmented", "SEGMENTED", "t_scale", "segment_fit", "segmented_cutoff", "TABLE_FIELDS"]
