@@ -20,6 +20,7 @@ from .fixedpoint import Format, Rounding
 from .metrics import ZONE_METRICS
 from .quantize import build_rom, coefficient_formats, resolve_structure
 from .structures import SELECTABLE
+from .structures import get as get_structure
 from .unit import INFERRED, MAX_USER_BITS, TIMED_STAGES, UnitSpec, is_dsp_name
 
 __all__ = ["SceneError", "MaterialSpec", "Scene", "Plan", "load_scene", "parse_scene", "plan", "plan_widths",
@@ -307,13 +308,13 @@ def datapath_config(scene, cubics):
         structure = resolve_structure(DatapathConfig(structure=structure), cubics).structure
     try:
         segments = dp["segments"] if structure == "segmented" else 1
+        pf = {s: get_structure(structure).product_frac(s, dp["product_frac"], segments) for s in ("pa", "pb", "pc")}
         formats = coefficient_formats(cubics, dp["coef_frac"], Rounding.parse(dp["coef_rounding"]), coef_int,
                                       structure=structure, x=x, segments=segments, out=out)
         return DatapathConfig(
             x=x,
             x2=Step(dp["x2_frac"], rounding["x2"]), x3=Step(dp["x3_frac"], rounding["x3"]),
-            pa=Step(dp["product_frac"], rounding["pa"]), pb=Step(dp["product_frac"], rounding["pb"]),
-            pc=Step(dp["product_frac"], rounding["pc"]),
+            pa=Step(pf["pa"], rounding["pa"]), pb=Step(pf["pb"], rounding["pb"]), pc=Step(pf["pc"], rounding["pc"]),
             out=out, out_rounding=rounding["out"], coef_rounding=dp["coef_rounding"],
             structure=structure, segments=segments, **formats)
     except ConfigError as e:

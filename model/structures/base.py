@@ -186,6 +186,12 @@ class Structure(ABC):
         ``coef_frac`` of ``frac_bits``. Default: ``frac_bits``."""
         return frac_bits
 
+    def product_frac(self, name, frac_bits, segments=1):
+        """The fractional bits of product step ``name`` (``"pa"``, ``"pb"``,
+        ``"pc"``) for a scene's ``product_frac`` of ``frac_bits``. Default:
+        ``frac_bits``."""
+        return frac_bits
+
     @abstractmethod
     def quantize(self, cubic, cfg, name):
         """The :class:`~cubispec.model.rom.MaterialCodes` of the material

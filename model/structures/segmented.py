@@ -136,8 +136,10 @@ class Segmented(Shifted):
         return cfg.segments.bit_length() - 1
 
     def t_format(self, cfg):
-        """``t``'s code: ``UQ1.(xf - s)`` (``t = 1`` only at ``z = 1``)."""
-        return Format(False, 1, cfg.x.frac_bits - self.segment_bits(cfg))
+        """``t``'s code: ``UQ1.tb``, ``tb = min(xf - s, x2.frac_bits)``: the
+        segment's low bits of ``z``, rounded by step ``x2`` when it keeps
+        fewer (``t = 1`` only at ``z = 1`` or by that rounding)."""
+        return Format(False, 1, min(cfg.x.frac_bits - self.segment_bits(cfg), cfg.x2.frac_bits))
 
     def t_frac(self, cfg):
         """The fractional bits of ``u = t 2^-m``, whose code is ``t``'s."""
@@ -158,20 +160,25 @@ class Segmented(Shifted):
     def t_bits(self, cfg):
         return {"z": cfg.x_sat.width + cfg.x.frac_bits}
 
-    def split(self, cfg, z):
+    def split(self, cfg, z, exact=False):
         """``(j, t)`` of a ``z`` code (ints or arrays): ``j = min(z >> (xf -
-        s), S - 1)``, ``t = z - j 2^(xf - s)``."""
+        s), S - 1)``, ``t = z - j 2^(xf - s)`` rounded by step ``x2`` to
+        :meth:`t_format` (``exact``: by :func:`rescale`, for one int)."""
         low = cfg.x.frac_bits - self.segment_bits(cfg)
         j = np.minimum(z >> low, cfg.segments - 1) if isinstance(z, np.ndarray) else min(z >> low,
                                                                                          cfg.segments - 1)
-        return j, z - (j << low)
+        t, tb = z - (j << low), self.t_format(cfg).frac_bits
+        if exact:
+            return j, rescale(t, low, tb, cfg.x2.rounding)
+        return j, shift_round(t, low - tb, cfg.x2.rounding)
 
     def describe_t(self, cfg):
         return {"z": {"format": repr(self.z_format(cfg)),
                       "value": "min((1 - x) * 2^shift, 1), exact; shift is the material's ROM field"},
                 "segments": cfg.segments,
-                "t": {"format": repr(self.t_format(cfg)),
-                      "value": f"z * {cfg.segments} - j, j = min(floor(z * {cfg.segments}), {cfg.segments - 1})"},
+                "t": {"format": repr(self.t_format(cfg)), "rounding": cfg.x2.rounding.value,
+                      "value": f"z * {cfg.segments} - j, j = min(floor(z * {cfg.segments}), {cfg.segments - 1}), "
+                               f"rounded (step x2)"},
                 "u": {"value": f"t * 2^-{t_scale(cfg.segments)}", "frac_bits": self.t_frac(cfg)},
                 "d": repr(self.d_format(cfg)),
                 "table": f"materials * {cfg.segments} words (a, b, c, d), address material * "
@@ -248,6 +255,16 @@ class Segmented(Shifted):
                               f"not {frac_bits}")
         return frac
 
+    def product_frac(self, name, frac_bits, segments=1):
+        """``product_frac - 2m`` for ``pa``, ``- m`` for ``pb``: their
+        rounding errors reach the sum multiplied by ``u^2``, resp. ``u``
+        (``u <= 2^-m``), so every step then costs the sum the same."""
+        frac = frac_bits - {"pa": 2, "pb": 1, "pc": 0}[name] * t_scale(segments)
+        if frac < 0:
+            raise ConfigError(f"product_frac must be at least {frac_bits - frac} with {segments} segments, "
+                              f"not {frac_bits}")
+        return frac
+
     def quantize(self, cubic, cfg, name):
         """Per segment the fit's coefficients rounded by ``cfg.coef_rounding``;
         the cutoff of :func:`segmented_cutoff` (the cubic's own is not used),
@@ -288,7 +305,7 @@ class Segmented(Shifted):
     def exact_sum(self, cfg, codes, xs):
         f = self.horner_formats(cfg)
         z = self.exact_t(cfg, codes, xs)
-        j, t = self.split(cfg, z)
+        j, t = self.split(cfg, z, exact=True)
         a, b, c, d = codes.table[j]
         tf = self.t_frac(cfg)
         uaf, ubf, sf = f["ua"].frac_bits, f["ub"].frac_bits, f["sum"].frac_bits
@@ -311,7 +328,11 @@ class Segmented(Shifted):
         xf, s = cfg.x.frac_bits, self.segment_bits(cfg)
         low = xf - s
         z = self.hw_t(p, A, cfg, xs, coef, plan)
-        t = p.wire(lambda v: fit(Cat(v[:low], v[xf]), self.t_format(cfg)), z, name="t")
+        tfmt = self.t_format(cfg)
+        if tfmt.frac_bits == low:
+            t = p.wire(lambda v: fit(Cat(v[:low], v[xf]), tfmt), z, name="t")
+        else:
+            t = p.op(lambda v: A.round_to(Cat(v[:low], v[xf]), low, tfmt, cfg.x2.rounding), z, name="t")
         addr = plan.material   # None: one material, one segment, a constant word
         if s:
             j = p.wire(lambda v: v[low:xf] | v[xf].replicate(s), z, name="j")

@@ -16,21 +16,22 @@ from cubispec.model.unit import UnitSpec
 from util import check_protocol, drive
 
 
-def unit_spec(ns, segments, stages, xb=9, ob=7):
+def unit_spec(ns, segments, stages, xb=9, ob=7, t_step=Step(30)):
     x, out = Format(False, 1, xb - 1), Format(False, 0, ob)
     cubics = [fit(n, "interp") for n in ns]
     base = DatapathConfig(x=x, out=out, structure="segmented", segments=segments, pa=Step(11), pb=Step(11),
-                          pc=Step(11))
+                          pc=Step(11), x2=t_step)
     cfg = base.replace(**coefficient_formats(cubics, 11, base.coef_rounding, structure="segmented", x=x,
                                              segments=segments, out=out))
     rom = build_rom(cfg, [(f"n{n:g}", cu) for n, cu in zip(ns, cubics)])
     return UnitSpec(cfg, rom, stages)
 
 
-@pytest.mark.parametrize("ns,segments,stages", [((5, 45, 120.5), 4, 4), ((5, 45, 120.5), 4, 1),
-                                                ((45,), 8, 4), ((5, 45), 1, 0)])
-def test_rtl_every_code(ns, segments, stages):
-    spec = unit_spec(ns, segments, stages)
+@pytest.mark.parametrize("ns,segments,stages,t_step", [((5, 45, 120.5), 4, 4, Step(30)), ((5, 45, 120.5), 4, 1, Step(30)),
+                                                       ((45,), 8, 4, Step(30)), ((5, 45), 1, 0, Step(30)),
+                                                       ((5, 200), 4, 4, Step(3)), ((5, 200), 4, 2, Step(4, "floor"))])
+def test_rtl_every_code(ns, segments, stages, t_step):
+    spec = unit_spec(ns, segments, stages, t_step=t_step)
     unit = SpecularUnit(spec)
     codes = range(spec.cfg.x.max_code + 1)
     items = [(m, x) for m in range(len(ns)) for x in codes]

@@ -44,7 +44,8 @@ def reference(cfg, m, x):
     scale = max(0, S.bit_length() - 1 - 4)
     z = min((one - xv) * (1 << m.shift), one)
     j = min(floor(z * S), S - 1)
-    u = (z * S - j) / (1 << scale)
+    tb = min(cfg.x.frac_bits - (S.bit_length() - 1), cfg.x2.frac_bits)
+    u = rnd(z * S - j, tb, cfg.x2.rounding.value) / (1 << scale)
     a, b, c, d = m.table[j]
     A, B, C = (Fraction(code, 1 << getattr(cfg, n).frac_bits) for code, n in ((a, "a"), (b, "b"), (c, "c")))
     D = Fraction(d, 1 << (cfg.c.frac_bits + scale))
@@ -56,19 +57,21 @@ def reference(cfg, m, x):
     return min(int(y), cfg.out.max_code)
 
 
-def small(ns, segments=8, xb=11, ob=8, coef_frac=13, prod=13, rounding="half_up"):
+def small(ns, segments=8, xb=11, ob=8, coef_frac=13, prod=13, rounding="half_up", t_step=Step(30)):
     x, out = Format(False, 1, xb - 1), Format(False, 0, ob)
     cubics = [fit(n, "interp") for n in ns]
     base = DatapathConfig(x=x, out=out, structure="segmented", segments=segments, pa=Step(prod, rounding),
-                          pb=Step(prod, rounding), pc=Step(prod, "floor"), out_rounding=rounding)
+                          pb=Step(prod, rounding), pc=Step(prod, "floor"), out_rounding=rounding, x2=t_step)
     cfg = base.replace(**coefficient_formats(cubics, coef_frac, base.coef_rounding, structure="segmented", x=x,
                                              segments=segments, out=out))
     return cfg, build_rom(cfg, [(f"n{n:g}", cu) for n, cu in zip(ns, cubics)])
 
 
-@pytest.mark.parametrize("segments", [1, 8, 32])
-def test_golden_paths_against_fractions_on_every_code(segments):
-    cfg, rom = small((1.5, 5, 45), segments=segments)
+@pytest.mark.parametrize("segments,t_step,rounding", [(1, Step(30), "half_up"), (8, Step(30), "half_even"),
+                                                     (32, Step(30), "floor"), (8, Step(4, "half_up"), "half_up"),
+                                                     (4, Step(5, "floor"), "half_even")])
+def test_golden_paths_against_fractions_on_every_code(segments, t_step, rounding):
+    cfg, rom = small((1.5, 5, 45), segments=segments, t_step=t_step, rounding=rounding)
     codes = np.arange(cfg.x.max_code + 1)
     for i, m in enumerate(rom.materials):
         want = [reference(cfg, m, int(x)) for x in codes]
