@@ -566,6 +566,13 @@ def test_latency_formula(structure_name):
         cfg = cfg.replace(structure="direct")
         rom = build_rom(cfg, [(m.name, cubic(m.n)) for m in rom.materials])
         formula = lambda k: 2 + 3 * k  # noqa: E731
+    elif structure_name == "segmented":
+        # its codes are per segment: coded here (tests/model/test_segmented.py has its oracle)
+        base = DatapathConfig(structure="segmented", segments=4)
+        cfg = base.replace(**coefficient_formats([cubic(5), cubic(45)], 12, base.coef_rounding, structure="segmented",
+                                                 x=base.x, segments=4, out=base.out))
+        rom = build_rom(cfg, [("m5", cubic(5)), ("m45", cubic(45))])
+        formula = lambda k: 2 + 3 * k  # noqa: E731   (the table read is combinational in levels)
     else:
         cfg, rom, _ = setup(structure_name, "default")
         formula = lambda k: 2 + 3 * k  # noqa: E731
