@@ -107,6 +107,7 @@ def cmd_generate(args):
     chosen = None
     if args.budget:
         chosen = {"structure": p.cfg.structure,
+                  **({"segments": p.cfg.segments} if p.cfg.structure == "segmented" else {}),
                   **{k: p.scene.datapath[k] for k in searched_keys(DEFAULTS["datapath"])}}
     text = scene_text(args, stages=spec.multiplier_stages, chosen=chosen)
     # The scene as written must give this unit again.

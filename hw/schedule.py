@@ -187,7 +187,8 @@ class Schedule:
         """The word of ``words`` (Python ints of ``width`` bits) at the
         staged address ``addr`` (``None``: one word, a constant): a ROM read
         combinationally (:class:`Levels`) or into a register of the next
-        rank (:class:`Timed`); its bits are counted in :attr:`table_bits`."""
+        rank (:class:`Timed`, then one more register, off the block RAM); its
+        bits are counted in :attr:`table_bits`."""
         self.table_bits = getattr(self, "table_bits", 0) + len(words) * width
         if addr is None:
             if len(words) != 1:
@@ -198,7 +199,8 @@ class Schedule:
             rank += 1
             self.holds.setdefault(rank, []).append((name, width))
         if self.m is None:
-            return Staged(Signal(width, name=name), rank, name)
+            sv = Staged(Signal(width, name=name), rank, name)
+            return self.reg(sv, name=f"{name}_q") if self.sync_tables else sv
         mem = Memory(shape=width, depth=len(words), init=words)
         self.m.submodules[name] = mem
         if self.sync_tables:
@@ -210,6 +212,10 @@ class Schedule:
             self.m.d.comb += port.addr.eq(self.at(addr, addr.rank))
             data = Signal(width, name=name)
         self.m.d.comb += data.eq(port.data)
+        if self.sync_tables:
+            # Block RAM's clock-to-output is slow: a fabric register after the
+            # read keeps it off the multipliers' path (one rank more).
+            return self.reg(Staged(data, rank, name), name=f"{name}_q")
         return Staged(data, rank, name)
 
     def enter(self, value, fn, name):

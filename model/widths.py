@@ -35,6 +35,7 @@ import numpy as np
 from .baselines import exact
 from .budget import METRICS, searched_keys
 from .datapath import STRUCTURES
+from .structures.segmented import SEGMENT_COUNTS
 from .errors import ConfigError
 from .fit import VARIANTS, fit
 from .golden import check_int64, code_blocks, output_codes
@@ -292,14 +293,17 @@ def _variant_errors(spec, cfg, metric):
     return sorted(out)
 
 
-def _precheck(scene, plan, reqs):
+def _precheck(scene, plan, reqs, fit=True):
+    """Refuse an infeasible budget (``fit``: also a bound below the float
+    fit's own error, which only the structures that evaluate the material's
+    cubic must meet)."""
     cfg = plan.cfg
     specs = {m.name: m for m in scene.materials}
     cubics = dict(plan.cubics)
     f = cfg.x.frac_bits
     for req in reqs:
         where = f"{scene.path}: budget.{req.metric}: material {req.material!r} (n = {req.n:g})"
-        if math.isfinite(req.fit_error) and req.fit_error > req.threshold:
+        if fit and math.isfinite(req.fit_error) and req.fit_error > req.threshold:
             others = _variant_errors(specs[req.material], cfg, req.metric)
             good = [f"variant {v!r} ({e:.4g})" for e, v in others if e <= req.threshold]
             fix = (" or ".join(good[:2]) if good else
@@ -793,33 +797,40 @@ def search(scene, cost, structures=None, progress=None):
                 raise SceneError(f"{scene.path}: budget.{metric}: material {name!r} (n = {cu.n:g}): the width search "
                                  f"cannot meet a bound on {metric}, which is n/a: {undefined[metric]}")
     keys = searched_keys(DEFAULTS["datapath"])
+    given = structures is not None
     structures = tuple(STRUCTURES if structures is None else structures)
     reqs = requirements(base_plan, budget)
-    _precheck(scene, base_plan, reqs)
+    if not given and any(math.isfinite(r.fit_error) and r.fit_error > r.threshold for r in reqs):
+        # No one-cubic structure can meet a bound below its fit's error: the
+        # segmented structure (a cubic per segment) is the one that can.
+        structures = ("segmented",)
+    _precheck(scene, base_plan, reqs, fit="segmented" not in structures)
 
     outcomes, best, failed = [], None, []
     total_evals = 0
     codes = _Codes(base_plan.cfg, [cu for _, cu in base_plan.cubics])
-    for s in structures:
+    for s, segments in ((s, S) for s in structures for S in (SEGMENT_COUNTS if s == "segmented" else (None,))):
+        label = s if segments is None else f"{s} ({segments} segments)"
         if progress:
-            progress(f"widths: searching structure {s}")
-        s_scene = replace(scene, datapath={**scene.datapath, "structure": s})
+            progress(f"widths: searching structure {label}")
+        s_scene = replace(scene, datapath={**scene.datapath, "structure": s,
+                                           **({} if segments is None else {"segments": segments})})
         try:
             space = _Space(s_scene, keys, reqs, cost, progress, codes)
             cost(plan_widths(s_scene))          # can the RTL build (and cost) it at all?
         except ConfigError as e:
-            outcomes.append([s, "unavailable", None, None, str(e)])
+            outcomes.append([label, "unavailable", None, None, str(e)])
             continue
         p, g, why, info = _search_structure(space)
         total_evals += len(space.cache)
         if p is None:
-            outcomes.append([s, "infeasible", None, None, why])
+            outcomes.append([label, "infeasible", None, None, why])
             if "top" in info:
                 failed.append((info["top"]["excess"], s, g, info["top"]))
             continue
         r = space(p)
         widths = dict(zip(keys, p))
-        outcomes.append([s, "feasible", {k: widths[k] for k in keys if k not in info["unused"]},
+        outcomes.append([label, "feasible", {k: widths[k] for k in keys if k not in info["unused"]},
                          r["facts"], f"cost {r['cost']}"])
         cand = (r["cost"], len(outcomes) - 1, s, space, p, info)
         if best is None or cand[0] < best[0]:

@@ -24,11 +24,14 @@ from ..rom import MaterialCodes
 from .base import coefficient_codes, wrap_format
 from .shifted import Shifted, shift_for_cutoff
 
-__all__ = ["Segmented", "SEGMENTED", "t_scale", "segment_fit", "segmented_cutoff", "TABLE_FIELDS"]
+__all__ = ["Segmented", "SEGMENTED", "SEGMENT_COUNTS", "t_scale", "segment_fit", "segmented_cutoff", "TABLE_FIELDS"]
 
 #: The fields of a table word, LSB first: the coefficients of ``u^3, u^2,
 #: u`` and the constant, all signed.
 TABLE_FIELDS = ("a", "b", "c", "d")
+
+#: The segment counts the width search (``model/widths.py``) tries.
+SEGMENT_COUNTS = (8, 16, 32, 64)
 
 #: Samples of a segment in the Remez exchange of :func:`segment_fit`.
 _FIT_POINTS = 1025
