@@ -802,8 +802,14 @@ def search(scene, cost, structures=None, progress=None):
     reqs = requirements(base_plan, budget)
     if not given and any(math.isfinite(r.fit_error) and r.fit_error > r.threshold for r in reqs):
         # No one-cubic structure can meet a bound below its fit's error: the
-        # segmented structure (a cubic per segment) is the one that can.
-        structures = ("segmented",)
+        # segmented structure (a cubic per segment) is the one that can,
+        # unless the input floor rules it out too (then the one-cubic refusal
+        # below says why).
+        try:
+            _precheck(scene, base_plan, reqs, fit=False)
+            structures = ("segmented",)
+        except SceneError:
+            pass
     _precheck(scene, base_plan, reqs, fit="segmented" not in structures)
 
     outcomes, best, failed = [], None, []

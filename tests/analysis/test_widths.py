@@ -312,3 +312,39 @@ def test_screening_maxima_are_the_zone_errors_maxima():
         for k in ("epicentre_abs", "epicentre_rel", "blooming_abs", "total_abs"):
             assert got[k] == want[k] or (math.isnan(got[k]) and math.isnan(want[k])), k
             assert not part[k] > want[k], k
+
+
+# -- budgets in output ulps against x^n itself: the segmented structure (issue 28) --
+
+ULP_HEAD = """
+[datapath]
+input_bits = 11
+output_bits = 6
+"""
+
+
+def test_one_ulp_budget_chooses_segmented():
+    """'1 ulp' is below every one-cubic fit's error: the search takes the
+    segmented structure, and the unit it certifies is within 2^-6 of x^n at
+    every input code (computed here from the golden model)."""
+    scene = _scene('[budget]\ntotal_abs = "1 ulp"\n', head=ULP_HEAD,
+                   materials='[[material]]\nname = "dull"\nn = 5\n[[material]]\nname = "shiny"\nn = 20\n')
+    ch = flow_widths.choose(scene)
+    p = ch.plan
+    assert p.cfg.structure == "segmented" and p.cfg.segments in (8, 16, 32, 64)
+    codes = np.arange(p.cfg.x_sat.one + 1)
+    x = codes / p.cfg.x_sat.one
+    for i, (_, cu) in enumerate(p.cubics):
+        y = evaluate(p.cfg, p.rom, i, codes) / p.cfg.out.one
+        assert np.abs(y - x ** cu.n).max() <= 2.0 ** -6
+    # a plan of the same scene gives the same unit (the search runs again)
+    assert plan_scene(scene).unit == p.unit
+
+
+def test_one_ulp_budget_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "u"
+    assert cli_main(["generate", "--n", "5", "--input-bits", "11", "--output-bits", "6", "--budget", "1 ulp",
+                     "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "segmented form" in text and "segments = " in text
+    assert (out / "specular.v").is_file() and 'total_abs = "1 ulp"' in (out / "scene.toml").read_text()
