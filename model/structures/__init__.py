@@ -23,7 +23,7 @@ from .shifted import SHIFTED
 __all__ = ["Structure", "REGISTRY", "NAMES", "SELECTABLE", "SEARCHED", "get", "resolve"]
 
 #: ``{name: Structure}``, every structure, in order.
-REGISTRY = {s.name: s for s in (DIRECT, HORNER, SHIFTED, SEGMENTED, EXACT)}
+REGISTRY = {s.name: s for s in (DIRECT, HORNER, SHIFTED, EXACT, SEGMENTED)}
 
 #: The names of every structure a :class:`~cubispec.model.datapath.DatapathConfig` accepts.
 NAMES = tuple(REGISTRY)

@@ -125,7 +125,7 @@ STRUCT_CONFIGS = [(s, c) for s in ("horner", "shifted") for c in CONFIGS]
 
 def test_structures_listed():
     assert STRUCTURES == ("direct", "horner", "shifted")
-    assert ALL_STRUCTURES == STRUCTURES + ("segmented", "exact")
+    assert ALL_STRUCTURES == STRUCTURES + ("exact", "segmented")
     for s in ALL_STRUCTURES:
         assert DatapathConfig(structure=s).structure == s
     with pytest.raises(ConfigError, match="structure must be one of"):

@@ -53,7 +53,7 @@ OWN_ORACLES = {"segmented": "tests/model/test_segmented.py"}
 
 def test_registry_names_and_order():
     # the order the scene reference, the CLI and the reports show them in
-    assert NAMES == ("direct", "horner", "shifted", "segmented", "exact") == tuple(REGISTRY)
+    assert NAMES == ("direct", "horner", "shifted", "exact", "segmented") == tuple(REGISTRY)
     assert SELECTABLE == ("direct", "horner", "shifted", "segmented")
     assert all(REGISTRY[n].name == n for n in NAMES)
     # the names model.datapath exports are the registry's, not a copy
@@ -64,7 +64,7 @@ def test_registry_names_and_order():
 
 @pytest.mark.parametrize("bad", ["horner2", "", "Direct", " direct", None, 3, ("direct",), ["direct"]])
 def test_unknown_names_are_refused(bad):
-    message = f"structure must be one of direct, horner, shifted, segmented, exact, not {bad!r}"
+    message = f"structure must be one of direct, horner, shifted, exact, segmented, not {bad!r}"
     with pytest.raises(ConfigError) as e:
         get(bad)
     assert str(e.value) == message
