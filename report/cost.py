@@ -8,6 +8,9 @@ other structure. Per unit:
     the worst whole-range max abs error over the scene's materials (the
     golden model on every input code: the unit's own outputs, which the
     exhaustive proof shows the RTL equals);
+``bram``
+    the target's block RAMs after its Yosys synthesis (a segmented
+    structure's table), or ``None`` without a synthesis;
 ``dsp``
     the target's DSP blocks after its Yosys synthesis (``MULT18X18D`` after
     ``synth_<family>`` on the default target), or without a synthesis the
@@ -38,8 +41,8 @@ __all__ = ["AXES", "axes", "logic_cells", "unit_costs", "fronts_line"]
 
 def axes(fpga):
     """The cost axes on the target ``fpga``: key, what the axis shows."""
-    return (("dsp", f"DSP blocks ({fpga.labels['dsp']})"), ("logic", f"logic cells: {fpga.logic_label}"),
-            ("latency", "latency (clock cycles)"))
+    return (("dsp", f"DSP blocks ({fpga.labels['dsp']})"), ("bram", f"block RAMs ({fpga.labels['bram']})"),
+            ("logic", f"logic cells: {fpga.logic_label}"), ("latency", "latency (clock cycles)"))
 
 
 #: The cost axes on the default target.
@@ -103,6 +106,7 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
             "dsp": facts["dsp18"] if res is None else res["dsp"],
             "dsp_source": ("18x18 blocks the product widths need (tiling rule, not synthesised)" if res is None
                            else f"{fpga.labels['dsp']} after Yosys {fpga.synth_pass}"),
+            "bram": None if res is None else res["bram"],
             "logic": None if res is None else fpga.logic_cells(res), "resources": res,
             "latency": facts["latency"], "register_bits": facts["register_bits"],
         })

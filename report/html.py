@@ -296,22 +296,23 @@ def _cost_html(cost, images):
            "rule of docs/sweeps.md, and logic cells are not known")
     parts = ["<h2 id=\"cost\">Error against hardware cost</h2>",
              f"<p>Each of the report's golden-model width sets as a unit: the {_esc(cost['error'])} against its DSP "
-             f"blocks, its logic cells ({fpga.logic_label}) and its latency; {how}. Rows on a cost's Pareto front "
+             f"blocks, its block RAMs, its logic cells ({fpga.logic_label}) and its latency; {how}. Rows on a cost's Pareto front "
              "(no other unit is at least as accurate for at most that cost) are marked with that cost.</p>"]
     logic = ("lut", "carry", "ff")
-    head = ["#", "unit", "structure", "worst max abs", "DSP", *(fpga.labels[c] for c in logic), "latency (cycles)",
+    head = ["#", "unit", "structure", "worst max abs", "DSP", fpga.labels["bram"], *(fpga.labels[c] for c in logic),
+            "latency (cycles)",
             "on the front of"]
     rows, classes = [], []
     for k, pt in enumerate(cost["points"], 1):
         res = pt["resources"] or {}
         on = [axis for axis, _ in AXES if pt["id"] in cost["fronts"][axis]]
         rows.append([str(k), _esc(pt["label"]), _esc(pt["structure"]), _num(pt["error"]), str(pt["dsp"]),
-                     *(str(res[c]) if c in res else "-" for c in logic), str(pt["latency"]),
+                     "-" if pt["bram"] is None else str(pt["bram"]), *(str(res[c]) if c in res else "-" for c in logic), str(pt["latency"]),
                      _esc(", ".join(on))])
         classes.append("front" if on else "")
     parts.append(_table(head, rows, classes))
     if cost.get("plot"):
-        parts.append(_img(images, cost["plot"], "worst error against DSP blocks, logic cells and latency"))
+        parts.append(_img(images, cost["plot"], "worst error against DSP blocks, block RAMs, logic cells and latency"))
     return "\n".join(parts)
 
 
