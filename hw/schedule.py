@@ -182,6 +182,8 @@ class Schedule:
     #: Whether :meth:`table` reads synchronously (a register rank after the
     #: address, which block RAM absorbs) instead of combinationally.
     sync_tables = False
+    #: Bits of one block RAM of the target (0: none; :meth:`table`).
+    bram_bits = 0
 
     def table(self, name, addr, words, width):
         """The word of ``words`` (Python ints of ``width`` bits) at the
@@ -201,7 +203,11 @@ class Schedule:
         if self.m is None:
             sv = Staged(Signal(width, name=name), rank, name)
             return self.reg(sv, name=f"{name}_q") if self.sync_tables else sv
-        mem = Memory(shape=width, depth=len(words), init=words)
+        small = self.sync_tables and len(words) * width * 2 < self.bram_bits
+        # A combinational read is LUTs anyway; a registered one goes to block
+        # RAM unless the table fills less than half of one (then LUTs: faster,
+        # and no block spent on it).
+        mem = Memory(shape=width, depth=len(words), init=words, attrs={"rom_style": "logic"} if small else None)
         self.m.submodules[name] = mem
         if self.sync_tables:
             port = mem.read_port(domain="sync")
@@ -435,8 +441,9 @@ class Timed(Schedule):
     tree. A ``dsp`` no family provides is a :class:`ValueError`.
     """
 
-    def __init__(self, m, structure, shape, dsp="inferred", primitive=False):
+    def __init__(self, m, structure, shape, dsp="inferred", primitive=False, bram_bits=0):
         super().__init__(m, structure)
+        self.bram_bits = bram_bits
         self.dsp, self.primitive = dsp, primitive
         self.vendor = vendor_dsp(dsp)
         if self.vendor is None:
@@ -551,8 +558,13 @@ def dsp_shape(spec):
     """The DSP block shape of the unit ``spec``'s target
     (:attr:`~cubispec.model.unit.UnitSpec.target`; ``None``: the default
     target's): what its timed schedule's limbs and its DSP cost follow."""
+    return _target(spec).dsp
+
+
+def _target(spec):
+    """The :class:`~cubispec.tools.targets.base.Target` of the unit ``spec``."""
     try:
-        return parse_target(spec.target)[0].dsp
+        return parse_target(spec.target)[0]
     except ConfigError as e:
         # Scenes are checked when planned (hw.cost.plan_scene): a unit that
         # gets here with an unknown target is a bug of its caller.
@@ -564,5 +576,5 @@ def schedule_for(spec, m, primitive=False):
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive)
+        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive, _target(spec).bram_bits)
     return Levels(m, spec.cfg.structure, spec.multiplier_stages)

@@ -63,3 +63,14 @@ def test_one_material_one_segment_is_constant_word():
     unit = SpecularUnit(spec)
     trace = drive(unit, [(0, int(v)) for v in x], seed=2)
     assert [y for _, _, y, _ in trace.taken] == evaluate_exact(spec.cfg, spec.rom, 0, x.tolist())
+
+
+@pytest.mark.parametrize("ns,segments", [((45,), 8), ((5, 20, 45, 120.5), 64)])
+def test_table_in_luts_when_small(ns, segments):
+    """The timed schedule's table goes to block RAM only when it fills at
+    least half a DP16KD (18 Kbit, the ECP5 target's block RAM); else the
+    memory asks Yosys for logic. The levels schedule's read is combinational."""
+    spec = unit_spec(ns, segments, 4)
+    bits = len(ns) * segments * sum(spec.cfg.plugin.table_fields(spec.cfg).values())
+    assert ('rom_style = "logic"' in verilog_text(spec)) == (2 * bits < 18 * 1024)
+    assert 'rom_style' not in verilog_text(spec.at_depth(2))

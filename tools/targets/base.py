@@ -211,6 +211,9 @@ class Target(ABC):
         (LUTs + ``carry_luts`` x carry cells + flip-flops).
     cells_note : str
         A sentence fragment naming the family's cells, for the docs.
+    bram_bits : int
+        Bits of one block RAM (0: the family has none): a table that fills
+        less than half of one is kept in LUTs (``hw/schedule.py``).
     """
 
     family: str
@@ -227,6 +230,7 @@ class Target(ABC):
     dsp: DspShape
     cell_models: tuple = ()
     vendor_dsp = None
+    bram_bits = 0
     labels: dict
     lut_kinds: tuple
     carry_luts: int

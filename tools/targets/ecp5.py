@@ -203,6 +203,8 @@ class ECP5(Target):
     # MULT18X18D is only a blackbox in Yosys' ECP5 library (cells_bb.v): a
     # netlist that keeps one takes :attr:`Mult18x18d.sim_model` besides.
     cell_models = ("ecp5/cells_sim.v",)
+    # DP16KD: 18 Kbit (16K x 1 .. 512 x 36)
+    bram_bits = 18432
     vendor_dsp = Mult18x18d()
     labels = {"lut": "LUT4", "carry": "CCU2C", "ff": "FF", "dsp": "MULT18X18D", "bram": "DP16KD"}
     lut_kinds = ("LUT4", "PFUMX")
