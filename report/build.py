@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from cubispec.model.baselines import exact, schlick
-from cubispec.model.structures import SELECTABLE
+from cubispec.model.datapath import STRUCTURES
 from cubispec.model.errors import ConfigError
 from cubispec.model.fit import VARIANTS, fit, zone_bounds
 from cubispec.model.golden import evaluate, evaluate_exact, numpy_refusal, output_codes
@@ -486,8 +486,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         Fraction-bit offsets of the extra golden-model rows.
     structures : sequence of str, optional
         Other evaluation structures to add golden-model rows for, at the
-        scene's widths (default: every selectable one,
-        ``model.structures.SELECTABLE``, the segmented structure included).
+        scene's widths (default: every one ``model.datapath.STRUCTURES`` has;
+        ``"segmented"`` may be added: its units then join the cost chart).
     batch_log2, repeats : int
         Timing batch ``2^batch_log2`` and the number of measurements (their
         median, least and greatest are kept).
@@ -530,7 +530,7 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
     if not all(isinstance(d, int) and not isinstance(d, bool) and -64 <= d <= 64 for d in deltas):
         raise ConfigError(f"deltas must be integers in -64 .. 64, not {deltas!r}")
     if structures is None:
-        structures = SELECTABLE
+        structures = STRUCTURES
     structures = tuple(structures)
     progress = progress or _quiet
     t_start = time.perf_counter()

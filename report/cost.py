@@ -10,7 +10,8 @@ other structure. Per unit:
     exhaustive proof shows the RTL equals);
 ``bram``
     the target's block RAMs after its Yosys synthesis (a segmented
-    structure's table), or ``None`` without a synthesis;
+    structure's table), or ``None`` without a synthesis (listed in the
+    page's table, not an axis of the chart);
 ``dsp``
     the target's DSP blocks after its Yosys synthesis (``MULT18X18D`` after
     ``synth_<family>`` on the default target), or without a synthesis the
@@ -41,8 +42,8 @@ __all__ = ["AXES", "axes", "logic_cells", "unit_costs", "fronts_line"]
 
 def axes(fpga):
     """The cost axes on the target ``fpga``: key, what the axis shows."""
-    return (("dsp", f"DSP blocks ({fpga.labels['dsp']})"), ("bram", f"block RAMs ({fpga.labels['bram']})"),
-            ("logic", f"logic cells: {fpga.logic_label}"), ("latency", "latency (clock cycles)"))
+    return (("dsp", f"DSP blocks ({fpga.labels['dsp']})"), ("logic", f"logic cells: {fpga.logic_label}"),
+            ("latency", "latency (clock cycles)"))
 
 
 #: The cost axes on the default target.

@@ -312,7 +312,7 @@ def _cost_html(cost, images):
         classes.append("front" if on else "")
     parts.append(_table(head, rows, classes))
     if cost.get("plot"):
-        parts.append(_img(images, cost["plot"], "worst error against DSP blocks, block RAMs, logic cells and latency"))
+        parts.append(_img(images, cost["plot"], "worst error against DSP blocks, logic cells and latency"))
     return "\n".join(parts)
 
 

@@ -336,9 +336,9 @@ def cost_figure(cost):
     if not pts:
         return None
     key = 3.3
-    fig = _figure(4.8 * len(AXES) + key, 4.6, right=key + 0.4, wspace=0.32)
+    fig = _figure(14.4 + key, 4.6, right=key + 0.4, wspace=0.32)
     numbers = {pt["id"]: k for k, pt in enumerate(pts, 1)}
-    for ax, (axis, title) in zip(fig.subplots(1, len(AXES)), AXES):
+    for ax, (axis, title) in zip(fig.subplots(1, 3), AXES):
         shown = [pt for pt in pts if pt[axis] is not None]
         ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
