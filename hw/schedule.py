@@ -23,6 +23,7 @@ Rank 1 is the input register (``in``); the rank of the value written into
 from dataclasses import dataclass
 
 from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
+from amaranth.lib.memory import Memory
 
 from ..model import structures
 from ..model.errors import ConfigError
@@ -177,6 +178,51 @@ class Schedule:
         """A rank boundary after ``sv`` where the schedule wants one (timed: a
         value that would otherwise end in wiring)."""
         return sv
+
+    #: Whether :meth:`table` reads synchronously (a register rank after the
+    #: address, which block RAM absorbs) instead of combinationally.
+    sync_tables = False
+    #: Bits of one block RAM of the target (0: none; :meth:`table`).
+    bram_bits = 0
+
+    def table(self, name, addr, words, width):
+        """The word of ``words`` (Python ints of ``width`` bits) at the
+        staged address ``addr`` (``None``: one word, a constant): a ROM read
+        combinationally (:class:`Levels`) or into a register of the next
+        rank (:class:`Timed`, then one more register, off the block RAM); its
+        bits are counted in :attr:`table_bits`."""
+        self.table_bits = getattr(self, "table_bits", 0) + len(words) * width
+        if addr is None:
+            if len(words) != 1:
+                raise AssertionError(f"{name}: {len(words)} words need an address")
+            return Staged(Const(words[0], width), None, name)
+        rank = addr.rank if addr.rank is not None else 1
+        if self.sync_tables:
+            rank += 1
+            self.holds.setdefault(rank, []).append((name, width))
+        if self.m is None:
+            sv = Staged(Signal(width, name=name), rank, name)
+            return self.reg(sv, name=f"{name}_q") if self.sync_tables else sv
+        small = self.sync_tables and len(words) * width * 2 < self.bram_bits
+        # A combinational read is LUTs anyway; a registered one goes to block
+        # RAM unless the table fills less than half of one (then LUTs: faster,
+        # and no block spent on it).
+        mem = Memory(shape=width, depth=len(words), init=words, attrs={"rom_style": "logic"} if small else None)
+        self.m.submodules[name] = mem
+        if self.sync_tables:
+            port = mem.read_port(domain="sync")
+            self.m.d.comb += [port.addr.eq(self.at(addr, addr.rank)), port.en.eq(self.ce_at(rank))]
+            data = Signal(width, name=register_name(self.reg_prefix(rank), name))
+        else:
+            port = mem.read_port(domain="comb")
+            self.m.d.comb += port.addr.eq(self.at(addr, addr.rank))
+            data = Signal(width, name=name)
+        self.m.d.comb += data.eq(port.data)
+        if self.sync_tables:
+            # Block RAM's clock-to-output is slow: a fabric register after the
+            # read keeps it off the multipliers' path (one rank more).
+            return self.reg(Staged(data, rank, name), name=f"{name}_q")
+        return Staged(data, rank, name)
 
     def enter(self, value, fn, name):
         """The input ``value`` (a port) and ``fn`` of it, at rank ``in``: the
@@ -395,8 +441,9 @@ class Timed(Schedule):
     tree. A ``dsp`` no family provides is a :class:`ValueError`.
     """
 
-    def __init__(self, m, structure, shape, dsp="inferred", primitive=False):
+    def __init__(self, m, structure, shape, dsp="inferred", primitive=False, bram_bits=0):
         super().__init__(m, structure)
+        self.bram_bits = bram_bits
         self.dsp, self.primitive = dsp, primitive
         self.vendor = vendor_dsp(dsp)
         if self.vendor is None:
@@ -404,6 +451,8 @@ class Timed(Schedule):
         else:
             self.limb = self.signed_limb = self.vendor.limb_bits
         self.dsp_count = 0
+
+    sync_tables = True
 
     def reg_prefix(self, rank):
         return "in" if rank == 1 else f"t{rank}"
@@ -509,8 +558,13 @@ def dsp_shape(spec):
     """The DSP block shape of the unit ``spec``'s target
     (:attr:`~cubispec.model.unit.UnitSpec.target`; ``None``: the default
     target's): what its timed schedule's limbs and its DSP cost follow."""
+    return _target(spec).dsp
+
+
+def _target(spec):
+    """The :class:`~cubispec.tools.targets.base.Target` of the unit ``spec``."""
     try:
-        return parse_target(spec.target)[0].dsp
+        return parse_target(spec.target)[0]
     except ConfigError as e:
         # Scenes are checked when planned (hw.cost.plan_scene): a unit that
         # gets here with an unknown target is a bug of its caller.
@@ -522,5 +576,5 @@ def schedule_for(spec, m, primitive=False):
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive)
+        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive, _target(spec).bram_bits)
     return Levels(m, spec.cfg.structure, spec.multiplier_stages)

@@ -571,7 +571,8 @@ def build_report(plan, out_dir, deltas=DEFAULT_DELTAS, batch_log2=BATCH_LOG2, re
         Fraction-bit offsets of the extra golden-model rows.
     structures : sequence of str, optional
         Other evaluation structures to add golden-model rows for, at the
-        scene's widths (default: every one ``model.datapath.STRUCTURES`` has).
+        scene's widths (default: every one ``model.datapath.STRUCTURES`` has;
+        ``"segmented"`` may be added: its units then join the cost chart).
     batch_log2, repeats : int
         Timing batch ``2^batch_log2`` and the number of measurements (their
         median, least and greatest are kept).
