@@ -815,32 +815,47 @@ def search(scene, cost, structures=None, progress=None):
     outcomes, best, failed = [], None, []
     total_evals = 0
     codes = _Codes(base_plan.cfg, [cu for _, cu in base_plan.cubics])
-    for s, segments in ((s, S) for s in structures for S in (SEGMENT_COUNTS if s == "segmented" else (None,))):
-        label = s if segments is None else f"{s} ({segments} segments)"
-        if progress:
-            progress(f"widths: searching structure {label}")
-        s_scene = replace(scene, datapath={**scene.datapath, "structure": s,
-                                           **({} if segments is None else {"segments": segments})})
+
+    def search_structures(structures):
+        nonlocal best, total_evals
+        for s, segments in ((s, S) for s in structures for S in (SEGMENT_COUNTS if s == "segmented" else (None,))):
+            label = s if segments is None else f"{s} ({segments} segments)"
+            if progress:
+                progress(f"widths: searching structure {label}")
+            s_scene = replace(scene, datapath={**scene.datapath, "structure": s,
+                                               **({} if segments is None else {"segments": segments})})
+            try:
+                space = _Space(s_scene, keys, reqs, cost, progress, codes)
+                cost(plan_widths(s_scene))          # can the RTL build (and cost) it at all?
+            except ConfigError as e:
+                outcomes.append([label, "unavailable", None, None, str(e)])
+                continue
+            p, g, why, info = _search_structure(space)
+            total_evals += len(space.cache)
+            if p is None:
+                outcomes.append([label, "infeasible", None, None, why])
+                if "top" in info:
+                    failed.append((info["top"]["excess"], s, g, info["top"]))
+                continue
+            r = space(p)
+            widths = dict(zip(keys, p))
+            outcomes.append([label, "feasible", {k: widths[k] for k in keys if k not in info["unused"]},
+                             r["facts"], f"cost {r['cost']}"])
+            cand = (r["cost"], len(outcomes) - 1, s, space, p, info)
+            if best is None or cand[0] < best[0]:
+                best = cand
+
+    search_structures(structures)
+    if best is None and not given and "segmented" not in structures:
+        # Every one-cubic structure failed at generous widths, though its float
+        # fit alone was within the bound (the output rounding took the rest):
+        # the segmented structure may still meet it.
         try:
-            space = _Space(s_scene, keys, reqs, cost, progress, codes)
-            cost(plan_widths(s_scene))          # can the RTL build (and cost) it at all?
-        except ConfigError as e:
-            outcomes.append([label, "unavailable", None, None, str(e)])
-            continue
-        p, g, why, info = _search_structure(space)
-        total_evals += len(space.cache)
-        if p is None:
-            outcomes.append([label, "infeasible", None, None, why])
-            if "top" in info:
-                failed.append((info["top"]["excess"], s, g, info["top"]))
-            continue
-        r = space(p)
-        widths = dict(zip(keys, p))
-        outcomes.append([label, "feasible", {k: widths[k] for k in keys if k not in info["unused"]},
-                         r["facts"], f"cost {r['cost']}"])
-        cand = (r["cost"], len(outcomes) - 1, s, space, p, info)
-        if best is None or cand[0] < best[0]:
-            best = cand
+            _precheck(scene, base_plan, reqs, fit=False)
+        except SceneError:
+            pass
+        else:
+            search_structures(("segmented",))
     if best is None:
         if failed:
             _, s, g, top = min(failed, key=lambda t: t[0])

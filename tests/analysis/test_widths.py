@@ -14,7 +14,8 @@ from cubispec.model.budget import parse_term
 from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate, evaluate_exact
 from cubispec.model.scene import SceneError, parse_scene, plan
-from cubispec.model.widths import fewest_bits, input_floor
+from cubispec.model.datapath import STRUCTURES
+from cubispec.model.widths import fewest_bits, input_floor, search
 
 HEAD = """
 [datapath]
@@ -218,13 +219,34 @@ def test_no_budget_is_refused():
 
 
 def test_budget_no_width_can_meet_is_refused(tmp_path, capsys):
-    # The output rounding alone costs up to half an ulp: no width meets the float fit exactly.
+    # The output rounding alone costs up to half an ulp: no width of a one-cubic
+    # structure meets the float fit exactly (the segmented structure may: below).
     f = tmp_path / "exact.toml"
     f.write_text(HEAD + '[budget]\nblooming_abs = "fit"\n[[material]]\nname = "dull"\nn = 5\n')
-    assert cli_main(["widths", str(f), "--quiet"]) == 2
-    err = capsys.readouterr().err.strip()
+    one_cubic = [s for s in STRUCTURES if s != "segmented"]
+    with pytest.raises(SceneError) as e:
+        search(parse_scene(f.read_text(), str(f)), search_cost, structures=one_cubic)
+    err = str(e.value)
     assert len(err.splitlines()) == 1
     assert "'dull'" in err and "even at generous widths" in err and "output_bits" in err
+
+
+def test_a_bound_no_one_cubic_meets_falls_to_the_segmented_structure():
+    # The bound of the refusal above, every structure allowed: a cubic per
+    # segment is closer than the one cubic's float fit, so the search ends on
+    # the segmented structure, which meets it at every code of the zone.
+    scene = _scene('[budget]\nblooming_abs = "fit"\n', materials='[[material]]\nname = "dull"\nn = 5\n')
+    got = flow_widths.choose(scene)
+    assert got.structure == "segmented"
+    cfg, rom = got.plan.cfg, got.plan.rom
+    (_, cu), = got.plan.cubics
+    codes = np.arange(cfg.x_sat.one + 1)
+    x = codes / cfg.x_sat.one
+    bloom = (x >= cu.l) & (x < cu.r)          # docs/fixed-point.md's zones
+    assert bloom.any()
+    err = np.abs(evaluate(cfg, rom, 0, codes) / cfg.out.one - x ** cu.n)[bloom].max()
+    fit = np.abs(cu.unit(x) - x ** cu.n)[bloom].max()
+    assert err <= fit, (err, fit)
 
 
 @pytest.mark.parametrize("lo,hi", [(0, 48), (1, 64), (3, 20), (0, None)])
