@@ -26,6 +26,7 @@ from amaranth.hdl import Cat, Const, Mux, Signal, Value, signed, unsigned
 
 from ..model import structures
 from ..model.errors import ConfigError
+from ..model.fixedpoint import Rounding
 from ..tools.targets import parse_target, vendor_dsp
 from .arith import fit, round_to, round_window
 
@@ -400,9 +401,10 @@ class Timed(Schedule):
         self.dsp, self.primitive = dsp, primitive
         self.vendor = vendor_dsp(dsp)
         if self.vendor is None:
-            self.limb, self.signed_limb = shape.limb_bits, shape.signed_limb_bits
+            self.sides = (shape.side_limbs(0), shape.side_limbs(1))
         else:
-            self.limb = self.signed_limb = self.vendor.limb_bits
+            self.sides = ((self.vendor.limb_bits,) * 2,) * 2
+        self.carry = shape.carry_bits
         self.dsp_count = 0
 
     def reg_prefix(self, rank):
@@ -437,8 +439,14 @@ class Timed(Schedule):
         tag = name.replace("*", "_")
         if isinstance(lv, Const) and not isinstance(rv, Const):
             lv, rv = rv, lv
+        side_a, side_b = self.sides
+        if side_a != side_b and not isinstance(rv, Const):
+            # An asymmetric block: the orientation with fewer limb products.
+            if len(_limbs(rv, *side_a)) * len(_limbs(lv, *side_b)) < \
+                    len(_limbs(lv, *side_a)) * len(_limbs(rv, *side_b)):
+                lv, rv = rv, lv
         terms = []      # (Staged, shift, negated)
-        for la, sa in _limbs(lv, self.limb, self.signed_limb):
+        for la, sa in _limbs(lv, *side_a):
             if isinstance(rv, Const) and not isinstance(la, Const) and rv.value != 0:
                 ra = self.reg(Staged(la, rank, f"op_{tag}"))
                 for digit, at in csd_digits(rv.value):
@@ -447,7 +455,7 @@ class Timed(Schedule):
                         terms.append((self.wire(lambda v, n=hi - shift: _mod(v, n), ra, name=f"pp_{tag}"),
                                       shift, digit < 0))
                 continue
-            for lb, sb in _limbs(rv, self.limb, self.signed_limb):
+            for lb, sb in _limbs(rv, *side_b):
                 shift = sa + sb
                 if shift >= hi:
                     continue
@@ -472,22 +480,85 @@ class Timed(Schedule):
             nxt = []
             for (v1, s1, n1), (v2, s2, n2) in zip(terms[0::2], terms[1::2]):
                 # -a - b is -(a + b): the sign goes on, an adder (or subtracter) per pair
-                def add(x, y, s1=s1, s2=s2, sub=n1 != n2, swap=n1 and not n2):
+                def ops(x, y, s1=s1, s2=s2, swap=n1 and not n2):
                     x, y = x.shift_left(s1 - s2 if s1 > s2 else 0), y.shift_left(s2 - s1 if s2 > s1 else 0)
-                    if swap:
-                        x, y = y, x
-                    return _mod(x - y if sub else x + y, hi - min(s1, s2))
-                nxt.append((self.op(add, v1, v2, name=f"sum_{tag}"), min(s1, s2), n1 and n2))
+                    return (y, x) if swap else (x, y)
+                n, sub = hi - min(s1, s2), n1 != n2
+                if self.carry is not None and n > self.carry:
+                    def split(x, y, ops=ops, sub=sub, n=n):
+                        x, y = ops(x, y)
+                        return (x, ~_mod(y, n), Const(1, 1)) if sub else (x, y, Const(0, 1))
+                    total = self.add_split(split, v1, v2, n=n, name=f"sum_{tag}")
+                else:
+                    def add(x, y, ops=ops, sub=sub, n=n):
+                        x, y = ops(x, y)
+                        return _mod(x - y if sub else x + y, n)
+                    total = self.op(add, v1, v2, name=f"sum_{tag}")
+                nxt.append((total, min(s1, s2), n1 and n2))
             if len(terms) % 2:
                 nxt.append(terms[-1])
             terms = nxt
         (total, shift, negated), = terms
         if negated:
-            total = self.op(lambda v: _mod(-v, hi - shift), total, name=f"neg_{tag}")
+            n = hi - shift
+            if self.carry is not None and n > self.carry:
+                total = self.add_split(lambda v: (Const(0, n), ~_mod(v, n), Const(1, 1)), total, n=n,
+                                       name=f"neg_{tag}")
+            else:
+                total = self.op(lambda v: _mod(-v, n), total, name=f"neg_{tag}")
         if shift:           # a constant's lowest digit above bit 0: the low bits are zeros
             total = self.wire(lambda v: Cat(Const(0, shift), v)[:hi], total, name=f"sh_{tag}")
-        return self.op(lambda v: round_to(v.as_signed() if sgn else v, frac_bits, fmt, rounding), total,
-                       name=f"r_{tag}")
+        return self.round(total, sgn, frac_bits, fmt, rounding, name=f"r_{tag}")
+
+    def add_split(self, fn, *svs, n, name):
+        """``x + y + c`` modulo ``2**n``, with ``(x, y, c) = fn(*values)``
+        (``c`` one bit, a constant or not; ``x - y`` is ``(x, ~y, 1)``): one
+        adder of at most :attr:`~cubispec.tools.targets.base.DspShape.carry_bits`
+        bits per rank, from the low part up, each part's carry registered into
+        the next. Each part of the operands waits (in the delay registers) only
+        until its rank, each part of the sum from its rank on."""
+        step = self.carry
+
+        def operands(*vs):
+            x, y, c = fn(*vs)
+            return Cat(_mod(x, n), _mod(y, n), c)
+        xy = self.wire(operands, *svs, name=f"{name}_xy")
+        carry, parts = None, []
+        for lo in range(0, n, step):
+            top = min(lo + step, n)
+            w = top - lo
+            if carry is None:       # the first part takes the carry-in with its operands
+                pair = self.wire(lambda v, lo=lo, top=top: Cat(v[lo:top], v[n + lo:n + top], v[2 * n]), xy,
+                                 name=f"{name}_in")
+                part = self.op(lambda v, w=w: (v[:w] + v[w:2 * w] + v[2 * w])[:w + 1], pair, name=f"{name}_part")
+            else:
+                pair = self.wire(lambda v, lo=lo, top=top: Cat(v[lo:top], v[n + lo:n + top]), xy, name=f"{name}_in")
+                part = self.op(lambda v, c, w=w: (v[:w] + v[w:] + c)[:w + 1], pair, carry, name=f"{name}_part")
+            carry = self.wire(lambda v, w=w: v[w], part, name=f"{name}_c")
+            parts.append(self.wire(lambda v, w=w: v[:w], part, name=f"{name}_lo"))
+        return self.wire(lambda *ps: Cat(*ps), *parts, name=name)
+
+    def round(self, sv, sgn, frac_bits, fmt, rounding, name):
+        """:func:`~cubispec.hw.arith.round_to` of ``sv`` (read as signed when
+        ``sgn``) in its own rank; its adder split by :meth:`add_split` where
+        it is longer than the carry limit."""
+        shift = frac_bits - fmt.frac_bits
+        rounding = Rounding.parse(rounding)
+        # round_to's one adder, v + half (half_up) or v + half - 1 + the kept LSB (half_even), over
+        # the value extended so that no sum overflows n bits.
+        n = max(len(sv.value), shift) + 1
+        if self.carry is None or n <= self.carry or shift <= 0 or rounding is Rounding.FLOOR:
+            return self.op(lambda v: round_to(v.as_signed() if sgn else v, frac_bits, fmt, rounding), sv, name=name)
+        half = 1 << (shift - 1)
+
+        def operands(v):
+            v = v.as_signed() if sgn else v
+            if rounding is Rounding.HALF_UP:
+                return v, Const(half, n), Const(0, 1)
+            kept = v.shift_right(shift)
+            return v, Const(half - 1, n), kept[0] if len(kept) else Const(0, 1)
+        total = self.add_split(operands, sv, n=n, name=name)
+        return self.wire(lambda v: fit((v.as_signed() if sgn else v).shift_right(shift), fmt), total, name=name)
 
 
 def csd_digits(c):

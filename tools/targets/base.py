@@ -32,19 +32,55 @@ __all__ = ["DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record", "Target"
 @dataclass(frozen=True)
 class DspShape:
     """The operand shape of one DSP multiplier block: ``a_bits`` x ``b_bits``,
-    two's complement when ``signed``."""
+    two's complement when ``signed`` (``False``: each port's signedness is
+    chosen per operand, so an unsigned limb takes the whole port), and what
+    the timed schedule (``hw/schedule.py``) builds beside it.
+
+    Attributes
+    ----------
+    a_bits, b_bits : int
+        The ports' widths. The timed schedule cuts each multiplier's operands
+        into limbs of these widths (per side: 25 x 18 and 27 x 18 blocks take
+        the wider operand on the wider port).
+    signed : bool
+        Whether the block multiplies two's complement operands only.
+    soft : bool
+        No hard block: the "block" is a fabric multiplier of ``a_bits`` x
+        ``b_bits`` that synthesis builds of LUTs and carry logic (GateMate's
+        ``CC_MULT``); the limbs bound its depth, and a unit uses no DSP block
+        (:meth:`blocks` is 0).
+    carry_bits : int or None
+        The longest carry chain the timed schedule leaves in one rank: a wider
+        adder of its partial-product sums and roundings is split into
+        ``carry_bits``-bit parts, one rank each, the carry registered between
+        them; ``None``: no limit (the family's carry is fast enough for an
+        adder of any width the unit has).
+    """
 
     a_bits: int
     b_bits: int
     signed: bool
+    soft: bool = False
+    carry_bits: int | None = None
 
     def __post_init__(self):
         for name in ("a_bits", "b_bits"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 2:
                 raise ValueError(f"{name} must be an integer >= 2, not {v!r}")
-        if not isinstance(self.signed, bool):
-            raise ValueError(f"signed must be True or False, not {self.signed!r}")
+        for name in ("signed", "soft"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, not {getattr(self, name)!r}")
+        c = self.carry_bits
+        if c is not None and (not isinstance(c, int) or isinstance(c, bool) or c < 2):
+            raise ValueError(f"carry_bits must be None or an integer >= 2, not {c!r}")
+
+    def side_limbs(self, side):
+        """``(unsigned, signed)``: the widest unsigned and signed limb port
+        ``side`` (0: A, 1: B) takes; an unsigned limb of a signed block
+        leaves room for a zero sign bit."""
+        bits = (self.a_bits, self.b_bits)[side]
+        return bits - (1 if self.signed else 0), bits
 
     def port_bits(self, width, signed):
         """The bits of a port that an operand of ``width`` bits takes: one more
@@ -65,7 +101,10 @@ class DspShape:
     def blocks(self, widths, signed):
         """Blocks tiling one multiplier with operand ``widths`` and signedness
         ``signed`` (pairs): ``ceil(wa' / a) * ceil(wb' / b)`` with ``w'`` from
-        :meth:`port_bits`, in the better of the two orientations."""
+        :meth:`port_bits`, in the better of the two orientations; 0 for a
+        :attr:`soft` shape (no hard block)."""
+        if self.soft:
+            return 0
         wa, wb = (self.port_bits(w, s) for w, s in zip(widths, signed))
         return min(math.ceil(wa / self.a_bits) * math.ceil(wb / self.b_bits),
                    math.ceil(wa / self.b_bits) * math.ceil(wb / self.a_bits))

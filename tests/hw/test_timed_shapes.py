@@ -1,0 +1,124 @@
+"""The timed schedule on every DSP shape a family has: per-side limbs (16 x 16
+with per-operand signedness, 18 x 18, 25 x 18, 27 x 18), soft multipliers,
+and adders split at a carry-chain limit; each unit against the golden model
+(made-up families, registered for the test)."""
+
+import re
+
+import pytest
+
+from cubispec.hw.cost import unit_cost
+from cubispec.hw.unit import SpecularUnit, pipeline
+from cubispec.hw.verilog import verilog_text
+from cubispec.model.scene import parse_scene, plan
+from cubispec.tools import targets
+from cubispec.tools.targets.base import DspShape
+from test_rtl import check_results, edge_codes, random_items
+from util import check_protocol, drive
+
+SCENE = """
+[datapath]
+input_bits = {bits}
+output_bits = 10
+structure = "{structure}"
+[hardware]
+multiplier_stages = 4
+target = "{target}"
+[[material]]
+name = "dull"
+n = 5
+[[material]]
+name = "shiny"
+n = 45
+[[material]]
+name = "mirror"
+n = 1000
+"""
+
+#: name -> the shape of a made-up family.
+SHAPES = {
+    "mac16": DspShape(16, 16, signed=False),
+    "dsp48e1": DspShape(25, 18, signed=True),
+    "dsp48e2": DspShape(27, 18, signed=True),
+    "soft9": DspShape(9, 9, signed=True, soft=True),
+    "carry6": DspShape(18, 18, signed=True, carry_bits=6),
+    "mac16c5": DspShape(16, 16, signed=False, carry_bits=5),
+}
+
+
+def _toy(name, shape):
+    base = type(targets.default_target())
+    return type(f"_Toy_{name}", (base,), {"family": f"toy{name}", "title": f"Toy {name}", "default": False,
+                                          "dsp": shape, "vendor_dsp": None})()
+
+
+@pytest.fixture
+def family(request, monkeypatch):
+    name = request.param
+    t = _toy(name, SHAPES[name])
+    monkeypatch.setitem(targets.TARGETS, t.family, t)
+    return t
+
+
+def _unit(target, structure="direct", bits=14):
+    return plan(parse_scene(SCENE.format(target=target, structure=structure, bits=bits), "toy.toml")).unit
+
+
+def _check(spec, seed):
+    unit = SpecularUnit(spec)
+    items = edge_codes(unit.cfg, unit.rom) + random_items(unit.cfg, unit.rom, 300, seed=seed)
+    trace = drive(unit, items, p_valid=0.8, p_ready=0.7, resets=((40, 2),), seed=seed)
+    check_results(unit, items, trace)
+    check_protocol(unit, trace)
+
+
+@pytest.mark.parametrize("family", list(SHAPES), indirect=True)
+@pytest.mark.parametrize("structure", ["direct", "horner", "shifted"])
+def test_every_shape_gives_the_golden_outputs(family, structure):
+    _check(_unit(family.name(), structure), seed=len(structure))
+
+
+def _part_widths(verilog, prefix):
+    """Width of every adder part's register (``t<rank>_<prefix>*_part``) the Verilog declares."""
+    return [int(hi) + 1 for hi in re.findall(rf"reg (?:signed )?\[(\d+):0\] t\d+_{prefix}\w*_part(?:_\d+)?[ ;]", verilog)]
+
+
+def _sum_widths(verilog):
+    return [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] t\d+_sum_\w*[ ;]", verilog)]
+
+
+@pytest.mark.parametrize("family", ["carry6"], indirect=True)
+def test_the_carry_limit_splits_the_sums_and_roundings(family):
+    spec = _unit(family.name())
+    unlimited = spec.replace(target=targets.default_target().name())
+    text, wide = verilog_text(spec), verilog_text(unlimited)
+    assert max(_sum_widths(wide)) > 6, "the scene must have sums wider than the limit"
+    assert not _part_widths(wide, "")
+    # every part: at most carry_bits, and its carry-out
+    for prefix in ("sum", "r_"):
+        parts = _part_widths(text, prefix)
+        assert parts and max(parts) <= 6 + 1, prefix
+    assert pipeline(spec).latency > pipeline(unlimited).latency
+
+
+@pytest.mark.parametrize("family", ["dsp48e1"], indirect=True)
+def test_an_asymmetric_block_takes_the_wide_operand_on_its_wide_port(family):
+    spec = _unit(family.name(), bits=16)
+    ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+    assert max(ops) > 18, "some limb must use the 25-bit port"
+    assert max(ops) <= 25
+
+
+@pytest.mark.parametrize("family", ["mac16"], indirect=True)
+def test_a_block_of_per_operand_signedness_takes_16_bit_unsigned_limbs(family):
+    spec = _unit(family.name(), bits=16)
+    ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+    assert max(ops) == 16
+
+
+@pytest.mark.parametrize("family", ["soft9"], indirect=True)
+def test_a_soft_shape_uses_no_dsp_block(family):
+    spec = _unit(family.name())
+    assert unit_cost(spec)["dsp18"] == 0
+    ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+    assert ops and max(ops) <= 9
