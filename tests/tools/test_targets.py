@@ -14,7 +14,7 @@ from amaranth.hdl import Module, Signal, signed
 from cubispec.model.errors import ConfigError
 from cubispec.model.unit import INFERRED, is_dsp_name
 from cubispec.tools import targets
-from cubispec.tools.targets import (RESOURCE_KEYS, TARGETS, DspShape, Target, VendorDsp, default_target,
+from cubispec.tools.targets import (RESOURCE_KEYS, TARGETS, Capacity, DspShape, Target, VendorDsp, default_target,
                                     dsp_modes, parse_target, resource_record, target_names, vendor_dsp)
 from cubispec.tools.yowasp import Tool
 
@@ -50,7 +50,17 @@ def test_every_target_implements_the_contract(t):
     assert isinstance(t.synth_pass, str) and t.synth_commands("top")[0].startswith(t.synth_pass)
     assert any("netlist.json" in c for c in t.synth_commands("top", netlist="netlist.json"))
     assert not any("netlist.json" in c for c in t.synth_commands("top"))
-    assert isinstance(t.pnr, Tool) and metadata.version(t.pnr.distribution)     # its tool is installed
+    assert isinstance(t.timed, bool)
+    if t.timed:
+        assert isinstance(t.pnr, Tool) and metadata.version(t.pnr.distribution)     # its tool is installed
+    else:                                           # an estimate: synthesis alone, nothing placed or timed
+        assert t.pnr is None and t.dsp_timed is False
+    assert set(t.capacity) == set(t.devices) and all(isinstance(c, Capacity) for c in t.capacity.values())
+    for device in t.devices:
+        packages = t.packages_of(device)
+        assert packages and set(packages) <= set(t.packages) and t.default_package_of(device) in packages
+        assert t.check_package(t.default_package_of(device), device) == t.default_package_of(device)
+    assert isinstance(t.cell_models, tuple) and all(isinstance(m, str) and m.endswith(".v") for m in t.cell_models)
     assert isinstance(t.dsp_timed, bool) and isinstance(t.dsp, DspShape)
     assert set(t.labels) == set(RESOURCE_KEYS) and all(isinstance(v, str) and v for v in t.labels.values())
     assert t.labels["carry"] != t.labels["dsp"] and "FF" not in (t.labels["carry"], t.labels["dsp"])
@@ -106,7 +116,7 @@ def test_target_names_round_trip():
         assert parse_target(f"  {name.upper()} ") == (t, device)       # case and blanks do not matter
 
 
-@pytest.mark.parametrize("text", ["", "-", "ecp", "ecp5", "ecp5-", "-25k", "ecp5-30k", "ice40-up5k", "ecp5_25k",
+@pytest.mark.parametrize("text", ["", "-", "ecp", "ecp5", "ecp5-", "-25k", "ecp5-30k", "ice40-up9k", "ecp5_25k",
                                   "ecp5-25k-", 25, ["ecp5-25k"]])
 def test_parse_target_refuses_in_one_line(text):
     with pytest.raises(ConfigError) as e:

@@ -22,9 +22,10 @@ import pkgutil
 from cubispec.model.errors import ConfigError
 from cubispec.model.unit import INFERRED
 
-from .base import RESOURCE_KEYS, DspShape, Target, VendorDsp, resource_record
+from .base import ESTIMATE, RESOURCE_KEYS, Capacity, DspShape, Target, VendorDsp, resource_record
 
-__all__ = ["SHARED", "TARGETS", "Target", "DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record",
+__all__ = ["SHARED", "TARGETS", "Target", "DspShape", "VendorDsp", "Capacity", "ESTIMATE", "RESOURCE_KEYS",
+           "resource_record",
            "default_target", "target_names", "parse_target", "dsp_modes", "vendor_dsp"]
 
 

@@ -26,7 +26,12 @@ from dataclasses import dataclass
 
 from cubispec.model.errors import ConfigError
 
-__all__ = ["DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record", "Target"]
+__all__ = ["DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record", "Capacity", "ESTIMATE", "Target"]
+
+
+#: How every output labels the numbers of a target that is not timed
+#: (:attr:`Target.timed` ``False``): resources from synthesis alone, no Fmax.
+ESTIMATE = "estimate: no open timing"
 
 
 @dataclass(frozen=True)
@@ -164,6 +169,26 @@ def resource_record(native, **counts):
     return {**{k: counts[k] for k in RESOURCE_KEYS}, "native": dict(native)}
 
 
+@dataclass(frozen=True)
+class Capacity:
+    """What one device holds, from its vendor's datasheet: LUTs (the family's
+    own LUT, :attr:`Target.labels`), flip-flops, DSP multiplier blocks of
+    the family's :class:`DspShape` (0: the family has none, its multipliers
+    are built in the fabric) and block RAMs of ``bram_bits`` bits each."""
+
+    lut: int
+    ff: int
+    dsp: int
+    bram: int
+    bram_bits: int
+
+    def __post_init__(self):
+        for name in ("lut", "ff", "dsp", "bram", "bram_bits"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise ValueError(f"{name} must be a count (an integer >= 0), not {v!r}")
+
+
 class Target(ABC):
     """One FPGA family: what the flow (``tools/targets/flow.py``) asks of it.
 
@@ -181,12 +206,18 @@ class Target(ABC):
         :attr:`default_package` among them.
     synth_pass : str
         The Yosys synthesis command (``synth_<family>``), as text names it.
-    pnr : cubispec.tools.yowasp.Tool
-        The place-and-route tool.
+    pnr : cubispec.tools.yowasp.Tool or None
+        The place-and-route tool (``None`` when not :attr:`timed`).
     timed : bool
         Whether the flow places, routes and times units on this family
         (``False``: synthesis alone, and every output labels its numbers
-        "estimate: no open timing" and shows no Fmax).
+        :data:`ESTIMATE` and shows no Fmax).
+    capacity : dict
+        Each device -> its :class:`Capacity` (the fit check,
+        ``hw/cost.py``).
+    device_packages : dict
+        Each device whose packages are not all of :attr:`packages` -> its
+        own (the first its default; :meth:`packages_of`).
     dsp_timed : bool
         Whether the place-and-route tool times the DSP blocks' paths (an Fmax
         through an untimed DSP would be false).
@@ -221,9 +252,11 @@ class Target(ABC):
     default_device: str
     default_package: str
     synth_pass: str
-    pnr: object
+    pnr: object = None
     dsp_timed: bool
     timed: bool = True
+    capacity: dict
+    device_packages: dict = {}
     dsp: DspShape
     cell_models: tuple = ()
     vendor_dsp = None
@@ -245,11 +278,27 @@ class Target(ABC):
             raise ConfigError(f"device must be one of {', '.join(self.devices)}, not {device!r}")
         return device
 
-    def check_package(self, package):
-        """``package``, or a :class:`ConfigError` when the family has no such package."""
-        if package not in self.packages:
-            raise ConfigError(f"package must be one of {', '.join(self.packages)}, not {package!r}")
+    def packages_of(self, device):
+        """The packages of ``device`` (default: all of :attr:`packages`)."""
+        return self.device_packages.get(device, self.packages)
+
+    def default_package_of(self, device):
+        """The package a unit is placed in on ``device`` when none is named."""
+        packages = self.packages_of(device)
+        return self.default_package if self.default_package in packages else packages[0]
+
+    def check_package(self, package, device=None):
+        """``package``, or a :class:`ConfigError` when the family (or its
+        ``device``, when given) has no such package."""
+        packages = self.packages if device is None else self.packages_of(device)
+        if package not in packages:
+            raise ConfigError(f"package must be one of {', '.join(packages)}, not {package!r}")
         return package
+
+    def synth_fields(self, device):
+        """What sets a device's Yosys run apart from the family's others, in
+        the Yosys cache key (``{}``: every device is synthesised alike)."""
+        return {}
 
     @property
     def cache_fields(self):
@@ -266,10 +315,11 @@ class Target(ABC):
         return f"{self.labels['lut']} + {self.carry_luts} x {self.labels['carry']} + {self.labels['ff']}"
 
     @abstractmethod
-    def synth_commands(self, top, netlist=None):
+    def synth_commands(self, top, netlist=None, device=None):
         """The Yosys commands that synthesise the read design with ``top`` as
-        its top (and any fix-up passes the family needs), writing the JSON
-        netlist ``netlist`` when given: a list of lines."""
+        its top (and any fix-up passes the family needs) for ``device``
+        (``None``: :attr:`default_device`), writing the JSON netlist
+        ``netlist`` when given: a list of lines."""
 
     @abstractmethod
     def constraints(self, device, package, pins):

@@ -4,7 +4,9 @@ One :func:`synthesize` call puts a module in a timing wrapper (every input drive
 every output captured in flip-flops), runs the target's Yosys synthesis and its nextpnr over
 placement seeds, and reports resources (:func:`~cubispec.tools.targets.base.resource_record`),
 Fmax (median and spread over the seeds) and the critical path, each statement traced back to its
-Verilog. What differs between families is the :class:`~cubispec.tools.targets.base.Target`'s
+Verilog. On a target that is not timed (:attr:`~cubispec.tools.targets.base.Target.timed` ``False``),
+:func:`synthesize` stops after Yosys: the result has resources and no Fmax, and says
+:data:`~cubispec.tools.targets.base.ESTIMATE`. What differs between families is the :class:`~cubispec.tools.targets.base.Target`'s
 (``tools/targets/<family>.py``); this module is the same for all. Results are cached under a key of
 the Verilog, the options and the tool versions (:mod:`cubispec.tools.files`).
 
@@ -30,7 +32,7 @@ from cubispec.tools.output import quiet
 from cubispec.tools.yowasp import YOSYS, ToolError, run_tool, tool_versions
 
 from . import default_target, parse_target
-from .base import RESOURCE_KEYS
+from .base import ESTIMATE, RESOURCE_KEYS
 
 __all__ = ["SynthError", "SynthResult", "synthesize", "unit_resources", "synthesize_baseline",
            "synthesize_vendor_baseline", "wrapper_verilog", "bare_multiplier_verilog", "parse_ports",
@@ -67,7 +69,7 @@ def target_tools(fpga):
     """``{tool: "distribution version"}`` of the tools the flow runs for the
     :class:`~cubispec.tools.targets.base.Target` ``fpga``: Yosys and its
     place-and-route tool."""
-    return tool_versions((YOSYS, fpga.pnr))
+    return tool_versions((YOSYS,) if fpga.pnr is None else (YOSYS, fpga.pnr))
 
 
 # -- ports and wrapper -------------------------------------------------------
@@ -202,6 +204,12 @@ def _cells_by_type(path, top):
     """Yosys' ``stat -json`` cell counts of module ``top``."""
     d = json.loads(Path(path).read_text())
     mods = d.get("modules", {})
+    if len(mods) > 1 and "design" in d:
+        # A netlist kept hierarchical (a family synthesised with -noflatten):
+        # the design's count takes in the submodules' cells; the submodule
+        # instances themselves are no cells of the device.
+        names = {m.lstrip("\\") for m in mods}
+        return {t: n for t, n in d["design"].get("num_cells_by_type", {}).items() if t.lstrip("\\") not in names}
     mod = mods.get("\\" + top) or mods.get(top) or d.get("design")
     return mod.get("num_cells_by_type", {})
 
@@ -320,6 +328,7 @@ class SynthResult:
     seconds: float = 0.0
     utilization: dict = field(default_factory=dict)  # nextpnr's, of the median seed
     target: str = field(default_factory=lambda: default_target().name())   # "<family>-<device>"
+    timed: bool = True         # False: synthesis alone (ESTIMATE), fmax_by_seed empty, every Fmax None
 
     @property
     def fpga(self):
@@ -328,43 +337,50 @@ class SynthResult:
 
     @property
     def fmax_mhz(self):
-        """Median Fmax over the seeds, MHz."""
-        return statistics.median(self.fmax_by_seed.values())
+        """Median Fmax over the seeds, MHz (``None``: not timed)."""
+        return statistics.median(self.fmax_by_seed.values()) if self.fmax_by_seed else None
 
     @property
     def fmax_min(self):
-        return min(self.fmax_by_seed.values())
+        return min(self.fmax_by_seed.values(), default=None)
 
     @property
     def fmax_max(self):
-        return max(self.fmax_by_seed.values())
+        return max(self.fmax_by_seed.values(), default=None)
+
+    @property
+    def estimate(self):
+        """:data:`~cubispec.tools.targets.base.ESTIMATE` when not timed, else ``None``."""
+        return None if self.timed else ESTIMATE
 
     @property
     def period_ns(self):
-        return 1000.0 / self.fmax_mhz
+        return None if self.fmax_mhz is None else 1000.0 / self.fmax_mhz
 
     @property
     def latency_ns(self):
         """Latency in ns at the median Fmax (``None`` without a latency)."""
-        return None if self.latency_cycles is None else self.latency_cycles * self.period_ns
+        return None if self.latency_cycles is None or not self.timed else self.latency_cycles * self.period_ns
 
     @property
     def throughput(self):
         """Results per second at the median Fmax (one per clock, II = 1)."""
-        return self.fmax_mhz * 1e6
+        return None if self.fmax_mhz is None else self.fmax_mhz * 1e6
 
     @property
     def clock_met(self):
         """Whether the median Fmax reaches ``clock_mhz`` (``None`` without one)."""
-        return None if self.clock_mhz is None else self.fmax_mhz >= self.clock_mhz
+        return None if self.clock_mhz is None or not self.timed else self.fmax_mhz >= self.clock_mhz
 
     def as_dict(self):
         return {
             "top": self.top, "target": self.target, "device": self.device, "package": self.package,
             "seeds": list(self.seeds), "target_mhz": self.target_mhz, "clock_mhz": self.clock_mhz,
             "resources": self.resources, "wrapped": self.wrapped,
-            "fmax_mhz": {"median": self.fmax_mhz, "min": self.fmax_min, "max": self.fmax_max,
-                         "by_seed": {str(s): f for s, f in self.fmax_by_seed.items()}},
+            "timed": self.timed, "estimate": self.estimate,
+            "fmax_mhz": None if not self.timed else {
+                "median": self.fmax_mhz, "min": self.fmax_min, "max": self.fmax_max,
+                "by_seed": {str(s): f for s, f in self.fmax_by_seed.items()}},
             "latency_cycles": self.latency_cycles, "latency_ns": self.latency_ns,
             "throughput_per_s": self.throughput, "clock_met": self.clock_met,
             "critical_path": self.critical_path, "tools": self.tools, "cached": self.cached,
@@ -385,7 +401,7 @@ def check_options(target=None, device=None, package=None, seeds=(1,), clock_mhz=
     """
     fpga, named = parse_target(target, key="target")
     device = fpga.check_device(named if device is None else device)
-    package = fpga.check_package(fpga.default_package if package is None else package)
+    package = fpga.check_package(fpga.default_package_of(device) if package is None else package, device)
     seeds = tuple(seeds)
     if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
         raise ConfigError(f"seeds must be a non-empty sequence of integers >= 0, not {seeds!r}")
@@ -401,13 +417,14 @@ def _native(counts):
     return {k: v for k, v in counts.items() if k != "wrapper_ff"}
 
 
-def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_only, progress, label, work):
+def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_only, progress, label, work,
+           device=None):
     """Yosys synthesis of the unit alone (its resources) and of the wrapped
     design (the netlist to place), cached. Returns ``(data, netlist path,
     cached)``, ``data`` holding the native cell counts, or ``None`` when
     ``cached_only`` and the cache lacks it."""
     ykey = content_key({"flow": FLOW_VERSION, "yosys": tools[YOSYS.name], "verilog": verilog_text,
-                        "wrapper": wrapper, "top": top, **fpga.cache_fields})
+                        "wrapper": wrapper, "top": top, **fpga.cache_fields, **fpga.synth_fields(device)})
     ydata = _cache_get(cache_dir, "yosys", ykey)
     netlist_path = Path(cache_dir) / f"netlist-{ykey}.json"
     if ydata is not None and netlist_path.is_file():
@@ -419,11 +436,11 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     (work / "wrapper.v").write_text(wrapper)
     script = "\n".join([
         "read_verilog -sv unit.v",
-        *fpga.synth_commands(top),
+        *fpga.synth_commands(top, device=device),
         "tee -q -o unit_stat.json stat -json",
         "design -reset",
         "read_verilog -sv unit.v wrapper.v",
-        *fpga.synth_commands(WRAPPER, netlist="netlist.json"),
+        *fpga.synth_commands(WRAPPER, netlist="netlist.json", device=device),
         "tee -q -o top_stat.json stat -json",
     ]) + "\n"
     (work / "synth.ys").write_text(script)
@@ -446,12 +463,12 @@ def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None
     later :func:`synthesize` of the unit reuses it. Resources do not depend
     on the placement seed. ``None`` when ``cached_only`` and not cached.
     """
-    fpga, _ = parse_target(target, key="target")
+    fpga, device = parse_target(target, key="target")
     cache_dir = default_cache_dir() if cache_dir is None else cache_dir
     wrapper, facts = wrapper_verilog(top, parse_ports(verilog_text, top), clock=clock)
     with tempfile.TemporaryDirectory(prefix="cubispec-synth-") as work:
         step = _yosys(fpga, verilog_text, top, wrapper, facts, target_tools(fpga), cache_dir, cached_only,
-                      progress or quiet, label or top, Path(work))
+                      progress or quiet, label or top, Path(work), device)
     return None if step is None else fpga.normalise(step[0]["resources"])
 
 
@@ -514,17 +531,30 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
     cache_dir = default_cache_dir() if cache_dir is None else cache_dir
     label = label or top
     tools = target_tools(fpga)
-    pnr = fpga.pnr.name
     ports = parse_ports(verilog_text, top)
     wrapper, facts = wrapper_verilog(top, ports, clock=clock)
 
     with tempfile.TemporaryDirectory(prefix="cubispec-synth-") as work:
         work = Path(work)
         step = _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_only, progress, label,
-                      work)
+                      work, device)
         if step is None:
             return None
         ydata, netlist_path, all_cached = step
+        if not fpga.timed:
+            # No open place and route: the result ends at synthesis.
+            wrapped = ydata["wrapped"]
+            res = SynthResult(top=top, device=device, package=package, seeds=(), target_mhz=float(target_mhz),
+                              clock_mhz=None if clock_mhz is None else float(clock_mhz),
+                              resources=fpga.normalise(ydata["resources"]),
+                              wrapped={**fpga.normalise(_native(wrapped)), "wrapper_ff": wrapped["wrapper_ff"]},
+                              fmax_by_seed={}, critical_path=None, latency_cycles=latency, tools=tools,
+                              cached=all_cached, seconds=time.perf_counter() - t0, target=fpga.name(device),
+                              timed=False)
+            progress(f"{label}: {resources_text(res.resources, fpga)} ({ESTIMATE})"
+                     + (" [cached]" if all_cached else ""))
+            return res
+        pnr = fpga.pnr.name
         netlist = netlist_path.read_bytes()
         nhash = hashlib.sha256(netlist).hexdigest()
         # Which seeds the cache holds for this netlist on this device: a later
