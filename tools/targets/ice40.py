@@ -33,6 +33,7 @@ import re
 from cubispec.tools.yowasp import Tool
 
 from ._cells import count_cells, ff_cells
+from ._ice40_mac16 import Mac16
 from .base import Capacity, DspShape, Target, resource_record
 
 __all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "ICE40", "TARGET"]
@@ -76,6 +77,8 @@ class ICE40(Target):
     capacity = CAPACITY
     dsp = DspShape(16, 16, signed=False)
     cell_models = ("ice40/cells_sim.v",)
+    # dsp = "ice40": each limb product one SB_MAC16 with its input registers (tools/targets/_ice40_mac16.py).
+    vendor_dsp = Mac16()
     labels = {"lut": "SB_LUT4", "carry": "SB_CARRY", "ff": "SB_DFF", "dsp": "SB_MAC16", "bram": "SB_RAM40_4K"}
     lut_kinds = ("SB_LUT4",)
     # An SB_CARRY sits beside a logic cell's LUT4: it takes no LUT of its own.

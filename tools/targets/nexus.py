@@ -33,6 +33,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.tools.yowasp import Tool
 
 from ._cells import count_cells, ff_cells
+from ._nexus_mult18 import Mult18x18
 from .base import Capacity, DspShape, Target, resource_record
 
 __all__ = ["DEVICES", "PACKAGES", "CAPACITY", "CELLS", "CLOCK_PIN", "DIN_PIN", "DOUT_PINS", "NOCCU2_NOTE", "Nexus",
@@ -89,6 +90,8 @@ class Nexus(Target):
     capacity = CAPACITY
     dsp = DspShape(18, 18, signed=True)
     cell_models = ("nexus/cells_sim.v",)
+    # dsp = "nexus": each limb product one MULT18X18 with its input registers (tools/targets/_nexus_mult18.py).
+    vendor_dsp = Mult18x18()
     labels = {"lut": "LUT4", "carry": "CCU2", "ff": "FF", "dsp": "MULT18X18", "bram": "EBR"}
     lut_kinds = ("LUT4", "WIDEFN9")
     # A CCU2 is two LUT4s and their carry (none with -noccu2).

@@ -1,0 +1,106 @@
+# amaranth: UnusedElaboratable=no
+"""The vendor modes of iCE40 (``dsp = "ice40"``, SB_MAC16) and Nexus (``dsp =
+"nexus"``, MULT18X18), each on its own target: the unit with the
+primitives' Amaranth behaviour against the golden model, the Verilog's
+instances, the exhaustive Verilator proof with the primitive's simulation
+model (and its failure when the model's input registers are bypassed), and
+the formal proof (and its failure when the model ignores the clock enable).
+ECP5's mode has the same checks in tests/hw/test_mult18x18d.py and
+tests/sim/test_formal.py; the models themselves are checked against Yosys'
+cells in tests/tools/test_vendor_models.py."""
+
+import re
+
+import pytest
+
+from cubispec.hw.cost import unit_cost
+from cubispec.hw.pipeline import pipeline
+from cubispec.hw.unit import SpecularUnit
+from cubispec.hw.verilog import verilog_text
+from cubispec.model.datapath import DatapathConfig
+from cubispec.model.scene import parse_scene, plan
+from cubispec.model.unit import UnitSpec
+from cubispec.sim.engines import simulate
+from cubispec.sim.formal import prove_formal
+from cubispec.tools.targets import TARGETS
+from test_rtl import check_results, edge_codes, random_items, scene
+from util import check_protocol, drive
+
+#: family -> (the primitive's register parameters as the Verilog writes them, the model's clock-enable test).
+MODES = {"ice40": ((".A_REG(1'h1)", ".B_REG(1'h1)"), "if (CE) begin"),
+         "nexus": ((".REGINPUTA(\"REGISTER\")", ".REGINPUTB(\"REGISTER\")"), "if (CEA)")}
+
+SHIFTED = ('[datapath]\nstructure = "shifted"\ninput_bits = 12\noutput_bits = 10\n[[material]]\nname = "a"\n'
+           'n = 10\n[[material]]\nname = "b"\nn = 200\n')
+
+
+def _spec(family, structure_name="direct", names=("n5", "n45", "n1000"), **kw):
+    cfg, rom = scene(list(names), DatapathConfig(structure=structure_name))
+    return UnitSpec(cfg, rom, 4, dsp=family, target=TARGETS[family].name(), **kw)
+
+
+@pytest.mark.parametrize("family", list(MODES))
+@pytest.mark.parametrize("structure_name", ["direct", "shifted"])
+def test_amaranth_behaviour_random_stalls_and_resets(family, structure_name):
+    spec = _spec(family, structure_name, user_bits=2)
+    unit = SpecularUnit(spec)
+    items = edge_codes(spec.cfg, spec.rom) + random_items(spec.cfg, spec.rom, 200, seed=3)
+    trace = drive(unit, items, p_valid=0.8, p_ready=0.6, resets=[(50, 2)], seed=17)
+    check_protocol(unit, trace)
+    check_results(unit, items, trace)
+
+
+@pytest.mark.parametrize("family", list(MODES))
+def test_the_verilog_instantiates_one_registered_primitive_per_product(family):
+    mult = TARGETS[family].vendor_dsp
+    spec = _spec(family)
+    text = verilog_text(spec)
+    instances = re.findall(rf"\b{mult.name} #\((.*?)\)\s*(\w+)\s*\(", text, re.S)
+    assert len(instances) == unit_cost(spec)["dsp18"] > 0
+    for params, _ in instances:
+        for p in MODES[family][0]:
+            assert p in params, (p, params)
+    assert f"module {mult.name}" not in text           # the vendor's cell is synthesised, not the model
+    assert mult.name not in verilog_text(spec.replace(dsp="inferred"))
+    st = pipeline(spec)
+    inside = [w for s in st.stages for _, w in s.inside]
+    assert len(inside) == 2 * len(instances) and set(inside) == {mult.operand_bits}
+    assert st.register_bits < pipeline(spec.replace(dsp="inferred")).register_bits
+
+
+@pytest.mark.parametrize("family", list(MODES))
+def test_verilator_proof_with_the_model(family, tmp_path):
+    """Every code of every material through the primitives' Verilog and the
+    model, with back-pressure, input gaps and resets in mid-stream."""
+    spec = _spec(family, "shifted", names=("n5", "n1000"))
+    res = simulate(spec, engine="verilator", exhaustive=True, valid_prob=0.8, reset_at=(300, 5000),
+                   workers=1, cache_dir=tmp_path)
+    assert res.passed and res.mismatches == 0 and res.vectors == res.total == 2 * (spec.cfg.x.max_code + 1)
+
+
+@pytest.mark.parametrize("family", list(MODES))
+def test_the_proof_fails_when_the_models_registers_are_bypassed(family, tmp_path, monkeypatch):
+    mult = TARGETS[family].vendor_dsp
+    regs = mult.input_registers
+    broken = re.sub(rf"\? {regs[0]} :", "? A :", mult.sim_model)
+    assert broken != mult.sim_model
+    monkeypatch.setattr(mult, "sim_model", broken)
+    res = simulate(_spec(family, "direct", names=("n5", "n45")), engine="verilator", exhaustive=True, workers=1,
+                   cache_dir=tmp_path)
+    assert not res.passed and res.mismatches > 0
+
+
+@pytest.mark.parametrize("broken", [False, True], ids=["model", "model-ignoring-ce"])
+@pytest.mark.parametrize("family", list(MODES))
+def test_the_formal_proof_with_the_model(family, broken, tmp_path, monkeypatch):
+    mult = TARGETS[family].vendor_dsp
+    spec = plan(parse_scene(SHIFTED, "formal.toml")).unit.replace(multiplier_stages=4, dsp=family,
+                                                                  target=TARGETS[family].name())
+    if broken:
+        test = MODES[family][1]
+        assert test in mult.sim_model
+        monkeypatch.setattr(mult, "sim_model", mult.sim_model.replace(test, test.replace("(C", "(1'b1 || C")))
+    res = prove_formal(spec, tmp_path, reach=False)
+    assert res.passed != broken, res.describe()
+    if broken:
+        assert "p_tracked" in res.failure.failed, res.describe()
