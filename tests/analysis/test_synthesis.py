@@ -65,5 +65,5 @@ def test_rows_ratios_and_the_worst(monkeypatch):
             timed = plan_scene(r["scene"]).unit.schedule == "timed"
             assert r["dsp"] == (dsp if timed else "inferred")
         assert len(speeds) > seen or dsp == plan_scene(paths[0]).unit.dsp
-    with pytest.raises(ConfigError, match="dsp must be None or one of 'inferred', 'ecp5', not 'xilinx'"):
+    with pytest.raises(ConfigError, match="dsp must be None or one of 'inferred', 'ecp5', 'ice40', 'nexus', not 'xilinx'"):
         synthesis.synth_matrix(paths, jobs=1, dsp="xilinx")

@@ -114,7 +114,7 @@ def test_verilog_with_ecp5_primitives_and_their_model(cli, tmp_path):
 
 @pytest.mark.parametrize("hardware, needle", [
     ('multiplier_stages = 2\ndsp = "ecp5"', "hardware.dsp: 'ecp5' needs multiplier_stages = 4"),
-    ('dsp = "xilinx"', "hardware.dsp: must be one of 'inferred', 'ecp5', not 'xilinx'"),
+    ('dsp = "xilinx"', "hardware.dsp: must be one of 'inferred', 'ecp5', 'ice40', 'nexus', not 'xilinx'"),
 ])
 def test_a_bad_dsp_is_one_line(cli, tmp_path, hardware, needle):
     scene = tmp_path / "bad.toml"

@@ -160,7 +160,7 @@ def test_bad_dsp_is_refused():
     cfg, rom = scene(["n5"])
     spec = UnitSpec(cfg, rom, 4, dsp="xilinx")
     for build in (pipeline, verilog_text, SpecularUnit):
-        with pytest.raises(ValueError, match=r"dsp must be one of 'inferred', 'ecp5', not 'xilinx'") as e:
+        with pytest.raises(ValueError, match=r"dsp must be one of 'inferred', 'ecp5', 'ice40', 'nexus', not 'xilinx'") as e:
             build(spec)
         assert not isinstance(e.value, ConfigError)
     for bad in ("no such", "ECP5", "", 5):
