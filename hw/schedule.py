@@ -120,6 +120,13 @@ def _limbs(value, limb, signed_limb):
     return out
 
 
+def _add_carry(x, y, c):
+    """``x + y + c`` (``x``, ``y`` of one width ``w``, ``c`` one bit) in ``w + 1``
+    bits, as one adder: ``(2x + c) + (2y + c) = 2 (x + y + c)``, so that the
+    carry-in rides in the adder's lowest bit instead of a second carry chain."""
+    return (Cat(c, x) + Cat(c, y))[1:len(x) + 2]
+
+
 def _window_top(width, signed_, frac_bits, fmt, rounding):
     """The first bit above the bits of a ``width``-bit product that :func:`round_window` keeps."""
     probe = Signal(signed(width) if signed_ else width)
@@ -530,10 +537,10 @@ class Timed(Schedule):
             if carry is None:       # the first part takes the carry-in with its operands
                 pair = self.wire(lambda v, lo=lo, top=top: Cat(v[lo:top], v[n + lo:n + top], v[2 * n]), xy,
                                  name=f"{name}_in")
-                part = self.op(lambda v, w=w: (v[:w] + v[w:2 * w] + v[2 * w])[:w + 1], pair, name=f"{name}_part")
+                part = self.op(lambda v, w=w: _add_carry(v[:w], v[w:2 * w], v[2 * w]), pair, name=f"{name}_part")
             else:
                 pair = self.wire(lambda v, lo=lo, top=top: Cat(v[lo:top], v[n + lo:n + top]), xy, name=f"{name}_in")
-                part = self.op(lambda v, c, w=w: (v[:w] + v[w:] + c)[:w + 1], pair, carry, name=f"{name}_part")
+                part = self.op(lambda v, c, w=w: _add_carry(v[:w], v[w:], c), pair, carry, name=f"{name}_part")
             carry = self.wire(lambda v, w=w: v[w], part, name=f"{name}_c")
             parts.append(self.wire(lambda v, w=w: v[:w], part, name=f"{name}_lo"))
         return self.wire(lambda *ps: Cat(*ps), *parts, name=name)
