@@ -151,7 +151,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             f"{r.fmax_mhz:.1f} ({r.fmax_min:.1f} .. {r.fmax_max:.1f}) | "
             f"{r.fmax_mhz / base.fmax_mhz:.3f} | {r.throughput / 1e6:.1f} | {r.latency_cycles} | "
             f"{r.latency_ns:.1f} | {'yes' if r.clock_met else 'no'} | {err:.4g} |")
-    w = fpga.dsp.signed_limb_bits
+    w = fpga.dsp.baseline_bits
     bare = f"bare {w}x{w} multiplier"
     lines.append(
         f"| {bare} | - | {INFERRED} | signed {w} x {w} -> {2 * w} | {counts(base.resources)} | "

@@ -122,3 +122,14 @@ def test_a_soft_shape_uses_no_dsp_block(family):
     assert unit_cost(spec)["dsp18"] == 0
     ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
     assert ops and max(ops) <= 9
+
+
+def test_the_shape_fields_are_checked_and_the_reference_width_defaults_to_the_block():
+    assert DspShape(18, 18, True).baseline_bits == 18 and DspShape(16, 16, False).baseline_bits == 16
+    assert DspShape(12, 12, True, soft=True, bare_bits=18).baseline_bits == 18
+    assert DspShape(25, 18, True).side_limbs(0) == (24, 25) and DspShape(25, 18, True).side_limbs(1) == (17, 18)
+    assert DspShape(16, 16, False).side_limbs(1) == (16, 16)
+    assert DspShape(12, 12, True, soft=True).blocks((30, 30), (True, True)) == 0
+    for bad in ({"carry_bits": 1}, {"carry_bits": True}, {"bare_bits": 0}, {"soft": 1}):
+        with pytest.raises(ValueError, match=f"{next(iter(bad))} must be"):
+            DspShape(18, 18, True, **bad)

@@ -60,6 +60,11 @@ class DspShape:
         ``carry_bits``-bit parts, one rank each, the carry registered between
         them; ``None``: no limit (the family's carry is fast enough for an
         adder of any width the unit has).
+    bare_bits : int or None
+        The width of the family's bare registered multiplier, the reference
+        of every Fmax ratio (:attr:`baseline_bits`); ``None``: the block's
+        widest signed operand. A soft shape cut finer than the multiplier a
+        user would write keeps that multiplier as its reference.
     """
 
     a_bits: int
@@ -67,6 +72,7 @@ class DspShape:
     signed: bool
     soft: bool = False
     carry_bits: int | None = None
+    bare_bits: int | None = None
 
     def __post_init__(self):
         for name in ("a_bits", "b_bits"):
@@ -76,9 +82,16 @@ class DspShape:
         for name in ("signed", "soft"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, not {getattr(self, name)!r}")
-        c = self.carry_bits
-        if c is not None and (not isinstance(c, int) or isinstance(c, bool) or c < 2):
-            raise ValueError(f"carry_bits must be None or an integer >= 2, not {c!r}")
+        for name in ("carry_bits", "bare_bits"):
+            c = getattr(self, name)
+            if c is not None and (not isinstance(c, int) or isinstance(c, bool) or c < 2):
+                raise ValueError(f"{name} must be None or an integer >= 2, not {c!r}")
+
+    @property
+    def baseline_bits(self):
+        """The width of the bare registered multiplier the family's Fmax is
+        measured against: :attr:`bare_bits`, else :attr:`signed_limb_bits`."""
+        return self.signed_limb_bits if self.bare_bits is None else self.bare_bits
 
     def side_limbs(self, side):
         """``(unsigned, signed)``: the widest unsigned and signed limb port

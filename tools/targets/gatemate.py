@@ -60,7 +60,11 @@ class GateMate(Target):
     # Its multipliers are CPEs, which nextpnr times like any other logic.
     dsp_timed = True
     capacity = CAPACITY
-    dsp = DspShape(18, 18, signed=True)
+    # Soft limbs of 12 x 12 (timing): a CC_MULT's delay grows with its operands,
+    # and 18 x 18 limbs left one material at 0.80x the bare 18 x 18 multiplier
+    # (FF -> 23 CC_MULT steps -> FF, 23.1 ns); 12 x 12 ones reached 1.04x
+    # (seed 1). The reference stays the bare 18 x 18 product (bare_bits).
+    dsp = DspShape(12, 12, signed=True, soft=True, bare_bits=18)
     cell_models = ("gatemate/cells_sim.v",)
     labels = {"lut": "CPE LUT", "carry": "CC_ADDF", "ff": "CC_DFF", "dsp": "CC_MULT", "bram": "CC_BRAM_40K"}
     lut_kinds = ("CPE LUT",)
