@@ -26,6 +26,7 @@ import tomllib
 import json
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
@@ -34,7 +35,7 @@ from cubispec.model.unit import dsp_at
 from cubispec.tools.output import quiet
 from cubispec.tools.targets import RESOURCE_KEYS
 from cubispec.tools.targets.flow import synthesize
-from cubispec.hw.cost import unit_cost
+from cubispec.hw.cost import retarget, unit_cost, unit_fit
 from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import verilog_text
 from cubispec.analysis.measure import material_rows
@@ -71,7 +72,12 @@ COLUMNS = FORMAT_COLUMNS + ("material", "n", "variant") + ERROR_COLUMNS + FIT_CO
 #: scene's target (``tools/targets/flow.py``; one result per point, repeated on
 #: its material rows): the normalised resource record
 #: (:data:`~cubispec.tools.targets.base.RESOURCE_KEYS`) and the Fmax.
-SYNTH_COLUMNS = (*(f"synth_{key}" for key in RESOURCE_KEYS), "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max")
+#: ``synth_target`` names the target, ``synth_native`` holds the family's own
+#: cell counts (JSON), ``synth_estimate`` says "estimate: no open timing" on a
+#: target that is not timed (no Fmax then), ``synth_misfit`` why a point that
+#: does not fit the device was not synthesised (``hw/cost.py``'s ``unit_fit``).
+SYNTH_COLUMNS = (*(f"synth_{key}" for key in RESOURCE_KEYS), "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max",
+                 "synth_target", "synth_native", "synth_estimate", "synth_misfit")
 
 
 def _parameters():
@@ -307,10 +313,15 @@ def grid(scene_path, varies, progress=None):
 
 # -- one point ------------------------------------------------------------------
 def _synth_columns(plan, seeds):
+    misfit = unit_fit(plan.unit)
+    if misfit is not None:
+        return {**dict.fromkeys(SYNTH_COLUMNS), "synth_target": plan.scene.hardware["target"], "synth_misfit": misfit}
     res = synthesize(verilog_text(plan.unit), "specular", target=plan.scene.hardware["target"], seeds=seeds,
                      clock_mhz=plan.scene.hardware["clock_mhz"], latency=pipeline(plan.unit).latency)
     cols = {f"synth_{key}": res.resources[key] for key in RESOURCE_KEYS}
-    cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max)
+    cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max,
+                synth_target=res.target, synth_native=json.dumps(res.resources["native"], sort_keys=True),
+                synth_estimate=res.estimate, synth_misfit=None)
     return cols
 
 
@@ -377,12 +388,18 @@ def _run_dask(points, address, progress, synth_seeds=None):
         client.close()
 
 
-def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None, synth_seeds=None):
+def run_sweep(scene_path, varies, jobs=1, scheduler=None, progress=None, synth_seeds=None, target=None):
     """All rows of a sweep, in grid order (point, then ROM order), and the
     names of the varied parameters. ``synth_seeds``: also synthesise every
-    point with these nextpnr seeds (:data:`SYNTH_COLUMNS`)."""
+    point with these nextpnr seeds (:data:`SYNTH_COLUMNS`). ``target``
+    (``"<family>-<device>"``): every point built, costed and synthesised for
+    it instead of the scene's ``hardware.target``
+    (:func:`cubispec.hw.cost.retarget`)."""
     say = progress or quiet
     points = grid(scene_path, varies, progress=say)
+    if target is not None:
+        points = [(a, replace(p, scene=retarget(p.scene, target, say if i == 0 else None)))
+                  for i, (a, p) in enumerate(points)]
     names = [n for n, _ in points[0][0]]
     n = len(points)
     say(f"sweep: {n} point(s) x {len(points[0][1].rom)} material(s)"

@@ -6,16 +6,16 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.unit import dsp_at
-from cubispec.tools.targets import default_target, dsp_modes, parse_target
+from cubispec.model.unit import INFERRED, dsp_at
+from cubispec.tools.targets import ESTIMATE, default_target, dsp_modes, parse_target
 from cubispec.tools.targets.flow import TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.output import progress as _progress
-from cubispec.hw.cost import plan_scene, unit_cost
+from cubispec.hw.cost import plan_scene, unit_cost, unit_fit
 from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import verilog_text
 
-__all__ = ["DepthChoice", "choose_depth", "scene_target", "synth_scene", "scene_report", "MATRIX",
+__all__ = ["DepthChoice", "choose_depth", "unit_for", "scene_target", "synth_scene", "scene_report", "MATRIX",
            "matrix_scenes", "matrix_unit", "synth_matrix"]
 
 
@@ -71,6 +71,15 @@ def unit_verilog(spec):
     return verilog_text(spec), pipeline(spec).latency
 
 
+def unit_for(spec, fpga, device):
+    """The unit ``spec`` built for ``device`` of the target ``fpga`` (whose
+    DSP shape sets the timed schedule's limbs): its ``target`` that one, and
+    a ``dsp`` that names another family's primitive ``"inferred"``."""
+    if parse_target(spec.target) == (fpga, device):
+        return spec
+    return spec.replace(target=fpga.name(device), dsp=spec.dsp if spec.dsp in (INFERRED, fpga.family) else INFERRED)
+
+
 def scene_target(plan, device=None):
     """The target string (``"<family>-<device>"``) of ``plan``'s scene:
     its ``[hardware] target`` (default: the registry's default target), with
@@ -100,6 +109,13 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
     depth, so the first depth that meets the clock is the cheapest; the search
     stops there) and :func:`choose_depth` picks one.
 
+    The unit is built for the target (its DSP shape; a ``dsp`` of another
+    family's primitive becomes ``"inferred"``) and refused before synthesis
+    when it does not fit the device (:func:`cubispec.hw.cost.unit_fit`). On a
+    target that is not timed the results have resources and no Fmax
+    (``estimate`` says :data:`~cubispec.tools.targets.base.ESTIMATE`), and
+    ``clock_mhz`` is refused.
+
     Returns
     -------
     dict
@@ -108,13 +124,25 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
         ``None``), ``baseline`` (:class:`SynthResult` or ``None``) and
         ``ratio`` (unit median Fmax / baseline median Fmax), ``dsp18_needed``
         (the DSP blocks of its target that its product widths need by the rule of
-        :func:`cubispec.hw.cost.unit_cost`, against the DSP blocks it uses).
+        :func:`cubispec.hw.cost.unit_cost`, against the DSP blocks it uses),
+        ``estimate`` (``None`` on a timed target).
+
+    Raises
+    ------
+    ConfigError
+        A bad option, a unit that does not fit the device, or ``clock_mhz``
+        on a target that is not timed.
     """
     target = scene_target(plan, device) if target is None else target
     fpga, device, package, seeds = check_options(target, device, package, seeds, clock_mhz, target_mhz)
     opts = dict(target=fpga.name(device), device=device, package=package, seeds=seeds, cache_dir=cache_dir,
                 progress=progress, target_mhz=target_mhz)
-    spec = plan.unit if unit is None else unit
+    spec = unit_for(plan.unit if unit is None else unit, fpga, device)
+    if clock_mhz is not None and not fpga.timed:
+        raise ConfigError(f"--clock needs a timed target: {fpga.name(device)} is an {ESTIMATE}")
+    misfit = unit_fit(spec)
+    if misfit is not None:
+        raise ConfigError(misfit)
     tried, choice = {}, None
     if clock_mhz is None:
         depths = [spec.multiplier_stages]
@@ -141,8 +169,8 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
     base = synthesize_baseline(**opts) if baseline else None
     unit = tried[stages]
     return {"unit": unit, "stages": stages, "tried": tried, "choice": choice, "baseline": base,
-            "ratio": unit.fmax_mhz / base.fmax_mhz if base else None,
-            "dsp18_needed": unit_cost(spec.at_depth(stages))["dsp18"]}
+            "ratio": unit.fmax_mhz / base.fmax_mhz if base and fpga.timed else None,
+            "dsp18_needed": unit_cost(spec.at_depth(stages))["dsp18"], "estimate": unit.estimate}
 
 
 def scene_report(out, scene_path):
@@ -157,7 +185,7 @@ def scene_report(out, scene_path):
                   for k, r in out["tried"].items()},
         "baseline": None if b is None else b.as_dict(),
         "fmax_ratio_to_baseline": out["ratio"],
-        "dsp18_needed": out["dsp18_needed"],
+        "dsp18_needed": out["dsp18_needed"], "estimate": out["estimate"],
         "tools": versions(),
     }
 
@@ -194,6 +222,13 @@ def _matrix_row(job):
     plan = plan_scene(path)
     unit = matrix_unit(plan, dsp)
     name = Path(path).stem
+    fpga, device = parse_target(target)
+    misfit = unit_fit(unit_for(unit, fpga, device))
+    if misfit is not None:      # a row that says why, and no numbers
+        return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
+                "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": unit.multiplier_stages, "fmax_mhz": None,
+                "fmax_min": None, "fmax_max": None, "resources": None, "dsp18_needed": None,
+                "latency_cycles": None, "critical_path": None, "misfit": misfit}
     say = _progress if progress is True else progress
     out = synth_scene(plan, target=target, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
                       progress=None if say is None else lambda m: say(f"{name}: {m}"))
@@ -202,7 +237,7 @@ def _matrix_row(job):
             "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
             "fmax_min": u.fmax_min, "fmax_max": u.fmax_max, "resources": u.resources,
             "dsp18_needed": out["dsp18_needed"], "latency_cycles": u.latency_cycles,
-            "critical_path": u.critical_path}
+            "critical_path": u.critical_path, "misfit": None}
 
 
 def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, progress=None, dsp=None):
@@ -239,6 +274,7 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             rows = list(pool.map(_matrix_row, work))
     for row in rows:
-        row["ratio"] = row["fmax_mhz"] / base.fmax_mhz
+        row["ratio"] = None if row["fmax_mhz"] is None else row["fmax_mhz"] / base.fmax_mhz
+    timed = [r for r in rows if r["ratio"] is not None]
     return {"target": target, "baseline": base, "rows": rows,
-            "worst": min(rows, key=lambda r: r["ratio"]) if rows else None}
+            "worst": min(timed, key=lambda r: r["ratio"]) if timed else None}

@@ -1,5 +1,6 @@
 """What every command shares: loading a scene's plan, JSON output, progress counters."""
 
+import argparse
 import os
 import time
 from pathlib import Path
@@ -7,8 +8,9 @@ from pathlib import Path
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import dumps, progress as _progress
 from cubispec.hw.cost import plan_scene
+from cubispec.tools.targets import parse_target
 
-__all__ = ["UsageError", "Counter", "print_json", "plan_of", "output_dir"]
+__all__ = ["UsageError", "Counter", "print_json", "plan_of", "output_dir", "add_target"]
 
 
 class UsageError(ConfigError):
@@ -52,9 +54,27 @@ def print_json(obj):
     print(dumps(obj))
 
 
-def plan_of(path):
-    # A scene with a [budget] gets the cheapest widths that meet it.
-    return plan_scene(path, progress=_progress)
+def plan_of(path, target=None):
+    # A scene with a [budget] gets the cheapest widths that meet it; --target
+    # replaces the scene's hardware.target.
+    return plan_scene(path, progress=_progress, target=target)
+
+
+def _target(text):
+    try:
+        fpga, device = parse_target(text, key="--target")
+    except ConfigError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return fpga.name(device)
+
+
+def add_target(parser, what="the unit"):
+    """Add ``--target FAMILY-DEVICE`` to ``parser``: the FPGA ``what`` is
+    built and measured for, instead of the scene's ``hardware.target``
+    (``cubispec targets`` lists them; a bad one is one line, exit 2)."""
+    parser.add_argument("--target", type=_target, default=None, metavar="FAMILY-DEVICE",
+                        help=f"the FPGA {what} is built for, instead of the scene's hardware.target "
+                             f"(cubispec targets lists them)")
 
 
 def output_dir(path, flag="-o"):

@@ -63,7 +63,8 @@ def scene_text(args, stages=None, chosen=None):
         lines.append("[datapath]")
         lines += [f"{k} = {_toml(v)}" for k, v in dp.items()]
         lines.append("")
-    hw = {"multiplier_stages": stages, "user_bits": args.user_bits or None, "clock_mhz": args.clock}
+    hw = {"multiplier_stages": stages, "user_bits": args.user_bits or None, "clock_mhz": args.clock,
+          "target": args.target}
     hw = {k: v for k, v in hw.items() if v is not None}
     if hw:
         lines.append("[hardware]")

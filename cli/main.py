@@ -8,7 +8,8 @@ cannot meet, with exit status 1.
 import argparse
 import sys
 
-from cubispec.cli import demo, fit, generate, info, prove, report, sim, stability, sweep, synth, verilog, widths
+from cubispec.cli import (demo, fit, generate, info, prove, report, sim, stability, sweep, synth, targets, verilog,
+                          widths)
 from cubispec.cli import eval as eval_
 from cubispec.cli.common import UsageError
 from cubispec.model.errors import ConfigError
@@ -39,7 +40,8 @@ def build_parser():
     ap.add_argument("--version", action=_Version, help="the versions of cubispec and of its tools")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    for module in (fit, info, eval_, verilog, generate, sim, prove, demo, sweep, widths, report, stability, synth):
+    for module in (fit, info, eval_, verilog, generate, sim, prove, demo, sweep, widths, report, stability, synth,
+                   targets):
         module.add_parser(sub)
     return ap
 

@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from cubispec.cli.args import integer, number
-from cubispec.cli.common import output_dir
+from cubispec.cli.common import add_target, output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.output import progress as _progress
 from cubispec.report.cost import fronts_line
@@ -31,6 +31,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser("report", description="Write an HTML and JSON report of the scene: every method's error against its run time, each width set's error against its hardware cost, pictures, the stability study and the paper's claims.", help="HTML + JSON report: every method's error against run time, "
                                              "plots, rendered spheres, stability, the paper's claims")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    add_target(p, "the report's unit is built and synthesised for")
     p.add_argument("-o", "--output", required=True, help="output directory (index.html, its images inside it; report.json)")
     p.add_argument("--deltas", type=_int_list, default=DEFAULT_DELTAS,
                    help="fraction-bit offsets of the extra golden-model rows (default -4,4; a list that starts "
@@ -69,7 +70,7 @@ def cmd_report(args):
         raise ConfigError("cubispec report: --no-synth assumes the scene's clock; give it or --fmax/--synth-json, "
                           "not both")
     output_dir(args.output)
-    p = plan_scene(args.scene, _progress)   # a bad scene stops here, before any output
+    p = plan_scene(args.scene, _progress, target=args.target)   # a bad scene stops here, before any output
     fmax = None
     if args.fmax is not None:
         fmax = {"fmax_mhz": args.fmax, "source": "--fmax"}

@@ -2,7 +2,7 @@
 
 
 from cubispec.cli.args import integer
-from cubispec.cli.common import output_dir
+from cubispec.cli.common import add_target, output_dir
 from cubispec.model.errors import ConfigError
 from cubispec.tools.files import write_atomic
 from cubispec.tools.output import progress as _progress
@@ -18,7 +18,8 @@ def cmd_sweep(args):
     out = output_dir(args.output)
     rows, names = run_sweep(args.scene, args.vary, jobs=args.jobs, scheduler=args.scheduler,
                             progress=None if args.quiet else _progress,
-                            synth_seeds=tuple(range(1, args.synth + 1)) if args.synth else None)
+                            synth_seeds=tuple(range(1, args.synth + 1)) if args.synth else None,
+                            target=args.target)
     files = {"sweep.csv": csv_text(rows, names).encode(),
              "error_vs_width.png": plot_width(rows, names),
              "error_vs_cost.png": plot_cost(rows)}
@@ -41,6 +42,7 @@ def add_parser(subparsers):
     """Add ``sweep`` to the CLI's subparsers; returns the parser (``func`` set)."""
     p = subparsers.add_parser("sweep", description='Evaluate the errors and the hardware cost over a grid of datapath parameters (--vary NAME=VALUES), in parallel, and write a CSV and plots.', help="errors and cost over a grid of datapath parameters (CSV, plots)")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    add_target(p, "every point is costed and synthesised for")
     p.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter and its values: a:b (inclusive), a:b:step or a,b,c; repeat for a grid; "
                         "NAME+NAME=VALUES ties parameters (x2_frac+x3_frac=20:30)")

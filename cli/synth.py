@@ -5,10 +5,11 @@ import json
 import sys
 
 from cubispec.cli.args import integer, number
+from cubispec.cli.common import add_target
 from cubispec.analysis.synthesis import scene_report, synth_scene
 from cubispec.hw.cost import plan_scene
 from cubispec.tools.output import progress as _progress
-from cubispec.tools.targets import TARGETS, default_target
+from cubispec.tools.targets import ESTIMATE, TARGETS, default_target
 from cubispec.tools.targets.flow import SynthError, path_text, resources_text
 
 __all__ = ["add_parser"]
@@ -33,6 +34,7 @@ def add_parser(subparsers):
     d = default_target()
     p = subparsers.add_parser("synth", description="Synthesise, place and route the scene's unit on its FPGA target (hardware.target) with Yosys and nextpnr (cached), beside a bare 18x18 multiplier in the same run: Fmax, resources, latency; --clock picks the cheapest depth that meets a clock.", help="synthesise, place and route the unit on its FPGA (Fmax, cost)")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    add_target(p, "the unit is synthesised on")
     p.add_argument("--device", type=_choice_of("--device", _all("devices")), default=None,
                    help=f"the target's device (default: the scene's hardware.target, {d.name()} -> {d.default_device})")
     p.add_argument("--package", type=_choice_of("--package", _all("packages")), default=None,
@@ -47,7 +49,7 @@ def add_parser(subparsers):
 
 def cmd_synth(args):
     """``cubispec synth``: returns the exit status (1 when a tool fails or the clock is not met)."""
-    p = plan_scene(args.scene, _progress)     # progress: a metric that is n/a is said once
+    p = plan_scene(args.scene, _progress, target=args.target)   # progress: a metric that is n/a is said once
     try:
         out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,
                           seeds=tuple(range(1, args.seeds + 1)), progress=_progress)
@@ -59,22 +61,45 @@ def cmd_synth(args):
         print(json.dumps(scene_report(out, args.scene), indent=2))
         return _clock_status(u)
     fpga = u.fpga
+    if not fpga.timed:
+        return _estimate_text(args, out, fpga)
     print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']}, "
           f"seeds {', '.join(map(str, u.seeds))}")
     if out["choice"] is not None:
         print(f"depth: {out['choice'].reason} (tried "
               + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
     print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
-          f"18x18 DSP block(s) by the tiling rule of docs/sweeps.md")
+          f"{_shape(fpga)} DSP block(s) by the tiling rule of docs/sweeps.md")
     print(f"Fmax:      {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
           f"clock {u.clock_mhz:g} MHz {'met' if u.clock_met else 'NOT met'}")
     print(f"latency:   {u.latency_cycles} cycles = {u.latency_ns:.1f} ns; throughput "
           f"{u.throughput / 1e6:.1f} M results/s (II = 1)")
     if b is not None:
-        print(f"baseline:  bare 18x18 multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
+        w = fpga.dsp.signed_limb_bits
+        print(f"baseline:  bare {w}x{w} multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
               f"{b.fmax_max:.1f}); unit / baseline = {out['ratio']:.3f}")
     print(f"critical:  {path_text(u.critical_path, fpga)}")
+    if getattr(fpga, "note", None):
+        print(f"note:      {fpga.note}")
     return _clock_status(u)
+
+
+def _shape(fpga):
+    return f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits}"
+
+
+def _estimate_text(args, out, fpga):
+    """The text of a target that is not timed: resources, and no Fmax."""
+    u, b = out["unit"], out["baseline"]
+    print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']} "
+          f"({ESTIMATE}: synthesis only, no Fmax)")
+    print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
+          f"{_shape(fpga)} DSP block(s) by the tiling rule of docs/sweeps.md")
+    print(f"latency:   {u.latency_cycles} cycles")
+    if b is not None:
+        print(f"baseline:  bare {fpga.dsp.signed_limb_bits}x{fpga.dsp.signed_limb_bits} multiplier: "
+              f"{resources_text(b.resources, fpga)}")
+    return 0
 
 
 def _clock_status(u):

@@ -6,7 +6,7 @@ import sys
 
 from cubispec.analysis.synthesis import synth_scene
 from cubispec.cli.args import integer, number
-from cubispec.cli.common import output_dir, plan_of
+from cubispec.cli.common import add_target, output_dir, plan_of
 from cubispec.hw.testbench import check_vectors, testbench_files
 from cubispec.hw.verilog import check_name, check_ports, emit
 from cubispec.model.errors import ConfigError
@@ -51,6 +51,7 @@ def add_unit_options(p):
                                        "exit 1 if none does (the fastest is written)")
     p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3,
                    help="with --clock: placement seeds per depth (default 3; Fmax is their median)")
+    add_target(p)
 
 
 def depth_for_clock(p, clock, seeds):
@@ -75,7 +76,7 @@ def cmd_verilog(args):
     if args.vectors is not None and not args.testbench:
         raise ConfigError("cubispec verilog: --vectors needs --testbench")
     output_dir(args.output)
-    p = plan_of(args.scene)
+    p = plan_of(args.scene, getattr(args, "target", None))
     spec, choice = p.unit, None
     if args.clock is not None:
         spec, choice = depth_for_clock(p, args.clock, args.seeds)

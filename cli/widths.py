@@ -4,7 +4,8 @@ import math
 
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.widths import choose, formats_of
-from cubispec.hw.cost import COST_ORDER
+from cubispec.cli.common import add_target
+from cubispec.hw.cost import COST_ORDER, retarget
 from cubispec.model.scene import load_scene
 from cubispec.tools.output import dumps
 
@@ -70,6 +71,8 @@ def cmd_widths(args):
     """``cubispec widths``: exit status 0, or ConfigError (exit 2) for a bad
     or infeasible budget."""
     scene = load_scene(args.scene)
+    if args.target is not None:
+        scene = retarget(scene, args.target, None if args.quiet else _progress)
     choice = choose(scene, progress=None if args.quiet else _progress)
     if args.json:
         print(dumps(choice.as_dict()))
@@ -82,6 +85,7 @@ def add_parser(subparsers):
     """Add ``widths`` to the CLI's subparsers; returns the parser (``func`` set)."""
     p = subparsers.add_parser("widths", description="Search the cheapest widths and structure that meet the scene's [budget] on every input code of every material, and show that dropping any one bit breaks it.", help="the cheapest widths and structure that meet the scene's [budget]")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
+    add_target(p, "the widths are chosen for (only units that fit it)")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_widths)

@@ -31,6 +31,8 @@ digits in adders, and its tiling in the others, where synthesis decides;
 ``const_multipliers`` says how many there are.
 """
 
+from dataclasses import replace
+
 from cubispec.model.errors import ConfigError
 from cubispec.model.scene import Scene, SceneError, announce_undefined, load_scene, plan
 from cubispec.model.widths import search
@@ -40,7 +42,7 @@ from cubispec.hw.pipeline import pipeline
 from cubispec.hw.schedule import dsp_shape
 
 
-__all__ = ["unit_cost", "cost_key", "search_cost", "plan_scene", "COST_ORDER"]
+__all__ = ["unit_cost", "cost_key", "search_cost", "unit_fit", "retarget", "plan_scene", "COST_ORDER"]
 
 #: The order costs are compared in by the width search: fewer DSP blocks
 #: first, then fewer register bits, then fewer ROM bits.
@@ -76,28 +78,88 @@ def cost_key(facts):
     return tuple(facts[k] for k in COST_ORDER)
 
 
+def unit_fit(spec, facts=None):
+    """Why the unit ``spec`` does not fit its target's device, in one line, or
+    ``None`` when it does: the one fit rule (:func:`plan_scene` refuses such a
+    unit, :func:`search_cost` ranks it after every unit that fits).
+
+    What is known before synthesis is checked against the device's
+    :class:`~cubispec.tools.targets.base.Capacity`: DSP blocks by the cost
+    rule's tiling (``dsp18``; not on a device without DSP blocks, whose
+    multipliers are fabric), pipeline flip-flops (``register_bits``) and the
+    ROM's bits against all of the device's block RAM (``rom_bits``). LUTs
+    are only known after synthesis: the flow compares them then.
+    ``facts``: :func:`unit_cost` of ``spec``, when known.
+    """
+    target, device = parse_target(spec.target)
+    cap = target.capacity[device]
+    facts = unit_cost(spec) if facts is None else facts
+    where = target.name(device)
+    if cap.dsp and facts["dsp18"] > cap.dsp:
+        hint = "fewer materials" if facts["structure"] == "shifted" else 'structure = "shifted" or fewer materials'
+        return f"{facts['dsp18']} {target.labels['dsp']} against {cap.dsp} on {where}; try {hint}"
+    if facts["register_bits"] > cap.ff:
+        return (f"{facts['register_bits']} flip-flops against {cap.ff} on {where}; try a smaller "
+                f"multiplier_stages or narrower widths")
+    if facts["rom_bits"] > cap.bram * cap.bram_bits:
+        return (f"{facts['rom_bits']} ROM bits against {cap.bram} {target.labels['bram']} of {cap.bram_bits} bits "
+                f"on {where}; try fewer materials")
+    return None
+
+
 def search_cost(plan):
-    """``(key, facts)`` of ``plan``'s unit: the cost the width search minimises."""
+    """``(key, facts)`` of ``plan``'s unit: the cost the width search minimises.
+    A unit that does not fit its target (:func:`unit_fit`) keys after every
+    unit that does (its key is led by an infinity), so that the search
+    chooses one that fits wherever one meets the budget."""
     facts = unit_cost(plan.unit)
-    return cost_key(facts), facts
+    key = cost_key(facts)
+    return ((float("inf"), *key) if unit_fit(plan.unit, facts) else key), facts
 
 
-def plan_scene(scene, progress=None):
+def retarget(scene, target, progress=None):
+    """``scene`` (a :class:`~cubispec.model.scene.Scene`) built for
+    ``target`` (a command's ``--target``, ``"<family>-<device>"``) instead
+    of its ``hardware.target``; a ``hardware.dsp`` naming another family's
+    primitive becomes ``"inferred"``, which ``progress`` is told.
+
+    Raises
+    ------
+    ConfigError
+        ``--target must be one of ...``: a target no family has.
+    """
+    fpga, device = parse_target(target, key="--target")
+    hw = {**scene.hardware, "target": fpga.name(device)}
+    if hw["dsp"] not in (INFERRED, fpga.family):
+        if progress is not None:
+            progress(f"hardware.dsp = {hw['dsp']!r} is another family's primitive: on {fpga.name(device)} "
+                     f"the unit's products are {INFERRED!r}")
+        hw["dsp"] = INFERRED
+    return replace(scene, hardware=hw)
+
+
+def plan_scene(scene, progress=None, target=None):
     """The :class:`~cubispec.model.scene.Plan` of ``scene`` (a
     :class:`~cubispec.model.scene.Scene`, or the path of a scene file): its
     own widths or, with a ``[budget]``, the cheapest widths and structure by
-    this circuit's cost (:func:`search_cost`) that meet it.
+    this circuit's cost (:func:`search_cost`) that meet it, on the scene's
+    ``hardware.target`` or on ``target`` (a command's ``--target``: it
+    replaces the scene's; a scene's ``hardware.dsp`` that names another
+    family's primitive becomes ``"inferred"`` there, and ``progress`` says so).
 
     Raises
     ------
     ConfigError
         A bad scene (a ``hardware.dsp`` that no target provides, a
         ``hardware.target`` that no family has, or the primitive of another
-        family than the target's, included),
+        family than the target's, included), a bad ``target``, a unit that
+        does not fit the device the scene or ``target`` names (:func:`unit_fit`),
         or a budget no widths meet (one line naming why).
     """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    if target is not None:
+        scene = retarget(scene, target, progress)
     dsp = scene.hardware["dsp"]
     if dsp not in dsp_modes():
         raise SceneError(f"{scene.path}: hardware.dsp: must be one of {', '.join(map(repr, dsp_modes()))}, "
@@ -110,5 +172,14 @@ def plan_scene(scene, progress=None):
         raise SceneError(f"{scene.path}: hardware.dsp: {dsp!r} is the primitive of another family than "
                          f"hardware.target's {target.title}; must be {INFERRED!r} or {target.family!r}")
     if scene.budget:
-        return announce_undefined(search(scene, search_cost, progress=progress).plan, progress)
-    return plan(scene, progress=progress)
+        p = announce_undefined(search(scene, search_cost, progress=progress).plan, progress)
+    else:
+        p = plan(scene, progress=progress)
+    # A scene that names its device is checked here, before any command uses
+    # it; one built for the default target is checked by the commands that
+    # synthesise it (analysis/synthesis.py), sparing every other command the
+    # pipeline that the check builds (1.5 s on scenes/large-n.toml).
+    misfit = None if scene.hardware["target"] is None else unit_fit(p.unit)
+    if misfit is not None:
+        raise SceneError(f"{scene.path}: {misfit}")
+    return p

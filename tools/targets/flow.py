@@ -454,6 +454,19 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     return ydata, netlist_path, False
 
 
+def _check_logic(fpga, device, wrapped, label):
+    """A :class:`ConfigError` when the synthesised design needs more LUTs
+    (those of its carry cells included, :attr:`Target.carry_luts`) than the
+    device has: the fit check's part that only synthesis knows, made before
+    place and route (``hw/cost.py`` checks DSPs, flip-flops and ROM bits before
+    synthesis)."""
+    cap = fpga.capacity[device]
+    luts = wrapped["lut"] + fpga.carry_luts * wrapped["carry"]
+    if luts > cap.lut:
+        raise ConfigError(f"{label}: {luts} {fpga.labels['lut']} (with its {fpga.labels['carry']} cells) against "
+                          f"{cap.lut} on {fpga.name(device)}; try fewer materials or narrower widths")
+
+
 def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None, label=None, cached_only=False,
                    clock="clk"):
     """The resources (:func:`~cubispec.tools.targets.base.resource_record`) of
@@ -541,6 +554,7 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
         if step is None:
             return None
         ydata, netlist_path, all_cached = step
+        _check_logic(fpga, device, fpga.normalise(_native(ydata["wrapped"])), label)
         if not fpga.timed:
             # No open place and route: the result ends at synthesis.
             wrapped = ydata["wrapped"]

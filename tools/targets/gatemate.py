@@ -33,10 +33,11 @@ DEVICES = ("CCGM1A1",)
 PACKAGES = ("FBGA324",)
 
 
-#: The GateMate A1 data sheet (DS1001): 20480 CPEs, each a LUT tree of up to
-#: eight inputs and one flip-flop... counted here as one LUT and one flip-flop
-#: each (nextpnr's CPE count), no DSP blocks, 32 block RAMs of 40 kbit
-#: (CC_BRAM_40K, or two 20-kbit halves).
+#: The GateMate A1 data sheet (DS1001): 20480 CPEs, no DSP blocks, 32 block
+#: RAMs of 40 kbit (CC_BRAM_40K, or two 20-kbit halves). nextpnr's
+#: utilization agrees: 20480 CPE_COMP, 40960 CPE_FF (two per CPE) and 40960
+#: CPE_LT (the two halves of each CPE's LUT tree). LUTs are counted as CPEs,
+#: the conservative count (a CPE holds up to two of Yosys' LUT cells).
 CAPACITY = {"CCGM1A1": Capacity(lut=20480, ff=40960, dsp=0, bram=32, bram_bits=40960)}
 
 

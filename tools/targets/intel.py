@@ -57,7 +57,8 @@ class Intel(Estimate):
                   "multipliers (18 x 18 halves of a DSP block), M10K block RAMs")
 
     def synth_commands(self, top, netlist=None, device=None):
-        return [f"synth_intel_alm -family cyclonev -top {top}" + (f" -json {netlist}" if netlist else "")]
+        # synth_intel_alm has no -json of its own.
+        return [f"synth_intel_alm -family cyclonev -top {top}", *([f"write_json {netlist}"] if netlist else [])]
 
     def native_cells(self, cells_by_type):
         return count_cells(cells_by_type, CELLS)
