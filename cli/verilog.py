@@ -41,7 +41,7 @@ def add_unit_options(p):
                         "(AXI4-Stream: aclk aresetn s_axis_* m_axis_*); default native")
     p.add_argument("--testbench", action="store_true",
                    help="also write testbench.v (self-checking, Icarus and Verilator), vectors.hex and "
-                        "NAME_inst.v (an instantiation template)")
+                        "NAME.veo (an instantiation template to paste, not a source)")
     p.add_argument("--vectors", type=integer("--vectors", 1), default=None, metavar="N",
                    help="with --testbench: N random vectors instead of every input code of every material "
                         "(a testbench holds at most 4,194,304)")

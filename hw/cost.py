@@ -158,8 +158,9 @@ def plan_scene(scene, progress=None, target=None):
     """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    said = []
     if target is not None:
-        scene = retarget(scene, target, progress)
+        scene = retarget(scene, target, said.append)
     dsp = scene.hardware["dsp"]
     if dsp not in dsp_modes():
         raise SceneError(f"{scene.path}: hardware.dsp: must be one of {', '.join(map(repr, dsp_modes()))}, "
@@ -182,4 +183,6 @@ def plan_scene(scene, progress=None, target=None):
     misfit = None if scene.hardware["target"] is None else unit_fit(p.unit)
     if misfit is not None:
         raise SceneError(f"{scene.path}: {misfit}")
+    for line in said if progress is not None else ():   # after the refusals: a refusal is one line alone
+        progress(line)
     return p

@@ -15,8 +15,11 @@ instantiation template.
     one line per vector, hex: the expected output code in the low bits, then
     the input code, then the material (more than one material). The
     expected codes are the golden model's (:func:`cubispec.model.golden.output_codes`).
-``NAME_inst.v``
-    the module's instantiation, every port named and commented.
+``NAME.veo``
+    the module's instantiation, every port named and commented: a text to
+    paste, not a source file (it is no module), so it has the extension
+    Vivado gives its Verilog instantiation templates, which no tool or
+    ``*.v`` glob takes for a source.
 
 Vector ``k`` carries the user bits ``(k * 0x9E3779B97F4A7C15) >> (64 -
 user_bits)`` (the top bits of a 64-bit product: neighbours differ in every
@@ -44,8 +47,10 @@ MAX_VECTORS = 1 << 22
 
 
 def template_name(name=TOP):
-    """The file name of the instantiation template of module ``name``."""
-    return f"{name}_inst.v"
+    """The file name of the instantiation template of module ``name``: not
+    ``.v``, since it is no compilable source (``iverilog *.v`` in an output
+    directory must not read it)."""
+    return f"{name}.veo"
 
 
 def check_vectors(spec, vectors):
@@ -245,7 +250,7 @@ endmodule
 
 def testbench_files(spec, name=TOP, ports="native", vectors=None, seed=1):
     """``{file name: text}``: ``testbench.v``, ``vectors.hex`` and
-    ``NAME_inst.v`` for the unit ``spec`` written as module ``name`` with
+    ``NAME.veo`` for the unit ``spec`` written as module ``name`` with
     the port style ``ports``.
 
     Parameters

@@ -503,3 +503,36 @@ def doc_coef_formats(cubics, frac_bits, mode, structure, xf):
         codes = [doc_round(v[n], frac_bits, mode) for v in values]
         out[n] = (doc_signed_int_bits(min(codes) - 2, max(codes) + 2, frac_bits), frac_bits)
     return out
+
+
+# The small representative unit each FPGA family's test synthesises (one
+# material, 8-bit input, one seed): seconds per family, cold
+# (tests/tools/test_target_*.py).
+TINY_SYNTH_SCENE = """
+[datapath]
+input_bits = 8
+output_bits = 8
+x2_frac = 8
+x3_frac = 8
+coef_frac = 6
+product_frac = 8
+
+[hardware]
+multiplier_stages = 1
+clock_mhz = 50
+
+[[material]]
+name = "dull"
+n = 5
+"""
+
+
+def tiny_synth(target, cache_dir, baseline=False):
+    """:func:`cubispec.analysis.synthesis.synth_scene` of :data:`TINY_SYNTH_SCENE`
+    on ``target`` (one seed, cache ``cache_dir``), and the unit's pipeline."""
+    from cubispec.analysis.synthesis import synth_scene
+    from cubispec.hw.cost import plan_scene
+    from cubispec.hw.pipeline import pipeline
+    from cubispec.model.scene import parse_scene
+    p = plan_scene(parse_scene(TINY_SYNTH_SCENE, "tiny.toml"), target=target)
+    return synth_scene(p, seeds=(1,), cache_dir=cache_dir, baseline=baseline), pipeline(p.unit)

@@ -53,7 +53,7 @@ def test_verilog_name_ports_testbench(cli, tmp_path):
     res = cli("verilog", scene, "-o", out, "--name", "shade", "--ports", "axis", "--testbench")
     assert res.returncode == 0, res.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["shade.json", "shade.v", "shade_inst.v", "testbench.v", "vectors.hex"]
+    assert names == ["shade.json", "shade.v", "shade.veo", "testbench.v", "vectors.hex"]
     data = json.loads((out / "shade.json").read_text())
     assert data["top"] == "shade" and data["port_style"] == "axis" and data["user_bits"] == 4
     assert "m_axis_tuser" in data["ports"] and "module shade(aclk, aresetn," in (out / "shade.v").read_text()
@@ -98,7 +98,7 @@ def test_verilog_with_ecp5_primitives_and_their_model(cli, tmp_path):
     res = cli("verilog", scene, "-o", out, "--testbench")
     assert res.returncode == 0, res.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["MULT18X18D_sim.v", "specular.json", "specular.v", "specular_inst.v", "testbench.v",
+    assert names == ["MULT18X18D_sim.v", "specular.json", "specular.v", "specular.veo", "testbench.v",
                      "vectors.hex"]
     assert "iverilog -g2012 -o tb testbench.v specular.v MULT18X18D_sim.v" in (out / "testbench.v").read_text()
     assert "MULT18X18D #(" in (out / "specular.v").read_text()
@@ -107,6 +107,12 @@ def test_verilog_with_ecp5_primitives_and_their_model(cli, tmp_path):
     assert alone.returncode != 0 and "MULT18X18D" in alone.stdout + alone.stderr
     build = subprocess.run([shutil.which("iverilog"), "-g2012", "-o", "tb", "testbench.v", "specular.v",
                             "MULT18X18D_sim.v"], cwd=out, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr
+    # Every *.v of the directory is a source: the instantiation template is not one of them (issue 25).
+    every = sorted(p.name for p in out.glob("*.v"))
+    assert "specular.veo" not in every and len(every) == 3
+    build = subprocess.run([shutil.which("iverilog"), "-g2012", "-o", "tb", *every], cwd=out, capture_output=True,
+                           text=True)
     assert build.returncode == 0, build.stderr
     run = subprocess.run(["vvp", "-n", "tb"], cwd=out, capture_output=True, text=True)
     assert run.returncode == 0 and "PASS 1024 vectors" in run.stdout, run.stdout + run.stderr
@@ -149,7 +155,7 @@ def test_generate_without_a_scene_file(cli, tmp_path):
               "-o", out)
     assert res.returncode == 0, res.stderr
     assert "chosen for the budget: structure = " in res.stdout
-    assert sorted(p.name for p in out.iterdir()) == ["scene.toml", "shade.json", "shade.v", "shade_inst.v",
+    assert sorted(p.name for p in out.iterdir()) == ["scene.toml", "shade.json", "shade.v", "shade.veo",
                                                      "summary.md", "testbench.v", "vectors.hex"]
     scene = load_scene(out / "scene.toml")
     assert [m.n for m in scene.materials] == [5, 45, 200] and str(scene.budget["total_abs"]) == "fit + 4 ulp"

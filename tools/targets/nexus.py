@@ -124,7 +124,9 @@ class Nexus(Target):
 
     def cell_kind(self, step):
         cell, fp, tp = step["from"]["cell"], step["from"]["port"], step["to"]["port"]
-        if "MULT" in cell or "PREADD" in cell or "REG18" in cell or "_DSP" in cell:
+        # A DSP macro is placed as sub-cells named ".../MULT9_CORE_...",
+        # ".../REG18_CORE_..."; a LUT named after a net into it is no DSP step.
+        if re.search(r"/(MULT\d+|PREADD\d+|REG18|ACC54|MULT18X36|MULT36)_CORE", cell):
             return "MULT18X18"
         if "CCU2" in cell or fp in ("CIN", "FCI") or tp in ("COUT", "FCO"):
             return "CCU2"

@@ -1,0 +1,64 @@
+"""The iCE40 target (``tools/targets/ice40.py``): its devices and packages, capacity, the
+``-noflatten`` synthesis (with ``-dsp`` only where the device has SB_MAC16 blocks), and one
+small unit through Yosys and nextpnr-ice40 end to end (one seed, cold: about 5 s)."""
+
+import pytest
+
+from cubispec.tools.targets import parse_target
+from cubispec.tools.targets.ice40 import TARGET as ICE40
+
+from tests.util import tiny_synth
+
+
+def test_devices_packages_and_capacity():
+    assert parse_target("ice40-up5k") == (ICE40, "up5k") and parse_target("iCE40-HX8K") == (ICE40, "hx8k")
+    assert ICE40.default_package_of("up5k") == "sg48" and ICE40.default_package_of("hx8k") == "ct256"
+    # The data sheets' counts, as nextpnr-ice40's utilization reports them (ICESTORM_LC, _DSP, _RAM).
+    up5k, hx8k = ICE40.capacity["up5k"], ICE40.capacity["hx8k"]
+    assert (up5k.lut, up5k.ff, up5k.dsp, up5k.bram, up5k.bram_bits) == (5280, 5280, 8, 30, 4096)
+    assert (hx8k.lut, hx8k.dsp, hx8k.bram) == (7680, 0, 32)
+    assert ICE40.dsp.a_bits == ICE40.dsp.b_bits == 16 and not ICE40.dsp.signed    # SB_MAC16: either signedness
+    assert ICE40.timed and not ICE40.dsp_timed and ICE40.cell_models == ("ice40/cells_sim.v",)
+
+
+def test_synthesis_keeps_the_hierarchy_and_maps_dsp_only_where_there_is_one():
+    up5k = ICE40.synth_commands("t", netlist="n.json", device="up5k")
+    hx8k = ICE40.synth_commands("t", device="hx8k")
+    assert up5k == ["synth_ice40 -noflatten -dsp -top t -json n.json"]
+    assert hx8k == ["synth_ice40 -noflatten -top t"]
+    assert ICE40.synth_fields("up5k") != ICE40.synth_fields("hx8k")    # two Yosys cache entries
+    assert ICE40.pnr_args("up5k", "sg48", ()) == ["--up5k", "--package", "sg48"]
+
+
+def test_native_counts_and_record():
+    native = ICE40.native_cells({"SB_LUT4": 7, "SB_CARRY": 3, "SB_DFFE": 4, "SB_DFFESR": 2, "SB_MAC16": 1,
+                                 "SB_RAM40_4K": 2, "SB_GB": 1})
+    rec = ICE40.normalise(native)
+    assert (rec["lut"], rec["carry"], rec["ff"], rec["dsp"], rec["bram"]) == (7, 3, 6, 1, 2)
+    assert native["other"] == {"SB_GB": 1}
+
+
+@pytest.mark.parametrize("step, kind", [
+    ({"type": "logic", "from": {"cell": "x_SB_MAC16_O_DSP", "port": "A_3"}, "to": {"cell": "c", "port": "O_9"}},
+     "SB_MAC16"),
+    ({"type": "logic", "from": {"cell": "s_SB_LUT4_O_LC", "port": "CIN"}, "to": {"cell": "c", "port": "COUT"}},
+     "SB_CARRY"),
+    ({"type": "logic", "from": {"cell": "s_SB_LUT4_O_LC", "port": "I1"}, "to": {"cell": "c", "port": "O"}},
+     "SB_LUT4"),
+])
+def test_cell_kinds(step, kind):
+    assert ICE40.cell_kind(step) == kind
+
+
+def test_a_small_unit_places_routes_and_times(tmp_path):
+    out, unit = tiny_synth("ice40-up5k", tmp_path)
+    u = out["unit"]
+    r = u.resources
+    assert u.target == "ice40-up5k" and u.package == "sg48" and u.timed and u.estimate is None
+    # x*x and x2*x of the 8-bit input: at most one SB_MAC16 each, none in LUTs beyond the adders
+    assert 1 <= r["dsp"] <= len(unit.multipliers) and r["native"]["mac16"] == r["dsp"]
+    # SB_MAC16 may take pipeline registers into itself: fewer fabric flip-flops, never more than the pipeline
+    assert 0 < r["ff"] <= unit.register_bits + 8 and r["lut"] > 0
+    assert 10 < u.fmax_mhz < 300 and u.critical_path["segments"]
+    assert u.utilization["ICESTORM_DSP"]["available"] == ICE40.capacity["up5k"].dsp
+    assert u.utilization["ICESTORM_LC"]["available"] == ICE40.capacity["up5k"].lut

@@ -1,0 +1,65 @@
+"""The Nexus target (``tools/targets/nexus.py``): the PDC with the clock on a PCLK pin, the
+safe ``synth_nexus -noccu2`` (Yosys issue 4081), the counts in 18 x 18 blocks, and one small
+unit through Yosys and nextpnr-nexus end to end (one seed, cold: about 20 s)."""
+
+import re
+
+import pytest
+
+from cubispec.model.errors import ConfigError
+from cubispec.tools.targets import parse_target
+from cubispec.tools.targets.nexus import CLOCK_PIN, DOUT_PINS, TARGET as NEXUS
+
+from tests.util import tiny_synth
+
+
+def test_device_and_capacity():
+    assert parse_target("nexus-lifcl-40") == (NEXUS, "LIFCL-40")
+    cap = NEXUS.capacity["LIFCL-40"]
+    # nextpnr-nexus' utilization: OXIDE_COMB / OXIDE_FF 32256, MULT18_CORE 56, OXIDE_EBR 84
+    assert (cap.lut, cap.ff, cap.dsp, cap.bram) == (32256, 32256, 56, 84)
+    assert NEXUS.dsp.a_bits == NEXUS.dsp.b_bits == 18 and NEXUS.dsp.signed
+
+
+def test_the_safe_synthesis_and_its_note():
+    assert NEXUS.synth_commands("t", netlist="n.json") == ["synth_nexus -noccu2 -top t -json n.json"]
+    assert "-noccu2" in NEXUS.note and "4081" in NEXUS.note
+
+
+def test_the_pdc_puts_the_clock_on_pclk_and_every_pin_once():
+    files = NEXUS.constraints("LIFCL-40", "BG400", 9)
+    (name, text), = files.items()
+    sites = re.findall(r"^ldc_set_location -site \{(\w+)\} \[get_ports \{?([\w\[\]]+)\}?\]$", text, re.M)
+    assert len(sites) == 2 + 9 and dict((p, s) for s, p in sites)["clk"] == CLOCK_PIN == "E12"
+    assert len({s for s, _ in sites}) == len(sites)
+    assert [p for _, p in sites[2:]] == [f"dout[{i}]" for i in range(9)]
+    assert NEXUS.pnr_args("LIFCL-40", "BG400", (name,)) == ["--device", "LIFCL-40-9BG400C", "--pdc", name]
+    with pytest.raises(ConfigError, match=f"needs {len(DOUT_PINS) + 1} output pins"):
+        NEXUS.constraints("LIFCL-40", "BG400", len(DOUT_PINS) + 1)
+
+
+def test_blocks_are_counted_in_18x18():
+    native = NEXUS.native_cells({"MULT18X18": 2, "MULT9X9": 3, "LUT4": 5, "WIDEFN9": 1, "FD1P3IX": 4,
+                                 "FD1P3DX": 1, "IB": 3})
+    rec = NEXUS.normalise(native)
+    assert (rec["dsp"], rec["lut"], rec["ff"], rec["carry"]) == (2 + 2, 5 + 2, 5, 0)
+
+
+@pytest.mark.parametrize("cell, kind", [("u.p_MULT18X18_Z/MULT9_CORE_x0_z2", "MULT18X18"),
+                                        ("u.p_MULT18X18_Z/REG18_CORE_x2_z1", "MULT18X18"),
+                                        ("u.x_MULT18X18_A_LUT4_Z", "LUT4")])
+def test_cell_kinds(cell, kind):
+    step = {"type": "logic", "from": {"cell": cell, "port": "A0"}, "to": {"cell": cell, "port": "Z"}}
+    assert NEXUS.cell_kind(step) == kind
+
+
+def test_a_small_unit_places_routes_and_times(tmp_path):
+    out, unit = tiny_synth("nexus-LIFCL-40", tmp_path)
+    u = out["unit"]
+    r = u.resources
+    assert u.target == "nexus-LIFCL-40" and u.timed
+    assert r["carry"] == 0                      # -noccu2: no CCU2 at all
+    assert 1 <= r["dsp"] <= len(unit.multipliers)
+    assert 0 < r["ff"] <= unit.register_bits + 8
+    assert 30 < u.fmax_mhz < 400 and u.critical_path["segments"]
+    assert u.utilization["MULT18_CORE"]["available"] == NEXUS.capacity["LIFCL-40"].dsp
