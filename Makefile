@@ -70,9 +70,11 @@ bench-formal: setup
 # The unit's Fmax on every scene of the matrix (scenes/default.toml and
 # scenes/matrix/), every timed unit with MULT18X18D primitives (--dsp ecp5),
 # against the bare multiplier, two workers, cached (about 15 minutes cold);
-# exit 1 when a scene is below 0.95x.
+# exit 1 when a scene is below 0.95x. TARGET=FAMILY-DEVICE measures another target
+# (`cubispec targets` lists them; another family's --dsp becomes inferred).
+TARGET ?=
 bench-synth: setup
-	$(PY) benchmarks/bench_synth.py --jobs 2 --dsp ecp5
+	$(PY) benchmarks/bench_synth.py --jobs 2 --dsp ecp5 $(if $(TARGET),--target $(TARGET))
 
 # The report's run-time fronts, three runs in a row per scene: the same or not,
 # and how near each run came to changing one (minutes).

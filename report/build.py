@@ -318,11 +318,13 @@ def _hardware(plan, fmax=None):
     clock = float(plan.scene.hardware["clock_mhz"])
     source = ("assumed from the scene's hardware.clock_mhz, not measured: no synthesis of this unit was run "
               "or found cached (cubispec report without --no-synth, or cubispec synth SCENE, measures it)")
-    if fmax is not None:
+    if fmax is not None and fmax["fmax_mhz"] is not None:
         clock, source = float(fmax["fmax_mhz"]), fmax["source"]
+    elif fmax is not None:
+        source = f"assumed from the scene's hardware.clock_mhz; the resources: {fmax['source']}"
     period = 1.0 / (clock * 1e6)
     return {"target": _scene_target(plan), "latency_cycles": st.latency, "clock_mhz": clock,
-            "clock_source": source, "assumed": fmax is None,
+            "clock_source": source, "assumed": fmax is None or fmax["fmax_mhz"] is None,
             "resources": None if fmax is None else fmax.get("resources"),
             "dsp18_needed": None if fmax is None else fmax.get("dsp18_needed"),
             "multiplier_stages": plan.multiplier_stages, "register_bits": st.register_bits,
@@ -350,6 +352,10 @@ def _unit_synthesis(plan, cached_only, progress=None):
         return None
     how = "cached result" if res.cached else "synthesised now"
     fpga = res.fpga
+    if not res.timed:       # resources alone: the clock stays the scene's
+        return {"fmax_mhz": None, "source": f"{res.estimate} ({how}: {fpga.title}-{res.device}, synthesis alone)",
+                "seeds": [], "resources": dict(res.resources), "dsp18_needed": unit_cost(plan.unit)["dsp18"],
+                "fmax_min_mhz": None, "fmax_max_mhz": None}
     return {"fmax_mhz": res.fmax_mhz, "source": f"measured Fmax ({how}: {type(fpga).__module__}, "
                                                 f"{fpga.title}-{res.device} {res.package}, median of seeds "
                                                 f"{', '.join(map(str, res.seeds))})",

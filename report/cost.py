@@ -101,7 +101,8 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
         points.append({
             "id": rid, "label": label, "structure": p.cfg.structure, "error": max(errors),
             "dsp": facts["dsp18"] if res is None else res["dsp"],
-            "dsp_source": ("18x18 blocks the product widths need (tiling rule, not synthesised)" if res is None
+            "dsp_source": (f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits} blocks the product widths need (tiling rule, "
+                           f"not synthesised)" if res is None
                            else f"{fpga.labels['dsp']} after Yosys {fpga.synth_pass}"),
             "logic": None if res is None else fpga.logic_cells(res), "resources": res,
             "latency": facts["latency"], "register_bits": facts["register_bits"],
@@ -111,7 +112,9 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
         front, _ = pareto_front([(pt["id"], None if pt[axis] is None else (pt[axis],) * 3, pt["error"])
                                  for pt in points])
         fronts[axis] = front
-    return {"target": target, "error": "worst whole-range max abs error over the materials", "points": points,
+    return {"target": target, "axes": [list(a) for a in axes(fpga)],
+            "dsp_shape": f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits}",
+            "error": "worst whole-range max abs error over the materials", "points": points,
             "fronts": fronts, "measured": all(pt["resources"] is not None for pt in points)}
 
 

@@ -283,7 +283,8 @@ def _resources_html(hw):
     fpga, _ = parse_target(hw.get("target"), key="target")
     return (f"<p>Resources (Yosys {fpga.synth_pass} of the unit alone, from the same synthesis): "
             + ", ".join(f"{fpga.labels[key]} {res.get(key, 0)}" for key in RESOURCE_KEYS) + "."
-            + (f" Its product widths need {need} 18x18 DSP block(s) by the tiling rule of docs/sweeps.md."
+            + (f" Its product widths need {need} {fpga.dsp.a_bits}x{fpga.dsp.b_bits} DSP block(s) by the tiling "
+               f"rule of docs/sweeps.md."
                if need is not None else "") + "</p>")
 
 
@@ -292,7 +293,8 @@ def _cost_html(cost, images):
     fpga, _ = parse_target(cost.get("target"), key="target")
     how = (f"resources from Yosys {fpga.synth_pass} of each unit alone (seed-independent; only the scene's unit "
            "is also placed and routed)" if cost["measured"] else
-           "<b>not synthesised</b>: DSP blocks are the 18x18 blocks that the product widths need by the tiling "
+           f"<b>not synthesised</b>: DSP blocks are the {fpga.dsp.a_bits}x{fpga.dsp.b_bits} blocks that the "
+           f"product widths need by the tiling "
            "rule of docs/sweeps.md, and logic cells are not known")
     parts = ["<h2 id=\"cost\">Error against hardware cost</h2>",
              f"<p>Each of the report's golden-model width sets as a unit: the {_esc(cost['error'])} against its DSP "

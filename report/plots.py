@@ -338,11 +338,14 @@ def cost_figure(cost):
     key = 3.3
     fig = _figure(14.4 + key, 4.6, right=key + 0.4, wspace=0.32)
     numbers = {pt["id"]: k for k, pt in enumerate(pts, 1)}
-    for ax, (axis, title) in zip(fig.subplots(1, 3), AXES):
+    # The unit's own target names the axes (cost["axes"]; the default target's before it was recorded).
+    for ax, (axis, title) in zip(fig.subplots(1, 3), cost.get("axes", AXES)):
         shown = [pt for pt in pts if pt[axis] is not None]
         ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
-        ax.set_xlabel(title if axis != "dsp" or cost["measured"] else "DSP blocks (18x18, by the tiling rule)")
+        shape = cost.get("dsp_shape", "18x18")
+        ax.set_xlabel((title if axis != "dsp" or cost["measured"] else f"DSP blocks ({shape}, by the tiling rule)")
+                      + (f" on {cost['target']}" if axis == "dsp" and "target" in cost else ""))
         ax.set_ylabel(r"worst max abs error $\max|y - x^n|$")
         if not shown:
             ax.text(0.5, 0.5, "not synthesised\n(--no-synth)", transform=ax.transAxes, ha="center", va="center")

@@ -88,16 +88,24 @@ def test_an_estimate_shows_no_fmax(tmp_path, monkeypatch):
     res = run_main(["synth", scene, "--target", "gowin-GW1N-9C", "--seeds", "1", "--json"])
     data = json.loads(res.stdout)
     assert data["estimate"] == ESTIMATE and data["unit"]["fmax_mhz"] is None
-    assert data["fmax_ratio_to_baseline"] is None and data["unit"]["resources"]["native"]["dsp"] >= 1
+    assert data["fmax_ratio_to_baseline"] is None and data["unit"]["resources"]["dsp"] >= 1
     line = one_line(run_main(["synth", scene, "--target", "gowin-GW1N-9C", "--clock", "100"]))
     assert "--clock needs a timed target" in line and ESTIMATE in line
 
 
-def test_generate_with_a_target_writes_it_and_chooses_a_fit(tmp_path):
+def test_generate_with_a_target_writes_it_or_refuses_in_one_line(tmp_path):
     out = tmp_path / "gen"
-    res = run_main(["generate", "--n", "5", "--n", "45", "--n", "200", "--budget", "fit + 8 ulp", "--input-bits",
-                    "10", "--output-bits", "8", "--target", "ice40-up5k", "-o", out])
+    res = run_main(["generate", "--n", "5", "--n", "45", "--structure", "shifted", "--target", "ice40-up5k",
+                    "-o", out])
     assert res.returncode == 0 and res.escaped is None, res.stderr
     from cubispec.hw.cost import plan_scene, unit_fit
     p = plan_scene(out / "scene.toml")
-    assert p.scene.hardware["target"] == "ice40-up5k" and unit_fit(p.unit) is None
+    assert p.scene.hardware["target"] == "ice40-up5k" and p.unit.target == "ice40-up5k" and unit_fit(p.unit) is None
+    again = tmp_path / "again"
+    assert run_main(["verilog", out / "scene.toml", "-o", again]).returncode == 0
+    assert (again / "specular.v").read_text() == (out / "specular.v").read_text()
+    refused = tmp_path / "refused"
+    line = one_line(run_main(["generate", "--n", "5", "--n", "45", "--n", "200", "--n", "1000", "--n", "10",
+                              "--structure", "direct", "--target", "ice40-up5k", "-o", refused]))
+    assert re.search(r"\d+ SB_MAC16 against 8 on ice40-up5k; try structure = \"shifted\"", line), line
+    assert not refused.exists()

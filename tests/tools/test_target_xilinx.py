@@ -1,11 +1,13 @@
 """The Xilinx estimate target (``tools/targets/xilinx.py``): xc7 and xcup through
 ``synth_xilinx`` alone (no open place and route), the bare multiplier synthesised."""
 
+import json
+
 from cubispec.tools.targets import parse_target
 from cubispec.tools.targets.xilinx import TARGET as XILINX
 
-from cubispec.tools.targets import ESTIMATE
-from cubispec.tools.targets.flow import synthesize_baseline
+from cubispec.tools.targets.flow import bare_multiplier_verilog
+from cubispec.tools.yowasp import YOSYS, run_tool
 
 
 def test_devices_and_synthesis():
@@ -20,12 +22,16 @@ def test_devices_and_synthesis():
     assert (rec["lut"], rec["carry"], rec["ff"], rec["dsp"], rec["bram"]) == (5, 1, 4, 2, 3)
 
 
-def test_the_bare_multiplier_is_synthesised_only(tmp_path):
-    """The family's own baseline, not a whole unit: synth_xilinx is the slowest Yosys flow here
-    (a tiny unit and its baseline took about 110 s on two busy cores; the bare multiplier alone
-    is a quarter of it), and it shows the DSP48E1 mapping and the estimate's result alike."""
-    b = synthesize_baseline(target="xilinx-xc7a35t", cache_dir=tmp_path)
-    assert b.target == "xilinx-xc7a35t" and not b.timed and b.estimate == ESTIMATE and b.fmax_mhz is None
-    assert b.seeds == () and b.critical_path is None and b.as_dict()["fmax_mhz"] is None
-    # one signed 18 x 18 product in one DSP48E1 (25 x 18); Yosys packs its registers there or in FDREs
-    assert b.resources["dsp"] == b.resources["native"]["dsp"] == 1 and b.resources["lut"] == 0
+def test_the_bare_multiplier_maps_to_one_dsp48e1(tmp_path):
+    """The family's own baseline through its synthesis commands, one Yosys run (synth_xilinx is the
+    slowest Yosys flow here: the flow's two runs of a tiny unit and its baseline took about 110 s on
+    two busy cores), counted by the target's parser. The estimate path of the flow is the same for
+    every estimate family: tests/tools/test_target_gowin.py and test_target_intel.py run it."""
+    (tmp_path / "bare.v").write_text(bare_multiplier_verilog(XILINX.dsp.signed_limb_bits, "bare"))
+    (tmp_path / "s.ys").write_text("\n".join(["read_verilog -sv bare.v", *XILINX.synth_commands("bare"),
+                                              "tee -q -o stat.json stat -json"]) + "\n")
+    run_tool(YOSYS, ["-q", "-s", "s.ys"], tmp_path, "yosys.out")
+    cells = json.loads((tmp_path / "stat.json").read_text())["modules"]["\\bare"]["num_cells_by_type"]
+    rec = XILINX.normalise(XILINX.native_cells(cells))
+    # one signed 18 x 18 product in one DSP48E1 (25 x 18), its registers in the slice or in FDREs, no LUT
+    assert rec["dsp"] == rec["native"]["dsp"] == 1 and rec["lut"] == 0 and rec["ff"] <= 72
