@@ -5,7 +5,9 @@ import math
 from cubispec.tools.output import progress as _progress
 from cubispec.analysis.widths import choose, formats_of
 from cubispec.cli.common import add_target
-from cubispec.hw.cost import COST_ORDER, retarget
+from cubispec.hw.cost import COST_ORDER, retarget, unit_fit
+from cubispec.hw.schedule import dsp_shape
+from cubispec.model.errors import ConfigError
 from cubispec.model.scene import load_scene
 from cubispec.tools.output import dumps
 
@@ -24,11 +26,15 @@ def report_text(choice):
     cfg = p.cfg
     lines = [f"scene {p.scene.path}: {len(p.rom)} material(s), input {cfg.x!r}, output {cfg.out!r}, "
              f"multiplier_stages {p.multiplier_stages}"]
-    lines.append("structures (cost = " + ", then ".join(COST_ORDER) + "; 18x18 DSP rule in docs/sweeps.md):")
+    shape = dsp_shape(p.unit)
+    blocks = f"{shape.a_bits}x{shape.b_bits}"
+    label = "DSP18" if blocks == "18x18" else f"DSP {blocks}"
+    where = "" if p.unit.target is None else f" of {p.unit.target}"
+    lines.append("structures (cost = " + ", then ".join(COST_ORDER) + f"; {blocks} DSP rule{where} in docs/sweeps.md):")
     for o in choice.structures:
         if o.cost:
             c = o.cost
-            what = (f"{c['dsp18']} DSP18, {c['register_bits']} register bits, {c['rom_bits']} ROM bits; "
+            what = (f"{c['dsp18']} {label}, {c['register_bits']} register bits, {c['rom_bits']} ROM bits; "
                     + ", ".join(f"{k} {v}" for k, v in o.widths.items()))
         else:
             what = o.note
@@ -39,7 +45,7 @@ def report_text(choice):
                  + (f" (unused by {choice.structure}: " + ", ".join(choice.fixed) + ")" if choice.fixed else ""))
     c = choice.cost
     lines.append("formats: " + ", ".join(f"{k} {v}" for k, v in formats_of(cfg).items()))
-    lines.append(f"cost: {c['dsp18']} 18x18 DSP blocks ({c['multipliers']} multipliers: {c['multiplier_widths']}), "
+    lines.append(f"cost: {c['dsp18']} {blocks} DSP blocks ({c['multipliers']} multipliers: {c['multiplier_widths']}), "
                  f"{c['register_bits']} register bits, {c['rom_bits']} ROM bits, latency {c['latency']} cycles")
     lines.append(f"certified at every input code 0 .. {cfg.x_sat.one} of every material (golden model), "
                  "error (budget):")
@@ -74,6 +80,11 @@ def cmd_widths(args):
     if args.target is not None:
         scene = retarget(scene, args.target, None if args.quiet else _progress)
     choice = choose(scene, progress=None if args.quiet else _progress)
+    # The search ranks units that do not fit the named device last: one that
+    # still does not fit means none that meets the budget does.
+    misfit = None if scene.hardware["target"] is None else unit_fit(choice.plan.unit)
+    if misfit is not None:
+        raise ConfigError(f"{scene.path}: no widths that meet the budget fit the device: {misfit}")
     if args.json:
         print(dumps(choice.as_dict()))
     else:
