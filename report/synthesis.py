@@ -186,7 +186,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
     base_plan = make_plan(load_scene(scene_path))
     target = scene_target(base_plan, device)
     fpga, device = parse_target(target)
-    package = fpga.check_package(fpga.default_package if package is None else package)
+    package = fpga.check_package(fpga.default_package_of(device) if package is None else package, device)
     vendor, cell = fpga.vendor_dsp, fpga.labels
     opts = dict(target=target, package=package, seeds=tuple(seeds), cache_dir=cache_dir, progress=progress)
     variants = width_variants if width_variants is not None else DOC_WIDTHS
