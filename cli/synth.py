@@ -81,6 +81,9 @@ def cmd_synth(args):
     print(f"critical:  {path_text(u.critical_path, fpga)}")
     if getattr(fpga, "note", None):
         print(f"note:      {fpga.note}")
+    if not fpga.dsp_timed:
+        print(f"note:      {fpga.pnr.name} does not time the multiply inside the {fpga.labels['dsp']}: this Fmax "
+              f"holds for the fabric, and the baseline's is the routing out of the block")
     return _clock_status(u)
 
 
