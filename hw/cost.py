@@ -29,6 +29,12 @@ constant multiplier in LUTs). A multiplier with a constant operand
 (``multiplier_stages = 4``), which builds it from the constant's signed
 digits in adders, and its tiling in the others, where synthesis decides;
 ``const_multipliers`` says how many there are.
+
+The fit rule, :func:`unit_fit`, compares these facts with the device of the
+unit's target (:class:`~cubispec.tools.targets.base.Capacity`): a scene that
+names its target is refused by :func:`plan_scene` when its unit does not fit,
+the synthesis commands refuse it before running a tool, and the width search
+(:func:`search_cost`) ranks it after every unit that fits.
 """
 
 from dataclasses import replace

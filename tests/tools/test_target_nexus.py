@@ -15,6 +15,9 @@ from tests.util import tiny_synth
 
 def test_device_and_capacity():
     assert parse_target("nexus-lifcl-40") == (NEXUS, "LIFCL-40")
+    assert parse_target("nexus-LFD2NX-40") == (NEXUS, "LFD2NX-40") and NEXUS.default_package_of("LFD2NX-40") == "BG256"
+    assert NEXUS.pnr_args("LFD2NX-40", "BG256", ("c.pdc",)) == ["--device", "LFD2NX-40-9BG256C", "--pdc", "c.pdc"]
+    assert "{F4} [get_ports clk]" in NEXUS.constraints("LFD2NX-40", "BG256", 3)["cons.pdc"]
     cap = NEXUS.capacity["LIFCL-40"]
     # nextpnr-nexus' utilization: OXIDE_COMB / OXIDE_FF 32256, MULT18_CORE 56, OXIDE_EBR 84
     assert (cap.lut, cap.ff, cap.dsp, cap.bram) == (32256, 32256, 56, 84)

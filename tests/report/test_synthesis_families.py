@@ -1,0 +1,59 @@
+"""docs/synthesis.md's tables on other families (``report/synthesis.py``): a matrix on a timed
+target with scenes that do not fit (their rows say why, the worst ratio is over those that fit),
+and an estimate target's resource table (no Fmax anywhere), from the matrix code on mocked
+synthesis results (no tool is run)."""
+
+import re
+
+from cubispec.analysis import synthesis
+from cubispec.report.synthesis import matrix_markdown
+from cubispec.tools.targets import ESTIMATE
+from cubispec.tools.targets.flow import SynthResult
+
+from tests.util import ROOT
+
+SCENES = [ROOT / "scenes/default.toml", ROOT / "scenes/matrix/one-n45.toml", ROOT / "scenes/matrix/two-shifted.toml"]
+
+
+def _fake(target, fmax):
+    family = target.split("-")[0]
+    native = {"ice40": {"lut4": 7, "carry": 3, "ff": 5, "mac16": 2, "ram40_4k": 0, "spram": 0, "other": {}},
+              "xilinx": {"lut": 7, "carry": 3, "ff": 5, "dsp": 2, "ramb36": 0, "ramb18": 0, "lutram": 0, "srl": 0,
+                         "muxf": 0, "other": {}}}[family]
+
+    def synthesize(text, top, target=None, clock_mhz=None, latency=None, label=None, seeds=(1,), **kw):
+        from cubispec.tools.targets import parse_target
+        fpga, device = parse_target(target)
+        return SynthResult(top=top, device=device, package=fpga.default_package_of(device), seeds=tuple(seeds),
+                           target_mhz=250.0, clock_mhz=clock_mhz, resources=fpga.normalise(native), wrapped={},
+                           fmax_by_seed={s: fmax for s in seeds} if fpga.timed else {}, critical_path=None,
+                           latency_cycles=latency, tools={}, target=fpga.name(device), timed=fpga.timed)
+    return synthesize
+
+
+def _matrix(monkeypatch, target, unit_mhz, bare_mhz):
+    monkeypatch.setattr(synthesis, "synthesize", _fake(target, unit_mhz))
+    monkeypatch.setattr(synthesis, "synthesize_baseline", lambda **kw: _fake(target, bare_mhz)("", "bare", **kw))
+    return synthesis.synth_matrix(SCENES, seeds=(1,), jobs=1, target=target, dsp="inferred")
+
+
+def test_a_timed_matrix_with_scenes_that_do_not_fit(monkeypatch):
+    res = _matrix(monkeypatch, "ice40-up5k", 50.0, 100.0)
+    rows = {r["name"]: r for r in res["rows"]}
+    assert rows["default"]["misfit"].endswith("SB_MAC16 against 8 on ice40-up5k; try structure = \"shifted\" or "
+                                             "fewer materials")
+    assert rows["default"]["ratio"] is None and rows["one-n45"]["ratio"] == 0.5
+    assert res["worst"]["name"] in ("one-n45", "two-shifted")
+    text = matrix_markdown(res)
+    assert "| default | direct | 5 |" in text and "does not fit: " in text
+    assert "SB_MAC16 (16x16 needed)" in text and "Bare 16x16 multiplier in the same run: 100.0 MHz" in text
+    assert "0 of 2 scenes reach 0.95 (1 do not fit the device)." in text
+
+
+def test_an_estimate_table_has_no_fmax(monkeypatch):
+    res = _matrix(monkeypatch, "xilinx-xc7a35t", None, None)
+    assert all(r["ratio"] is None and r["fmax_mhz"] is None for r in res["rows"]) and res["worst"] is None
+    text = matrix_markdown(res)
+    assert "MHz" not in text and "Fmax" not in text.replace("no Fmax", "")
+    assert "DSP48 (25x18 needed)" in text and ESTIMATE in text.lower()
+    assert len(re.findall(r"^\| (default|one-n45|two-shifted) \|", text, re.M)) == 3
