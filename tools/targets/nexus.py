@@ -57,7 +57,8 @@ PACKAGES = ("BG400", "BG256")
 #: are nextpnr-nexus' (its utilization: 32256 OXIDE_COMB and OXIDE_FF, 56
 #: MULT18_CORE, 84 OXIDE_EBR). The two 512-kbit LRAMs are not counted: Yosys
 #: maps no ROM to them.
-#: The LFD2NX-40 (Certus-NX) is the same array: nextpnr reports the same counts for it.
+#: The LFD2NX-40 (Certus-NX): nextpnr reports the same OXIDE_COMB, OXIDE_FF and MULT18_CORE
+#: counts for it; its EBR count is taken as the LIFCL-40's (the same 40k array), not read from the tool.
 CAPACITY = {"LIFCL-40": Capacity(lut=32256, ff=32256, dsp=56, bram=84, bram_bits=18432),
             "LFD2NX-40": Capacity(lut=32256, ff=32256, dsp=56, bram=84, bram_bits=18432)}
 
