@@ -73,11 +73,12 @@ COLUMNS = FORMAT_COLUMNS + ("material", "n", "variant") + ERROR_COLUMNS + FIT_CO
 #: its material rows): the normalised resource record
 #: (:data:`~cubispec.tools.targets.base.RESOURCE_KEYS`) and the Fmax.
 #: ``synth_target`` names the target, ``synth_native`` holds the family's own
-#: cell counts (JSON), ``synth_estimate`` says "estimate: no open timing" on a
-#: target that is not timed (no Fmax then), ``synth_misfit`` why a point that
-#: does not fit the device was not synthesised (``hw/cost.py``'s ``unit_fit``).
+#: cell counts (JSON), ``synth_status`` is ``timed``, or "estimate: no open
+#: timing" on a target that is not timed (no Fmax then), or "does not fit:
+#: ..." for a point that does not fit the device and was not synthesised
+#: (``hw/cost.py``'s ``unit_fit``; no numbers then).
 SYNTH_COLUMNS = (*(f"synth_{key}" for key in RESOURCE_KEYS), "synth_fmax_mhz", "synth_fmax_min", "synth_fmax_max",
-                 "synth_target", "synth_native", "synth_estimate", "synth_misfit")
+                 "synth_target", "synth_native", "synth_status")
 
 
 def _parameters():
@@ -315,13 +316,14 @@ def grid(scene_path, varies, progress=None):
 def _synth_columns(plan, seeds):
     misfit = unit_fit(plan.unit)
     if misfit is not None:
-        return {**dict.fromkeys(SYNTH_COLUMNS), "synth_target": plan.scene.hardware["target"], "synth_misfit": misfit}
+        return {**dict.fromkeys(SYNTH_COLUMNS), "synth_target": plan.scene.hardware["target"],
+                "synth_status": f"does not fit: {misfit}"}
     res = synthesize(verilog_text(plan.unit), "specular", target=plan.scene.hardware["target"], seeds=seeds,
                      clock_mhz=plan.scene.hardware["clock_mhz"], latency=pipeline(plan.unit).latency)
     cols = {f"synth_{key}": res.resources[key] for key in RESOURCE_KEYS}
     cols.update(synth_fmax_mhz=res.fmax_mhz, synth_fmax_min=res.fmax_min, synth_fmax_max=res.fmax_max,
                 synth_target=res.target, synth_native=json.dumps(res.resources["native"], sort_keys=True),
-                synth_estimate=res.estimate, synth_misfit=None)
+                synth_status=res.estimate or "timed")
     return cols
 
 
