@@ -70,7 +70,7 @@ def matrix_markdown(result):
             f"{res['ff']} | {res['bram']} | {r['latency_cycles']} |")
     w = result["worst"]
     timed = [r for r in result["rows"] if r["ratio"] is not None]
-    width = fpga.dsp.signed_limb_bits
+    width = fpga.dsp.baseline_bits
     if w is None:
         return "\n".join(lines + ["", f"No scene fits the device. Bare {width}x{width} multiplier: "
                                        f"{base.fmax_mhz:.1f} MHz."]) + "\n"
@@ -105,7 +105,7 @@ def _estimate_markdown(result, fpga):
             lines.append(head + f"{res['dsp']} ({r['dsp18_needed']}) | {res['lut']} | {res['carry']} | {res['ff']} | "
                                 f"{res['bram']} | {r['latency_cycles']} |")
     base = result["baseline"].resources
-    width = fpga.dsp.signed_limb_bits
+    width = fpga.dsp.baseline_bits
     lines += ["", f"Bare {width}x{width} multiplier: {resources_text(base, fpga)}. {ESTIMATE.capitalize()}: "
                   "synthesis alone, no Fmax."]
     return "\n".join(lines) + "\n"
