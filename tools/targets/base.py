@@ -26,25 +26,79 @@ from dataclasses import dataclass
 
 from cubispec.model.errors import ConfigError
 
-__all__ = ["DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record", "Target"]
+__all__ = ["DspShape", "VendorDsp", "RESOURCE_KEYS", "resource_record", "Capacity", "ESTIMATE", "Target"]
+
+
+#: How every output labels the numbers of a target that is not timed
+#: (:attr:`Target.timed` ``False``): resources from synthesis alone, no Fmax.
+ESTIMATE = "estimate: no open timing"
 
 
 @dataclass(frozen=True)
 class DspShape:
     """The operand shape of one DSP multiplier block: ``a_bits`` x ``b_bits``,
-    two's complement when ``signed``."""
+    two's complement when ``signed`` (``False``: each port's signedness is
+    chosen per operand, so an unsigned limb takes the whole port), and what
+    the timed schedule (``hw/schedule.py``) builds beside it.
+
+    Attributes
+    ----------
+    a_bits, b_bits : int
+        The ports' widths. The timed schedule cuts each multiplier's operands
+        into limbs of these widths (per side: 25 x 18 and 27 x 18 blocks take
+        the wider operand on the wider port).
+    signed : bool
+        Whether the block multiplies two's complement operands only.
+    soft : bool
+        No hard block: the "block" is a fabric multiplier of ``a_bits`` x
+        ``b_bits`` that synthesis builds of LUTs and carry logic (GateMate's
+        ``CC_MULT``); the limbs bound its depth, and a unit uses no DSP block
+        (:meth:`blocks` is 0).
+    carry_bits : int or None
+        The longest carry chain the timed schedule leaves in one rank: a wider
+        adder of its partial-product sums and roundings is split into
+        ``carry_bits``-bit parts, one rank each, the carry registered between
+        them; ``None``: no limit (the family's carry is fast enough for an
+        adder of any width the unit has).
+    bare_bits : int or None
+        The width of the family's bare registered multiplier, the reference
+        of every Fmax ratio (:attr:`baseline_bits`); ``None``: the block's
+        widest signed operand. A soft shape cut finer than the multiplier a
+        user would write keeps that multiplier as its reference.
+    """
 
     a_bits: int
     b_bits: int
     signed: bool
+    soft: bool = False
+    carry_bits: int | None = None
+    bare_bits: int | None = None
 
     def __post_init__(self):
         for name in ("a_bits", "b_bits"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 2:
                 raise ValueError(f"{name} must be an integer >= 2, not {v!r}")
-        if not isinstance(self.signed, bool):
-            raise ValueError(f"signed must be True or False, not {self.signed!r}")
+        for name in ("signed", "soft"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, not {getattr(self, name)!r}")
+        for name in ("carry_bits", "bare_bits"):
+            c = getattr(self, name)
+            if c is not None and (not isinstance(c, int) or isinstance(c, bool) or c < 2):
+                raise ValueError(f"{name} must be None or an integer >= 2, not {c!r}")
+
+    @property
+    def baseline_bits(self):
+        """The width of the bare registered multiplier the family's Fmax is
+        measured against: :attr:`bare_bits`, else :attr:`signed_limb_bits`."""
+        return self.signed_limb_bits if self.bare_bits is None else self.bare_bits
+
+    def side_limbs(self, side):
+        """``(unsigned, signed)``: the widest unsigned and signed limb port
+        ``side`` (0: A, 1: B) takes; an unsigned limb of a signed block
+        leaves room for a zero sign bit."""
+        bits = (self.a_bits, self.b_bits)[side]
+        return bits - (1 if self.signed else 0), bits
 
     def port_bits(self, width, signed):
         """The bits of a port that an operand of ``width`` bits takes: one more
@@ -65,7 +119,10 @@ class DspShape:
     def blocks(self, widths, signed):
         """Blocks tiling one multiplier with operand ``widths`` and signedness
         ``signed`` (pairs): ``ceil(wa' / a) * ceil(wb' / b)`` with ``w'`` from
-        :meth:`port_bits`, in the better of the two orientations."""
+        :meth:`port_bits`, in the better of the two orientations; 0 for a
+        :attr:`soft` shape (no hard block)."""
+        if self.soft:
+            return 0
         wa, wb = (self.port_bits(w, s) for w, s in zip(widths, signed))
         return min(math.ceil(wa / self.a_bits) * math.ceil(wb / self.b_bits),
                    math.ceil(wa / self.b_bits) * math.ceil(wb / self.a_bits))
@@ -164,6 +221,26 @@ def resource_record(native, **counts):
     return {**{k: counts[k] for k in RESOURCE_KEYS}, "native": dict(native)}
 
 
+@dataclass(frozen=True)
+class Capacity:
+    """What one device holds, from its vendor's datasheet: LUTs (the family's
+    own LUT, :attr:`Target.labels`), flip-flops, DSP multiplier blocks of
+    the family's :class:`DspShape` (0: the family has none, its multipliers
+    are built in the fabric) and block RAMs of ``bram_bits`` bits each."""
+
+    lut: int
+    ff: int
+    dsp: int
+    bram: int
+    bram_bits: int
+
+    def __post_init__(self):
+        for name in ("lut", "ff", "dsp", "bram", "bram_bits"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise ValueError(f"{name} must be a count (an integer >= 0), not {v!r}")
+
+
 class Target(ABC):
     """One FPGA family: what the flow (``tools/targets/flow.py``) asks of it.
 
@@ -181,12 +258,18 @@ class Target(ABC):
         :attr:`default_package` among them.
     synth_pass : str
         The Yosys synthesis command (``synth_<family>``), as text names it.
-    pnr : cubispec.tools.yowasp.Tool
-        The place-and-route tool.
+    pnr : cubispec.tools.yowasp.Tool or None
+        The place-and-route tool (``None`` when not :attr:`timed`).
     timed : bool
         Whether the flow places, routes and times units on this family
         (``False``: synthesis alone, and every output labels its numbers
-        "estimate: no open timing" and shows no Fmax).
+        :data:`ESTIMATE` and shows no Fmax).
+    capacity : dict
+        Each device -> its :class:`Capacity` (the fit check,
+        ``hw/cost.py``).
+    device_packages : dict
+        Each device whose packages are not all of :attr:`packages` -> its
+        own (the first its default; :meth:`packages_of`).
     dsp_timed : bool
         Whether the place-and-route tool times the DSP blocks' paths (an Fmax
         through an untimed DSP would be false).
@@ -224,9 +307,11 @@ class Target(ABC):
     default_device: str
     default_package: str
     synth_pass: str
-    pnr: object
+    pnr: object = None
     dsp_timed: bool
     timed: bool = True
+    capacity: dict
+    device_packages: dict = {}
     dsp: DspShape
     cell_models: tuple = ()
     vendor_dsp = None
@@ -249,11 +334,27 @@ class Target(ABC):
             raise ConfigError(f"device must be one of {', '.join(self.devices)}, not {device!r}")
         return device
 
-    def check_package(self, package):
-        """``package``, or a :class:`ConfigError` when the family has no such package."""
-        if package not in self.packages:
-            raise ConfigError(f"package must be one of {', '.join(self.packages)}, not {package!r}")
+    def packages_of(self, device):
+        """The packages of ``device`` (default: all of :attr:`packages`)."""
+        return self.device_packages.get(device, self.packages)
+
+    def default_package_of(self, device):
+        """The package a unit is placed in on ``device`` when none is named."""
+        packages = self.packages_of(device)
+        return self.default_package if self.default_package in packages else packages[0]
+
+    def check_package(self, package, device=None):
+        """``package``, or a :class:`ConfigError` when the family (or its
+        ``device``, when given) has no such package."""
+        packages = self.packages if device is None else self.packages_of(device)
+        if package not in packages:
+            raise ConfigError(f"package must be one of {', '.join(packages)}, not {package!r}")
         return package
+
+    def synth_fields(self, device):
+        """What sets a device's Yosys run apart from the family's others, in
+        the Yosys cache key (``{}``: every device is synthesised alike)."""
+        return {}
 
     @property
     def cache_fields(self):
@@ -270,10 +371,11 @@ class Target(ABC):
         return f"{self.labels['lut']} + {self.carry_luts} x {self.labels['carry']} + {self.labels['ff']}"
 
     @abstractmethod
-    def synth_commands(self, top, netlist=None):
+    def synth_commands(self, top, netlist=None, device=None):
         """The Yosys commands that synthesise the read design with ``top`` as
-        its top (and any fix-up passes the family needs), writing the JSON
-        netlist ``netlist`` when given: a list of lines."""
+        its top (and any fix-up passes the family needs) for ``device``
+        (``None``: :attr:`default_device`), writing the JSON netlist
+        ``netlist`` when given: a list of lines."""
 
     @abstractmethod
     def constraints(self, device, package, pins):
