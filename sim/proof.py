@@ -81,6 +81,14 @@ class ProofJob:
     cache_dir : str or None
         Where harness builds are cached (``None``: the default cache,
         :func:`~cubispec.sim.verilator.default_cache_dir`, of the worker's machine).
+    netlist : tuple of str or None
+        ``None``: the unit's own Verilog (:attr:`verilog`). Else the paths of
+        other Verilog to prove in its place, as the worker's machine reads
+        them: first a design whose top module is ``specular`` with the
+        unit's ports (a synthesised netlist, :mod:`cubispec.sim.netlist`),
+        then its simulation model files. They are built as one text (so
+        that the build cache keys on every file's content), each file's
+        folder on the include path.
     """
 
     spec: object
@@ -94,6 +102,7 @@ class ProofJob:
     golden_rom: object = None
     vcd: str | None = None
     cache_dir: str | None = None
+    netlist: tuple | None = None
 
 
 def code_ranges(max_code, n_materials, workers=1, range_vectors=RANGE_VECTORS):
@@ -118,14 +127,20 @@ _BINARIES = {}
 
 
 def _binary(job, trace):
-    key = (job.verilog, trace, job.cache_dir)
+    # The netlist's files by content: a file rewritten in place is another design.
+    files = [Path(f) for f in job.netlist or ()]
+    texts = tuple(f.read_text() for f in files)
+    key = (job.verilog, texts, trace, job.cache_dir)
     if key not in _BINARIES:
         with tempfile.TemporaryDirectory(prefix="cubispec-proof-") as tmp:
             src = Path(tmp) / "specular.v"
-            src.write_text(job.verilog)
+            src.write_text(job.verilog if job.netlist is None else "\n".join(texts))
             spec = job.spec
             _BINARIES[key] = build_harness(src, len(spec.rom), spec.cfg.x.width, spec.cfg.out.width,
-                                           trace=trace, user_bits=spec.user_bits, cache_dir=job.cache_dir)
+                                           trace=trace, user_bits=spec.user_bits, cache_dir=job.cache_dir,
+                                           extra_verilator_args=[f"-I{d}" for d in
+                                                                 dict.fromkeys(str(f.resolve().parent)
+                                                                               for f in files)])
     return _BINARIES[key]
 
 
@@ -223,7 +238,8 @@ def _dask_done(futures):
 
 
 def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at=(), golden_rom=None,
-          vcd=None, workers=None, scheduler=None, counter=None, range_vectors=RANGE_VECTORS, cache_dir=None):
+          vcd=None, workers=None, scheduler=None, counter=None, range_vectors=RANGE_VECTORS, cache_dir=None,
+          netlist=None):
     """Prove every input code of every material of ``spec`` in the Verilator harness.
 
     Parameters
@@ -249,6 +265,9 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     cache_dir : path-like or None
         Where harness builds are cached (``None``: the default cache,
         ``verilator/`` under the one cache root).
+    netlist : sequence of path-like or None
+        As in :class:`ProofJob`: other Verilog proven through the unit's
+        ports in its place (``None``: the unit's own).
 
     Returns
     -------
@@ -285,7 +304,8 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
                    seed=int(seed), ready_prob=float(ready_prob), valid_prob=float(valid_prob),
                    reset_at=tuple(int(c) for c in reset_at), golden_rom=golden_rom,
                    vcd=None if vcd is None else str(Path(vcd).resolve()),
-                   cache_dir=None if cache_dir is None else str(cache_dir))
+                   cache_dir=None if cache_dir is None else str(cache_dir),
+                   netlist=None if netlist is None else tuple(str(Path(f).resolve()) for f in netlist))
     t0 = time.perf_counter()
     _binary(job, vcd is not None)          # build here first: a broken build fails once, not per range
     build_seconds = time.perf_counter() - t0
