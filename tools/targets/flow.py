@@ -34,7 +34,7 @@ from .base import RESOURCE_KEYS
 
 __all__ = ["SynthError", "SynthResult", "synthesize", "unit_resources", "synthesize_baseline",
            "synthesize_vendor_baseline", "wrapper_verilog", "bare_multiplier_verilog", "parse_ports",
-           "target_tools", "check_options", "default_cache_dir", "resources_text", "path_text", "TARGET_MHZ"]
+           "target_tools", "check_options", "unit_netlist", "default_cache_dir", "resources_text", "path_text", "TARGET_MHZ"]
 
 
 #: Bumped whenever the flow (scripts, wrapper, parsing) changes: part of every cache key.
@@ -435,6 +435,43 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     os.replace(work / "netlist.json", netlist_path)
     _cache_put(cache_dir, "yosys", ykey, ydata)
     return ydata, netlist_path, False
+
+
+def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, label=None):
+    """The post-synthesis netlist of module ``top`` alone: the target's Yosys
+    synthesis commands, then ``write_verilog -noattr``; cached (the
+    ``netlist-*.v`` file beside the synthesis results, keyed as they are).
+
+    The unit is synthesised alone, not cut out of the timing wrapper's
+    netlist: the wrapper is flattened with the unit, so its boundary is gone,
+    and cutting it back out is not sound (Yosys may merge a wrapper
+    flip-flop with one of the unit's). The commands and the Verilog are the
+    ones the wrapper's synthesis runs; what a proof of this netlist does not
+    cover is an optimisation across the unit's ports, which the wrapper's
+    flip-flops on every port leave no room for.
+
+    Returns
+    -------
+    pathlib.Path
+        The Verilog netlist, module ``top`` with the unit's ports.
+    """
+    fpga, _ = parse_target(target, key="target")
+    cache_dir = Path(default_cache_dir() if cache_dir is None else cache_dir)
+    key = content_key({"flow": FLOW_VERSION, "yosys": target_tools(fpga)[YOSYS.name], "verilog": verilog_text,
+                       "top": top, "netlist": "write_verilog -noattr", **fpga.cache_fields})
+    path = cache_dir / f"netlist-{key}.v"
+    if path.is_file():
+        return path
+    (progress or quiet)(f"yosys {fpga.synth_pass}: the netlist of {label or top}")
+    with tempfile.TemporaryDirectory(prefix="cubispec-netlist-") as work:
+        work = Path(work)
+        (work / "unit.v").write_text(verilog_text)
+        (work / "netlist.ys").write_text("\n".join(["read_verilog -sv unit.v", *fpga.synth_commands(top),
+                                                    "write_verilog -noattr netlist.v"]) + "\n")
+        run_tool(YOSYS, ["-q", "-l", "yosys.log", "-s", "netlist.ys"], work, "yosys.out", "yosys.log")
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        write_atomic(path, (work / "netlist.v").read_text())
+    return path
 
 
 def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None, label=None, cached_only=False,
