@@ -14,6 +14,7 @@ from cubispec.tools.output import progress as _progress
 from cubispec.hw.cost import plan_scene, unit_cost
 from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import verilog_text
+from cubispec.analysis.netlist import netlist_proof, skipped_record
 
 __all__ = ["DepthChoice", "choose_depth", "scene_target", "synth_scene", "scene_report", "MATRIX",
            "matrix_scenes", "matrix_unit", "synth_matrix"]
@@ -87,7 +88,8 @@ def scene_target(plan, device=None):
 
 
 def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3), cache_dir=None,
-                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ, unit=None, target=None):
+                progress=None, max_stages=4, baseline=True, target_mhz=TARGET_MHZ, unit=None, target=None,
+                prove_netlist=True):
     """Synthesise a scene's unit (and the baseline multiplier).
 
     ``unit``: the :class:`~cubispec.model.unit.UnitSpec` to build (default
@@ -98,7 +100,10 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
     checked against the scene's ``clock_mhz``. With it, ``multiplier_stages``
     0, 1, ... ``max_stages`` are tried in turn (register bits grow with the
     depth, so the first depth that meets the clock is the cheapest; the search
-    stops there) and :func:`choose_depth` picks one.
+    stops there) and :func:`choose_depth` picks one. The chosen unit's
+    netlist after synthesis is proven against the golden model
+    (:func:`cubispec.analysis.netlist.netlist_proof`, cached) unless
+    ``prove_netlist`` is false.
 
     Returns
     -------
@@ -108,7 +113,9 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
         ``None``), ``baseline`` (:class:`SynthResult` or ``None``) and
         ``ratio`` (unit median Fmax / baseline median Fmax), ``dsp18_needed``
         (the DSP blocks of its target that its product widths need by the rule of
-        :func:`cubispec.hw.cost.unit_cost`, against the DSP blocks it uses).
+        :func:`cubispec.hw.cost.unit_cost`, against the DSP blocks it uses),
+        ``netlist`` (the chosen unit's netlist record: proven, failed, skipped
+        or not provable, and why).
     """
     target = scene_target(plan, device) if target is None else target
     fpga, device, package, seeds = check_options(target, device, package, seeds, clock_mhz, target_mhz)
@@ -140,9 +147,11 @@ def synth_scene(plan, clock_mhz=None, device=None, package=None, seeds=(1, 2, 3)
         stages = depths[0]
     base = synthesize_baseline(**opts) if baseline else None
     unit = tried[stages]
+    netlist = (netlist_proof(spec.at_depth(stages), target=opts["target"], cache_dir=cache_dir, progress=progress)
+               if prove_netlist else skipped_record())
     return {"unit": unit, "stages": stages, "tried": tried, "choice": choice, "baseline": base,
             "ratio": unit.fmax_mhz / base.fmax_mhz if base else None,
-            "dsp18_needed": unit_cost(spec.at_depth(stages))["dsp18"]}
+            "dsp18_needed": unit_cost(spec.at_depth(stages))["dsp18"], "netlist": netlist}
 
 
 def scene_report(out, scene_path):
@@ -158,6 +167,7 @@ def scene_report(out, scene_path):
         "baseline": None if b is None else b.as_dict(),
         "fmax_ratio_to_baseline": out["ratio"],
         "dsp18_needed": out["dsp18_needed"],
+        "netlist": out["netlist"],
         "tools": versions(),
     }
 
@@ -190,27 +200,29 @@ def _matrix_row(job):
     """One scene of the matrix, synthesised at its own depth: a JSON-ready row.
     ``progress``: ``None`` or, in a worker process (which a caller's callable
     cannot reach), ``True`` for :func:`cubispec.tools.output.progress`."""
-    path, seeds, cache_dir, target, dsp, progress = job
+    path, seeds, cache_dir, target, dsp, progress, proof = job
     plan = plan_scene(path)
     unit = matrix_unit(plan, dsp)
     name = Path(path).stem
     say = _progress if progress is True else progress
     out = synth_scene(plan, target=target, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
-                      progress=None if say is None else lambda m: say(f"{name}: {m}"))
+                      progress=None if say is None else lambda m: say(f"{name}: {m}"), prove_netlist=proof)
     u = out["unit"]
     return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
             "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
             "fmax_min": u.fmax_min, "fmax_max": u.fmax_max, "resources": u.resources,
             "dsp18_needed": out["dsp18_needed"], "latency_cycles": u.latency_cycles,
-            "critical_path": u.critical_path}
+            "critical_path": u.critical_path, "netlist": out["netlist"]}
 
 
-def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, progress=None, dsp=None):
+def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, progress=None, dsp=None,
+                 prove_netlist=True):
     """Every scene of ``paths`` synthesised at its own depth on ``target``
     (``"<family>-<device>"``; default: the registry's default target), against
     the bare multiplier of the same run, in ``jobs`` worker processes (cached);
     ``dsp``: every timed unit's limb products written so (``None``: as each
-    scene says; :func:`cubispec.tools.targets.dsp_modes`). With ``jobs`` > 1,
+    scene says; :func:`cubispec.tools.targets.dsp_modes`); ``prove_netlist``:
+    as in :func:`synth_scene`, each row's ``netlist`` record. With ``jobs`` > 1,
     the workers report through :func:`cubispec.tools.output.progress` when
     ``progress`` is given (a callable cannot reach another process).
 
@@ -221,7 +233,7 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
         :class:`SynthResult`), ``rows`` (per scene, in the order of ``paths``:
         structure, materials, Fmax median, min and max, ``ratio`` to the bare
         multiplier's median, resources, ``dsp18_needed``, latency and critical
-        path) and ``worst`` (the row of the lowest ratio).
+        path, ``netlist``) and ``worst`` (the row of the lowest ratio).
     """
     # The process pool (multiprocessing, logging: 5 to 10 ms) only here, not on
     # the start of every command (cli/main imports this module).
@@ -233,9 +245,10 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
     target = default_target().name() if target is None else target
     base = synthesize_baseline(target=target, seeds=seeds, cache_dir=cache_dir, progress=progress)
     if jobs == 1:
-        rows = [_matrix_row((str(p), tuple(seeds), cache_dir, target, dsp, progress)) for p in paths]
+        rows = [_matrix_row((str(p), tuple(seeds), cache_dir, target, dsp, progress, prove_netlist)) for p in paths]
     else:
-        work = [(str(p), tuple(seeds), cache_dir, target, dsp, None if progress is None else True) for p in paths]
+        work = [(str(p), tuple(seeds), cache_dir, target, dsp, None if progress is None else True, prove_netlist)
+                for p in paths]
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             rows = list(pool.map(_matrix_row, work))
     for row in rows:

@@ -24,6 +24,35 @@ def run_sim(p, engine, exhaustive, vectors, seed, vcd, workers=None, scheduler=N
                     zones=[(c.n, c.r, c.l) for _, c in p.cubics])
 
 
+def run_netlist(p, netlist, models, seed, workers=None):
+    """Prove the netlist file ``netlist`` (with the model files ``models``;
+    ``None``: the Yosys models of the scene's target's cells) in plan ``p``'s
+    unit's place, exhaustively; a :class:`~cubispec.sim.result.SimResult`."""
+    # Local for the reason of run_sim's.
+    import tempfile
+    from cubispec.hw.verilog import verilog_text
+    from cubispec.sim.netlist import prove_netlist, target_models
+    from cubispec.tools.targets import parse_target
+    from cubispec.tools.output import progress
+    path = Path(netlist)
+    if not path.is_file():
+        raise ConfigError(f"--netlist: no file at {netlist!r}")
+    with tempfile.TemporaryDirectory(prefix="cubispec-sim-netlist-") as work:
+        if models is None:
+            fpga = parse_target(p.scene.hardware["target"])[0]
+            found = target_models(fpga, path.read_text(errors="replace"), work)
+            if not found:
+                raise ConfigError(f"--netlist: Yosys ships no simulation models of the {fpga.title} cells; "
+                                  f"give them with --models")
+            progress("cell models: " + ", ".join(source for _, source in found))
+            models = [m for m, _ in found]
+        res, top = prove_netlist(p.unit, verilog_text(p.unit), path, models, seed=seed, workers=workers,
+                                 counter=Counter("netlist vectors"), zones=[(c.n, c.r, c.l) for _, c in p.cubics],
+                                 work=work)
+    progress(f"netlist {netlist}: top module {top!r}")
+    return res
+
+
 def measure(p, res):
     """The accuracy measured on the simulated unit's outputs (an exhaustive
     Verilator run), or ``None`` when the run measured none."""
@@ -70,7 +99,15 @@ def cmd_sim(args):
                          "give --exhaustive (with --engine verilator)")
     if args.workers and args.scheduler:
         raise UsageError("cubispec sim: give --workers N or --scheduler ADDR, not both")
-    res = run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd, args.workers, args.scheduler)
+    if args.netlist is not None:
+        if not args.exhaustive or args.engine != "verilator" or args.vcd or args.scheduler:
+            raise UsageError("cubispec sim: --netlist proves a netlist exhaustively in the Verilator harness; "
+                             "give --exhaustive, and no --engine amaranth, --vcd or --scheduler")
+        res = run_netlist(p, args.netlist, args.models, args.seed, args.workers)
+    elif args.models is not None:
+        raise UsageError("cubispec sim: --models gives the cell models of a --netlist")
+    else:
+        res = run_sim(p, args.engine, args.exhaustive, vectors, args.seed, args.vcd, args.workers, args.scheduler)
     accuracy = measure(p, res)
     report_sim(res, args.json, accuracy)
     return verdict(res, accuracy)
@@ -91,6 +128,12 @@ def add_parser(sub):
     p.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="run an exhaustive Verilator proof's ranges on the Dask cluster of this scheduler "
                         "(tcp://host:port); every worker needs cubispec installed")
+    p.add_argument("--netlist", default=None, metavar="FILE.v",
+                   help="prove this netlist (any tool's, whatever its internal names; its top module must have "
+                        "the unit's ports) against the golden model instead of the unit's Verilog; with --exhaustive")
+    p.add_argument("--models", nargs="+", action="extend", default=None, metavar="FILE.v",
+                   help="simulation models of the --netlist's cells (default: the Yosys models of the scene's "
+                        "target's cells)")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_sim)
     return p

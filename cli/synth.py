@@ -5,6 +5,7 @@ import json
 import sys
 
 from cubispec.cli.args import integer, number
+from cubispec.analysis.netlist import record_text
 from cubispec.analysis.synthesis import scene_report, synth_scene
 from cubispec.hw.cost import plan_scene
 from cubispec.tools.output import progress as _progress
@@ -40,6 +41,9 @@ def add_parser(subparsers):
     p.add_argument("--clock", type=number("--clock", lo=0, lo_open=True, unit="of MHz"), default=None,
                    help="MHz to meet: tries multiplier_stages 0 .. 4 and picks the cheapest that meets it")
     p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3, help="placement seeds (default 3)")
+    p.add_argument("--no-netlist-proof", action="store_true",
+                   help="do not prove the unit's netlist after synthesis against the golden model (by default "
+                        "every input code of every material is, with the family's cell models; cached)")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout (stable keys)")
     p.set_defaults(func=cmd_synth)
     return p
@@ -50,14 +54,15 @@ def cmd_synth(args):
     p = plan_scene(args.scene, _progress)     # progress: a metric that is n/a is said once
     try:
         out = synth_scene(p, clock_mhz=args.clock, device=args.device, package=args.package,
-                          seeds=tuple(range(1, args.seeds + 1)), progress=_progress)
+                          seeds=tuple(range(1, args.seeds + 1)), progress=_progress,
+                          prove_netlist=not args.no_netlist_proof)
     except SynthError as e:
         print(f"cubispec synth: {e}", file=sys.stderr)
         return 1
     u, b = out["unit"], out["baseline"]
     if args.json:
         print(json.dumps(scene_report(out, args.scene), indent=2))
-        return _clock_status(u)
+        return _netlist_status(out["netlist"]) or _clock_status(u)
     fpga = u.fpga
     print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']}, "
           f"seeds {', '.join(map(str, u.seeds))}")
@@ -66,7 +71,9 @@ def cmd_synth(args):
               + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
     print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
           f"18x18 DSP block(s) by the tiling rule of docs/sweeps.md")
-    print(f"Fmax:      {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
+    net = out["netlist"]
+    print(f"netlist:   {record_text(net)}")
+    print(f"{'Fmax:     ' if net['proven'] else 'Fmax (of a netlist NOT proven):'} {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
           f"clock {u.clock_mhz:g} MHz {'met' if u.clock_met else 'NOT met'}")
     print(f"latency:   {u.latency_cycles} cycles = {u.latency_ns:.1f} ns; throughput "
           f"{u.throughput / 1e6:.1f} M results/s (II = 1)")
@@ -74,7 +81,16 @@ def cmd_synth(args):
         print(f"baseline:  bare 18x18 multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
               f"{b.fmax_max:.1f}); unit / baseline = {out['ratio']:.3f}")
     print(f"critical:  {path_text(u.critical_path, fpga)}")
-    return _clock_status(u)
+    return _netlist_status(net) or _clock_status(u)
+
+
+def _netlist_status(record):
+    """1 when the netlist after synthesis is not the unit (one line on stderr naming the first vector and
+    the cell models); else 0."""
+    if record["proven"] is not False:
+        return 0
+    print(f"cubispec synth: the netlist is {record_text(record)}", file=sys.stderr)
+    return 1
 
 
 def _clock_status(u):

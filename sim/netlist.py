@@ -20,6 +20,7 @@ model of the family's vendor multiplier where the netlist keeps one.
 
 import importlib.util
 import re
+from dataclasses import replace
 from importlib import metadata
 from pathlib import Path
 
@@ -27,14 +28,21 @@ from ..model.errors import ConfigError
 from ..tools.targets.flow import parse_ports
 from .proof import prove
 
-__all__ = ["PROOF_OPTIONS", "yosys_share", "target_models", "netlist_modules", "harness_design",
+__all__ = ["PROOF_OPTIONS", "reset_cycles", "yosys_share", "target_models", "netlist_modules", "harness_design",
            "prove_netlist", "netlist_record", "unproven_record"]
 
 
 #: The handshake of a netlist proof: as the RTL's (``cubispec sim``:
-#: back-pressure one cycle in three), with input gaps one in five, and two
-#: mid-stream resets in every range.
-PROOF_OPTIONS = {"ready_prob": 2.0 / 3.0, "valid_prob": 0.8, "reset_at": (1000, 20011)}
+#: back-pressure one cycle in three), with input gaps one in five, and
+#: mid-stream resets in every range (:func:`reset_cycles`).
+PROOF_OPTIONS = {"ready_prob": 2.0 / 3.0, "valid_prob": 0.8}
+
+
+def reset_cycles(vectors):
+    """The cycles of every range's mid-stream resets in a proof of ``vectors``
+    vectors: one early enough that even the smallest proof has it (a range
+    runs about two cycles a vector), and one later in a long range."""
+    return (max(1, min(1000, vectors // 4)), 20011)
 
 # A module header, and an instance: a type, an optional parameter list, a name, "(".
 _MODULE = re.compile(r"^\s*module\s+(\\\S+|[A-Za-z_][\w$]*)", re.M)
@@ -229,8 +237,9 @@ def prove_netlist(spec, unit_verilog, netlist, models, *, zones=None, seed=1, co
     design, top = harness_design(paths[0].read_text(errors="replace"), parse_ports(unit_verilog, "specular"),
                                  "\n".join(_expanded(p) for p in paths[1:]), work)
     res = prove(spec, zones, seed=seed, counter=counter, cache_dir=cache_dir, workers=workers,
-                netlist=(design, *paths[1:]), **PROOF_OPTIONS)
-    return res, top
+                netlist=(design, *paths[1:]), reset_at=reset_cycles((spec.cfg.x.max_code + 1) * len(spec.rom)),
+                **PROOF_OPTIONS)
+    return replace(res, exhaustive=True), top
 
 
 def netlist_record(stage, res, models, seconds):
