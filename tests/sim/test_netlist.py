@@ -1,0 +1,150 @@
+"""The netlist proof (sim/netlist.py, the proof's netlist hook, flow.unit_netlist): a real ECP5 netlist
+of a small two-material unit passes, through ``cubispec sim --netlist`` under another top-module name
+too; one planted fault each (a LUT's INIT, a carry-in tied to 1, two DSP operand bits swapped) fails
+and names a vector; a netlist with other ports is refused in one line (exit 2)."""
+
+import re
+
+import pytest
+
+from cubispec.hw.verilog import verilog_text
+from cubispec.model.errors import ConfigError
+from cubispec.model.scene import parse_scene, plan
+from cubispec.sim.netlist import harness_design, netlist_modules, prove_netlist, target_models
+from cubispec.tools.targets import flow
+from cubispec.tools.targets.ecp5 import TARGET as ECP5
+from cubispec.tools.targets.flow import parse_ports
+
+from tests.util import run_main
+
+# Two materials (so i_material is a port), eight input bits: 512 vectors.
+SMALL = """
+[datapath]
+input_bits = 8
+output_bits = 8
+x2_frac = 8
+x3_frac = 8
+coef_frac = 6
+product_frac = 8
+
+[hardware]
+multiplier_stages = 4
+clock_mhz = 50
+dsp = "ecp5"
+
+[[material]]
+name = "dull"
+n = 5
+
+[[material]]
+name = "shiny"
+n = 45
+"""
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    work = tmp_path_factory.mktemp("netlist")
+    scene = work / "small.toml"
+    scene.write_text(SMALL)
+    p = plan(parse_scene(SMALL, str(scene)))
+    text = verilog_text(p.unit)
+    net = flow.unit_netlist(text, "specular", target="ecp5-25k", cache_dir=work / "synth")
+    models = [m for m, _ in target_models(ECP5, net.read_text(), work)]
+    return p, text, scene, net, models, work
+
+
+def _prove(small, netlist_text, name):
+    p, text, _, _, models, work = small
+    path = work / f"{name}.v"
+    path.write_text(netlist_text)
+    sub = work / name
+    sub.mkdir()
+    res, _ = prove_netlist(p.unit, text, path, models, work=sub)
+    return res
+
+
+def _instances(text, cell):
+    """``(start, end)`` of every instance of ``cell`` in a Yosys netlist (``CELL #( ... );``)."""
+    return [(m.start(), text.index(");\n", m.end()) + 3) for m in re.finditer(rf"^\s*{cell} #\(", text, re.M)]
+
+
+def test_the_real_netlist_is_the_unit(small):
+    p, text, _, net, models, _ = small
+    netlist = net.read_text()
+    # It is a netlist of cells: no behavioural arithmetic left, the vendor multiplier kept.
+    _, used = netlist_modules(netlist)
+    assert {"LUT4", "CCU2C", "TRELLIS_FF", "MULT18X18D"} <= used["specular"]
+    res = _prove(small, netlist, "real")
+    assert res.passed and res.exhaustive
+    assert res.vectors == res.total == 2 * 256 and res.mismatches == 0
+    assert res.resets >= 1 and res.backpressure
+
+
+def test_a_wrong_lut_init_fails_and_names_a_vector(small):
+    netlist = small[3].read_text()
+    # A LUT that computes an output bit of o_y: its INIT complemented.
+    m = re.search(r"LUT4 #\(\n\s*\.INIT\(16'h([0-9a-f]{4})\)\n\s*\) o_y_\w*", netlist)
+    assert m is not None
+    wrong = f"{0xFFFF ^ int(m.group(1), 16):04x}"
+    planted = netlist[:m.start(1)] + wrong + netlist[m.end(1):]
+    res = _prove(small, planted, "lut")
+    assert not res.passed and res.mismatches > 0
+    fm = res.first_mismatch
+    assert fm is not None and fm.expected != fm.got and 0 <= fm.material < 2
+
+
+def test_a_carry_in_tied_to_one_fails(small):
+    netlist = small[3].read_text()
+    # The first carry cell whose CIN is a net (the carry of the cell below it): tied to 1 instead.
+    m = re.search(r"\.CIN\(([A-Za-z_\\][^)]*)\)", netlist)
+    assert m is not None
+    planted = netlist[:m.start(1)] + "1'h1" + netlist[m.end(1):]
+    res = _prove(small, planted, "carry")
+    assert not res.passed and res.first_mismatch is not None
+
+
+def test_two_swapped_dsp_operand_bits_fail(small):
+    netlist = small[3].read_text()
+    for lo, hi in _instances(netlist, "MULT18X18D"):
+        inst = netlist[lo:hi]
+        a = {int(k): v for k, v in re.findall(r"\.A(\d+)\(([^)]*)\)", inst)}
+        if a[0] != a[1]:
+            break
+    else:
+        pytest.fail("no MULT18X18D with two different operand bits A0, A1")
+    swapped = inst.replace(f".A0({a[0]})", "\0").replace(f".A1({a[1]})", f".A1({a[0]})").replace("\0", f".A0({a[1]})")
+    assert swapped != inst
+    res = _prove(small, netlist[:lo] + swapped + netlist[hi:], "dsp")
+    assert not res.passed and res.first_mismatch is not None
+
+
+def test_sim_netlist_cli_proves_another_top_name_and_refuses_other_ports(small):
+    p, text, scene, net, _, work = small
+    renamed = re.sub(r"^module specular\(", "module vendor_top(", net.read_text(), flags=re.M)
+    (work / "renamed.v").write_text(renamed)
+    res = run_main(["sim", scene, "--netlist", work / "renamed.v", "--exhaustive", "--workers", "1"])
+    assert res.escaped is None and res.returncode == 0, res.stderr
+    assert "PASS" in res.stdout and "512 vectors" in res.stdout and "'vendor_top'" in res.stderr
+    # Ports that are not the unit's: one line, exit 2, nothing simulated.
+    other = re.sub(r"\bi_material\b", "i_mat", renamed)
+    (work / "other.v").write_text(other)
+    res = run_main(["sim", scene, "--netlist", work / "other.v", "--exhaustive"])
+    assert res.escaped is None and res.returncode == 2
+    lines = [line for line in res.stderr.strip().splitlines() if not line.startswith("[cubispec]")]
+    assert len(lines) == 1 and "does not have the unit's ports" in lines[0] and "i_material" in lines[0]
+    # --netlist is an exhaustive proof.
+    res = run_main(["sim", scene, "--netlist", work / "renamed.v"])
+    assert res.returncode == 2 and res.escaped is None
+
+
+def test_harness_design_refusals(small, tmp_path):
+    _, text, _, net, _, _ = small
+    ports = parse_ports(text, "specular")
+    with pytest.raises(ConfigError, match="no module"):
+        harness_design("// nothing\n", ports, "", tmp_path)
+    # A cell no model defines.
+    with pytest.raises(ConfigError, match="no simulation model: LUT4"):
+        harness_design(net.read_text(), ports, "module CCU2C(); endmodule\nmodule TRELLIS_FF(); endmodule\n"
+                       "module MULT18X18D(); endmodule\nmodule PFUMX(); endmodule\nmodule L6MUX21(); endmodule\n",
+                       tmp_path)
