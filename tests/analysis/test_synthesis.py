@@ -4,6 +4,7 @@
 import pytest
 
 from cubispec.analysis import synthesis
+from cubispec.analysis.netlist import skipped_record
 from cubispec.hw.cost import plan_scene, unit_cost
 from cubispec.model.errors import ConfigError
 from cubispec.tools.targets.flow import SynthResult
@@ -48,6 +49,8 @@ def test_rows_ratios_and_the_worst(monkeypatch):
         return speeds.setdefault(text, 100.0 + 10 * len(speeds))
     monkeypatch.setattr(synthesis, "synthesize", _fake(fmax))
     monkeypatch.setattr(synthesis, "synthesize_baseline", lambda **kw: _fake(lambda t: 140.0)("", "bare", **kw))
+    # The flow is mocked: so is the proof of its netlist (tests/analysis/test_netlist_proof.py runs it).
+    monkeypatch.setattr(synthesis, "netlist_proof", lambda spec, **kw: skipped_record())
     res = synthesis.synth_matrix(paths, seeds=(1, 2), jobs=1, progress=lambda m: None)
     assert res["baseline"].fmax_mhz == 140.0
     assert [r["scene"] for r in res["rows"]] == [str(p) for p in paths]

@@ -8,6 +8,7 @@ import json
 import pytest
 
 from cubispec.analysis import synthesis
+from cubispec.analysis.netlist import skipped_record
 from cubispec.report import build as rep
 from cubispec.tools.targets import flow
 from cubispec.hw.cost import unit_cost
@@ -66,6 +67,8 @@ def test_synth_builds_the_generic_unit(generic, monkeypatch):
                                 {"lut": 1, "carry": 0, "ff": 1, "dsp": 0, "bram": 0, "native": {}}, {},
                                 {1: 200.0}, None, kw["latency"], {})
     monkeypatch.setattr(synthesis, "synthesize", fake)
+    # The flow is mocked: so is the proof of its netlist (tests/analysis/test_netlist_proof.py runs it).
+    monkeypatch.setattr(synthesis, "netlist_proof", lambda spec, **kw: skipped_record())
     synthesis.synth_scene(generic, seeds=(1,), baseline=False, progress=lambda m: None)
     assert seen == [verilog_text(generic.unit)]
 

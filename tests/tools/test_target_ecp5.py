@@ -10,6 +10,7 @@ from importlib import metadata
 import pytest
 
 from cubispec.analysis import synthesis
+from cubispec.analysis.netlist import skipped_record
 from cubispec.cli import synth as cli_synth
 from cubispec.model.errors import ConfigError
 from cubispec.model.scene import parse_scene, plan
@@ -219,6 +220,8 @@ def test_synth_scene_depth_search_with_mocked_flow(monkeypatch):
                                  {"ff": 100 * (k + 1)}, {}, {1: table[k]}, None, latency, {})
 
     monkeypatch.setattr(synthesis, "synthesize", fake_synthesize)
+    # The flow is mocked: so is the proof of its netlist (tests/analysis/test_netlist_proof.py runs it).
+    monkeypatch.setattr(synthesis, "netlist_proof", lambda spec, **kw: skipped_record())
     messages = []
     out = synthesis.synth_scene(p, clock_mhz=100, seeds=(1,), baseline=False, progress=messages.append)
     assert calls == [0, 1]                    # stops at the first depth that meets the clock
