@@ -22,16 +22,13 @@ from pathlib import Path
 
 from cubispec.hw.verilog import verilog_text
 from cubispec.hw.vendor import sim_models
-from cubispec.sim.netlist import (PROOF_OPTIONS, netlist_record, prove_netlist, reset_cycles, target_models,
-                                  unproven_record)
-from cubispec.sim.toolchain import verilator_version
-from cubispec.sim.verilator import HARNESS_SOURCE
 from cubispec.tools.files import content_key, write_atomic
 from cubispec.tools.targets import parse_target
 from cubispec.tools.targets.flow import default_cache_dir, unit_netlist
 from cubispec.tools.output import quiet
 
-__all__ = ["SYNTHESIS", "SKIPPED", "netlist_proof", "skipped_record", "record_text", "NetlistMismatch"]
+__all__ = ["SYNTHESIS", "SKIPPED", "netlist_proof", "netlist_record", "unproven_record", "skipped_record",
+           "record_text", "NetlistMismatch"]
 
 #: The ``stage`` of a record of the netlist after synthesis.
 SYNTHESIS = "synthesis"
@@ -74,6 +71,12 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
         ``False``), or, for a family with no cell models,
         :func:`~cubispec.sim.netlist.unproven_record` naming why.
     """
+    # Not at module top: every command imports this module (cli/main, through
+    # analysis/synthesis), and the simulators (sim/: the harness, the proof's
+    # process pool) would slow the start of each.
+    from cubispec.sim.netlist import PROOF_OPTIONS, prove_netlist, reset_cycles, target_models
+    from cubispec.sim.toolchain import verilator_version
+    from cubispec.sim.verilator import HARNESS_SOURCE
     progress = progress or quiet
     fpga, _ = parse_target(target, key="target")
     if not fpga.cell_models:
@@ -104,6 +107,33 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
     cache_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(cached, json.dumps(record))
     return record
+
+
+def netlist_record(stage, res, models, seconds):
+    """The JSON-ready ``netlist`` record of a proof (stable keys).
+
+    ``stage``: ``"synthesis"`` or ``"place and route"``; ``res``: the
+    :class:`~cubispec.sim.result.SimResult`; ``models``: ``(path, source)``
+    pairs of :func:`cubispec.sim.netlist.target_models`; ``seconds``: the whole proof's wall time
+    (writing the netlist, building and running the harness).
+    """
+    fm = res.first_mismatch
+    return {"stage": stage, "proven": res.passed, "vectors": res.vectors, "expected_vectors": res.total,
+            "mismatches": res.mismatches, "protocol_errors": res.protocol_errors,
+            "protocol_error": res.protocol_error, "resets": res.resets,
+            "first_mismatch": None if fm is None else {"vector": fm.index, "material": fm.material, "x": fm.x,
+                                                       "expected": fm.expected, "got": fm.got},
+            "seconds": round(seconds, 3), "run_seconds": round(res.seconds, 3),
+            "vectors_per_second": round(res.vectors_per_second),
+            "models": [{"file": Path(p).name, "source": s} for p, s in models], "reason": None}
+
+
+def unproven_record(stage, reason):
+    """The ``netlist`` record of a netlist not proven, and why (never left out silently)."""
+    return {"stage": stage, "proven": None, "vectors": 0, "expected_vectors": 0, "mismatches": 0,
+            "protocol_errors": 0, "protocol_error": None, "resets": 0, "first_mismatch": None, "seconds": 0.0,
+            "run_seconds": 0.0, "vectors_per_second": 0, "models": [], "reason": reason}
+
 
 
 def record_text(record):

@@ -103,7 +103,7 @@ def cmd_generate(args):
     p = plan_scene(parse_scene(scene_text(args), where), progress=_progress)
     spec, choice = p.unit, None
     if args.clock is not None:
-        spec, choice = depth_for_clock(p, args.clock, args.seeds)
+        spec, choice = depth_for_clock(p, args.clock, args.seeds, prove_netlist=not args.no_netlist_proof)
     chosen = None
     if args.budget:
         chosen = {"structure": p.cfg.structure,

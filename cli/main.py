@@ -10,6 +10,7 @@ import sys
 
 from cubispec.cli import demo, fit, generate, info, prove, report, sim, stability, sweep, synth, verilog, widths
 from cubispec.cli import eval as eval_
+from cubispec.analysis.netlist import NetlistMismatch
 from cubispec.cli.common import UsageError
 from cubispec.model.errors import ConfigError
 from cubispec.tools.versions import versions
@@ -52,6 +53,9 @@ def main(argv=None):
         msg = str(e).replace("\n", " ")
         print(msg if msg.startswith("cubispec") else f"cubispec: {msg}", file=sys.stderr)
         return 2
+    except NetlistMismatch as e:      # a synthesised netlist that is not the unit: a failed proof
+        print(f"cubispec: {e}", file=sys.stderr)
+        return 1
     except BrokenPipeError:
         return 0
     except KeyboardInterrupt:

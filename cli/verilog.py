@@ -4,6 +4,7 @@ on request its testbench, vectors and instantiation template."""
 import argparse
 import sys
 
+from cubispec.analysis.netlist import NetlistMismatch, record_text
 from cubispec.analysis.synthesis import synth_scene
 from cubispec.cli.args import integer, number
 from cubispec.cli.common import output_dir, plan_of
@@ -51,12 +52,28 @@ def add_unit_options(p):
                                        "exit 1 if none does (the fastest is written)")
     p.add_argument("--seeds", type=integer("--seeds", 1, 50), default=3,
                    help="with --clock: placement seeds per depth (default 3; Fmax is their median)")
+    p.add_argument("--no-netlist-proof", action="store_true",
+                   help="with --clock: do not prove the chosen unit's netlist after synthesis against the golden "
+                        "model (by default it is, as by `synth`)")
 
 
-def depth_for_clock(p, clock, seeds):
+def depth_for_clock(p, clock, seeds, prove_netlist=True):
     """``(plan's unit at the depth chosen for clock, DepthChoice)``; the
-    synthesis of :func:`cubispec.analysis.synthesis.synth_scene`."""
-    out = synth_scene(p, clock_mhz=clock, seeds=tuple(range(1, seeds + 1)), baseline=False, progress=_progress)
+    synthesis of :func:`cubispec.analysis.synthesis.synth_scene`, the chosen
+    unit's netlist proven unless ``prove_netlist`` is false.
+
+    Raises
+    ------
+    NetlistMismatch
+        When the chosen unit's netlist after synthesis is not the unit
+        (the command exits 1, before it writes anything).
+    """
+    out = synth_scene(p, clock_mhz=clock, seeds=tuple(range(1, seeds + 1)), baseline=False, progress=_progress,
+                      prove_netlist=prove_netlist)
+    net = out["netlist"]
+    _progress(f"netlist: {record_text(net)}")
+    if net["proven"] is False:
+        raise NetlistMismatch(f"the netlist of the unit chosen for {clock:g} MHz is {record_text(net)}")
     return p.unit.at_depth(out["stages"]), out["choice"]
 
 
@@ -78,7 +95,7 @@ def cmd_verilog(args):
     p = plan_of(args.scene)
     spec, choice = p.unit, None
     if args.clock is not None:
-        spec, choice = depth_for_clock(p, args.clock, args.seeds)
+        spec, choice = depth_for_clock(p, args.clock, args.seeds, prove_netlist=not args.no_netlist_proof)
     manifest = write_unit(p, args, spec=spec)
     print(f"wrote {', '.join(manifest['written'])} in {args.output} (module {manifest['top']}, "
           f"{manifest['port_style']} ports, latency {manifest['latency']} cycles, {len(p.rom)} material(s))")

@@ -29,7 +29,7 @@ from ..tools.targets.flow import parse_ports
 from .proof import prove
 
 __all__ = ["PROOF_OPTIONS", "reset_cycles", "yosys_share", "target_models", "netlist_modules", "harness_design",
-           "prove_netlist", "netlist_record", "unproven_record"]
+           "prove_netlist"]
 
 
 #: The handshake of a netlist proof: as the RTL's (``cubispec sim``:
@@ -240,30 +240,3 @@ def prove_netlist(spec, unit_verilog, netlist, models, *, zones=None, seed=1, co
                 netlist=(design, *paths[1:]), reset_at=reset_cycles((spec.cfg.x.max_code + 1) * len(spec.rom)),
                 **PROOF_OPTIONS)
     return replace(res, exhaustive=True), top
-
-
-def netlist_record(stage, res, models, seconds):
-    """The JSON-ready ``netlist`` record of a proof (stable keys).
-
-    ``stage``: ``"synthesis"`` or ``"place and route"``; ``res``: the
-    :class:`~cubispec.sim.result.SimResult`; ``models``: ``(path, source)``
-    pairs of :func:`target_models`; ``seconds``: the whole proof's wall time
-    (writing the netlist, building and running the harness).
-    """
-    fm = res.first_mismatch
-    return {"stage": stage, "proven": res.passed, "vectors": res.vectors, "expected_vectors": res.total,
-            "mismatches": res.mismatches, "protocol_errors": res.protocol_errors,
-            "protocol_error": res.protocol_error, "resets": res.resets,
-            "first_mismatch": None if fm is None else {"vector": fm.index, "material": fm.material, "x": fm.x,
-                                                       "expected": fm.expected, "got": fm.got},
-            "seconds": round(seconds, 3), "run_seconds": round(res.seconds, 3),
-            "vectors_per_second": round(res.vectors_per_second),
-            "models": [{"file": Path(p).name, "source": s} for p, s in models], "reason": None}
-
-
-def unproven_record(stage, reason):
-    """The ``netlist`` record of a netlist not proven, and why (never left out silently)."""
-    return {"stage": stage, "proven": None, "vectors": 0, "expected_vectors": 0, "mismatches": 0,
-            "protocol_errors": 0, "protocol_error": None, "resets": 0, "first_mismatch": None, "seconds": 0.0,
-            "run_seconds": 0.0, "vectors_per_second": 0, "models": [], "reason": reason}
-
