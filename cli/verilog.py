@@ -7,7 +7,7 @@ import sys
 from cubispec.analysis.netlist import NetlistMismatch, record_text
 from cubispec.analysis.synthesis import synth_scene
 from cubispec.cli.args import integer, number
-from cubispec.cli.common import output_dir, plan_of
+from cubispec.cli.common import add_target, output_dir, plan_of
 from cubispec.hw.testbench import check_vectors, testbench_files
 from cubispec.hw.verilog import check_name, check_ports, emit
 from cubispec.model.errors import ConfigError
@@ -55,6 +55,7 @@ def add_unit_options(p):
     p.add_argument("--no-netlist-proof", action="store_true",
                    help="with --clock: do not prove the chosen unit's netlist after synthesis against the golden "
                         "model (by default it is, as by `synth`)")
+    add_target(p)
 
 
 def depth_for_clock(p, clock, seeds, prove_netlist=True):
@@ -92,7 +93,7 @@ def cmd_verilog(args):
     if args.vectors is not None and not args.testbench:
         raise ConfigError("cubispec verilog: --vectors needs --testbench")
     output_dir(args.output)
-    p = plan_of(args.scene)
+    p = plan_of(args.scene, getattr(args, "target", None))
     spec, choice = p.unit, None
     if args.clock is not None:
         spec, choice = depth_for_clock(p, args.clock, args.seeds, prove_netlist=not args.no_netlist_proof)
