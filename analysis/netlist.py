@@ -76,7 +76,7 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
     # process pool) would slow the start of each.
     from cubispec.sim.netlist import PROOF_OPTIONS, prove_netlist, reset_cycles, target_models
     from cubispec.sim.toolchain import verilator_version
-    from cubispec.sim.verilator import HARNESS_SOURCE
+    from cubispec.sim.verilator import HARNESS_SOURCE, HarnessError
     progress = progress or quiet
     fpga, _ = parse_target(target, key="target")
     if not fpga.cell_models:
@@ -102,7 +102,15 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
             pass
         progress(f"proving the {fpga.title} netlist of the unit after synthesis "
                  f"({len(spec.rom)} material(s) x {spec.cfg.x.max_code + 1} codes)")
-        res, _ = prove_netlist(spec, text, path, [p for p, _ in models], work=work)
+        try:
+            res, _ = prove_netlist(spec, text, path, [p for p, _ in models], work=work)
+        except HarnessError as e:
+            # Not a verdict on the netlist: its cell models do not build. Said in the record, not cached
+            # (the models or Verilator may change), never a pass.
+            first = next((line for line in str(e).splitlines() if "%Error" in line), str(e).splitlines()[0])
+            return {**unproven_record(SYNTHESIS, f"not proven: the harness does not build with the "
+                                                 f"{fpga.title} cell models ({first.strip()[:200]})"),
+                    "models": [{"file": Path(p).name, "source": s} for p, s in models]}
     record = netlist_record(SYNTHESIS, res, models, time.perf_counter() - t0)
     cache_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(cached, json.dumps(record))

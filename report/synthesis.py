@@ -240,9 +240,16 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             "`--no-netlist-proof` skips it). The unit is proven alone, not cut out of the timing "
             "wrapper's flattened netlist, since cutting a flattened netlist back along the unit's ports is "
             "not sound (`tools/targets/flow.py`, `unit_netlist`). After place and route no netlist is "
-            "proven: nextpnr's routed netlist (`--write`) holds the packed cells of its own "
-            "architecture (slices, not LUT4 / CCU2C / TRELLIS_FF), for which Yosys ships no simulation "
-            "model, and the wrapper's flattened boundary is gone there too.",
+            "proven yet. nextpnr-ecp5 writes the routed design back (`--write routed.json`, which Yosys "
+            "reads with `read_json` and writes as Verilog), but in the cells of its own packing, whose "
+            "parameters Yosys' models do not know: Verilator stops at TRELLIS_IO's DATAMUX_MDDR / "
+            "DATAMUX_ODDR and TRELLIS_FF's SD; SD selects the flip-flop's data between the M and DI pins "
+            "(the routed flip-flops with SD = \"0\" have only M connected), which Yosys' TRELLIS_FF model "
+            "ignores (it always takes DI), and MULT18X18D gets a constant select per operand pin "
+            "(A0MUX ...), DCCA (the clock buffer) only a blackbox. Stripping the unknown parameters would "
+            "simulate another circuit than the routed one, so a proof needs models of nextpnr's packed "
+            "cells, which neither Yosys nor nextpnr ships. The timing wrapper's routed netlist has, in "
+            "addition, no unit boundary left to prove through.",
         ]
         for dsp_mode, title in modes:
             result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=target,
