@@ -8,7 +8,8 @@ placement seeds, in worker processes, with the cache of
 bare 18x18 multiplier's median, DSP blocks against the 18x18 blocks its
 products need, LUTs, carry cells, FF and latency; then the worst ratio and
 its critical path. Exit status 1 when a scene is below 0.95x the bare
-multiplier.
+multiplier, or when a unit's netlist after synthesis is not the unit
+(each row's netlist is proven, :mod:`cubispec.analysis.netlist`).
 
 Run::
 
@@ -54,6 +55,10 @@ def main(argv=None):
     if args.json:
         Path(args.json).write_text(json.dumps(jsonable({**result, "baseline": result["baseline"].as_dict()}),
                                               indent=1) + "\n")
+    unproven = [r["name"] for r in result["rows"] if r.get("netlist", {}).get("proven") is False]
+    if unproven:     # a netlist after synthesis that is not the unit fails the benchmark, whatever its Fmax
+        print(f"netlist NOT the unit after synthesis: {', '.join(unproven)}", file=sys.stderr)
+        return 1
     return 0 if result["worst"]["ratio"] >= FLOOR else 1
 
 
