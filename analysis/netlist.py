@@ -92,7 +92,8 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
         models = target_models(fpga, netlist, work)
         key = content_key({"proof": PROOF_VERSION, "netlist": netlist, "unit": text,
                            "models": [Path(p).read_text(errors="replace") for p, _ in models],
-                           "sources": [s for _, s in models], "options": repr(PROOF_OPTIONS), "resets": repr(reset_cycles((spec.cfg.x.max_code + 1) * len(spec.rom))),
+                           "sources": [s for _, s in models], "options": repr(PROOF_OPTIONS),
+                           "resets": repr(reset_cycles((spec.cfg.x.max_code + 1) * len(spec.rom))),
                            "harness": HARNESS_SOURCE.read_text(), "verilator": verilator_version(),
                            "sim_models": sorted(sim_models(spec))})
         cached = cache_dir / f"netproof-{key}.json"

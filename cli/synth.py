@@ -77,7 +77,8 @@ def cmd_synth(args):
           f"{_shape(fpga)} DSP block(s) by the tiling rule of docs/sweeps.md")
     net = out["netlist"]
     print(f"netlist:   {record_text(net)}")
-    print(f"{'Fmax:     ' if net['proven'] else 'Fmax (of a netlist NOT proven):'} {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
+    fmax = "Fmax:     " if net["proven"] else "Fmax (of a netlist NOT proven):"
+    print(f"{fmax} {u.fmax_mhz:.1f} MHz median ({u.fmax_min:.1f} .. {u.fmax_max:.1f}); "
           f"clock {u.clock_mhz:g} MHz {'met' if u.clock_met else 'NOT met'}")
     print(f"latency:   {u.latency_cycles} cycles = {u.latency_ns:.1f} ns; throughput "
           f"{u.throughput / 1e6:.1f} M results/s (II = 1)")
