@@ -253,13 +253,13 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             "",
             "A mismatch here is not by itself a synthesis bug: the one the matrix found (the default scene "
             "with inferred products, 416 of 327,680 vectors, the first material 2 at x = 32076: 65535 for "
-            "1128) is the simulator's. Icarus Verilog runs the same netlist, with the same cell models (their "
-            "one `$error` line, which Icarus rejects, removed) on the same two vectors to 1128, as the RTL; "
-            "Verilator gives 65535, with the harness's options and with its own defaults alike, and the "
-            "right value as soon as the "
-            "netlist's internal nets are read by the testbench (which keeps Verilator from optimising them), "
-            "and it warns of circular combinational logic (UNOPTFLAT) through the netlist's bit-level "
-            "vectors. The netlist of that unit with the MULT18X18D primitives (`dsp = \"ecp5\"`) passes.",
+            "1128) points at the simulator, not at Yosys (it is not yet reduced to a small design). Icarus "
+            "Verilog runs the same netlist with the same cell models (their one `$error` line, which Icarus "
+            "rejects, removed) on the same two vectors to 1128, as the RTL; Verilator gives 65535, with the "
+            "harness's options and with its own defaults alike, and the right value as soon as the "
+            "testbench reads the netlist's internal nets (which keeps Verilator from optimising them); it "
+            "warns of circular combinational logic (UNOPTFLAT) through the netlist's bit-level vectors. "
+            "The netlist of that unit with the MULT18X18D primitives (`dsp = \"ecp5\"`) passes.",
         ]
         for dsp_mode, title in modes:
             result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=target,
