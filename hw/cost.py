@@ -29,6 +29,12 @@ constant multiplier in LUTs). A multiplier with a constant operand
 (``multiplier_stages = 4``), which builds it from the constant's signed
 digits in adders, and its tiling in the others, where synthesis decides;
 ``const_multipliers`` says how many there are.
+
+The fit rule, :func:`unit_fit`, compares these facts with the device of the
+unit's target (:class:`~cubispec.tools.targets.base.Capacity`): a scene that
+names its target is refused by :func:`plan_scene` when its unit does not fit,
+the synthesis commands refuse it before running a tool, and the width search
+(:func:`search_cost`) ranks it after every unit that fits.
 """
 
 from dataclasses import replace
@@ -158,8 +164,9 @@ def plan_scene(scene, progress=None, target=None):
     """
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
+    said = []
     if target is not None:
-        scene = retarget(scene, target, progress)
+        scene = retarget(scene, target, said.append)
     dsp = scene.hardware["dsp"]
     if dsp not in dsp_modes():
         raise SceneError(f"{scene.path}: hardware.dsp: must be one of {', '.join(map(repr, dsp_modes()))}, "
@@ -182,4 +189,6 @@ def plan_scene(scene, progress=None, target=None):
     misfit = None if scene.hardware["target"] is None else unit_fit(p.unit)
     if misfit is not None:
         raise SceneError(f"{scene.path}: {misfit}")
+    for line in said if progress is not None else ():   # after the refusals: a refusal is one line alone
+        progress(line)
     return p

@@ -472,10 +472,10 @@ def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, 
     pathlib.Path
         The Verilog netlist, module ``top`` with the unit's ports.
     """
-    fpga, _ = parse_target(target, key="target")
+    fpga, device = parse_target(target, key="target")
     cache_dir = Path(default_cache_dir() if cache_dir is None else cache_dir)
     key = content_key({"flow": FLOW_VERSION, "yosys": target_tools(fpga)[YOSYS.name], "verilog": verilog_text,
-                       "top": top, "netlist": "write_verilog -noattr", **fpga.cache_fields})
+                       "top": top, "netlist": "write_verilog -noattr", "device": device, **fpga.cache_fields})
     path = cache_dir / f"netlist-{key}.v"
     if path.is_file():
         return path
@@ -483,7 +483,7 @@ def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, 
     with tempfile.TemporaryDirectory(prefix="cubispec-netlist-") as work:
         work = Path(work)
         (work / "unit.v").write_text(verilog_text)
-        (work / "netlist.ys").write_text("\n".join(["read_verilog -sv unit.v", *fpga.synth_commands(top),
+        (work / "netlist.ys").write_text("\n".join(["read_verilog -sv unit.v", *fpga.synth_commands(top, device=device),
                                                     "write_verilog -noattr netlist.v"]) + "\n")
         run_tool(YOSYS, ["-q", "-l", "yosys.log", "-s", "netlist.ys"], work, "yosys.out", "yosys.log")
         cache_dir.mkdir(parents=True, exist_ok=True)
