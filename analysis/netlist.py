@@ -37,7 +37,7 @@ SYNTHESIS = "synthesis"
 SKIPPED = "not proven: skipped (--no-netlist-proof)"
 
 #: Bumped when the proof or its record changes: part of the cache key.
-PROOF_VERSION = 1
+PROOF_VERSION = 2
 
 
 class NetlistMismatch(RuntimeError):

@@ -147,11 +147,13 @@ def _netlist_args(files, texts):
     that includes others on the include path (only those: a folder is part
     of the build's cache key); one output file, since the wheel's
     verilated.mk leaves CFG_CXXFLAGS_PCH_I empty and a design big enough to
-    be split into several C++ files then fails to compile."""
+    be split into several C++ files then fails to compile; no DFG optimisation
+    (-fno-dfg), which mis-simulated a Yosys ECP5 netlist that Icarus and
+    Verilator -O0 run right (docs/synthesis.md)."""
     if not files:
         return ()
     folders = dict.fromkeys(str(f.resolve().parent) for f, t in zip(files, texts) if "`include" in t)
-    return ("--output-split", "0", *(f"-I{d}" for d in folders))
+    return ("--output-split", "0", "-fno-dfg", *(f"-I{d}" for d in folders))
 
 
 def run_range(job, index, lo, hi, first_vector=0):
