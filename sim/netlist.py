@@ -28,8 +28,8 @@ from ..model.errors import ConfigError
 from ..tools.targets.flow import parse_ports
 from .proof import prove
 
-__all__ = ["PROOF_OPTIONS", "reset_cycles", "yosys_share", "target_models", "netlist_modules", "harness_design",
-           "prove_netlist"]
+__all__ = ["PROOF_OPTIONS", "reset_cycles", "yosys_share", "target_models", "netlist_modules",
+           "unmodelled_cells", "harness_design", "prove_netlist"]
 
 
 #: The handshake of a netlist proof: as the RTL's (``cubispec sim``:
@@ -83,6 +83,14 @@ def netlist_modules(text):
     bodies = _module_bodies(text)
     used = {name: {t.lstrip("\\") for t in _INSTANCE.findall(body)} - _KEYWORDS for name, body in bodies.items()}
     return set(bodies), used
+
+
+def unmodelled_cells(netlist_text, models_text):
+    """The cell types ``netlist_text`` instantiates that neither it nor
+    ``models_text`` defines, sorted."""
+    defined, used = netlist_modules(netlist_text)
+    model_defined, _ = netlist_modules(models_text)
+    return sorted(set().union(*used.values()) - defined - model_defined)
 
 
 def target_models(fpga, netlist_text, work):
@@ -165,7 +173,6 @@ def harness_design(netlist_text, unit_ports, models_text, work):
     defined, used = netlist_modules(netlist_text)
     if not defined:
         raise ConfigError("the netlist has no module")
-    model_defined, model_used = netlist_modules(models_text)
     inside = set().union(*used.values())
     tops = sorted(defined - inside)
     want = sorted(unit_ports, key=lambda p: p[1])
@@ -181,7 +188,7 @@ def harness_design(netlist_text, unit_ports, models_text, work):
         raise ConfigError(f"the netlist must have one top module with the unit's ports ({_port_text(unit_ports)}), "
                           f"not {len(matching)} among its top modules {', '.join(tops) or '(none)'}")
     top = matching[0]
-    missing = sorted(inside - defined - model_defined)
+    missing = unmodelled_cells(netlist_text, models_text)
     if missing:
         raise ConfigError(f"the netlist instantiates cells with no simulation model: {', '.join(missing[:8])}"
                           + (" ..." if len(missing) > 8 else "") + " (give their models with --models)")

@@ -22,3 +22,6 @@ def test_a_small_unit_is_synthesised_only(tmp_path):
     out, unit = tiny_synth("gowin-GW1N-9C", tmp_path, baseline=True)
     r = check_estimate(out, unit, "gowin-GW1N-9C")
     assert r["native"]["mult18x18"] + r["native"]["mult9x9"] >= 1
+    # Yosys ships only a blackbox of the Gowin multipliers: the record says so, and is no pass
+    rec = out["netlist"]
+    assert rec["proven"] is None and "no simulation model" in rec["reason"] and "MULT" in rec["reason"], rec

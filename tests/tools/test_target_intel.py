@@ -23,3 +23,7 @@ def test_device_and_synthesis():
 def test_a_small_unit_is_synthesised_only(tmp_path):
     out, unit = tiny_synth("intel-5CEBA4", tmp_path, baseline=True)
     check_estimate(out, unit, "intel-5CEBA4")
+    # every Cyclone V cell it keeps (the IO buffers' too) has a Yosys model: proven on every code
+    rec = out["netlist"]
+    assert rec["proven"] is True and rec["mismatches"] == 0 and rec["vectors"] == rec["expected_vectors"] > 0, rec
+    assert any(m["file"] == "misc_sim.v" for m in rec["models"])

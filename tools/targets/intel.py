@@ -48,7 +48,8 @@ class Intel(Estimate):
     dsp = DspShape(18, 18, signed=True)
     # Yosys' intel_alm/common/*_sim.v model the ALM cells; the DSP cells are
     # modelled in intel_alm/common/dsp_sim.v.
-    cell_models = ("intel_alm/common/alm_sim.v", "intel_alm/common/dff_sim.v", "intel_alm/common/dsp_sim.v")
+    cell_models = ("intel_alm/common/alm_sim.v", "intel_alm/common/dff_sim.v", "intel_alm/common/dsp_sim.v",
+                   "intel_alm/common/misc_sim.v")
     labels = {"lut": "ALUT", "carry": "ARITH", "ff": "FF", "dsp": "MUL18X18", "bram": "M10K"}
     lut_kinds = ("ALUT",)
     # An arithmetic ALUT is one ALUT with its carry.
