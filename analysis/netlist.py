@@ -74,7 +74,8 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
     # Not at module top: every command imports this module (cli/main, through
     # analysis/synthesis), and the simulators (sim/: the harness, the proof's
     # process pool) would slow the start of each.
-    from cubispec.sim.netlist import PROOF_OPTIONS, prove_netlist, reset_cycles, target_models, unmodelled_cells
+    from cubispec.sim.netlist import (PROOF_OPTIONS, models_text, prove_netlist, reset_cycles, target_models,
+                                      unmodelled_cells)
     from cubispec.sim.toolchain import verilator_version
     from cubispec.sim.verilator import HARNESS_SOURCE, HarnessError
     progress = progress or quiet
@@ -90,7 +91,7 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
     netlist = path.read_text()
     with tempfile.TemporaryDirectory(prefix="cubispec-netproof-") as work:
         models = target_models(fpga, netlist, work)
-        bare = unmodelled_cells(netlist, "\n".join(Path(p).read_text(errors="replace") for p, _ in models))
+        bare = unmodelled_cells(netlist, models_text([p for p, _ in models]))
         if bare:
             # Gowin's MULT18X18, for one: Yosys ships only its blackbox. Said, never a pass.
             return {**unproven_record(SYNTHESIS, f"not proven: Yosys ships no simulation model of the "

@@ -29,7 +29,7 @@ from ..tools.targets.flow import parse_ports
 from .proof import prove
 
 __all__ = ["PROOF_OPTIONS", "reset_cycles", "yosys_share", "target_models", "netlist_modules",
-           "unmodelled_cells", "harness_design", "prove_netlist"]
+           "unmodelled_cells", "models_text", "harness_design", "prove_netlist"]
 
 
 #: The handshake of a netlist proof: as the RTL's (``cubispec sim``:
@@ -87,7 +87,7 @@ def netlist_modules(text):
 
 def unmodelled_cells(netlist_text, models_text):
     """The cell types ``netlist_text`` instantiates that neither it nor
-    ``models_text`` defines, sorted."""
+    ``models_text`` (:func:`models_text` of the model files) defines, sorted."""
     defined, used = netlist_modules(netlist_text)
     model_defined, _ = netlist_modules(models_text)
     return sorted(set().union(*used.values()) - defined - model_defined)
@@ -123,6 +123,12 @@ def target_models(fpga, netlist_text, work):
         path.write_text(vendor.sim_model)
         out.append((path, f"cubispec tools/targets/{fpga.family}.py ({vendor.name} behavioural model)"))
     return out
+
+
+def models_text(paths):
+    """The text of the model files ``paths``, each with its `` `include`` files
+    (from its own folder) in place: where the modules they define are."""
+    return "\n".join(_expanded(p) for p in paths)
 
 
 def _expanded(path, depth=0):
@@ -242,7 +248,7 @@ def prove_netlist(spec, unit_verilog, netlist, models, *, zones=None, seed=1, co
         if not p.is_file():
             raise ConfigError(f"no Verilog file at {str(p)!r}")
     design, top = harness_design(paths[0].read_text(errors="replace"), parse_ports(unit_verilog, "specular"),
-                                 "\n".join(_expanded(p) for p in paths[1:]), work)
+                                 models_text(paths[1:]), work)
     res = prove(spec, zones, seed=seed, counter=counter, cache_dir=cache_dir, workers=workers,
                 netlist=(design, *paths[1:]), reset_at=reset_cycles((spec.cfg.x.max_code + 1) * len(spec.rom)),
                 **PROOF_OPTIONS)

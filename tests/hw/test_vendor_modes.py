@@ -90,8 +90,11 @@ def test_the_proof_fails_when_the_models_registers_are_bypassed(family, tmp_path
     assert not res.passed and res.mismatches > 0
 
 
-@pytest.mark.parametrize("broken", [False, True], ids=["model", "model-ignoring-ce"])
-@pytest.mark.parametrize("family", list(MODES))
+# The broken model on iCE40 alone: Nexus' timed unit is the deeper (its BMC
+# and cover take a minute per run here), and the failure it would show is
+# the same property's. Nexus' model's registers fail its Verilator proof above.
+@pytest.mark.parametrize("family, broken", [("ice40", False), ("ice40", True), ("nexus", False)],
+                         ids=["ice40-model", "ice40-model-ignoring-ce", "nexus-model"])
 def test_the_formal_proof_with_the_model(family, broken, tmp_path, monkeypatch):
     mult = TARGETS[family].vendor_dsp
     spec = plan(parse_scene(SHIFTED, "formal.toml")).unit.replace(multiplier_stages=4, dsp=family,
