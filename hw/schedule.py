@@ -212,6 +212,11 @@ class Schedule:
             sv = Staged(Signal(width, name=name), rank, name)
             return self.reg(sv, name=f"{name}_q") if self.sync_tables else sv
         small = self.sync_tables and len(words) * width * 2 < self.bram_bits
+        # Every address reads a defined word: a material index past the last
+        # (a bubble's, or an unreachable state's in the formal induction)
+        # reads zero, not the undefined value of a read past the end.
+        address = self.at(addr, addr.rank)
+        words = list(words) + [0] * ((1 << len(address)) - len(words))
         # A combinational read is LUTs anyway; a registered one goes to block
         # RAM unless the table fills less than half of one (then LUTs: faster,
         # and no block spent on it).
@@ -219,11 +224,11 @@ class Schedule:
         self.m.submodules[name] = mem
         if self.sync_tables:
             port = mem.read_port(domain="sync")
-            self.m.d.comb += [port.addr.eq(self.at(addr, addr.rank)), port.en.eq(self.ce_at(rank))]
+            self.m.d.comb += [port.addr.eq(address), port.en.eq(self.ce_at(rank))]
             data = Signal(width, name=register_name(self.reg_prefix(rank), name))
         else:
             port = mem.read_port(domain="comb")
-            self.m.d.comb += port.addr.eq(self.at(addr, addr.rank))
+            self.m.d.comb += port.addr.eq(address)
             data = Signal(width, name=name)
         self.m.d.comb += data.eq(port.data)
         if self.sync_tables:

@@ -27,6 +27,11 @@ HORNER = ('[datapath]\nstructure = "horner"\ninput_bits = 10\noutput_bits = 10\n
           '[[material]]\nname = "c"\nn = 60\n')
 SHIFTED = ('[datapath]\nstructure = "shifted"\ninput_bits = 12\noutput_bits = 10\n[[material]]\nname = "a"\n'
            'n = 10\n[[material]]\nname = "b"\nn = 200\n')
+# Three materials: the table's addresses past the last material's read zero
+# (without that, the induction's arbitrary state reads an undefined word).
+SEGMENTED = ('[datapath]\nstructure = "segmented"\nsegments = 8\ninput_bits = 11\noutput_bits = 8\ncoef_frac = 12\n'
+             'product_frac = 12\nx2_frac = 6\n[[material]]\nname = "a"\nn = 5\n[[material]]\nname = "b"\nn = 45\n'
+             '[[material]]\nname = "c"\nn = 300\n')
 EXACT = '[datapath]\ninput_bits = 10\noutput_bits = 10\n[[material]]\nname = "a"\nn = 1\n[[material]]\nname = "b"\nn = 2\n'
 
 
@@ -35,7 +40,8 @@ def unit(text, depth):
 
 
 @pytest.mark.parametrize("text, depth", [(ONE, d) for d in range(5)] + [(HORNER, 1), (HORNER, 4), (SHIFTED, 2),
-                                                                       (SHIFTED, 4), (EXACT, 0), (EXACT, 1)])
+                                                                       (SHIFTED, 4), (EXACT, 0), (EXACT, 1),
+                                                                       (SEGMENTED, 1), (SEGMENTED, 4)])
 def test_every_structure_and_depth_is_proven(text, depth, tmp_path):
     spec = unit(text, depth)
     res = prove_formal(spec, tmp_path)
@@ -104,9 +110,9 @@ def test_a_broken_copy_fails_from_reset_and_names_the_property(text, depth, muta
     assert res.describe().startswith(f"FAILED: {broken}")
 
 
-@pytest.mark.parametrize("reg", ["t3_user"])
-def test_a_deep_data_register_that_ignores_the_enable_breaks_the_induction(reg, tmp_path):
-    spec = unit(HORNER, 4)
+@pytest.mark.parametrize("text, reg", [(HORNER, "t3_user"), (SEGMENTED, "t5_table_q")])
+def test_a_deep_data_register_that_ignores_the_enable_breaks_the_induction(text, reg, tmp_path):
+    spec = unit(text, 4)
     res = prove_formal(spec, tmp_path, verilog=ignore(verilog_text(spec), reg, "enable"), reach=False)
     assert not res.passed and not res.reachable
     assert res.failure.kind == "induction" and "p_tracked" in res.failure.failed
