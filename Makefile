@@ -67,7 +67,8 @@ bench-proof: setup
 	$(PY) benchmarks/bench_proof.py --widths 20,24
 
 # The formal proof over a matrix of units (every structure and depth, three
-# solvers): seconds per check (docs/formal.md; about 15 minutes).
+# solvers): seconds per check (docs/formal.md; about 15 minutes, measured before
+# the two segmented units joined the matrix).
 bench-formal: setup
 	$(PY) benchmarks/bench_formal.py
 

@@ -1,6 +1,6 @@
 """The formal proof (``cubispec prove``) over a matrix of units: time per check, per solver.
 
-The matrix crosses every structure (direct, horner, shifted, exact), one
+The matrix crosses every structure (direct, horner, shifted, exact, segmented), one
 material and many, with and without user bits, pruned and generic, with
 every depth (``multiplier_stages`` 0 .. 4). Each unit is proven with
 :func:`cubispec.sim.formal.prove_formal`, as ``cubispec prove`` does: the
@@ -41,6 +41,8 @@ SCENES = {
         'user_bits = 4\n[[material]]\nname = "a"\nn = 5\n[[material]]\nname = "b"\nn = 30\n'
         '[[material]]\nname = "c"\nn = 200\n',
     "n = 1 and 2, exact": '[[material]]\nname = "matte"\nn = 1\n[[material]]\nname = "dull"\nn = 2\n',
+    "5 materials, segmented, 64 segments": ROOT / "scenes/segmented.toml",
+    "one material n = 1e4, segmented": ROOT / "scenes/segmented/n10000.toml",
 }
 
 

@@ -85,12 +85,19 @@ def netlist_modules(text):
     return set(bodies), used
 
 
+#: A module a model file only declares: Yosys' ``(* blackbox *)`` (ECP5's
+#: DP16KD in its cells_sim.v, for one), whose outputs a simulator leaves at zero.
+_BLACKBOX = re.compile(r"\(\*[^*]*\bblackbox\b[^*]*\*\)\s*module\s+(\\\S+|[A-Za-z_][\w$]*)")
+
+
 def unmodelled_cells(netlist_text, models_text):
     """The cell types ``netlist_text`` instantiates that neither it nor
-    ``models_text`` (:func:`models_text` of the model files) defines, sorted."""
+    ``models_text`` (:func:`models_text` of the model files) defines with a
+    behaviour (a ``(* blackbox *)`` declaration is none), sorted."""
     defined, used = netlist_modules(netlist_text)
     model_defined, _ = netlist_modules(models_text)
-    return sorted(set().union(*used.values()) - defined - model_defined)
+    boxes = {b.lstrip("\\") for b in _BLACKBOX.findall(models_text)}
+    return sorted(set().union(*used.values()) - defined - (model_defined - boxes))
 
 
 def target_models(fpga, netlist_text, work):

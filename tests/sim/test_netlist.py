@@ -10,7 +10,8 @@ import pytest
 from cubispec.hw.verilog import verilog_text
 from cubispec.model.errors import ConfigError
 from cubispec.model.scene import parse_scene, plan
-from cubispec.sim.netlist import harness_design, netlist_modules, prove_netlist, target_models
+from cubispec.sim.netlist import (harness_design, models_text, netlist_modules, prove_netlist, target_models,
+                                  unmodelled_cells)
 from cubispec.tools.targets import flow
 from cubispec.tools.targets.ecp5 import TARGET as ECP5
 from cubispec.tools.targets.flow import parse_ports
@@ -148,3 +149,14 @@ def test_harness_design_refusals(small, tmp_path):
         harness_design(net.read_text(), ports, "module CCU2C(); endmodule\nmodule TRELLIS_FF(); endmodule\n"
                        "module MULT18X18D(); endmodule\nmodule PFUMX(); endmodule\nmodule L6MUX21(); endmodule\n",
                        tmp_path)
+
+
+def test_a_blackbox_model_is_no_model(tmp_path):
+    """ECP5's DP16KD is only a ``(* blackbox *)`` in Yosys' cells_sim.v: a
+    netlist with a block RAM has no model of it (its outputs would read zero),
+    while the cells the file does model count."""
+    shipped = models_text([p for p, _ in target_models(ECP5, "", tmp_path)])
+    netlist = ("module top(input a, output y, output z);\n  DP16KD ram (.CLKA(a), .DOA0(z));\n"
+               "  LUT4 #(.INIT(16'h5555)) lut (.A(a), .B(1'b0), .C(1'b0), .D(1'b0), .Z(y));\nendmodule\n")
+    assert unmodelled_cells(netlist, shipped) == ["DP16KD"]
+    assert unmodelled_cells(netlist, shipped.replace("(* blackbox *)", "")) == []   # the attribute decides
