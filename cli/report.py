@@ -4,6 +4,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from cubispec.analysis.netlist import record_text
 from cubispec.cli.args import integer, number
 from cubispec.cli.common import add_target, output_dir
 from cubispec.model.errors import ConfigError
@@ -64,7 +65,8 @@ def add_parser(subparsers):
 
 
 def cmd_report(args):
-    """``cubispec report``: writes the report; returns 0 (1 when synthesis fails)."""
+    """``cubispec report``: writes the report; returns 0 (1 when synthesis
+    fails, or its netlist is not the unit: the report is written and says so)."""
     if args.fmax is not None and args.synth_json is not None:
         raise ConfigError("cubispec report: give --fmax or --synth-json, not both")
     if args.no_synth and (args.fmax is not None or args.synth_json is not None):
@@ -98,5 +100,9 @@ def cmd_report(args):
     print("  phases: " + ", ".join(f"{k} {v['seconds']:.1f} s" for k, v in rep["phases"].items())
           + f"; {rep['seconds']:.1f} s in all")
     print("  " + fronts_line(rep["cost"]))
+    net = hw.get("netlist")
+    if net is not None and net["proven"] is False:
+        print(f"cubispec report: the synthesised netlist is {record_text(net)}", file=sys.stderr)
+        return 1
     return 0
 

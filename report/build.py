@@ -75,6 +75,7 @@ from cubispec.hw.cost import unit_cost
 from cubispec.hw.pipeline import pipeline
 from cubispec.hw.verilog import verilog_text
 from cubispec.analysis.claims import paper_claims
+from cubispec.analysis.netlist import netlist_proof
 from cubispec.analysis.stability import DEFAULT_ALLOWANCE, planned_widths, scene_budget, stability as run_stability
 from cubispec.report.cost import unit_costs
 from cubispec.report.headline import headline, variant_errors
@@ -344,6 +345,7 @@ def _hardware(plan, fmax=None):
             "clock_source": source, "assumed": fmax is None or fmax["fmax_mhz"] is None,
             "resources": None if fmax is None else fmax.get("resources"),
             "dsp18_needed": None if fmax is None else fmax.get("dsp18_needed"),
+            "netlist": None if fmax is None else fmax.get("netlist"),
             "multiplier_stages": plan.multiplier_stages, "register_bits": st.register_bits,
             "rom_bits": st.rom_bits, "results_per_s": clock * 1e6, "time_per_result_s": period,
             "latency_s": st.latency * period,
@@ -369,15 +371,17 @@ def _unit_synthesis(plan, cached_only, progress=None):
         return None
     how = "cached result" if res.cached else "synthesised now"
     fpga = res.fpga
+    # The netlist proof's own cache holds it; a cache-only look runs no tool, so says nothing.
+    netlist = None if cached_only else netlist_proof(plan.unit, target=_scene_target(plan), progress=progress)
     if not res.timed:       # resources alone: the clock stays the scene's
         return {"fmax_mhz": None, "source": f"{res.estimate} ({how}: {fpga.title}-{res.device}, synthesis alone)",
                 "seeds": [], "resources": dict(res.resources), "dsp18_needed": unit_cost(plan.unit)["dsp18"],
-                "fmax_min_mhz": None, "fmax_max_mhz": None}
+                "fmax_min_mhz": None, "fmax_max_mhz": None, "netlist": netlist}
     return {"fmax_mhz": res.fmax_mhz, "source": f"measured Fmax ({how}: {type(fpga).__module__}, "
                                                 f"{fpga.title}-{res.device} {res.package}, median of seeds "
                                                 f"{', '.join(map(str, res.seeds))})",
             "seeds": list(res.seeds), "resources": dict(res.resources), "dsp18_needed": unit_cost(plan.unit)["dsp18"],
-            "fmax_min_mhz": res.fmax_min, "fmax_max_mhz": res.fmax_max}
+            "fmax_min_mhz": res.fmax_min, "fmax_max_mhz": res.fmax_max, "netlist": netlist}
 
 
 def cached_fmax(plan):

@@ -35,6 +35,7 @@ from cubispec.model.metrics import code_errors
 from cubispec.model.scene import plan as make_plan
 from cubispec.tools.targets import RESOURCE_KEYS, parse_target
 from cubispec.hw.cost import unit_cost
+from cubispec.analysis.netlist import record_text
 from cubispec.analysis.stability import planned_widths
 
 __all__ = ["variant_errors", "headline", "headline_lines"]
@@ -140,7 +141,8 @@ def headline(report, plan, variants=None, allowance=1e-3, proof=None):
     formal = report.get("formal")
     proofs = {"exhaustive": None if proof is None else proof["verdict"],
               "exhaustive_vectors": None if proof is None else proof.get("vectors"),
-              "formal": None if formal is None else formal["verdict"]}
+              "formal": None if formal is None else formal["verdict"],
+              "netlist": hw.get("netlist")}
     term = plan.scene.budget.get("total_abs")
     budget_text = (f"the scene's [budget] total_abs = {term.text!r}" if term is not None
                    else f"fit + {allowance:g}, whole-range abs: the stability study's")
@@ -190,7 +192,10 @@ def headline_lines(h):
                      f"target {f['title']}")
     else:
         met = "met" if f["mhz"] >= f["scene_clock_mhz"] else "NOT met"
-        text = (f"Fmax: {f['mhz']:.1f} MHz on {f['title']} (the scene's clock {f['scene_clock_mhz']:g} MHz: {met})")
+        net = pr.get("netlist")
+        # An Fmax is of the synthesised netlist: unless that is proven the unit, it says so.
+        what = "Fmax" if net is None or net["proven"] else "Fmax (of a netlist NOT proven the unit)"
+        text = (f"{what}: {f['mhz']:.1f} MHz on {f['title']} (the scene's clock {f['scene_clock_mhz']:g} MHz: {met})")
         if f["resources"]:
             text += "; " + ", ".join(f"{f['labels'][k]} {f['resources'][k]}" for k in ("dsp", "lut", "ff", "bram"))
             if f["resources"].get("carry"):
@@ -201,8 +206,10 @@ def headline_lines(h):
     ex = pr["exhaustive"] or "not run"
     if pr["exhaustive"] and pr.get("exhaustive_vectors"):
         ex += f" ({pr['exhaustive_vectors']} vectors)"
+    net = pr.get("netlist")
     lines.append(f"proofs: exhaustive {ex}; formal {pr['formal'] or 'not run'}"
-                 + (" (cubispec demo runs both)" if not (pr["exhaustive"] and pr["formal"]) else ""))
+                 + (" (cubispec demo runs both)" if not (pr["exhaustive"] and pr["formal"]) else "")
+                 + f"; netlist after synthesis: {'not run' if net is None else record_text(net)}")
     picks = {}
     for c in h["cheapest"]:
         picks.setdefault(c["label"], []).append(c)

@@ -504,6 +504,10 @@ def test_the_console_and_report_json_give_the_headline_first_and_the_phase_times
     worst = max(_row(sec, "hardware")["errors"]["total_abs"] for sec in run["json"]["materials"])
     assert lines[2].startswith(f"worst error against x^n: {worst:.4g} whole-range max abs")
     assert lines[3].startswith("proofs: exhaustive not run; formal not run")
+    # the synthesised netlist, proven on every code: the Fmax line's unit is the one that was proven
+    net = hw["netlist"]
+    assert net["proven"] is True and net["mismatches"] == 0 and net["vectors"] == net["expected_vectors"] > 0
+    assert f"netlist after synthesis: proven after synthesis: {net['vectors']:,} vectors, 0 mismatches" in lines[3]
     assert lines[4].startswith("cheapest for the budget")
     # every phase timed, wall and CPU, and said on stderr as it ended
     phases = run["json"]["phases"]
@@ -516,3 +520,19 @@ def test_the_console_and_report_json_give_the_headline_first_and_the_phase_times
     timed = [r for sec in run["json"]["materials"] for r in sec["rows"] if r["kind"] in ("reference", "float", "fixed")
              and r["time_per_eval_s"] is not None]
     assert timed and all(r["shortest_measurement_s"] >= least * (1 - 1e-9) for r in timed)
+
+
+def test_a_netlist_not_proven_marks_the_fmax(run):
+    """The headline of a unit whose netlist failed its proof (or could not
+    be proven) does not give its Fmax as the unit's."""
+    from cubispec.report.headline import headline_lines
+    h = json.loads(json.dumps(run["json"]["headline"]))
+    good = headline_lines(h)
+    assert good[1].startswith("Fmax: ")
+    h["proofs"]["netlist"] = {**h["proofs"]["netlist"], "proven": False, "mismatches": 3,
+                              "first_mismatch": {"vector": 7, "material": 0, "x": 5, "expected": 1, "got": 0}}
+    bad = headline_lines(h)
+    assert bad[1].startswith("Fmax (of a netlist NOT proven the unit): ") and bad[1][len("Fmax (of a netlist NOT proven the unit)"):] == good[1][len("Fmax"):]
+    assert "netlist after synthesis: NOT the unit after synthesis: 3 mismatches" in bad[3]
+    h["proofs"]["netlist"] = {"proven": None, "reason": "not proven: no model of DP16KD"}
+    assert headline_lines(h)[1].startswith("Fmax (of a netlist NOT proven the unit): ")
