@@ -536,3 +536,11 @@ def tiny_synth(target, cache_dir, baseline=False):
     from cubispec.model.scene import parse_scene
     p = plan_scene(parse_scene(TINY_SYNTH_SCENE, "tiny.toml"), target=target)
     return synth_scene(p, seeds=(1,), cache_dir=cache_dir, baseline=baseline), pipeline(p.unit)
+
+
+#: A small segmented unit of three materials and 8 segments: the table's last
+#: 8 addresses are past the last material's (they read zero, so that the formal
+#: induction's arbitrary state reads a defined word).
+SEGMENTED_SCENE = ('[datapath]\nstructure = "segmented"\nsegments = 8\ninput_bits = 11\noutput_bits = 8\n'
+                   'coef_frac = 12\nproduct_frac = 12\nx2_frac = 6\n[[material]]\nname = "a"\nn = 5\n'
+                   '[[material]]\nname = "b"\nn = 45\n[[material]]\nname = "c"\nn = 300\n')

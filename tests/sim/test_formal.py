@@ -18,7 +18,7 @@ from cubispec.sim import bitwuzla_cli
 from cubispec.sim.formal import (BMC_MARGIN, DATA, PROPERTIES, PROTOCOL, SOLVERS, harness_text, prove_formal,
                                  read_vcd, trace_table)
 
-from util import run_main
+from util import SEGMENTED_SCENE as SEGMENTED, run_main
 
 # Narrow units, so that each proof takes seconds.
 ONE = '[datapath]\ninput_bits = 10\noutput_bits = 10\n[[material]]\nname = "m"\nn = 45\n'
@@ -27,11 +27,6 @@ HORNER = ('[datapath]\nstructure = "horner"\ninput_bits = 10\noutput_bits = 10\n
           '[[material]]\nname = "c"\nn = 60\n')
 SHIFTED = ('[datapath]\nstructure = "shifted"\ninput_bits = 12\noutput_bits = 10\n[[material]]\nname = "a"\n'
            'n = 10\n[[material]]\nname = "b"\nn = 200\n')
-# Three materials: the table's addresses past the last material's read zero
-# (without that, the induction's arbitrary state reads an undefined word).
-SEGMENTED = ('[datapath]\nstructure = "segmented"\nsegments = 8\ninput_bits = 11\noutput_bits = 8\ncoef_frac = 12\n'
-             'product_frac = 12\nx2_frac = 6\n[[material]]\nname = "a"\nn = 5\n[[material]]\nname = "b"\nn = 45\n'
-             '[[material]]\nname = "c"\nn = 300\n')
 EXACT = '[datapath]\ninput_bits = 10\noutput_bits = 10\n[[material]]\nname = "a"\nn = 1\n[[material]]\nname = "b"\nn = 2\n'
 
 

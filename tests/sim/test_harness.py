@@ -26,6 +26,7 @@ from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim.verilator import HarnessError, build_harness, run_harness, write_stimulus
 from cubispec.model.unit import UnitSpec
+from util import SEGMENTED_SCENE
 
 
 CUBICS = {"n5": fit(5), "n45": fit(45), "n1000": fit(1000)}
@@ -118,18 +119,12 @@ def test_exhaustive_timing_driven_pipeline(structure, cache):
     assert full.cycles == full.vectors + full.latency * full.runs  # every range starts empty
 
 
-# Three materials of 8 segments: the table's last 8 addresses are past the end.
-SEGMENTED = ('[datapath]\nstructure = "segmented"\nsegments = 8\ninput_bits = 11\noutput_bits = 8\ncoef_frac = 12\n'
-             'product_frac = 12\nx2_frac = 6\n[[material]]\nname = "a"\nn = 5\n[[material]]\nname = "b"\nn = 45\n'
-             '[[material]]\nname = "c"\nn = 300\n')
-
-
 @pytest.mark.parametrize("depth, dsp", [(1, "inferred"), (4, "inferred"), (4, "ecp5")])
 def test_exhaustive_segmented(depth, dsp, cache):
     """The segmented structure's table read (combinational at depth 1, a
     registered block-RAM read when timed): every code of every material,
     with back-pressure and a reset."""
-    spec = plan(parse_scene(SEGMENTED, "segmented.toml")).unit.replace(multiplier_stages=depth, dsp=dsp)
+    spec = plan(parse_scene(SEGMENTED_SCENE, "segmented.toml")).unit.replace(multiplier_stages=depth, dsp=dsp)
     r = simulate(spec, exhaustive=True, seed=4, valid_prob=0.8, reset_at=[3000], cache_dir=cache)
     assert r.passed and r.mismatches == 0, r.describe()
     assert r.vectors == 3 * (spec.cfg.x.max_code + 1)
