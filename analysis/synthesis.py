@@ -10,6 +10,7 @@ from cubispec.model.unit import INFERRED, dsp_at
 from cubispec.tools.targets import ESTIMATE, default_target, dsp_modes, parse_target
 from cubispec.tools.targets.flow import TARGET_MHZ, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
+from cubispec.tools.yowasp import ToolError
 from cubispec.tools.output import progress as _progress
 from cubispec.hw.cost import plan_scene, unit_cost, unit_fit
 from cubispec.hw.pipeline import pipeline
@@ -233,22 +234,31 @@ def _matrix_row(job):
     unit = matrix_unit(plan, dsp)
     name = Path(path).stem
     fpga, device = parse_target(target)
-    misfit = unit_fit(unit_for(unit, fpga, device))
-    if misfit is not None:      # a row that says why, and no numbers
+    def unsynthesised(misfit=None, failed=None):      # a row that says why, and no numbers
         return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
                 "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": unit.multiplier_stages, "fmax_mhz": None,
                 "fmax_min": None, "fmax_max": None, "resources": None, "dsp18_needed": None,
-                "latency_cycles": None, "critical_path": None, "misfit": misfit,
-                "netlist": unproven_record(SYNTHESIS, f"not synthesised: {misfit}")}
+                "latency_cycles": None, "critical_path": None, "misfit": misfit, "failed": failed,
+                "netlist": unproven_record(SYNTHESIS, f"not synthesised: {misfit or failed}")}
+    misfit = unit_fit(unit_for(unit, fpga, device))
+    if misfit is not None:
+        return unsynthesised(misfit=misfit)
     say = _progress if progress is True else progress
-    out = synth_scene(plan, target=target, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
-                      progress=None if say is None else lambda m: say(f"{name}: {m}"), prove_netlist=proof)
+    try:
+        out = synth_scene(plan, target=target, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
+                          progress=None if say is None else lambda m: say(f"{name}: {m}"), prove_netlist=proof)
+    except ToolError as e:
+        # One scene's tool crash (nextpnr-himbaechel-gatemate's wasm trap on
+        # one unit, for one) is that row's result, not the whole matrix's end.
+        lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+        cause = [ln for ln in lines[1:] if "trap" in ln or "ERROR" in ln][-1:]     # the tool's own last word
+        return unsynthesised(failed="; ".join([lines[0].removesuffix("; its last lines:")] + cause))
     u = out["unit"]
     return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
             "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,
             "fmax_min": u.fmax_min, "fmax_max": u.fmax_max, "resources": u.resources,
             "dsp18_needed": out["dsp18_needed"], "latency_cycles": u.latency_cycles,
-            "critical_path": u.critical_path, "misfit": None, "netlist": out["netlist"]}
+            "critical_path": u.critical_path, "misfit": None, "failed": None, "netlist": out["netlist"]}
 
 
 def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, progress=None, dsp=None,

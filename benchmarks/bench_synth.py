@@ -10,10 +10,10 @@ bare 18x18 multiplier's median, DSP blocks against the 18x18 blocks its
 products need, LUTs, carry cells, FF and latency; then the worst ratio and
 its critical path. Exit status 1 when a scene is below 0.95x the bare
 multiplier, or when a unit's netlist after synthesis is not the unit
-(each row's netlist is proven, :mod:`cubispec.analysis.netlist`). A scene
-that does not fit the device is listed with the reason and not synthesised;
+(each row's netlist is proven, :mod:`cubispec.analysis.netlist`), or when a
+tool fails on a scene (its row says how). A scene that does not fit the device is listed with the reason and not synthesised;
 on an estimate target (synthesis alone) the table has resources and no Fmax,
-and the exit status is 0 unless a netlist is not the unit.
+and the exit status is 0 unless a netlist is not the unit or a tool failed.
 
 Run::
 
@@ -64,11 +64,14 @@ def main(argv=None):
     if args.json:
         Path(args.json).write_text(json.dumps(jsonable({**result, "baseline": result["baseline"].as_dict()}),
                                               indent=1) + "\n")
+    failed = [r["name"] for r in result["rows"] if r.get("failed")]
+    if failed:       # a tool that crashed on a scene: that scene is measured by nothing
+        print(f"synthesis failed on: {', '.join(failed)}", file=sys.stderr)
     unproven = [r["name"] for r in result["rows"] if r.get("netlist", {}).get("proven") is False]
     if unproven:     # a netlist after synthesis that is not the unit fails the benchmark, whatever its Fmax
         print(f"netlist NOT the unit after synthesis: {', '.join(unproven)}", file=sys.stderr)
         return 1
-    return 0 if result["worst"] is None or result["worst"]["ratio"] >= FLOOR else 1
+    return 0 if not failed and (result["worst"] is None or result["worst"]["ratio"] >= FLOOR) else 1
 
 
 if __name__ == "__main__":

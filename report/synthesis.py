@@ -18,6 +18,11 @@ __all__ = ["DOC_WIDTHS", "DOC_TOOLS", "FAMILY_TARGETS", "FAMILY_SEEDS", "doc_too
 
 
 # -- docs/synthesis.md -------------------------------------------------------
+
+def _unsynthesised(row):
+    """Why a matrix row has no numbers: it does not fit, or a tool failed on it."""
+    return f"does not fit: {row['misfit']}" if row.get("misfit") else f"synthesis failed: {row['failed']}"
+
 def whole_range_error(plan):
     """The worst material's whole-range maximum absolute error against x^n,
     over every input code 0 .. 1.0, from the golden model
@@ -58,9 +63,9 @@ def matrix_markdown(result):
     ]
     for r in result["rows"]:
         res = r["resources"]
-        if r.get("misfit"):
+        if r.get("misfit") or r.get("failed"):
             lines.append(f"| {r['name']} | {r['structure']} | {r['materials']} | {'yes' if r['prune'] else 'no'} | "
-                         f"{r['multiplier_stages']} | {r['dsp']} | does not fit: {r['misfit']} | - | - | - | - | - | "
+                         f"{r['multiplier_stages']} | {r['dsp']} | {_unsynthesised(r)} | - | - | - | - | - | "
                          "- | - | - |")
             continue
         lines.append(
@@ -116,8 +121,8 @@ def _estimate_markdown(result, fpga):
     for r in result["rows"]:
         res = r["resources"]
         head = f"| {r['name']} | {r['structure']} | {r['materials']} | {r['multiplier_stages']} | "
-        if r.get("misfit"):
-            lines.append(head + f"does not fit: {r['misfit']} | - | - | - | - | - |")
+        if r.get("misfit") or r.get("failed"):
+            lines.append(head + f"{_unsynthesised(r)} | - | - | - | - | - |")
         else:
             lines.append(head + f"{res['dsp']} ({r['dsp18_needed']}) | {res['lut']} | {res['carry']} | {res['ff']} | "
                                 f"{res['bram']} | {r['latency_cycles']} |")

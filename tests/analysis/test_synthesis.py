@@ -1,6 +1,8 @@
 """The synthesis matrix: its scenes cover the axes it claims, and its rows and worst ratio
 (the synthesis itself faked: tests/tools/test_target_ecp5.py runs the real flow)."""
 
+from dataclasses import replace
+
 import pytest
 
 from cubispec.analysis import synthesis
@@ -70,3 +72,29 @@ def test_rows_ratios_and_the_worst(monkeypatch):
         assert len(speeds) > seen or dsp == plan_scene(paths[0]).unit.dsp
     with pytest.raises(ConfigError, match="dsp must be None or one of 'inferred', 'ecp5', 'ice40', 'nexus', not 'xilinx'"):
         synthesis.synth_matrix(paths, jobs=1, dsp="xilinx")
+
+
+def test_a_tool_that_fails_on_one_scene_is_that_rows_result(monkeypatch):
+    """nextpnr-himbaechel-gatemate crashed (a wasm trap) on one scene of the
+    matrix: that row says so and has no numbers, the others are measured."""
+    from cubispec.report.synthesis import matrix_markdown
+    from cubispec.tools.yowasp import ToolError
+    paths = synthesis.matrix_scenes(ROOT)[:2]
+    real, calls = _fake(lambda t: 120.0), []
+
+    def synthesize(text, top, **kw):     # one call per row (its own depth), in order with jobs = 1
+        calls.append(top)
+        if len(calls) == 2:
+            raise ToolError("nextpnr-example failed (exit status 1); its last lines:\nwasmtime._trap.Trap: error\n"
+                            "    1: wasm trap: out of bounds memory access")
+        return replace(real(text, top, **kw), resources={"lut": 1, "carry": 2, "ff": 3, "dsp": 4, "bram": 0, "native": {}})
+    monkeypatch.setattr(synthesis, "synthesize", synthesize)
+    monkeypatch.setattr(synthesis, "synthesize_baseline", lambda **kw: _fake(lambda t: 140.0)("", "bare", **kw))
+    monkeypatch.setattr(synthesis, "netlist_proof", lambda spec, **kw: skipped_record())
+    res = synthesis.synth_matrix(paths, seeds=(1,), jobs=1, progress=lambda m: None)
+    ok, bad = res["rows"]
+    assert ok["failed"] is None and ok["fmax_mhz"] == 120.0
+    assert bad["failed"] == "nextpnr-example failed (exit status 1); 1: wasm trap: out of bounds memory access"
+    assert bad["fmax_mhz"] is None and bad["ratio"] is None and res["worst"] is ok
+    assert bad["netlist"]["proven"] is None and "not synthesised: nextpnr-example failed" in bad["netlist"]["reason"]
+    assert f"| {bad['name']} |" in matrix_markdown(res) and "synthesis failed: nextpnr-example failed" in matrix_markdown(res)
