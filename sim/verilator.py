@@ -176,12 +176,13 @@ def _compile(root, key, verilog_path, options, defines, jobs, progress, facts):
             progress(f"building Verilator harness {key}{' with tracing' if facts['trace'] else ''}")
         t0 = time.perf_counter()
         env = verilator_env()
-        proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True)
+        # The tools' output may quote a netlist's bytes (a GateMate netlist's did, 0x84): never fatal to read.
+        proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, errors="replace")
         reused = []
         runtime = root / _runtime_key()
         if proc.returncode == 0:
             reused = _reuse_runtime(runtime, obj)
-            proc = subprocess.run(make, cwd=work, env=env, capture_output=True, text=True)
+            proc = subprocess.run(make, cwd=work, env=env, capture_output=True, text=True, errors="replace")
         if proc.returncode != 0 or not (work / BINARY_NAME).is_file():
             tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-40:])
             raise HarnessError(f"building the Verilator harness failed (exit {proc.returncode}):\n"
