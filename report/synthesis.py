@@ -19,6 +19,13 @@ __all__ = ["DOC_WIDTHS", "DOC_TOOLS", "FAMILY_TARGETS", "FAMILY_SEEDS", "doc_too
 
 # -- docs/synthesis.md -------------------------------------------------------
 
+def _untimed_text(rows):
+    """The end of the matrix's summary line: the scenes that have no ratio, and why."""
+    misfit, failed = sum(bool(r.get("misfit")) for r in rows), sum(bool(r.get("failed")) for r in rows)
+    parts = [f"{misfit} do not fit the device"] * bool(misfit) + [f"{failed} failed in synthesis"] * bool(failed)
+    return f" ({'; '.join(parts)})." if parts else "."
+
+
 def _unsynthesised(row):
     """Why a matrix row has no numbers: it does not fit, or a tool failed on it."""
     return f"does not fit: {row['misfit']}" if row.get("misfit") else f"synthesis failed: {row['failed']}"
@@ -84,8 +91,7 @@ def matrix_markdown(result):
         f"Bare {width}x{width} multiplier in the same run: {base.fmax_mhz:.1f} MHz ({base.fmax_min:.1f} .. "
         f"{base.fmax_max:.1f}). Worst ratio: **{w['ratio']:.3f}** ({w['name']}, {w['fmax_mhz']:.1f} MHz); "
         f"{sum(r['ratio'] >= 0.95 for r in timed)} of {len(timed)} scenes reach 0.95"
-        + ("." if len(timed) == len(result["rows"]) else
-           f" ({len(result['rows']) - len(timed)} do not fit the device)."),
+        + _untimed_text(result["rows"]),
         "",
         f"Critical path of the worst scene ({w['name']}, median seed): {path_text(w['critical_path'], fpga)}",
     ]

@@ -97,4 +97,6 @@ def test_a_tool_that_fails_on_one_scene_is_that_rows_result(monkeypatch):
     assert bad["failed"] == "nextpnr-example failed (exit status 1); 1: wasm trap: out of bounds memory access"
     assert bad["fmax_mhz"] is None and bad["ratio"] is None and res["worst"] is ok
     assert bad["netlist"]["proven"] is None and "not synthesised: nextpnr-example failed" in bad["netlist"]["reason"]
-    assert f"| {bad['name']} |" in matrix_markdown(res) and "synthesis failed: nextpnr-example failed" in matrix_markdown(res)
+    text = matrix_markdown(res)
+    assert f"| {bad['name']} |" in text and "synthesis failed: nextpnr-example failed" in text
+    assert "0 of 1 scenes reach 0.95 (1 failed in synthesis)." in text and "do not fit" not in text
