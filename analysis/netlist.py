@@ -91,14 +91,15 @@ def netlist_proof(spec, target=None, cache_dir=None, progress=None, verilog=None
     netlist = path.read_text()
     with tempfile.TemporaryDirectory(prefix="cubispec-netproof-") as work:
         models = target_models(fpga, netlist, work)
-        bare = unmodelled_cells(netlist, models_text([p for p, _ in models]))
+        shipped = models_text([p for p, _ in models])
+        bare = unmodelled_cells(netlist, shipped)
         if bare:
             # Gowin's MULT18X18, for one: Yosys ships only its blackbox. Said, never a pass.
             return {**unproven_record(SYNTHESIS, f"not proven: Yosys ships no simulation model of the "
                                                  f"{fpga.title} cell(s) {', '.join(bare[:8])} this netlist uses"),
                     "models": [{"file": Path(p).name, "source": s} for p, s in models]}
         key = content_key({"proof": PROOF_VERSION, "netlist": netlist, "unit": text,
-                           "models": [Path(p).read_text(errors="replace") for p, _ in models],
+                           "models": shipped,
                            "sources": [s for _, s in models], "options": repr(PROOF_OPTIONS),
                            "resets": repr(reset_cycles((spec.cfg.x.max_code + 1) * len(spec.rom))),
                            "harness": HARNESS_SOURCE.read_text(), "verilator": verilator_version(),

@@ -250,9 +250,8 @@ def _matrix_row(job):
     except ToolError as e:
         # One scene's tool crash (nextpnr-himbaechel-gatemate's wasm trap on
         # one unit, for one) is that row's result, not the whole matrix's end.
-        lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
-        cause = [ln for ln in lines[1:] if "trap" in ln or "ERROR" in ln][-1:]     # the tool's own last word
-        return unsynthesised(failed="; ".join([lines[0].removesuffix("; its last lines:")] + cause))
+        cause = [ln.strip() for ln in e.tail if "trap" in ln or "ERROR" in ln][-1:]     # the tool's own last word
+        return unsynthesised(failed="; ".join([e.summary] + cause))
     u = out["unit"]
     return {"scene": str(path), "name": name, "structure": plan.cfg.structure, "materials": len(plan.rom),
             "prune": unit.prune, "dsp": unit.dsp, "multiplier_stages": out["stages"], "fmax_mhz": u.fmax_mhz,

@@ -11,7 +11,8 @@ products need, LUTs, carry cells, FF and latency; then the worst ratio and
 its critical path. Exit status 1 when a scene is below 0.95x the bare
 multiplier, or when a unit's netlist after synthesis is not the unit
 (each row's netlist is proven, :mod:`cubispec.analysis.netlist`), or when a
-tool fails on a scene (its row says how). A scene that does not fit the device is listed with the reason and not synthesised;
+tool fails on a scene (its row says how). A scene that does not fit the
+device is listed with the reason and not synthesised;
 on an estimate target (synthesis alone) the table has resources and no Fmax,
 and the exit status is 0 unless a netlist is not the unit or a tool failed.
 

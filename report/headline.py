@@ -183,6 +183,7 @@ def _time(s):
 def headline_lines(h):
     """The headline as short plain-text lines (the console's and the page's)."""
     u, f, w, pr = h["unit"], h["fmax"], h["worst"], h["proofs"]
+    net = pr.get("netlist")
     lines = [f"unit: {u['structure']} form, input {u['input']}, output {u['output']}, coefficients "
              f"{u['coefficients']}, x2 {u['x2']}, x3 {u['x3']}, products {u['products_frac']} fraction bits; "
              f"multiplier_stages {u['multiplier_stages']}, latency {u['latency_cycles']} cycles, "
@@ -192,7 +193,6 @@ def headline_lines(h):
                      f"target {f['title']}")
     else:
         met = "met" if f["mhz"] >= f["scene_clock_mhz"] else "NOT met"
-        net = pr.get("netlist")
         # An Fmax is of the synthesised netlist: unless that is proven the unit, it says so.
         what = "Fmax" if net is None or net["proven"] else "Fmax (of a netlist NOT proven the unit)"
         text = (f"{what}: {f['mhz']:.1f} MHz on {f['title']} (the scene's clock {f['scene_clock_mhz']:g} MHz: {met})")
@@ -206,7 +206,6 @@ def headline_lines(h):
     ex = pr["exhaustive"] or "not run"
     if pr["exhaustive"] and pr.get("exhaustive_vectors"):
         ex += f" ({pr['exhaustive_vectors']} vectors)"
-    net = pr.get("netlist")
     lines.append(f"proofs: exhaustive {ex}; formal {pr['formal'] or 'not run'}"
                  + (" (cubispec demo runs both)" if not (pr["exhaustive"] and pr["formal"]) else "")
                  + f"; netlist after synthesis: {'not run' if net is None else record_text(net)}")

@@ -18,7 +18,6 @@ __all__ = ["DOC_WIDTHS", "DOC_TOOLS", "FAMILY_TARGETS", "FAMILY_SEEDS", "doc_too
 
 
 # -- docs/synthesis.md -------------------------------------------------------
-
 def _untimed_text(rows):
     """The end of the matrix's summary line: the scenes that have no ratio, and why."""
     misfit, failed = sum(bool(r.get("misfit")) for r in rows), sum(bool(r.get("failed")) for r in rows)
@@ -29,6 +28,7 @@ def _untimed_text(rows):
 def _unsynthesised(row):
     """Why a matrix row has no numbers: it does not fit, or a tool failed on it."""
     return f"does not fit: {row['misfit']}" if row.get("misfit") else f"synthesis failed: {row['failed']}"
+
 
 def whole_range_error(plan):
     """The worst material's whole-range maximum absolute error against x^n,

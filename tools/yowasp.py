@@ -35,7 +35,15 @@ TAIL_LINES = 25
 
 
 class ToolError(RuntimeError):
-    """A YoWASP tool is missing or failed; the message has its last lines."""
+    """A YoWASP tool is missing or failed; the message has its last lines.
+
+    ``summary`` is what failed, in one line; ``tail`` the last lines of the
+    tool's output (empty when it did not run).
+    """
+
+    def __init__(self, summary, tail=()):
+        self.summary, self.tail = summary, tuple(tail)
+        super().__init__(summary + ("; its last lines:\n" + "\n".join(self.tail) if self.tail else ""))
 
 
 def tool_versions(tools):
@@ -75,6 +83,5 @@ def run_tool(tool, args, cwd, log_name, tool_log=None):
         if tool_log is not None and (Path(cwd) / tool_log).is_file():
             # The tool's own log (-l) has the messages that -q keeps off the console.
             text = (Path(cwd) / tool_log).read_text(errors="replace").rstrip().splitlines() or text
-        tail = "\n".join(text[-TAIL_LINES:])
-        raise ToolError(f"{tool.name} failed (exit status {proc.returncode}); its last lines:\n{tail}")
+        raise ToolError(f"{tool.name} failed (exit status {proc.returncode})", text[-TAIL_LINES:])
     return log.read_text(errors="replace")

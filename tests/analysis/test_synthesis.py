@@ -85,8 +85,8 @@ def test_a_tool_that_fails_on_one_scene_is_that_rows_result(monkeypatch):
     def synthesize(text, top, **kw):     # one call per row (its own depth), in order with jobs = 1
         calls.append(top)
         if len(calls) == 2:
-            raise ToolError("nextpnr-example failed (exit status 1); its last lines:\nwasmtime._trap.Trap: error\n"
-                            "    1: wasm trap: out of bounds memory access")
+            raise ToolError("nextpnr-example failed (exit status 1)",
+                            ["wasmtime._trap.Trap: error", "    1: wasm trap: out of bounds memory access"])
         return replace(real(text, top, **kw), resources={"lut": 1, "carry": 2, "ff": 3, "dsp": 4, "bram": 0, "native": {}})
     monkeypatch.setattr(synthesis, "synthesize", synthesize)
     monkeypatch.setattr(synthesis, "synthesize_baseline", lambda **kw: _fake(lambda t: 140.0)("", "bare", **kw))
