@@ -20,7 +20,17 @@ def exact(x, n):
     numpy.ndarray
         ``x**n`` in float64, element-wise.
     """
-    return np.power(np.asarray(x, dtype=float), float(n))
+    x = np.asarray(x, dtype=float)
+    n = float(n)
+    if not n > 0.0:
+        return np.power(x, n)
+    # At or below 2**(-1080 / n), x**n is below half the smallest subnormal
+    # (2**-1074), so it rounds to 0.0; the power's slow path for underflowing
+    # results costs about 60x its fast one (x**1000 below x = 0.47 is half of
+    # every code), so those results are written, not computed: bit for bit
+    # what np.power gives.
+    zero = (x >= 0.0) & (x <= 2.0 ** (-1080.0 / n))
+    return np.power(x, n, out=np.zeros(x.shape), where=~zero)
 
 
 def schlick(x, n):

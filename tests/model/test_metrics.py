@@ -3,6 +3,7 @@
 import math
 from fractions import Fraction
 
+import mpmath
 import numpy as np
 import pytest
 
@@ -162,6 +163,28 @@ def test_baselines():
     # Schlick at x = 1/2, n = 4: (1/2) / (4 - 2 + 1/2) = 1/5
     assert schlick(x, 4)[1] == pytest.approx(0.2, rel=1e-15)
     assert schlick(x, 4)[0] == 0.0 and schlick(x, 4)[2] == 1.0
+
+
+@pytest.mark.parametrize("n", [1.0, 3.0, 45.0, 120.5, 1000.0, 1e4])
+def test_exact_writes_underflow_as_numpy_power_does(n):
+    """exact() skips np.power where the power rounds to 0.0: every code of a
+    20-bit input, and the floats on both sides of its threshold, give what
+    np.power gives, bit for bit (0.0 below the threshold, subnormals and
+    normals above it)."""
+    x = np.arange((1 << 20) + 1) / (1 << 20)
+    edge = 2.0 ** (-1080.0 / n)
+    x = np.concatenate([x, np.nextafter(edge, 0.0) * (1 + np.arange(-8, 9) * 2.0 ** -52), [edge]])
+    got, want = exact(x, n), np.power(x, n)
+    assert got.view(np.int64).tolist() == want.view(np.int64).tolist()
+    # And against exact arithmetic, just above the threshold: x**n is
+    # subnormal or zero there, never wrongly flushed.
+    for v in (edge, np.nextafter(edge, 1.0), 2.0 ** (-1070.0 / n), 2.0 ** (-1030.0 / n)):
+        true = mpmath.mpf(float(v)) ** mpmath.mpf(n)
+        assert abs(float(exact(np.array([v]), n)[0]) - float(true)) <= 2.0 ** -1074
+    # Negative x and a non-positive n are np.power's own cases.
+    with np.errstate(invalid="ignore"):
+        assert np.isnan(exact(np.array([-0.25]), 0.5)[0])
+    assert exact(np.array([0.0]), 0.0)[0] == 1.0
 
 
 # ---------------------------------------------------------------- artifacts
