@@ -9,15 +9,21 @@ alternately, and the ratio of the median rates is printed: both measured in
 this run, on this machine. Optionally the width search (``cubispec widths``
 of a two-material budget scene) is timed at two input widths.
 
+Then, in this process, the harness alone against the whole proof of the
+same unit (``proof_rates.py``) at 16, 20 and 24 bits, per wall second and
+per CPU-second.
+
 The projection for a 32-bit, two-material scene (2 x 2^32 vectors) on N
-workers divides its vectors by N times the one-worker rate measured here at
-the widest width; it assumes the cluster's workers are as fast as this
-machine's cores and that the ranges spread evenly (they are at most 2^20
-vectors each, thousands of them).
+workers divides its vectors by N times the per-worker rate of the same
+two-material shifted unit measured here at 30 bits (2^31 vectors, 2
+workers; ``--projection-bits``); it assumes the cluster's workers are as
+fast as this machine's cores and that the ranges spread evenly (they are at
+most 2^20 vectors each, thousands of them).
 
 Run::
 
-    python benchmarks/bench_proof.py [--bits 20,24,26,28] [--scaling-bits 24] [--widths 20,24] [--json]
+    python benchmarks/bench_proof.py [--bits 20,24,26,28] [--scaling-bits 24] [--rates-bits 16,20,24]
+                                     [--projection-bits 30] [--widths 20,24] [--json]
 """
 
 import argparse
@@ -41,6 +47,21 @@ structure = "shifted"
 multiplier_stages = 4
 [[material]]
 name = "m"
+n = 1000
+"""
+
+# The projection's unit: two materials in the shifted form, as the 32-bit
+# scene it stands for.
+PROJECTION_SCENE = """[datapath]
+input_bits = {bits}
+structure = "shifted"
+[hardware]
+multiplier_stages = 4
+[[material]]
+name = "plastic"
+n = 45
+[[material]]
+name = "chrome"
 n = 1000
 """
 
@@ -118,8 +139,12 @@ def main(argv=None):
     ap.add_argument("--scaling-bits", type=int, default=24, help="width of the 1 vs 2 worker runs (default 24)")
     ap.add_argument("--repeats", type=int, default=2, help="runs per worker count at --scaling-bits (default 2)")
     ap.add_argument("--widths", default="", help="input widths to time the width search at (e.g. 20,24)")
-    ap.add_argument("--rates-bits", type=int, default=20,
-                    help="width of the harness-only against end-to-end comparison, in this process (default 20)")
+    ap.add_argument("--rates-bits", default="16,20,24",
+                    help="widths of the harness-only against end-to-end comparison, in this process "
+                         "(default 16,20,24)")
+    ap.add_argument("--projection-bits", type=int, default=30,
+                    help="width of the two-material proof the 32-bit projection is measured at, on 2 workers "
+                         "(default 30; 0: project from the widest --bits row)")
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     args = ap.parse_args(argv)
     if args.repeats < 1:
@@ -160,24 +185,37 @@ def main(argv=None):
 
         # The harness alone against the whole proof of the same unit, one
         # worker, per second of wall time and of CPU time (a core's share).
-        rates = proof_rates(scene(args.rates_bits), proofs=1)
-        out["harness_vs_proof"] = rates
-        say("")
-        for line in describe(rates, f"{args.rates_bits}-bit unit, harness only against the exhaustive proof"):
-            say(line)
+        out["harness_vs_proof"] = []
+        for bits in (int(b) for b in args.rates_bits.split(",") if b):
+            rates = proof_rates(scene(bits), proofs=1)
+            out["harness_vs_proof"].append(rates)
+            say("")
+            for line in describe(rates, f"{bits}-bit unit, harness only against the exhaustive proof"):
+                say(line)
+            say(f"  floor 0.8 per core: {'MET' if rates['ratio_cpu'] >= 0.8 else 'MISSED'}")
 
-        base = rows[-1]["rate"] / rows[-1]["workers"] if rows else one
         vectors = 2 * 2 ** 32
+        if args.projection_bits:
+            subprocess.run([sys.executable, "-m", "cubispec.cli", "sim",
+                            str(scene(args.projection_bits, PROJECTION_SCENE)), "--vectors", "10"],
+                           check=True, capture_output=True)
+            r = prove(scene(args.projection_bits, PROJECTION_SCENE), workers=2, sample=False)
+            base, measured = r["rate"] / 2, f"{args.projection_bits}-bit two-material proof ({r['vectors']:,} " \
+                f"vectors in {r['proof_seconds']:.0f} s on 2 workers)"
+            out["projection_run"] = {"input_bits": args.projection_bits, **r}
+        else:
+            base = rows[-1]["rate"] / rows[-1]["workers"] if rows else one
+            measured = f"{rows[-1]['input_bits']}-bit proof" if rows else "scaling run"
         out["projection"] = {"vectors": vectors, "rate_per_worker": base,
                              "hours": {n: vectors / (base * n) / 3600 for n in (1, 2, 8, 32, 128)}}
-        say(f"\n32-bit, two materials ({vectors:,} vectors) at {base:,.0f} vectors/s per worker:")
+        say(f"\n32-bit, two materials ({vectors:,} vectors) at {base:,.0f} vectors/s per worker, "
+            f"the rate of the {measured}:")
         for n, h in out["projection"]["hours"].items():
-            say(f"  {n:>4} workers: {h:8.2f} h")
-        per_core = rates["proof_cpu"]
-        out["projection"]["per_core_rate"] = per_core
-        out["projection"]["minutes_2_cores_per_core_rate"] = vectors / (2 * per_core) / 60
-        say(f"  at the {args.rates_bits}-bit proof's rate per CPU-second ({per_core:,.0f} vectors/s, what a core "
-            f"of its own gives): {vectors / (2 * per_core) / 60:.1f} min on 2 cores")
+            say(f"  {n:>4} workers: {h * 60:8.1f} min")
+        two_min = out["projection"]["hours"][2] * 60
+        say(f"  goal <= 15 min on 2 workers: {'MET' if two_min <= 15 else 'MISSED'}; "
+            f"2 workers against 1 (at {args.scaling_bits} bits): {out['scaling']['ratio']:.2f}x, goal >= 1.8: "
+            f"{'MET' if out['scaling']['ratio'] >= 1.8 else 'MISSED'}")
 
         if args.widths:
             say("\nwidth search (cubispec widths, two materials, total_abs <= fit + 4 ulp):")

@@ -7,9 +7,9 @@ Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
   exhaustive stimulus (its expected codes ready), with random back-pressure,
   ``repeat`` passes: the simulation loop's own rate;
 * **end to end**: ``sim.proof.prove`` of the same unit on one worker (this
-  process): the golden codes, the stimulus, the harness runs, the outputs
-  and the zone errors of every range (the build and the Verilog excluded,
-  as the proof's own rate excludes them).
+  process and its served harness): the golden codes, the stimulus, the
+  harness runs, the outputs and the zone errors of every range (the build
+  and the Verilog excluded, as the proof's own rate excludes them).
 
 Each is given per second of wall time and per second of CPU time (this
 process and its children: the harness processes), the second what a core
@@ -20,6 +20,7 @@ only.
 import resource
 
 import numpy as np
+import psutil
 
 from cubispec.hw.pipeline import pipeline
 from cubispec.model.golden import output_codes
@@ -57,21 +58,29 @@ def proof_rates(scene_path, repeat=4, proofs=2):
     if not h.passed:
         raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
     runs = []
-    orig = proof._in_order            # the ranges of a one-worker proof, in this process
+    orig, orig_close = proof._in_order, proof._close_server   # a one-worker proof's ranges, in this process
     spent = [0.0]
 
     def timed(*a):
         t = cpu_seconds()
         yield from orig(*a)
         spent[0] += cpu_seconds() - t
-    proof._in_order = timed
+
+    def close():
+        # The served harness's CPU time, all of it (its start too), before it ends.
+        server = proof._SERVED.get("server")
+        if server is not None and server.proc.poll() is None:
+            t = psutil.Process(server.proc.pid).cpu_times()
+            spent[0] += t.user + t.system
+        orig_close()
+    proof._in_order, proof._close_server = timed, close
     try:
         for _ in range(proofs):
             spent[0] = 0.0
             r = proof.prove(spec, zones, workers=1)
             runs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
     finally:
-        proof._in_order = orig
+        proof._in_order, proof._close_server = orig, orig_close
     rate, rate_cpu, r = max(runs, key=lambda t: t[0])
     harness, harness_cpu = h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0
     return {"scene": str(scene_path), "vectors": r.vectors, "ranges": r.runs, "latency": r.latency,

@@ -15,13 +15,18 @@
 //   HARNESS_USER_WIDTH   width of i_user/o_user (0: the unit has none); vector
 //                        i carries user_tag(i), checked on its output
 //
-// Stimulus file (little-endian):
-//   char[8]  "CUBISIM1"
+// Stimulus file (little-endian), one of two layouts:
+//   char[8]  "CUBISIM1"        every vector's inputs given
 //   uint64   count
 //   uint64   reserved (0)
 //   uint64   x[count]          input codes
 //   uint64   expected[count]   expected output codes
 //   uint32   material[count]   ROM indices
+// or
+//   char[8]  "CUBISIM2"        an exhaustive range: vector i is material
+//   uint64   count             i % HARNESS_N_MATERIALS at input code
+//   uint64   first             first + i / HARNESS_N_MATERIALS
+//   uint64   expected[count]
 //
 // Options (see usage()): --seed N, --ready-prob P (o_ready high with
 // probability P each cycle), --valid-prob P (i_valid likewise), --latency L
@@ -33,6 +38,12 @@
 // --outputs FILE (the code delivered for each vector, in the file's order),
 // --shuffle N (stream the vectors in a random order seeded by N; positions,
 // outputs and reports keep the file's order).
+//
+// --serve (the only argument): run job after job, one per line of stdin,
+// each line the options above separated by tabs; every line a job prints
+// (reports, progress, its summary last) goes to stdout, and the process
+// ends at the end of stdin. Memory freed by a job stays in the process for
+// the next one, so that a job's buffers are not faulted in afresh.
 //
 // Checks, besides every output code: no output while no vector is in flight
 // (nothing from before a reset comes out after it), o_valid low in the first
@@ -46,6 +57,8 @@
 // it was accepted (i_valid & i_ready) to the cycle in which it was delivered
 // (o_valid & o_ready). The simulation loop alone is timed ("seconds").
 
+#include <malloc.h>
+
 #include <cerrno>
 #include <chrono>
 #include <cinttypes>
@@ -53,6 +66,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -128,6 +142,10 @@ static_assert(HARNESS_USER_WIDTH >= 0 && HARNESS_USER_WIDTH <= 64, "i_user must 
 
 namespace {
 
+// Where a job's reports go: stderr, or stdout under --serve (its lines then
+// come before the job's summary, on one stream).
+FILE* report = stderr;
+
 constexpr uint64_t width_mask(int w) { return w >= 64 ? ~uint64_t(0) : ((uint64_t(1) << w) - 1); }
 constexpr uint64_t X_MASK = width_mask(HARNESS_X_WIDTH);
 constexpr uint64_t Y_MASK = width_mask(HARNESS_Y_WIDTH);
@@ -196,7 +214,8 @@ struct Options {
                  "usage: harness --stim FILE [--seed N] [--ready-prob P] [--valid-prob P]\n"
                  "               [--latency L] [--reset-at C[,C...]] [--reset-cycles K]\n"
                  "               [--repeat R] [--progress N] [--stall-limit S]\n"
-                 "               [--max-report K] [--vcd FILE] [--outputs FILE] [--shuffle N]\n",
+                 "               [--max-report K] [--vcd FILE] [--outputs FILE] [--shuffle N]\n"
+                 "       harness --serve   (jobs of those options, tab-separated, one per line of stdin)\n",
                  msg);
     std::exit(2);
 }
@@ -283,20 +302,30 @@ Stimulus load(const std::string& path) {
     char magic[8];
     uint64_t head[2];
     Stimulus s;
-    bool ok = std::fread(magic, 1, 8, f) == 8 && std::memcmp(magic, "CUBISIM1", 8) == 0
-              && std::fread(head, sizeof(uint64_t), 2, f) == 2;
+    bool ok = std::fread(magic, 1, 8, f) == 8 && std::fread(head, sizeof(uint64_t), 2, f) == 2;
+    const bool given = ok && std::memcmp(magic, "CUBISIM1", 8) == 0;
+    const bool range = ok && std::memcmp(magic, "CUBISIM2", 8) == 0;
+    ok = given || range;
     if (ok) {
         s.count = head[0];
         s.x.resize(s.count);
         s.expected.resize(s.count);
         s.material.resize(s.count);
-        ok = std::fread(s.x.data(), sizeof(uint64_t), s.count, f) == s.count
-             && std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count
-             && std::fread(s.material.data(), sizeof(uint32_t), s.count, f) == s.count;
+        if (given)
+            ok = std::fread(s.x.data(), sizeof(uint64_t), s.count, f) == s.count
+                 && std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count
+                 && std::fread(s.material.data(), sizeof(uint32_t), s.count, f) == s.count;
+        else {
+            ok = std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count;
+            for (uint64_t i = 0; i < s.count; ++i) {
+                s.x[i] = head[1] + i / HARNESS_N_MATERIALS;
+                s.material[i] = uint32_t(i % HARNESS_N_MATERIALS);
+            }
+        }
     }
     std::fclose(f);
     if (!ok) {
-        std::fprintf(stderr, "harness: %s is not a complete CUBISIM1 stimulus file\n", path.c_str());
+        std::fprintf(stderr, "harness: %s is not a complete CUBISIM1 or CUBISIM2 stimulus file\n", path.c_str());
         std::exit(2);
     }
     if (s.count == 0) {
@@ -326,7 +355,7 @@ uint64_t threshold(double p) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     Options opt = parse(argc, argv);
     Stimulus st = load(opt.stim);
     // --shuffle: stream the file's vectors in a random order (a seeded
@@ -412,7 +441,7 @@ int main(int argc, char** argv) {
     auto protocol = [&](const std::string& what) {
         if (protocol_errors == 0) first_protocol = what + " (cycle " + std::to_string(cycle) + ")";
         if (protocol_errors < opt.max_report)
-            std::fprintf(stderr, "PROTOCOL cycle %" PRIu64 ": %s\n", cycle, what.c_str());
+            std::fprintf(report, "PROTOCOL cycle %" PRIu64 ": %s\n", cycle, what.c_str());
         ++protocol_errors;
     };
 
@@ -452,7 +481,7 @@ int main(int argc, char** argv) {
             f_cycle = cycle;
         }
         if (reported < opt.max_report) {
-            std::fprintf(stderr,
+            std::fprintf(report,
                          "MISMATCH vector %" PRIu64 " (cycle %" PRIu64 "): material %u x %" PRIu64 " (0x%" PRIx64
                          ") expected %" PRIu64 " (0x%" PRIx64 ") got %" PRIu64 " (0x%" PRIx64 ")\n",
                          out_idx, cycle, ms[out_pos], xs[out_pos], xs[out_pos], e, e, y, y);
@@ -536,8 +565,8 @@ int main(int argc, char** argv) {
                              ", its input carried " + std::to_string(user_tag(out_idx)));
             }
             if (out_idx + (take & in_flight) >= next_report) {
-                std::fprintf(stderr, "progress %" PRIu64 " %" PRIu64 "\n", out_idx + 1, total);
-                std::fflush(stderr);
+                std::fprintf(report, "progress %" PRIu64 " %" PRIu64 "\n", out_idx + 1, total);
+                std::fflush(report);
                 next_report += opt.progress;
             }
             if (in_idx - out_idx >= RING) {
@@ -587,7 +616,9 @@ int main(int argc, char** argv) {
         got.swap(back);
     }
     if (record) {
-        std::FILE* f = std::fopen(opt.outputs.c_str(), "wb");
+        // In place when the file is there (a served job's, reused): its pages stay.
+        std::FILE* f = std::fopen(opt.outputs.c_str(), "r+b");
+        if (!f) f = std::fopen(opt.outputs.c_str(), "wb");
         if (!f || std::fwrite(got.data(), sizeof(uint64_t), got.size(), f) != got.size() || std::fclose(f) != 0) {
             std::fprintf(stderr, "harness: cannot write %s: %s\n", opt.outputs.c_str(), std::strerror(errno));
             return 2;
@@ -596,6 +627,15 @@ int main(int argc, char** argv) {
     const double secs = std::chrono::duration<double>(t1 - t0).count();
     const bool ok = mismatches == 0 && protocol_errors == 0 && out_idx == total;
     if (out_idx != total && protocol_errors == 0) first_protocol = "run ended before every vector was delivered";
+
+    if (have_first)
+        std::fprintf(report,
+                     "FAIL: %" PRIu64 " of %" PRIu64 " vectors mismatched; first: vector %" PRIu64 " material %" PRIu64
+                     " x %" PRIu64 " expected %" PRIu64 " got %" PRIu64 "\n",
+                     mismatches, out_idx, f_index, f_mat, f_x, f_exp, f_got);
+    else if (!ok)
+        std::fprintf(report, "FAIL: %s\n", first_protocol.c_str());
+    std::fflush(report);
 
     std::printf("{\"ok\": %s, \"vectors\": %" PRIu64 ", \"total\": %" PRIu64 ", \"mismatches\": %" PRIu64
                 ", \"cycles\": %" PRIu64 ", \"seconds\": %.9f, \"vectors_per_second\": %.1f",
@@ -620,12 +660,31 @@ int main(int argc, char** argv) {
     else std::printf(", \"first_mismatch\": null");
     std::printf("}\n");
     std::fflush(stdout);
-    if (have_first)
-        std::fprintf(stderr,
-                     "FAIL: %" PRIu64 " of %" PRIu64 " vectors mismatched; first: vector %" PRIu64 " material %" PRIu64
-                     " x %" PRIu64 " expected %" PRIu64 " got %" PRIu64 "\n",
-                     mismatches, out_idx, f_index, f_mat, f_x, f_exp, f_got);
-    else if (!ok)
-        std::fprintf(stderr, "FAIL: %s\n", first_protocol.c_str());
     return ok ? 0 : 1;
+}
+
+int main(int argc, char** argv) {
+    // Freed memory stays in the process (no mmap'd chunks, no trimming): a
+    // page faulted in afresh costs more than the vector it holds on some
+    // virtual machines, and a served job reuses the last one's pages.
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, INT32_MAX);
+    if (argc != 2 || std::strcmp(argv[1], "--serve") != 0) return run(argc, argv);
+    report = stdout;
+    std::string line;
+    while (std::getline(std::cin, line)) {
+        std::vector<std::string> args{argv[0]};
+        size_t start = 0;
+        while (start <= line.size()) {
+            const size_t tab = line.find('\t', start);
+            args.push_back(line.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
+            if (tab == std::string::npos) break;
+            start = tab + 1;
+        }
+        std::vector<char*> av;
+        for (auto& a : args) av.push_back(a.data());
+        av.push_back(nullptr);
+        run(int(args.size()), av.data());
+    }
+    return 0;
 }

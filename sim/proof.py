@@ -19,8 +19,11 @@ range, whatever the number of ranges or workers.
 """
 
 import copy
+import ctypes
 import multiprocessing
+import multiprocessing.util
 import os
+import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -34,7 +37,7 @@ from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.metrics import SUM_BLOCK, ZoneAccumulator
 from .result import SimResult
-from .verilator import build_harness, start_harness
+from .verilator import HarnessServer, build_harness, start_harness
 
 __all__ = ["RANGE_VECTORS", "ProofJob", "code_ranges", "run_range", "prove"]
 
@@ -157,6 +160,46 @@ def _netlist_args(files, texts):
     return ("--output-split", "0", "-fno-dfg", *(f"-I{d}" for d in folders))
 
 
+# A worker runs its ranges through one served harness: one process start per
+# unit, and every range's buffers in pages the last range faulted in. Another
+# unit's range closes it, as do the end of a proof in this process and the
+# worker's exit.
+_SERVED = {}
+
+
+def _keep_freed_memory():
+    """Keep what the process frees below 32 MB for its next allocations
+    (glibc's mallopt: such blocks from the heap, the heap never trimmed).
+
+    A range's arrays are freed and allocated again for the next range; a
+    page the system hands out afresh costs about 10 us on some virtual
+    machines (here: a twentieth of the proof's time at 2^24 codes), more than
+    the vectors it holds take to compute. Elsewhere than glibc, nothing."""
+    if sys.platform != "linux":
+        return
+    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)
+    if mallopt is not None:
+        mallopt(-3, 32 << 20)           # M_MMAP_THRESHOLD: the most glibc takes
+        mallopt(-1, 2 ** 31 - 1)        # M_TRIM_THRESHOLD
+
+
+def _server(binary):
+    server = _SERVED.get("server")
+    if server is not None and (server.binary != binary or server.proc.poll() is not None):
+        _close_server()
+        server = None
+    if server is None:
+        server = _SERVED["server"] = HarnessServer(binary)
+        multiprocessing.util.Finalize(server, server.close, exitpriority=10)
+    return server
+
+
+def _close_server():
+    server = _SERVED.pop("server", None)
+    if server is not None:
+        server.close()
+
+
 def run_range(job, index, lo, hi, first_vector=0):
     """Prove the codes ``lo .. hi - 1`` of every material.
 
@@ -172,6 +215,7 @@ def run_range(job, index, lo, hi, first_vector=0):
         accumulators of the range's codes ``<= 1.0`` (``None`` when the run
         did not deliver every vector or the job measures nothing).
     """
+    _keep_freed_memory()                # a worker's process too
     return _finish(_start(job, index, _golden(job, lo, hi)), first_vector)
 
 
@@ -202,14 +246,14 @@ def _golden(job, lo, hi):
 def _start(job, index, golden):
     """The range's harness run, started: ``(job, index, codes, expected, run)``."""
     codes, expected = golden
-    nm = len(job.spec.rom)
     trace = job.vcd is not None and index == 0
     # The harness streams the range in a random order it draws from the
-    # seed (a Fisher-Yates permutation) and gives the outputs back in this order.
-    run = start_harness(_binary(job, trace), np.tile(np.arange(nm, dtype=np.uint32), codes.size),
-                        np.repeat(codes.view(np.uint64), nm), expected.view(np.uint64),
-                        seed=job.seed + index, ready_prob=job.ready_prob, valid_prob=job.valid_prob,
-                        latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True,
+    # seed (a Fisher-Yates permutation) and gives the outputs back in this
+    # order; the range's inputs are implied by it (x-major, material fastest).
+    binary = _binary(job, trace)
+    run = start_harness(binary if trace else _server(binary), None, None, expected.view(np.uint64),
+                        first=int(codes[0]), seed=job.seed + index, ready_prob=job.ready_prob,
+                        valid_prob=job.valid_prob, latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True,
                         shuffle=_order_seed(job.seed, index))
     return job, index, codes, expected, run
 
@@ -354,6 +398,12 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
         processes used (``None`` on a Dask cluster). The unit's latency,
         and the rest of what :func:`~cubispec.sim.engines.simulate` reports,
         are its to add.
+
+    Notes
+    -----
+    From the first proof on, the process keeps the memory it frees for its
+    next allocations (:func:`_keep_freed_memory`): its resident size stays
+    at its peak, about that of one range.
     """
     # Not at module top: the workers import this module for run_range (the
     # forkserver preloads it, Dask workers unpickle it) and need neither
@@ -377,6 +427,7 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
                    vcd=None if vcd is None else str(Path(vcd).resolve()),
                    cache_dir=None if cache_dir is None else str(cache_dir),
                    netlist=None if netlist is None else tuple(str(Path(f).resolve()) for f in netlist))
+    _keep_freed_memory()
     t0 = time.perf_counter()
     _binary(job, vcd is not None)          # build here first: a broken build fails once, not per range
     build_seconds = time.perf_counter() - t0
@@ -401,6 +452,8 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
                 counter(done, total)
     finally:
         close()
+        if submit is None:
+            _close_server()
     seconds = time.perf_counter() - t1
     return _merge(job, sorted(results, key=lambda r: r.ranges[0]["lo"]), total, seconds, build_seconds,
                   None if scheduler else workers, scheduler)

@@ -28,11 +28,12 @@ from .result import Mismatch, SimResult
 from .toolchain import verilator_bin, verilator_env, verilator_version
 
 __all__ = ["HARNESS_SOURCE", "HarnessError", "build_harness",
-           "default_cache_dir", "write_stimulus", "run_harness", "start_harness", "HarnessRun"]
+           "default_cache_dir", "write_stimulus", "run_harness", "start_harness", "HarnessRun", "HarnessServer"]
 
 HARNESS_SOURCE = Path(__file__).with_name("harness.cpp")
 BINARY_NAME = "harness"
 MAGIC = b"CUBISIM1"
+RANGE_MAGIC = b"CUBISIM2"
 
 # Verilator options of every harness build. -O3 for Verilator's own
 # optimisations, fast X handling (the design has no X after reset), no timing
@@ -238,27 +239,41 @@ def _keep_runtime(runtime, obj, reused):
         os.replace(tmp, runtime / f.name)
 
 
-def write_stimulus(path, material, x, expected):
+def write_stimulus(path, material, x, expected, *, first=None, in_place=False):
     """Write a stimulus file for the harness.
 
     ``material``, ``x`` and ``expected`` are equal-length integer arrays
     (``material`` may be a scalar): per vector the ROM index, the input code
-    and the expected output code.
+    and the expected output code. With ``first`` (an input code),
+    ``material`` and ``x`` are ``None`` and the vectors are an exhaustive
+    range: vector ``i`` is material ``i % n_materials`` at code
+    ``first + i // n_materials`` (the file then holds only ``expected``).
+    ``in_place`` writes over an existing file without shortening it (its
+    header says how much is the stimulus), so that its pages are reused.
     """
-    x = np.ascontiguousarray(x, dtype=np.uint64).ravel()
     expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
-    material = np.ascontiguousarray(np.broadcast_to(np.asarray(material), x.shape), dtype=np.uint32).ravel()
-    if expected.shape != x.shape:
-        raise ValueError(f"expected has {expected.size} codes for {x.size} inputs")
-    if x.size == 0:
+    if first is None:
+        x = np.ascontiguousarray(x, dtype=np.uint64).ravel()
+        material = np.ascontiguousarray(np.broadcast_to(np.asarray(material), x.shape), dtype=np.uint32).ravel()
+        if expected.shape != x.shape:
+            raise ValueError(f"expected has {expected.size} codes for {x.size} inputs")
+        arrays, head = ((x, "<u8"), (expected, "<u8"), (material, "<u4")), (MAGIC, 0)
+    else:
+        if material is not None or x is not None:
+            raise ValueError("with first, the inputs are implied: material and x must be None")
+        if not isinstance(first, (int, np.integer)) or first < 0:
+            raise ValueError(f"first must be an input code >= 0, not {first!r}")
+        arrays, head = ((expected, "<u8"),), (RANGE_MAGIC, int(first))
+    if expected.size == 0:
         raise ValueError("the stimulus needs at least one vector")
-    with open(path, "wb") as f:
-        f.write(MAGIC)
-        f.write(np.array([x.size, 0], dtype="<u8").tobytes())
+    path = Path(path)
+    with open(path, "r+b" if in_place and path.exists() else "wb") as f:
+        f.write(head[0])
+        f.write(np.array([expected.size, head[1]], dtype="<u8").tobytes())
         # Written from the arrays' own memory (no copy on a little-endian host).
-        for a, t in ((x, "<u8"), (expected, "<u8"), (material, "<u4")):
+        for a, t in arrays:
             f.write(memoryview(np.ascontiguousarray(a.astype(t, copy=False))).cast("B"))
-    return Path(path)
+    return path
 
 
 def _scratch_dir():
@@ -271,16 +286,21 @@ def _scratch_dir():
 def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
                 valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
                 counter=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
-                check=False, outputs=False, shuffle=None):
+                check=False, outputs=False, shuffle=None, first=None):
     """Run every vector through the harness and return its verdict.
 
     Parameters
     ----------
-    binary : path-like
-        From :func:`build_harness` (with ``trace=True`` if ``vcd`` is given).
+    binary : path-like or HarnessServer
+        From :func:`build_harness` (with ``trace=True`` if ``vcd`` is given),
+        or a :class:`HarnessServer` of one, which runs the job in its process.
     material, x, expected : array-like of int
         Per vector: ROM index (scalar allowed), input code, expected output
         code, in the order they are streamed.
+    first : int or None
+        An exhaustive range instead of ``material`` and ``x`` (both
+        ``None``): vector ``i`` is material ``i % n_materials`` at input
+        code ``first + i // n_materials`` (:func:`write_stimulus`).
     seed : int
         Seeds the random valid gaps and back-pressure.
     backpressure : bool
@@ -335,19 +355,100 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
                          ready_prob=ready_prob, valid_prob=valid_prob, latency=latency, reset_at=reset_at,
                          reset_cycles=reset_cycles, repeat=repeat, vcd=vcd, counter=counter,
                          stall_limit=stall_limit, max_report=max_report, work_dir=work_dir, timeout=timeout,
-                         check=check, outputs=outputs, shuffle=shuffle).result()
+                         check=check, outputs=outputs, shuffle=shuffle, first=first).result()
 
 
 def start_harness(binary, material, x, expected, *, seed=0, backpressure=True, ready_prob=None,
                   valid_prob=1.0, latency=None, reset_at=(), reset_cycles=2, repeat=1, vcd=None,
                   counter=None, stall_limit=1_000_000, max_report=10, work_dir=None, timeout=None,
-                  check=False, outputs=False, shuffle=None):
+                  check=False, outputs=False, shuffle=None, first=None):
     """Start :func:`run_harness`'s run and return its :class:`HarnessRun`
     (the same arguments), without waiting for it."""
     return HarnessRun(binary, material, x, expected, seed=seed, backpressure=backpressure, ready_prob=ready_prob,
                       valid_prob=valid_prob, latency=latency, reset_at=reset_at, reset_cycles=reset_cycles,
                       repeat=repeat, vcd=vcd, counter=counter, stall_limit=stall_limit, max_report=max_report,
-                      work_dir=work_dir, timeout=timeout, check=check, outputs=outputs, shuffle=shuffle)
+                      work_dir=work_dir, timeout=timeout, check=check, outputs=outputs, shuffle=shuffle,
+                      first=first)
+
+
+class HarnessServer:
+    """One harness process that runs job after job (``harness --serve``).
+
+    A proof runs many ranges through one unit's harness. Served, they share
+    one process and its scratch files (a range's stimulus and outputs are
+    written over the last one's), so that neither a process start nor the
+    pages of a range's buffers are paid again per range. Jobs run one at a
+    time: :func:`start_harness` with the server in place of the binary
+    starts one, and its :meth:`HarnessRun.result` must come before the next.
+
+    Parameters
+    ----------
+    binary : path-like
+        From :func:`build_harness`.
+    """
+
+    def __init__(self, binary):
+        self.binary = Path(binary)
+        if not self.binary.is_file():
+            raise HarnessError(f"no harness executable at {self.binary}")
+        self.tmp = tempfile.TemporaryDirectory(prefix="cubispec-serve-", dir=_scratch_dir())
+        self.busy = False
+        self.proc = subprocess.Popen([str(self.binary), "--serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True, bufsize=1)
+
+    @property
+    def work_dir(self):
+        """The folder of its jobs' stimulus and outputs."""
+        if self.tmp is None:
+            raise HarnessError("the harness server is closed")
+        return self.tmp.name
+
+    def send(self, args):
+        """Start the job of harness options ``args``."""
+        if self.busy:
+            raise RuntimeError("the harness server is running a job: take its result first")
+        if self.proc.poll() is not None:
+            raise HarnessError(f"the harness server has exited ({self.proc.returncode})")
+        if any("\t" in a or "\n" in a for a in args):
+            raise ValueError(f"a served job's options cannot hold tabs or newlines: {args!r}")
+        self.proc.stdin.write("\t".join(args) + "\n")
+        self.proc.stdin.flush()
+        self.busy = True
+
+    def lines(self):
+        """The job's lines up to and with its summary (the ``{`` line)."""
+        try:
+            for line in self.proc.stdout:
+                yield line
+                if line.startswith("{"):
+                    return
+            self.proc.wait()
+            raise HarnessError(f"the harness server exited ({self.proc.returncode}) in a job: "
+                               f"{self.proc.stderr.read().strip()}")
+        finally:
+            self.busy = False
+
+    def close(self):
+        """End the process (at the end of its stdin) and remove its files; again, nothing."""
+        if self.tmp is None:
+            return
+        if self.proc.poll() is None:
+            self.proc.stdin.close()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for f in (self.proc.stdout, self.proc.stderr):
+            f.close()
+        self.tmp.cleanup()
+        self.tmp = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 class HarnessRun:
@@ -356,8 +457,11 @@ class HarnessRun:
 
     def __init__(self, binary, material, x, expected, *, seed, backpressure, ready_prob, valid_prob, latency,
                  reset_at, reset_cycles, repeat, vcd, counter, stall_limit, max_report, work_dir, timeout,
-                 check, outputs, shuffle):
-        binary = Path(binary)
+                 check, outputs, shuffle, first):
+        self.server = binary if isinstance(binary, HarnessServer) else None
+        if self.server is not None and timeout is not None:
+            raise ValueError("a served job has no timeout: run it in its own process (the binary's path)")
+        binary = self.server.binary if self.server else Path(binary)
         if not binary.is_file():
             raise HarnessError(f"no harness executable at {binary}")
         if ready_prob is None:
@@ -366,31 +470,38 @@ class HarnessRun:
         self.ready_prob, self.latency, self.counter = ready_prob, latency, counter
         self.timeout, self.check, self.outputs = timeout, check, outputs
         self.tmp = None
-        if work_dir is None:
+        if self.server is not None:
+            work_dir = self.server.work_dir
+        elif work_dir is None:
             self.tmp = tempfile.TemporaryDirectory(prefix="cubispec-harness-", dir=_scratch_dir())
             work_dir = self.tmp.name
         try:
-            stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected)
-            count = int(np.asarray(x).size)
-            cmd = [str(binary), "--stim", str(stim), "--seed", str(int(seed)),
-                   "--ready-prob", repr(float(ready_prob)), "--valid-prob", repr(float(valid_prob)),
-                   "--reset-cycles", str(int(reset_cycles)), "--repeat", str(int(repeat)),
-                   "--stall-limit", str(int(stall_limit)), "--max-report", str(int(max_report))]
+            stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected, first=first,
+                                  in_place=self.server is not None)
+            self.count = count = int(np.asarray(expected).size)
+            args = ["--stim", str(stim), "--seed", str(int(seed)),
+                    "--ready-prob", repr(float(ready_prob)), "--valid-prob", repr(float(valid_prob)),
+                    "--reset-cycles", str(int(reset_cycles)), "--repeat", str(int(repeat)),
+                    "--stall-limit", str(int(stall_limit)), "--max-report", str(int(max_report))]
             if latency is not None:
-                cmd += ["--latency", str(int(latency))]
+                args += ["--latency", str(int(latency))]
             if shuffle is not None:
-                cmd += ["--shuffle", str(int(shuffle))]
+                args += ["--shuffle", str(int(shuffle))]
             if len(reset_at):
-                cmd += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
+                args += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
             if vcd is not None:
-                cmd += ["--vcd", str(Path(vcd).resolve())]
+                args += ["--vcd", str(Path(vcd).resolve())]
             self.out_path = Path(work_dir) / "outputs.bin"
             if outputs:
-                cmd += ["--outputs", str(self.out_path)]
+                args += ["--outputs", str(self.out_path)]
             if counter is not None:
                 step = max(1, count * repeat // 100)
-                cmd += ["--progress", str(step)]
-            self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                args += ["--progress", str(step)]
+            if self.server is not None:
+                self.server.send(args)
+            else:
+                self.proc = subprocess.Popen([str(binary), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                             text=True)
         except BaseException:
             self._cleanup()
             raise
@@ -402,50 +513,67 @@ class HarnessRun:
 
     def result(self):
         """Wait for the run; its :class:`SimResult` (see :func:`run_harness`)."""
-        proc, counter, timeout = self.proc, self.counter, self.timeout
         try:
-            err_lines = []
-            try:
-                if counter is not None:
-                    for line in proc.stderr:
-                        if line.startswith("progress "):
-                            _, done, total = line.split()
-                            counter(int(done), int(total))
-                        else:
-                            err_lines.append(line)
-                    out = proc.stdout.read()
-                    proc.wait(timeout=timeout)
-                else:
-                    out, err = proc.communicate(timeout=timeout)
-                    err_lines.append(err)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.communicate()
-                raise HarnessError(f"the harness ran longer than {timeout} s") from None
-            stderr = "".join(err_lines)
+            out, stderr, returncode = self._served() if self.server is not None else self._waited()
             summary = None
             for line in reversed(out.strip().splitlines()):
                 if line.startswith("{"):
                     summary = json.loads(line)
                     break
             if summary is None:
-                raise HarnessError(f"the harness exited {proc.returncode} without a summary:\n{stderr.strip()}")
-            got = np.fromfile(self.out_path, dtype="<u8") if self.outputs else None
+                raise HarnessError(f"the harness exited {returncode} without a summary:\n{stderr.strip()}")
+            got = np.fromfile(self.out_path, dtype="<u8", count=self.count) if self.outputs else None
         finally:
             self._cleanup()
-        if proc.returncode not in (0, 1):
-            raise HarnessError(f"the Verilator harness failed to run (exit {proc.returncode}): {stderr.strip()}")
+        if returncode is None:                     # served: the job's verdict is its status
+            returncode = 0 if summary["ok"] else 1
+        if returncode not in (0, 1):
+            raise HarnessError(f"the Verilator harness failed to run (exit {returncode}): {stderr.strip()}")
         first = summary.pop("first_mismatch")
         ok = summary.pop("ok")
         summary.pop("vectors_per_second")          # the record's own, from its vectors and seconds
         latency, ready_prob = self.latency, self.ready_prob
         result = SimResult(engine="verilator", first_mismatch=Mismatch(**first) if first else None,
                            latency=None if latency is None else int(latency), backpressure=float(ready_prob) < 1.0,
-                           returncode=proc.returncode, wall_seconds=time.perf_counter() - self.t0, stderr=stderr,
+                           returncode=returncode, wall_seconds=time.perf_counter() - self.t0, stderr=stderr,
                            outputs=got, **summary)
-        if ok != result.passed or ok != (proc.returncode == 0):
-            raise HarnessError(f"the harness's verdict (ok {ok}, exit {proc.returncode}) is not that of its counts: "
+        if ok != result.passed or ok != (returncode == 0):
+            raise HarnessError(f"the harness's verdict (ok {ok}, exit {returncode}) is not that of its counts: "
                                f"{result.describe()}")
         if self.check and not result.passed:
             raise HarnessError(result.describe())
         return result
+
+    def _progress(self, lines, other):
+        """Hand the progress lines among ``lines`` to the counter, the rest to ``other``."""
+        for line in lines:
+            if self.counter is not None and line.startswith("progress "):
+                _, done, total = line.split()
+                self.counter(int(done), int(total))
+            else:
+                other.append(line)
+
+    def _waited(self):
+        """``(stdout, stderr, exit status)`` of the run's own process."""
+        proc, timeout = self.proc, self.timeout
+        err_lines = []
+        try:
+            if self.counter is not None:
+                self._progress(proc.stderr, err_lines)
+                out = proc.stdout.read()
+                proc.wait(timeout=timeout)
+            else:
+                out, err = proc.communicate(timeout=timeout)
+                err_lines.append(err)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            raise HarnessError(f"the harness ran longer than {timeout} s") from None
+        return out, "".join(err_lines), proc.returncode
+
+    def _served(self):
+        """``(summary line, report lines, None)`` of a served job: one
+        stream, the reports before the summary."""
+        lines = []
+        self._progress(self.server.lines(), lines)
+        return lines[-1], "".join(lines[:-1]), None

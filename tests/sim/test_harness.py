@@ -24,7 +24,8 @@ from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.rom import Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
-from cubispec.sim.verilator import HarnessError, build_harness, run_harness, write_stimulus
+from cubispec.sim.verilator import (HarnessError, HarnessServer, build_harness, run_harness, start_harness,
+                                    write_stimulus)
 from cubispec.model.unit import UnitSpec
 from util import SEGMENTED_SCENE
 
@@ -165,6 +166,72 @@ def test_shuffled_stream_keeps_the_files_order(three_binary, three_vectors):
     m = r.first_mismatch
     assert r.mismatches == 1 and m.position == k and m.index != k
     assert (m.material, m.x, m.expected, m.got) == (material[k], x[k], bad[k], good[k])
+
+
+def _range_vectors(cfg, rom, lo, hi):
+    """The vectors of codes lo .. hi - 1, x-major with the material fastest (a proof's range)."""
+    nm = len(rom)
+    x = np.repeat(np.arange(lo, hi, dtype=np.int64), nm)
+    material = np.tile(np.arange(nm), hi - lo)
+    return material, x, expected_codes(cfg, rom, material, x)
+
+
+def test_a_range_stimulus_is_the_vectors_it_implies(three, three_binary, tmp_path):
+    """CUBISIM2 (``first``): the harness streams the same vectors as the
+    stimulus that names them, cycle for cycle, and a mismatch names the
+    material and code of its place; a shorter stimulus written in place
+    over a longer file is only its own vectors."""
+    cfg, rom = three
+    material, x, good = _range_vectors(cfg, rom, 300, 2300)
+    opts = dict(seed=5, valid_prob=0.8, outputs=True, shuffle=3, reset_at=[700])
+    named = run_harness(three_binary, material, x, good, **opts)
+    implied = run_harness(three_binary, None, None, good, first=300, **opts)
+    assert named.passed and implied.passed, implied.stderr
+    assert implied.cycles == named.cycles and np.array_equal(implied.outputs, good)
+    k = 3 * 1234 + 2
+    bad = good.copy()
+    bad[k] ^= 4
+    m = run_harness(three_binary, None, None, bad, first=300, seed=5).first_mismatch
+    assert (m.position, m.material, m.x, m.expected, m.got) == (k, 2, 300 + 1234, bad[k], good[k])
+    write_stimulus(tmp_path / "s.bin", None, None, good, first=300)
+    write_stimulus(tmp_path / "s.bin", None, None, good[:30], first=300, in_place=True)
+    assert (tmp_path / "s.bin").stat().st_size == 24 + 8 * good.size
+    proc = subprocess.run([str(three_binary), "--stim", str(tmp_path / "s.bin")], capture_output=True, text=True)
+    assert proc.returncode == 0 and json.loads(proc.stdout)["vectors"] == 30
+    with pytest.raises(ValueError, match="material and x must be None"):
+        write_stimulus(tmp_path / "t.bin", material, x, good, first=300)
+
+
+def test_served_jobs_are_the_runs_of_their_own_processes(three, three_binary):
+    """One served process, job after job: each job's verdict, cycles,
+    outputs and reports are those of the same run in a process of its own,
+    a failing job does not spoil the next, and a job waits for the last."""
+    cfg, rom = three
+    jobs = [(0, 1000, 1), (1000, 3000, 2), (3000, 3500, 3)]
+    with HarnessServer(three_binary) as server:
+        for lo, hi, seed in jobs:
+            _, _, good = _range_vectors(cfg, rom, lo, hi)
+            bad = good.copy()
+            bad[7] ^= 1
+            for want in (good, bad):
+                opts = dict(first=lo, seed=seed, valid_prob=0.8, outputs=True, shuffle=seed, latency=5)
+                alone = run_harness(three_binary, None, None, want, **opts)
+                served = run_harness(server, None, None, want, **opts)
+                assert (served.passed, served.mismatches, served.cycles) == \
+                       (alone.passed, alone.mismatches, alone.cycles)
+                assert served.first_mismatch == alone.first_mismatch
+                assert np.array_equal(served.outputs, alone.outputs)
+                assert served.stderr == alone.stderr and (served.stderr == "") == served.passed
+        run = start_harness(server, None, None, good, first=lo)
+        with pytest.raises(RuntimeError, match="running a job"):
+            start_harness(server, None, None, good, first=lo)
+        assert run.result().passed
+        with pytest.raises(ValueError, match="no timeout"):
+            start_harness(server, None, None, good, first=lo, timeout=5)
+    server.close()                                  # again: nothing
+    assert server.proc.poll() == 0
+    with pytest.raises(HarnessError, match="closed"):
+        run_harness(server, None, None, good, first=lo)
 
 
 # -- the checker can fail -----------------------------------------------------
