@@ -61,8 +61,9 @@ bench: setup
 	$(PY) benchmarks/bench_sim.py
 
 # The streamed exhaustive proof at 20 to 28 input bits: peak memory, rate on
-# 1 and 2 workers, the harness alone against the proof end to end, the 32-bit
-# projection, the width search's time at 20 and 24 bits (minutes).
+# 1 and 2 workers, the harness alone against the proof end to end at 16, 20
+# and 24 bits, the 32-bit projection from a 30-bit two-material proof, the
+# width search's time at 20 and 24 bits (about 15 minutes).
 bench-proof: setup
 	$(PY) benchmarks/bench_proof.py --widths 20,24
 
