@@ -175,6 +175,15 @@ class Schedule:
         """``fn`` of the values: logic with (at most) one carry chain."""
         raise NotImplementedError
 
+    def add(self, fn, *svs, fmt, name):
+        """``fit(x + y, fmt)`` with ``(x, y) = fn(*values)``, two codes
+        already aligned to ``fmt``: a structure's own sum, which a schedule
+        may split where its carry chain is too long for one rank."""
+        def total(*vs):
+            x, y = fn(*vs)
+            return fit(x + y, fmt)
+        return self.op(total, *svs, name=name)
+
     def mul(self, name, left, right, width, frac_bits, fmt, rounding, beside=None):
         """``round_to(left * right, frac_bits, fmt, rounding)``; ``width`` is
         the product's width by the configuration (checked). ``beside``: a
@@ -570,6 +579,13 @@ class Timed(Schedule):
         if shift:           # a constant's lowest digit above bit 0: the low bits are zeros
             total = self.wire(lambda v: Cat(Const(0, shift), v)[:hi], total, name=f"sh_{tag}")
         return self.round(total, sgn, frac_bits, fmt, rounding, name=f"r_{tag}")
+
+    def add(self, fn, *svs, fmt, name):
+        n = fmt.width
+        if self.carry is None or n <= self.carry:
+            return super().add(fn, *svs, fmt=fmt, name=name)
+        total = self.add_split(lambda *vs: (*fn(*vs), Const(0, 1)), *svs, n=n, name=name)
+        return self.wire(lambda v: fit(v, fmt), total, name=name)
 
     def add_split(self, fn, *svs, n, name):
         """``x + y + c`` modulo ``2**n``, with ``(x, y, c) = fn(*values)``

@@ -125,17 +125,16 @@ class Direct(Structure):
         fmt_pa, fmt_pb, fmt_pc = (self.product_format(cfg, n) for n in COEFFICIENTS)
         if modular:   # each product only modulo 2: the sum's low bits
             fmt_pa, fmt_pb, fmt_pc = (wrap_format(f) for f in (fmt_pa, fmt_pb, fmt_pc))
-        fit, align = A.fit, A.align
+        align = A.align
         x2 = p.mul("x*x", xs, xs, raw["x*x"], 2 * xf, fmt_x2, cfg.x2.rounding)
         x3 = p.mul("x2*x", x2, xs, raw["x2*x"], x2f + xf, fmt_x3, cfg.x3.rounding)
         pb = p.mul("b*x2", coef["b"], x2, raw["b*x2"], cfg.b.frac_bits + x2f, fmt_pb, cfg.pb.rounding)
         pc = p.mul("c*x", coef["c"], xs, raw["c*x"], cfg.c.frac_bits + xf, fmt_pc, cfg.pc.rounding, beside=x2)
-        s_bc = p.op(lambda u, v: fit(align(u, fmt_pb.frac_bits, total_fmt) + align(v, fmt_pc.frac_bits, total_fmt),
-                                     total_fmt), pb, pc, name="s_bc")
+        s_bc = p.add(lambda u, v: (align(u, fmt_pb.frac_bits, total_fmt), align(v, fmt_pc.frac_bits, total_fmt)),
+                     pb, pc, fmt=total_fmt, name="s_bc")
         pa = p.mul("a*x3", coef["a"], x3, raw["a*x3"], cfg.a.frac_bits + fmt_x3.frac_bits, fmt_pa,
                    cfg.pa.rounding)
-        total = p.op(lambda u, v: fit(align(u, fmt_pa.frac_bits, total_fmt) + v, total_fmt), pa, s_bc,
-                     name="total")
+        total = p.add(lambda u, v: (align(u, fmt_pa.frac_bits, total_fmt), v), pa, s_bc, fmt=total_fmt, name="total")
         return A.output(p, cfg, total, plan)
 
 

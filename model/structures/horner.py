@@ -175,18 +175,18 @@ class Horner(Structure):
         fit, align = A.fit, A.align
         tname, t = self.t_name, self.hw_t(p, A, cfg, xs, coef, plan)
         pa = p.mul(f"a*{tname}", coef["a"], t, raw[f"a*{tname}"], cfg.a.frac_bits + tf, f["pa"], cfg.pa.rounding)
-        ua = p.op(lambda u, v: fit(align(u, f["pa"].frac_bits, f["ua"]) + align(v, cfg.b.frac_bits, f["ua"]),
-                                   f["ua"]), pa, coef["b"], name="ua")
+        ua = p.add(lambda u, v: (align(u, f["pa"].frac_bits, f["ua"]), align(v, cfg.b.frac_bits, f["ua"])),
+                   pa, coef["b"], fmt=f["ua"], name="ua")
         pb = p.mul(f"ua*{tname}", ua, t, raw[f"ua*{tname}"], f["ua"].frac_bits + tf, f["pb"], cfg.pb.rounding)
-        ub = p.op(lambda u, v: fit(align(u, f["pb"].frac_bits, f["ub"]) + align(v, cfg.c.frac_bits, f["ub"]),
-                                   f["ub"]), pb, coef["c"], name="ub")
+        ub = p.add(lambda u, v: (align(u, f["pb"].frac_bits, f["ub"]), align(v, cfg.c.frac_bits, f["ub"])),
+                   pb, coef["c"], fmt=f["ub"], name="ub")
         fmt_pc = wrap_format(f["pc"]) if modular else f["pc"]
         pc = p.mul(f"ub*{tname}", ub, t, raw[f"ub*{tname}"], f["ub"].frac_bits + tf, fmt_pc, cfg.pc.rounding)
         total_fmt = cfg.clamped_format if modular else f["sum"]
         if self.plus_one:
-            total = p.op(lambda v: fit(align(v, fmt_pc.frac_bits, total_fmt)
-                                       + A.Const(1 << fmt_pc.frac_bits, fmt_pc.frac_bits + 1), total_fmt),
-                         pc, name="total")
+            total = p.add(lambda v: (align(v, fmt_pc.frac_bits, total_fmt),
+                                     A.Const(1 << fmt_pc.frac_bits, fmt_pc.frac_bits + 1)),
+                          pc, fmt=total_fmt, name="total")
         else:
             total = p.wire(lambda v: fit(v, total_fmt), pc, name="total")
         return A.output(p, cfg, total, plan)

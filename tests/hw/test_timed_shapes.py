@@ -101,6 +101,22 @@ def test_the_carry_limit_splits_the_sums_and_roundings(family):
     assert pipeline(spec).latency > pipeline(unlimited).latency
 
 
+@pytest.mark.parametrize("family", ["carry6"], indirect=True)
+@pytest.mark.parametrize("structure, sums", [("direct", ("s_bc", "total")), ("horner", ("ua", "ub")),
+                                             ("shifted", ("ua", "ub", "total"))])
+def test_the_carry_limit_splits_the_structures_own_sums(family, structure, sums):
+    """The structure's adders (p.add), not only the products': each in parts
+    of at most carry_bits (and a carry-out) on a limited family, one adder
+    on an unlimited one (whose Verilog has no part of them)."""
+    spec = _unit(family.name(), structure)
+    text = verilog_text(spec)
+    wide = verilog_text(spec.replace(target=targets.default_target().name()))
+    for name in sums:
+        parts = _part_widths(text, name)
+        assert len(parts) >= 2 and max(parts) <= 6 + 1, (name, parts)
+        assert not _part_widths(wide, name) and re.search(rf"reg (?:signed )?\[\d+:0\] t\d+_{name}[ ;]", wide), name
+
+
 @pytest.mark.parametrize("family", ["dsp48e1"], indirect=True)
 def test_an_asymmetric_block_takes_the_wide_operand_on_its_wide_port(family):
     spec = _unit(family.name(), bits=16)

@@ -56,10 +56,11 @@ class DspShape:
         (:meth:`blocks` is 0).
     carry_bits : int or None
         The longest carry chain the timed schedule leaves in one rank: a wider
-        adder of its partial-product sums and roundings is split into
-        ``carry_bits``-bit parts, one rank each, the carry registered between
-        them; ``None``: no limit (the family's carry is fast enough for an
-        adder of any width the unit has).
+        adder of its partial-product sums, its roundings and the structure's
+        own sums (``Schedule.add``) is split into ``carry_bits``-bit parts,
+        one rank each, the carry registered between them; ``None``: no limit
+        (the family's carry is fast enough for an adder of any width the unit
+        has).
     bare_bits : int or None
         The width of the family's bare registered multiplier, the reference
         of every Fmax ratio (:attr:`baseline_bits`); ``None``: the block's
