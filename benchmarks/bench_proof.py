@@ -50,19 +50,11 @@ name = "m"
 n = 1000
 """
 
-# The projection's unit: two materials in the shifted form, as the 32-bit
-# scene it stands for.
-PROJECTION_SCENE = """[datapath]
-input_bits = {bits}
-structure = "shifted"
-[hardware]
-multiplier_stages = 4
-[[material]]
+# The projection's unit: the same shifted unit with a second material, as
+# the 32-bit scene it stands for.
+PROJECTION_SCENE = SCENE + """[[material]]
 name = "plastic"
 n = 45
-[[material]]
-name = "chrome"
-n = 1000
 """
 
 BUDGET_SCENE = """[datapath]
