@@ -4,7 +4,9 @@
 generated ``specular.v`` into one executable, cached under a directory named
 by a hash of everything that goes into it. :func:`run_harness` writes a
 stimulus file (material, x code, expected output code per vector), runs the
-executable, and returns its verdict, a :class:`~cubispec.sim.result.SimResult`.
+executable, and returns its verdict, a :class:`~cubispec.sim.result.SimResult`;
+a :class:`HarnessServer` runs job after job in one process of the
+executable instead (``--serve``), as a proof's worker does with its ranges.
 The executable streams every vector through the design with optional random
 input gaps and random output back-pressure, checks each output against the
 expected code in order, checks the valid/ready protocol (no output without an
