@@ -1,6 +1,6 @@
 """The Nexus target (``tools/targets/nexus.py``): the PDC with the clock on a PCLK pin, the
 safe ``synth_nexus -noccu2`` (Yosys issue 4081), the counts in 18 x 18 blocks, and one small
-unit through Yosys and nextpnr-nexus end to end (one seed, cold: about 20 s)."""
+unit through Yosys and nextpnr-nexus end to end, its netlist proven (one seed, cold: about 20 s)."""
 
 import re
 
@@ -66,3 +66,7 @@ def test_a_small_unit_places_routes_and_times(tmp_path):
     assert 0 < r["ff"] <= unit.register_bits + 8
     assert 30 < u.fmax_mhz < 400 and u.critical_path["segments"]
     assert u.utilization["MULT18_CORE"]["available"] == NEXUS.capacity["LIFCL-40"].dsp
+    # The netlist proven with cubispec's LUT4 in Yosys' library (tools/targets/_nexus_lut4.py).
+    rec = out["netlist"]
+    assert rec["proven"] is True and rec["mismatches"] == 0 and rec["vectors"] == rec["expected_vectors"] > 0
+    assert any("with cubispec's LUT4" in m["source"] for m in rec["models"]), rec["models"]

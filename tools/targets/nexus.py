@@ -34,6 +34,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.tools.yowasp import Tool
 
 from ._cells import count_cells, ff_cells
+from . import _nexus_lut4
 from ._nexus_mult18 import Mult18x18
 from .base import Capacity, DspShape, Target, resource_record
 
@@ -110,6 +111,9 @@ class Nexus(Target):
     # 0.74x split at 8 bits with dsp = "nexus" (seed 1; docs/pipeline.md).
     dsp = DspShape(18, 18, signed=True, carry_bits=8)
     cell_models = ("nexus/cells_sim.v",)
+    # The netlist proof runs about 3.5x faster with this LUT4 than with Yosys' (tools/targets/_nexus_lut4.py):
+    # with -noccu2 every adder is LUT4s.
+    cell_replacements = {_nexus_lut4.MODULE: _nexus_lut4.SIM_MODEL}
     # dsp = "nexus": each limb product one MULT18X18 with its input registers (tools/targets/_nexus_mult18.py).
     vendor_dsp = Mult18x18()
     labels = {"lut": "LUT4", "carry": "CCU2", "ff": "FF", "dsp": "MULT18X18", "bram": "EBR"}
