@@ -12,7 +12,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.netlist import (harness_design, models_text, netlist_modules, prove_netlist, target_models,
                                   unmodelled_cells)
-from cubispec.tools.targets import flow
+from cubispec.tools.targets import TARGETS, flow
 from cubispec.tools.targets.ecp5 import TARGET as ECP5
 from cubispec.tools.targets.flow import parse_ports
 
@@ -160,3 +160,18 @@ def test_a_blackbox_model_is_no_model(tmp_path):
                "  LUT4 #(.INIT(16'h5555)) lut (.A(a), .B(1'b0), .C(1'b0), .D(1'b0), .Z(y));\nendmodule\n")
     assert unmodelled_cells(netlist, shipped) == ["DP16KD"]
     assert unmodelled_cells(netlist, shipped.replace("(* blackbox *)", "")) == []   # the attribute decides
+
+
+@pytest.mark.parametrize("family, added", [("ecp5", True), ("nexus", False), ("ice40", False)])
+def test_the_vendor_model_only_for_a_cell_yosys_does_not_simulate(family, added, tmp_path):
+    """ECP5's MULT18X18D is only a blackbox in Yosys' library: cubispec's model
+    simulates it. Nexus' MULT18X18 and iCE40's SB_MAC16 are modelled there, and
+    Verilator keeps the first of two modules of one name: ours, after Yosys',
+    would be listed as a model and never run."""
+    fpga = TARGETS[family]
+    name = fpga.vendor_dsp.name
+    files = [p.name for p, _ in target_models(fpga, f"  {name} #(.X(1)) u (.A(a));\n", tmp_path)]
+    assert (fpga.vendor_dsp.sim_model_file in files) == added
+    assert fpga.vendor_dsp.sim_model_file not in [p.name for p, _ in target_models(fpga, "", tmp_path)]
+    shipped = models_text([p for p, _ in target_models(fpga, f"  {name} u ();\n", tmp_path)])
+    assert unmodelled_cells(f"module t();\n  {name} u ();\nendmodule\n", shipped) == []

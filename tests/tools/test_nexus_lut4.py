@@ -88,9 +88,8 @@ def test_the_nexus_models_carry_our_lut4_and_nothing_else_changed(tmp_path):
     assert ours.keys() == yosys.keys() and len(ours) > 20   # WIDEFN9, LUT4_3, the DSPs ... all still there
     assert ours["LUT4"] != yosys["LUT4"]
     assert {k: v for k, v in ours.items() if k != "LUT4"} == {k: v for k, v in yosys.items() if k != "LUT4"}
-    # A MULT18X18 netlist also gets the vendor model; ECP5 keeps Yosys' file as it is.
-    assert [p.name for p, _ in target_models(NEXUS, "  MULT18X18 #(", tmp_path)] == ["nexus_cells_sim.v",
-                                                                                     "MULT18X18_sim.v"]
+    # Yosys' file defines MULT18X18 too (the vendor model is only for cells it lacks: test_netlist.py).
+    assert [p.name for p, _ in target_models(NEXUS, "  MULT18X18 #(", tmp_path)] == ["nexus_cells_sim.v"]
     (e, _), = target_models(ECP5, "", tmp_path)
     assert e == SHARE / "ecp5" / "cells_sim.v"
 
