@@ -11,7 +11,10 @@ adder of LUTs), against 53 in its ECP5 netlist (whose adders are CCU2C
 carry cells); with Yosys' LUT4 its model was 38,500 lines of C++ and ran
 115,000 clock cycles a second in the proof's harness (the ECP5 netlist:
 231,000). Indexed by the four inputs at once, the same table gives 16,200
-lines and 406,000 cycles a second.
+lines and 406,000 cycles a second. With it the 26 Nexus units of the
+synthesis matrix (``benchmarks/bench_netlist.py --target nexus-LIFCL-40``,
+every scene with ``dsp = "nexus"`` and inferred) were all proven in 553 s on
+one core, their syntheses and harness builds included.
 
 The table is parsed by Yosys' own ``parse_init.vh`` (the include its model
 uses), so the two models read every ``INIT`` string alike; they differ only
