@@ -14,12 +14,13 @@ output against the golden model:
 Then the default scene's unit (scenes/default.toml): its harness alone
 beside the three-material depth-1 unit's, and its whole exhaustive proof
 end to end against its harness alone, per second of wall time and of CPU
-time (``proof_rates.py``).
+time (``proof_rates.py``); and the same, per CPU-second, for every scene of
+the synthesis matrix (``--no-matrix`` skips it).
 
 Rates are vectors checked per second of simulation, build time excluded and
 reported apart; ratios are against cocotb. Run::
 
-    python benchmarks/bench_sim.py [--repeat 20] [--cocotb-vectors 3000] [--json]
+    python benchmarks/bench_sim.py [--repeat 20] [--cocotb-vectors 3000] [--no-matrix] [--json]
 """
 
 import argparse
@@ -29,6 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from cubispec.analysis.synthesis import matrix_scenes
 from cubispec.hw.verilog import verilog_text
 from cubispec.model.fit import fit
 from cubispec.model.datapath import DatapathConfig
@@ -39,7 +41,8 @@ from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim.verilator import build_harness, run_harness
 from proof_rates import describe, proof_rates
 
-DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "default.toml"
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_SCENE = ROOT / "scenes" / "default.toml"
 
 
 CUBICS = {"n5": fit(5), "n45": fit(45), "n1000": fit(1000)}
@@ -62,6 +65,8 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     ap.add_argument("--scene", default=str(DEFAULT_SCENE), help="the scene whose unit is proven end to end "
                     "(default scenes/default.toml)")
+    ap.add_argument("--no-matrix", action="store_true",
+                    help="skip the harness alone against the proof on every scene of the synthesis matrix")
     args = ap.parse_args(argv)
     cache = Path(args.cache_dir).resolve()
     say = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
@@ -116,9 +121,10 @@ def main(argv=None):
     free = rows["harness, ready high"]["vectors_per_second"]
 
     scene_row = proof_rates(args.scene)
+    matrix = [] if args.no_matrix else [proof_rates(f, repeat=2, proofs=1) for f in matrix_scenes(ROOT)]
     if args.json:
         print(json.dumps({"rows": rows, "builds": builds, "backpressure_cost": free / stalled,
-                          "scene_unit": scene_row}, indent=2))
+                          "scene_unit": scene_row, "matrix": matrix}, indent=2))
         return 0
     print(f"\n{'engine':<42} {'vectors':>10} {'seconds':>9} {'vectors/s':>13} {'x cocotb':>10}")
     for name, row in rows.items():
@@ -136,6 +142,15 @@ def main(argv=None):
         print(line)
     print(f"  floor 0.8: {'MET' if scene_row['ratio_cpu'] >= 0.8 else 'MISSED'} per core"
           f" ({'MET' if scene_row['ratio'] >= 0.8 else 'MISSED'} wall)")
+    if matrix:
+        print(f"\nthe synthesis matrix, each scene's unit on one worker, per CPU-s:\n"
+              f"{'scene':<28} {'vectors':>11} {'harness only':>13} {'end to end':>12} {'ratio':>6}")
+        for row in matrix:
+            print(f"{Path(row['scene']).relative_to(ROOT)!s:<28} {row['vectors']:>11,} {row['harness_cpu']:>13,.0f} "
+                  f"{row['proof_cpu']:>12,.0f} {row['ratio_cpu']:>6.2f}")
+        worst = min(matrix, key=lambda r: r["ratio_cpu"])
+        print(f"worst ratio per core {worst['ratio_cpu']:.2f} ({Path(worst['scene']).name}); floor 0.8: "
+              f"{'MET' if worst['ratio_cpu'] >= 0.8 else 'MISSED'}")
     return 0
 
 
