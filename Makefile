@@ -20,7 +20,7 @@ PYTEST_ARGS ?=
 TEST_WORKERS ?= 2
 LOCK_VENV := build/lock-venv
 
-.PHONY: setup system demo test bench bench-proof bench-formal bench-fronts bench-synth lint docs lock clean
+.PHONY: setup system demo test bench bench-proof bench-formal bench-fronts bench-synth bench-netlist lint docs lock clean
 
 setup: $(STAMP)
 
@@ -81,6 +81,14 @@ bench-formal: setup
 TARGET ?=
 bench-synth: setup
 	$(PY) benchmarks/bench_synth.py --jobs 2 --dsp ecp5 $(if $(TARGET),--target $(TARGET))
+
+# Every unit of the synthesis matrix proven bit-exact after synthesis on
+# TARGET (default ECP5; Yosys alone, no placement; cached), then faults planted
+# in each timed family's netlist of a small unit (a LUT's table, a carry-in,
+# a DSP operand's bits), each of which the proof must catch (minutes).
+bench-netlist: setup
+	$(PY) benchmarks/bench_netlist.py $(if $(TARGET),--target $(TARGET))
+	$(PY) benchmarks/bench_faults.py
 
 # The report's run-time fronts, three runs in a row per scene: the same or not,
 # and how near each run came to changing one (minutes).
