@@ -357,7 +357,9 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             "",
             "A mismatch here is not by itself a synthesis bug: the one the matrix found (the default scene "
             "with inferred products, 416 of 327,680 vectors, the first material 2 at x = 32076: 65535 for "
-            "1128) points at the simulator, not at Yosys (it is not yet reduced to a small design). Icarus "
+            "1128) points at the simulator, not at Yosys; reduced to 28 lines of Verilog (two 18x18 multipliers "
+            "that share an operand, a vector some of whose bits are assigned from others of its bits, and a "
+            "register whose clock is unconnected) in `docs/bugs/verilator-dfg/` (`run.sh` shows it). Icarus "
             "Verilog runs the same netlist with the same cell models (their one `$error` line, which Icarus "
             "rejects, removed) on the same two vectors to 1128, as the RTL; Verilator gives 65535, with the "
             "harness's options and with its own defaults alike (and with -fno-gate or -fno-table), and 1128 "

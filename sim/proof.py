@@ -153,7 +153,8 @@ def _netlist_args(files, texts):
     verilated.mk leaves CFG_CXXFLAGS_PCH_I empty and a design big enough to
     be split into several C++ files then fails to compile; no DFG optimisation
     (-fno-dfg), which mis-simulated a Yosys ECP5 netlist that Icarus and
-    Verilator -O0 run right (docs/synthesis.md)."""
+    Verilator -O0 run right (docs/synthesis.md; reduced to 28 lines in
+    docs/bugs/verilator-dfg/)."""
     if not files:
         return ()
     folders = dict.fromkeys(str(f.resolve().parent) for f, t in zip(files, texts) if "`include" in t)
