@@ -544,3 +544,12 @@ def tiny_synth(target, cache_dir, baseline=False):
 SEGMENTED_SCENE = ('[datapath]\nstructure = "segmented"\nsegments = 8\ninput_bits = 11\noutput_bits = 8\n'
                    'coef_frac = 12\nproduct_frac = 12\nx2_frac = 6\n[[material]]\nname = "a"\nn = 5\n'
                    '[[material]]\nname = "b"\nn = 45\n[[material]]\nname = "c"\nn = 300\n')
+
+
+#: The C++ main of a Verilator testbench of top module ``tb`` with a ``clk``
+#: input: it toggles the clock until the testbench calls $finish.
+TB_MAIN = ("#include \"Vtb.h\"\n#include \"verilated.h\"\n"
+           "int main(int argc, char **argv) {\n  Verilated::commandArgs(argc, argv);\n  Vtb *tb = new Vtb;\n"
+           "  tb->clk = 0; tb->eval();\n"
+           "  while (!Verilated::gotFinish()) { tb->clk = !tb->clk; tb->eval(); }\n"
+           "  tb->final(); delete tb;\n  return 0;\n}\n")
