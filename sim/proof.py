@@ -20,6 +20,7 @@ range, whatever the number of ranges or workers.
 
 import copy
 import ctypes
+import functools
 import multiprocessing
 import multiprocessing.util
 import os
@@ -161,13 +162,7 @@ def _netlist_args(files, texts):
     return ("--output-split", "0", "-fno-dfg", *(f"-I{d}" for d in folders))
 
 
-# A worker runs its ranges through one served harness: one process start per
-# unit, and every range's buffers in pages the last range faulted in. Another
-# unit's range closes it, as do the end of a proof in this process and the
-# worker's exit.
-_SERVED = {}
-
-
+@functools.cache
 def _keep_freed_memory():
     """Keep what the process frees below 32 MB for its next allocations
     (glibc's mallopt: such blocks from the heap, the heap never trimmed).
@@ -175,13 +170,21 @@ def _keep_freed_memory():
     A range's arrays are freed and allocated again for the next range; a
     page the system hands out afresh costs about 10 us on some virtual
     machines (here: a twentieth of the proof's time at 2^24 codes), more than
-    the vectors it holds take to compute. Elsewhere than glibc, nothing."""
+    the vectors it holds take to compute. Elsewhere than glibc, nothing.
+    Once per process: the settings stay."""
     if sys.platform != "linux":
         return
     mallopt = getattr(ctypes.CDLL(None), "mallopt", None)
     if mallopt is not None:
         mallopt(-3, 32 << 20)           # M_MMAP_THRESHOLD: the most glibc takes
         mallopt(-1, 2 ** 31 - 1)        # M_TRIM_THRESHOLD
+
+
+# A worker runs its ranges through one served harness: one process start per
+# unit, and every range's buffers in pages the last range faulted in. Another
+# unit's range closes it, as do the end of a proof in this process and the
+# worker's exit.
+_SERVED = {}
 
 
 def _server(binary):
@@ -216,7 +219,7 @@ def run_range(job, index, lo, hi, first_vector=0):
         accumulators of the range's codes ``<= 1.0`` (``None`` when the run
         did not deliver every vector or the job measures nothing).
     """
-    _keep_freed_memory()                # a worker's process too
+    _keep_freed_memory()                # in a worker's process: its first range
     return _finish(_start(job, index, _golden(job, lo, hi)), first_vector)
 
 
@@ -254,8 +257,8 @@ def _start(job, index, golden):
     binary = _binary(job, trace)
     run = start_harness(binary if trace else _server(binary), None, None, expected.view(np.uint64),
                         first=int(codes[0]), seed=job.seed + index, ready_prob=job.ready_prob,
-                        valid_prob=job.valid_prob, latency=job.latency, reset_at=job.reset_at, vcd=job.vcd if trace else None, outputs=True,
-                        shuffle=_order_seed(job.seed, index))
+                        valid_prob=job.valid_prob, latency=job.latency, reset_at=job.reset_at,
+                        vcd=job.vcd if trace else None, outputs=True, shuffle=_order_seed(job.seed, index))
     return job, index, codes, expected, run
 
 
