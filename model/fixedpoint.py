@@ -17,8 +17,8 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["Rounding", "Overflow", "Format", "round_fraction", "shift_round", "shift_round_into", "div_round",
-           "rescale"]
+__all__ = ["Rounding", "Overflow", "Format", "round_fraction", "shift_round", "shift_round_into", "mul_round",
+           "WIDE_PRODUCT_BITS", "div_round", "rescale"]
 
 
 def _parse_choice(cls, what, value):
@@ -243,3 +243,61 @@ def shift_round_into(v, s, rounding):
         v >>= s
         return v
     return shift_round(v, s, rounding)
+
+
+#: The widest product of two int64 arrays that :func:`mul_round` rounds
+#: exactly in int64: the wider operand is split so that each partial product
+#: keeps below 2^62 (a narrower operand of at most half the bits, the worst
+#: case, needs ``w + (bits - 62) <= 62``).
+WIDE_PRODUCT_BITS = 82
+
+
+def mul_round(u, v, widths, s, rounding):
+    """``u * v / 2**s`` rounded by ``rounding``: the product of a step and its
+    rounding, for ints, object arrays of Python ints and numpy int64 arrays.
+
+    ``widths`` bounds the operands, ``|u| < 2**widths[0]`` and ``|v| <
+    2**widths[1]`` (a format's width is one). Up to 63 bits the int64
+    product is rounded by :func:`shift_round_into`. A wider int64 product, up
+    to :data:`WIDE_PRODUCT_BITS`, is never formed: the wider operand is split
+    at bit ``h``, ``v = vh 2^h + vl``, into ``P = u vh`` and ``Q = u vl``,
+    each below 2^62, and
+
+    * floor: ``(P + (Q >> h)) >> (s - h)``, since the bits of ``Q`` below
+      ``h`` cannot carry into bit ``s > h``;
+    * half up: the same after ``2^(s-1)`` is added to ``u v``, that is
+      ``2^(s-h-1)`` to ``P``;
+    * half even: half up, less one where the result is odd and ``u v`` was an
+      exact tie (the low ``s`` bits of the sum above all zero).
+
+    The shift must keep the result below 2^61 and drop fewer bits than the
+    product has (``bits - 61 <= s < bits``); an int64 call outside these
+    bounds is a bug of the caller (:class:`ValueError`).
+    """
+    bits = widths[0] + widths[1]
+    if not (isinstance(u, np.ndarray) and u.dtype == np.int64
+            or isinstance(v, np.ndarray) and v.dtype == np.int64) or bits <= 63:
+        return shift_round_into(u * v, s, rounding)
+    if widths[0] > widths[1]:
+        u, v, widths = v, u, widths[::-1]
+    h = bits - 62
+    t = s - h
+    if bits > WIDE_PRODUCT_BITS or not 1 <= t <= 61:
+        raise ValueError(f"mul_round: a {bits}-bit product shifted by {s} is outside int64's reach "
+                         f"(at most {WIDE_PRODUCT_BITS} bits, shifted by {bits - 61} .. {bits - 1})")
+    v = np.asarray(v, dtype=np.int64)
+    p = u * (v >> h)
+    q = u * (v & ((1 << h) - 1))
+    if rounding is not Rounding.FLOOR:
+        p += 1 << (t - 1)
+    qh = q >> h
+    p += qh
+    if rounding is Rounding.HALF_EVEN:
+        # A tie: the low s bits of u v + 2^(s-1) are zero, that is Q's low h
+        # bits and the low t bits of P + (Q >> h).
+        tie = ((q - (qh << h)) == 0) & ((p & ((1 << t) - 1)) == 0)
+        p >>= t
+        p -= tie & (p & 1).astype(bool)
+        return p
+    p >>= t
+    return p

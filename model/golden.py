@@ -26,11 +26,13 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import ConfigError
+from .fixedpoint import WIDE_PRODUCT_BITS
 
 __all__ = ["evaluate", "evaluate_exact", "output_codes", "code_blocks", "CODE_BLOCK", "numpy_refusal", "check_int64", "idle_steps", "PRUNABLE",
            "PROOF_MAX_CODES"]
 
 INT64_BITS = 63  # magnitude bits available in int64, one kept for rounding carries
+HELD_BITS = 60   # a code between products: a wide product's rounded result keeps below 2^61
 
 #: The steps :func:`idle_steps` can prove idle.
 PRUNABLE = ("cutoff", "clamp_z", "clamp_low", "clamp_high")
@@ -43,15 +45,27 @@ PROOF_MAX_CODES = (1 << 23, 1 << 20)
 
 def check_int64(cfg):
     """Raise :class:`ConfigError` naming the first step whose exact
-    intermediate could exceed int64."""
+    intermediate could exceed int64.
+
+    A product step (``"u*v"`` in :meth:`~cubispec.model.structures.base.Structure.raw_bits`)
+    is never formed whole when it is wider: every structure rounds its
+    products by :func:`~cubispec.model.fixedpoint.mul_round`, which holds
+    them up to :data:`~cubispec.model.fixedpoint.WIDE_PRODUCT_BITS` in
+    int64 halves."""
     bits_of = dict(cfg.raw_bits())
     # The output step shifts the clamped value (<= 1.0) left when the output
     # keeps more fractional bits than the sum: 1.0 then needs out.frac + 1 bits.
     bits_of["out"] = cfg.out.frac_bits + 2
-    for step, bits in bits_of.items():
-        if bits > INT64_BITS:
+    # A wide product's rounded result keeps below 2^61 (mul_round): with one,
+    # every code held between the products does.
+    wide = any("*" in step and bits > INT64_BITS for step, bits in bits_of.items())
+    held = {step: fmt.width for step, fmt in cfg.plugin.held_formats(cfg).items()
+            if wide and step not in bits_of}
+    for step, bits in [*bits_of.items(), *held.items()]:
+        limit = WIDE_PRODUCT_BITS if "*" in step else HELD_BITS if step in held else INT64_BITS
+        if bits > limit:
             raise ConfigError(f"the numpy golden model cannot hold step {step!r} of {cfg.structure} "
-                              f"form in int64 ({bits} bits > {INT64_BITS}); use the exact path")
+                              f"form in int64 ({bits} bits > {limit}); use the exact path")
 
 
 def _as_arrays(rom, material, x):

@@ -120,6 +120,16 @@ class Structure(ABC):
         configuration beyond int64 by them), other exact steps that could be
         wide (``"z"``), and ``"sum"`` where there is one."""
 
+    def held_formats(self, cfg):
+        """``{step: Format}`` of every code the golden model holds between its
+        products (their operands and rounded results), which the numpy path
+        must hold in int64 beside :meth:`raw_bits`. Default: the
+        coefficients, their rounded products and the sum."""
+        held = {n: getattr(cfg, n) for n in COEFFICIENTS}
+        held.update({"p" + n: self.product_format(cfg, n) for n in COEFFICIENTS})
+        held["sum"] = self.sum_format(cfg)
+        return held
+
     @abstractmethod
     def describe(self, cfg):
         """The structure's part of :meth:`DatapathConfig.describe`: a

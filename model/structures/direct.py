@@ -6,7 +6,7 @@ own step (``pa = a x3``, ``pb = b x2``, ``pc = c x``), and their exact sum is
 clamped to [0, 1].
 """
 
-from ..fixedpoint import Format, rescale, shift_round_into
+from ..fixedpoint import Format, mul_round, rescale, shift_round_into
 from .base import (COEFFICIENTS, Structure, adjusted_codes, bounded_product_format, coefficient_fields, column,
                    wrap_format)
 
@@ -50,6 +50,9 @@ class Direct(Structure):
         bits["sum"] = self.sum_format(cfg).width
         return bits
 
+    def held_formats(self, cfg):
+        return {"x2": cfg.x2_format, "x3": cfg.x3_format, **super().held_formats(cfg)}
+
     def describe(self, cfg):
         d = {
             "structure": self.name,
@@ -82,17 +85,18 @@ class Direct(Structure):
     def numpy_sum(self, cfg, rom, material, xs):
         a, b, c = (column(rom, n, material, xs) for n in COEFFICIENTS)
         xf = cfg.x.frac_bits
-        # Each product is a fresh array: rounded in place (shift_round_into).
-        x2 = shift_round_into(xs * xs, 2 * xf - cfg.x2.frac_bits, cfg.x2.rounding)
-        x3 = shift_round_into(x2 * xs, cfg.x2.frac_bits + xf - cfg.x3.frac_bits, cfg.x3.rounding)
+        xw = cfg.x_sat.width
+        x2 = mul_round(xs, xs, (xw, xw), 2 * xf - cfg.x2.frac_bits, cfg.x2.rounding)
+        x3 = mul_round(x2, xs, (cfg.x2_format.width, xw), cfg.x2.frac_bits + xf - cfg.x3.frac_bits,
+                       cfg.x3.rounding)
 
         s = self.sum_format(cfg).frac_bits
         total = None
         for coef, factor, name in ((a, x3, "a"), (b, x2, "b"), (c, xs, "c")):
             step = getattr(cfg, "p" + name)
             fmt, _ = self.factor(cfg, name)
-            p = shift_round_into(coef * factor, getattr(cfg, name).frac_bits + fmt.frac_bits - step.frac_bits,
-                                 step.rounding)
+            p = mul_round(coef, factor, (getattr(cfg, name).width, fmt.width),
+                          getattr(cfg, name).frac_bits + fmt.frac_bits - step.frac_bits, step.rounding)
             p = shift_round_into(p, step.frac_bits - s, step.rounding)  # align: an exact left shift (or none)
             if total is None:
                 total = p

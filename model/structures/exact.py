@@ -10,7 +10,7 @@ is no sum and no clamp.
 import numpy as np
 
 from ..errors import ConfigError
-from ..fixedpoint import Format, rescale, shift_round
+from ..fixedpoint import Format, mul_round, rescale, shift_round
 from ..rom import MaterialCodes
 from .base import Structure, bounded_product_format, coefficient_codes, column, cutoff_code, cutoff_width
 
@@ -64,6 +64,11 @@ class Exact(Structure):
     def raw_bits(self, cfg):
         return {"x*x": 2 * cfg.x_sat.width}
 
+    def held_formats(self, cfg):
+        # The square is rounded straight to the output code: nothing is held
+        # between products.
+        return {}
+
     def describe(self, cfg):
         return {"structure": self.name, "x": repr(cfg.x), "x_saturates_to_one": True,
                 "value": "x or x*x (the material's square bit), exact before the output rounding"}
@@ -110,7 +115,7 @@ class Exact(Structure):
     def numpy_y(self, cfg, rom, material, xs):
         """``round(x^2)`` or ``round(x)`` to the output, saturated."""
         xf, of = cfg.x.frac_bits, cfg.out.frac_bits
-        square = shift_round(xs * xs, 2 * xf - of, cfg.out_rounding)
+        square = mul_round(xs, xs, (cfg.x_sat.width,) * 2, 2 * xf - of, cfg.out_rounding)
         linear = shift_round(xs, xf - of, cfg.out_rounding)
         y = np.where(column(rom, "square", material, xs) == 1, square, linear)
         return np.minimum(y, cfg.out.max_code)

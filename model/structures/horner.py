@@ -11,7 +11,7 @@ from fractions import Fraction
 from functools import lru_cache
 from math import ceil, floor
 
-from ..fixedpoint import Format, rescale, shift_round
+from ..fixedpoint import Format, mul_round, rescale
 from .base import Structure, adjusted_codes, coefficient_fields, column, wrap_format
 
 __all__ = ["Horner", "HORNER"]
@@ -102,6 +102,9 @@ class Horner(Structure):
         bits["sum"] = f["sum"].width
         return bits
 
+    def held_formats(self, cfg):
+        return {"t": self.t_format(cfg), **super().held_formats(cfg), **self.horner_formats(cfg)}
+
     def describe(self, cfg):
         f = self.horner_formats(cfg)
         t = self.t_name
@@ -136,17 +139,18 @@ class Horner(Structure):
         f = self.horner_formats(cfg)
         t = self.numpy_t(cfg, rom, material, xs)
         tf = cfg.x.frac_bits
-        acc, acc_frac = column(rom, "a", material, xs), cfg.a.frac_bits
+        tw = self.t_format(cfg).width
+        acc, acc_frac, acc_width = column(rom, "a", material, xs), cfg.a.frac_bits, cfg.a.width
         for step_name, coef_name, sum_name in (("pa", "b", "ua"), ("pb", "c", "ub"), ("pc", None, None)):
             step = getattr(cfg, step_name)
-            p = shift_round(acc * t, acc_frac + tf - step.frac_bits, step.rounding)
+            p = mul_round(acc, t, (acc_width, tw), acc_frac + tf - step.frac_bits, step.rounding)
             if coef_name is None:
                 acc, acc_frac = p, step.frac_bits
                 break
             uf = f[sum_name].frac_bits
             coef_fmt = getattr(cfg, coef_name)
             acc = (p << (uf - step.frac_bits)) + (column(rom, coef_name, material, xs) << (uf - coef_fmt.frac_bits))
-            acc_frac = uf
+            acc_frac, acc_width = uf, f[sum_name].width
         if self.plus_one:
             acc = acc + (1 << acc_frac)  # s = 1 + pc
         return acc

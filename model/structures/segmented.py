@@ -19,7 +19,7 @@ from math import ceil, cos, log, pi
 import numpy as np
 
 from ..errors import ConfigError
-from ..fixedpoint import Format, rescale, shift_round
+from ..fixedpoint import Format, mul_round, rescale, shift_round
 from ..rom import MaterialCodes
 from .base import coefficient_codes, wrap_format
 from .shifted import Shifted, shift_for_cutoff
@@ -296,12 +296,13 @@ class Segmented(Shifted):
         j, t = self.split(cfg, z)
         k = self._columns(rom, material * cfg.segments + j, xs)
         tf = self.t_frac(cfg)
-        pa = shift_round(k["a"] * t, cfg.a.frac_bits + tf - cfg.pa.frac_bits, cfg.pa.rounding)
+        tw = self.t_format(cfg).width
+        pa = mul_round(k["a"], t, (cfg.a.width, tw), cfg.a.frac_bits + tf - cfg.pa.frac_bits, cfg.pa.rounding)
         uaf, ubf, sf = f["ua"].frac_bits, f["ub"].frac_bits, f["sum"].frac_bits
         ua = (pa << (uaf - cfg.pa.frac_bits)) + (k["b"] << (uaf - cfg.b.frac_bits))
-        pb = shift_round(ua * t, uaf + tf - cfg.pb.frac_bits, cfg.pb.rounding)
+        pb = mul_round(ua, t, (f["ua"].width, tw), uaf + tf - cfg.pb.frac_bits, cfg.pb.rounding)
         ub = (pb << (ubf - cfg.pb.frac_bits)) + (k["c"] << (ubf - cfg.c.frac_bits))
-        pc = shift_round(ub * t, ubf + tf - cfg.pc.frac_bits, cfg.pc.rounding)
+        pc = mul_round(ub, t, (f["ub"].width, tw), ubf + tf - cfg.pc.frac_bits, cfg.pc.rounding)
         df = self.d_format(cfg).frac_bits
         return (pc << (sf - cfg.pc.frac_bits)) + (k["d"] << (sf - df))
 

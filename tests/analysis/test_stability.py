@@ -118,9 +118,11 @@ def test_large_n_exceeds_with_named_causes(scene):
     # the direct form's coefficients grow like n^2, the shifted basis' do not
     assert c["direct"]["max_abs_coef"] > 1e9 and c["shifted"]["max_abs_q"] < 8
     assert c["shifted"]["int_bits"] <= 4 and c["direct"]["int_bits"] > 30
-    # numpy cannot hold these widths: said so, and the exact path was used
-    assert c["scene_config"]["golden_path"] == "exact" and "int64" in c["scene_config"]["int64"]
-    assert c["widths"]["golden_path"] == "exact"
+    # numpy holds the scene's widths (products up to 82 bits, in halves) and
+    # agrees with the exact path; not the needed widths: said so, and the
+    # exact path was used
+    assert c["scene_config"]["golden_path"] == "numpy" and c["scene_config"]["numpy_agrees_with_exact"] is True
+    assert c["widths"]["golden_path"] == "exact" and "86 bits > 82" in c["widths"]["int64"]
     assert any("exact path" in s for s in c["notes"])
     assert abs(c["widths"]["x23_frac"] - c["widths"]["estimate"]["x23_frac"]) <= 2
     assert c["widths"]["quant_err"] <= 1e-3
@@ -179,7 +181,7 @@ def test_edge_codes_numpy_and_exact(scene):
         assert all(r["numpy"] == r["exact"] for r in e["codes"])
     # a configuration numpy refuses: said so, exact path only, still correct
     cu = fit(1e4)
-    wide = DatapathConfig(x=Format(False, 1, 24), x2=Step(36), x3=Step(36), a=Format(True, 27, 14),
+    wide = DatapathConfig(x=Format(False, 1, 24), x2=Step(60), x3=Step(60), a=Format(True, 27, 14),
                           b=Format(True, 28, 14), c=Format(True, 27, 14), pa=Step(20), pb=Step(20), pc=Step(20))
     rom = build_rom(wide, [("big", cu)])
     e = check_edge_codes(wide, rom)
@@ -285,7 +287,10 @@ def test_structures_compared(full):
     if "shifted" in names:
         # the shifted basis keeps its coefficients O(1): int64 holds it at n = 1e5
         assert big["structures"]["shifted"]["wide_input"]["int64"] is None
-    assert big["structures"]["direct"]["wide_input"]["int64"]
+    # the direct form's products outgrow int64 there; the numpy path holds
+    # them in halves, and agrees with the exact path on the codes it checked
+    direct = big["structures"]["direct"]["wide_input"]
+    assert direct["golden_path"] == "numpy" and direct["numpy_agrees_with_exact"] is True
 
 
 def test_a_floor_above_the_budget_says_the_numbers_and_the_input_width_that_meets_it(scene):

@@ -15,6 +15,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.model.golden import evaluate, evaluate_exact
 from cubispec.model.scene import SceneError, parse_scene, plan
 from cubispec.model.datapath import STRUCTURES
+from cubispec.model import widths as widths_mod
 from cubispec.model.widths import fewest_bits, input_floor, search
 
 HEAD = """
@@ -270,12 +271,11 @@ def test_fewest_bits_is_the_first_width_that_meets_from_any_estimate(lo, hi):
                 assert len(set(calls)) == len(calls)           # no width evaluated twice
 
 
-# The search's choices before it screened candidates on their deciding codes
-# (cubispec widths --json at commit a584ae9, which evaluated every configuration
-# on every input code): each structure's widths, the configurations evaluated
-# and the minimality table's reasons. The screened search must find the same.
-_BEFORE = {
-    "13-bit": ("""[datapath]
+# Two scenes where screening candidates on their deciding codes could change
+# the search's path; the exhaustive search (every candidate on every code) is
+# the same search with the screen switched off.
+_SCREENED = {
+    "13-bit": """[datapath]
 input_bits = 13
 output_bits = 12
 [budget]
@@ -287,10 +287,8 @@ n = 5
 [[material]]
 name = "chrome"
 n = 200
-""", "shifted", 90, {"direct": {"x2_frac": 18, "x3_frac": 19, "coef_frac": 7, "product_frac": 11},
-                      "horner": {"coef_frac": 7, "product_frac": 10}, "shifted": {"coef_frac": 8, "product_frac": 10}},
-               ["breaks rubber blooming_abs 0.017243 > 0.016574", "breaks rubber blooming_abs 0.017144 > 0.016574"]),
-    "14-bit": ("""[datapath]
+""",
+    "14-bit": """[datapath]
 input_bits = 14
 output_bits = 16
 [budget]
@@ -298,23 +296,34 @@ total_abs = "fit + 2 ulp"
 [[material]]
 name = "chrome"
 n = 1000
-""", "shifted", 85, {"direct": {"x2_frac": 26, "x3_frac": 24, "coef_frac": 0, "product_frac": 10},
-                      "horner": {"coef_frac": 1, "product_frac": 9}, "shifted": {"coef_frac": 9, "product_frac": 8}},
-               ["breaks chrome total_abs 0.10964 > 0.10798", "breaks chrome total_abs 0.11031 > 0.10798"]),
+""",
 }
 
 
-@pytest.mark.parametrize("case", sorted(_BEFORE))
-def test_screened_search_finds_what_the_exhaustive_search_found(case, tmp_path, capsys):
-    text, structure, evaluations, widths, whys = _BEFORE[case]
+@pytest.mark.parametrize("case", sorted(_SCREENED))
+def test_screened_search_finds_what_the_exhaustive_search_finds(case, tmp_path, capsys, monkeypatch):
     path = tmp_path / "s.toml"
-    path.write_text(text)
-    assert cli_main(["widths", str(path), "--json", "--quiet"]) == 0
-    d = json.loads(capsys.readouterr().out)
-    assert d["structure"] == structure
-    assert {s["structure"]: s["widths"] for s in d["structures"]} == widths
-    assert d["evaluations"] == evaluations
-    assert [m["why"] for m in d["minimal"]] == whys
+    path.write_text(_SCREENED[case])
+
+    def search():
+        assert cli_main(["widths", str(path), "--json", "--quiet"]) == 0
+        d = json.loads(capsys.readouterr().out)
+        return (d["structure"], {s["structure"]: s["widths"] for s in d["structures"]}, d["evaluations"],
+                [m["why"] for m in d["minimal"]])
+
+    rejected = []
+    screen = widths_mod._Record._screen
+
+    def counted(self):
+        rejected.append(screen(self))
+        return rejected[-1]
+    monkeypatch.setattr(widths_mod._Record, "_screen", counted)
+    screened = search()
+    assert any(rejected)                      # the screen turned some candidates away
+    monkeypatch.setattr(widths_mod._Record, "_screen", lambda self: False)
+    exhaustive = search()
+    assert screened == exhaustive
+    assert exhaustive[3] and all(why.startswith("breaks ") for why in exhaustive[3])
 
 
 def test_screening_maxima_are_the_zone_errors_maxima():

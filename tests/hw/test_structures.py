@@ -319,15 +319,22 @@ def test_random_configs(drawn, seed):
             assert evaluate(cfg, rom, i, np.array(codes)).tolist() == want
 
 
-@pytest.mark.parametrize("structure_name,kw,step", [
-    ("horner", {}, "ua*x"),          # n = 10^4: 26-bit coefficients, ua SQ28.20
-    ("shifted", dict(a=SQ(40, 12)), "a*z"),
-    ("exact", dict(x=UQ(1, 31)), "x*x"),
+@pytest.mark.parametrize("structure_name,kw,step,held", [
+    ("horner", {}, "ua*x", True),                          # n = 10^4: 26-bit coefficients, ua SQ28.20: 65 bits
+    ("horner", dict(coef_frac=24), "ua*x", False),          # ua SQ28.32 by a 32-bit x: 92 bits
+    ("shifted", dict(a=SQ(36, 12)), "a*z", True),          # 48 + 17 bits
+    ("shifted", dict(a=SQ(60, 12)), "a*z", False),         # 72 + 17 bits
+    ("exact", dict(x=UQ(1, 31)), "x*x", True),             # 64 bits
+    ("exact", dict(x=UQ(1, 41)), "x*x", False),            # 84 bits
 ])
-def test_numpy_refuses_wide_configs(structure_name, kw, step):
+def test_numpy_holds_or_refuses_wide_products(structure_name, kw, step, held):
+    # Products up to 82 bits are held in int64 halves (mul_round); wider ones
+    # are refused, naming the step, and the exact path alone follows the doc.
     if structure_name == "horner":
-        base = DatapathConfig(structure="horner")
-        cfg = base.replace(**coefficient_formats([cubic(1e4)], 12, base.coef_rounding))
+        x = UQ(1, 31) if "coef_frac" in kw else DatapathConfig().x
+        base = DatapathConfig(structure="horner", x=x)
+        cfg = base.replace(**coefficient_formats([cubic(1e4)], kw.get("coef_frac", 12), base.coef_rounding,
+                                                 structure="horner", x=x))
         rom = build_rom(cfg, [("n1e4", cubic(1e4))])
     elif structure_name == "shifted":
         base = DatapathConfig(structure="shifted")
@@ -337,14 +344,18 @@ def test_numpy_refuses_wide_configs(structure_name, kw, step):
     else:
         cfg = DatapathConfig(structure="exact", **kw)
         rom = build_rom(cfg, [("n2", cubic(2))])
-    with pytest.raises(ConfigError) as e:
-        evaluate(cfg, rom, 0, np.arange(10))
-    assert repr(step) in str(e.value) and "int64" in str(e.value) and cfg.structure in str(e.value)
-    # the exact path follows the doc
+    assert cfg.raw_bits()[step] > 63
     doc = Doc(cfg)
     m = rom.codes(0)
     codes = sample_codes(cfg, rom, 0, 60, seed=1)
-    assert evaluate_exact(cfg, rom, 0, codes) == [doc(x, m.a, m.b, m.c, m.cutoff, m.shift) for x in codes]
+    want = [doc(x, m.a, m.b, m.c, m.cutoff, m.shift) for x in codes]
+    if held:
+        assert evaluate(cfg, rom, 0, np.array(codes)).tolist() == want
+    else:
+        with pytest.raises(ConfigError) as e:
+            evaluate(cfg, rom, 0, np.arange(10))
+        assert repr(step) in str(e.value) and "int64" in str(e.value) and cfg.structure in str(e.value)
+    assert evaluate_exact(cfg, rom, 0, codes) == want
 
 
 # -- the exact forms ------------------------------------------------------------
@@ -400,18 +411,19 @@ def _unit_error(cfg, rom, cu, lo_frac=0.0):
     return float(np.max(np.abs(y / cfg.full_scale - cu.unit(x / one))))
 
 
-def _best_direct_in_int64(cu, coef_frac, x_fmt):
-    """The direct form at ``coef_frac`` with the widest x2, x3 that int64 allows."""
+def _best_direct_in_63_bits(cu, coef_frac, x_fmt):
+    """The direct form at ``coef_frac`` with the widest x2, x3 whose products
+    keep within 63 bits (one int64 product each)."""
     f = coefficient_formats([cu], coef_frac, DatapathConfig().coef_rounding)
     x3f = 63 - f["a"].width - 1
     x2f = min(63 - f["b"].width - 1, 63 - x_fmt.width - 1, 2 * x_fmt.frac_bits)
     cfg = DatapathConfig(x=x_fmt, x2=Step(x2f), x3=Step(x3f), **f)
-    check_int64(cfg)
+    assert max(cfg.raw_bits().values()) <= 63
     return cfg, build_rom(cfg, [("n", cu)])
 
 
 @pytest.mark.parametrize("x_bits", [15, 23])
-def test_shifted_meets_1e3_at_n_1e4_where_direct_cannot_in_int64(x_bits):
+def test_shifted_meets_1e3_at_n_1e4_where_direct_needs_70_bit_products(x_bits):
     cu = cubic(1e4)
     x_fmt = UQ(1, x_bits)
     lo = 0.9996   # below the cutoff 0.99971 both are 0
@@ -432,18 +444,16 @@ def test_shifted_meets_1e3_at_n_1e4_where_direct_cannot_in_int64(x_bits):
     # The direct form at the same 12 coefficient fractional bits: 70-bit products.
     dbase = DatapathConfig(x=x_fmt)
     direct = dbase.replace(**coefficient_formats([cu], 12, dbase.coef_rounding))
-    with pytest.raises(ConfigError, match="int64"):
-        check_int64(direct)
     assert max(direct.raw_bits().values()) == direct.raw_bits()["b*x2"] == 70
-    # The best direct configuration that int64 holds misses by far.
-    cfg_d, rom_d = _best_direct_in_int64(cu, 12, x_fmt)
+    # The best direct configuration whose products keep within 63 bits misses by far.
+    cfg_d, rom_d = _best_direct_in_63_bits(cu, 12, x_fmt)
     assert _unit_error(cfg_d, rom_d, cu, lo) > 0.5
     if x_bits == 23:
         # With a 24-bit input (what n = 10^4 needs, docs: log2(n) + 9 fractional
-        # bits) only 1 coefficient fractional bit lets the direct form fit int64
-        # and meet 1e-3 (measured: 9.0e-4); 2 .. 12 do not.
+        # bits) only 1 coefficient fractional bit lets the direct form keep its
+        # products within 63 bits and meet 1e-3 (measured: 9.0e-4); 2 .. 12 do not.
         for frac in (2, 4, 8, 12):
-            cfg_d, rom_d = _best_direct_in_int64(cu, frac, x_fmt)
+            cfg_d, rom_d = _best_direct_in_63_bits(cu, frac, x_fmt)
             assert _unit_error(cfg_d, rom_d, cu, lo) > 1e-3, frac
 
 

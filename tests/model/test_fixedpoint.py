@@ -14,8 +14,8 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from cubispec.model.errors import ConfigError
-from cubispec.model.fixedpoint import (Format, Overflow, Rounding, div_round, rescale, round_fraction,
-                                       shift_round)
+from cubispec.model.fixedpoint import (WIDE_PRODUCT_BITS, Format, Overflow, Rounding, div_round, mul_round,
+                                       rescale, round_fraction, shift_round)
 
 MODES = list(Rounding)
 HALF = Fraction(1, 2)
@@ -204,6 +204,60 @@ def test_shift_round_numpy_left(values, s, mode):
 def test_shift_round_numpy_matches_int(values, s, mode):
     arr = shift_round(np.array(values, dtype=np.int64), s, mode).tolist()
     assert arr == [shift_round(v, s, mode) for v in values]
+
+
+# -- mul_round: products wider than int64, in two halves --------------------------
+
+@st.composite
+def wide_products(draw):
+    """``(u, v, widths, s)``: int64 operand arrays below ``2**widths`` whose
+    product has 64 .. WIDE_PRODUCT_BITS bits, and a shift that keeps the
+    result below 2^61 and drops fewer bits than the product has; a third of the pairs are exact ties ``(2m + 1)
+    2^(s-1)`` (then ``v`` is a power of two times an odd number)."""
+    bits = draw(st.integers(64, WIDE_PRODUCT_BITS))
+    wu = draw(st.integers(max(2, bits - 60), bits // 2))
+    wv = bits - wu
+    s = draw(st.integers(bits - 61, bits - 1))
+    n = draw(st.integers(1, 30))
+    u = draw(st.lists(st.integers(-(1 << wu) + 1, (1 << wu) - 1), min_size=n, max_size=n))
+    v = draw(st.lists(st.integers(-(1 << wv) + 1, (1 << wv) - 1), min_size=n, max_size=n))
+    for i in range(0, n, 3):
+        # u v = (2m + 1) 2^(s-1): u odd, v = odd 2^(s-1), where that fits
+        if 1 <= s - 1 < wv:
+            u[i] = draw(st.integers(-(1 << wu - 1), (1 << wu - 1) - 1)) * 2 + 1
+            v[i] = draw(st.sampled_from([1, -1, 3, -3])) << (s - 1)
+    return u, v, (wu, wv), s
+
+
+@settings(max_examples=300, deadline=None)
+@given(wide_products(), modes)
+@example(([(1 << 20) - 1, -(1 << 20) + 1, 1, -1], [(1 << 60) - 1] * 4, (20, 60), 60), Rounding.HALF_EVEN)
+def test_mul_round_wide(case, mode):
+    u, v, widths, s = case
+    ua, va = np.array(u, dtype=np.int64), np.array(v, dtype=np.int64)
+    for got in (mul_round(ua, va, widths, s, mode), mul_round(va, ua, widths[::-1], s, mode)):
+        assert got.dtype == np.int64
+        for a, b, k in zip(u, v, got.tolist()):
+            assert is_rounded(Fraction(a * b, 1 << s), k, mode), (a, b, s, k)
+
+
+@given(st.lists(st.integers(-2**30, 2**30), min_size=1, max_size=20), st.integers(0, 40), modes)
+def test_mul_round_narrow_and_exact(values, s, mode):
+    # up to 63 bits one int64 product; object arrays and ints stay exact
+    arr = np.array(values, dtype=np.int64)
+    want = [shift_round(a * a, s, mode) for a in values]
+    assert mul_round(arr, arr, (31, 31), s, mode).tolist() == want
+    obj = np.array(values, dtype=object) << 40
+    assert mul_round(obj, obj, (71, 71), s + 80, mode).tolist() == want
+    assert mul_round(values[0] << 40, values[0] << 40, (71, 71), s + 80, mode) == want[0]
+
+
+def test_mul_round_refuses_what_int64_cannot_hold():
+    one = np.ones(3, dtype=np.int64)
+    with pytest.raises(ValueError, match="outside int64"):
+        mul_round(one, one, (20, WIDE_PRODUCT_BITS - 19), 40, Rounding.FLOOR)   # 83 bits
+    with pytest.raises(ValueError, match="outside int64"):
+        mul_round(one, one, (20, 60), 17, Rounding.FLOOR)                        # a 63-bit result
 
 
 # -- Format -------------------------------------------------------------------

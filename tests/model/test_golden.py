@@ -22,7 +22,7 @@ from cubispec.model.cubic import Cubic
 from cubispec.model.datapath import DatapathConfig, Step
 from cubispec.model.errors import ConfigError
 from cubispec.model.fixedpoint import Format
-from cubispec.model.golden import evaluate, evaluate_exact
+from cubispec.model.golden import check_int64, evaluate, evaluate_exact
 from cubispec.model import quantize as quantize_mod
 from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.rom import MaterialCodes, Rom
@@ -286,26 +286,56 @@ def _wide(**kw):
     return cfg, build_rom(cfg, list(CUBICS.items()))
 
 
-@pytest.mark.parametrize("kw, step", [
+#: Products wider than int64 that the numpy path holds in halves (mul_round).
+WIDE_PRODUCTS = [
     # 40-bit coefficients: a * x3 needs 40 + 31 bits
     (dict(a=Format(True, 28, 12), b=Format(True, 28, 12), c=Format(True, 28, 12)), "a*x3"),
-    # only b too wide: 34 + 31 = 65
+    # only b wide: 34 + 31 = 65
     (dict(a=Format(True, 20, 12), b=Format(True, 22, 12), c=Format(True, 20, 12)), "b*x2"),
-    # only c too wide: 48 + 16 = 64
+    # only c wide: 48 + 16 = 64
     (dict(a=Format(True, 20, 12), b=Format(True, 20, 12), c=Format(True, 36, 12)), "c*x"),
     # a fine square: x2 * x needs 51 + 16 = 67
     (dict(x2=Step(50), a=Format(True, 6, 6), b=Format(True, 6, 6), c=Format(True, 6, 6)), "x2*x"),
+]
+
+
+def _config_of(kw):
+    if "a" in kw and kw["a"].int_bits < 10:
+        cubics = {k: CUBICS[k] for k in ("n1", "n5")}  # small enough for 6 integer bits
+        cfg = DatapathConfig(**kw)
+        return cfg, build_rom(cfg, list(cubics.items())), cubics
+    return (*_wide(**kw), CUBICS)
+
+
+@pytest.mark.parametrize("kw, step", WIDE_PRODUCTS)
+def test_numpy_holds_products_wider_than_int64(kw, step):
+    cfg, rom, cubics = _config_of(kw)
+    assert cfg.raw_bits()[step] > 63 and check_int64(cfg) is None
+    spec = Spec(cfg)
+    for i, cu in enumerate(cubics.values()):
+        m = rom.codes(i)
+        codes = sample_codes(cfg, rom, i, 400, seed=5)
+        want = [spec(x, m.a, m.b, m.c, m.cutoff) for x in codes]
+        assert evaluate(cfg, rom, i, np.array(codes)).tolist() == want
+        assert evaluate_exact(cfg, rom, i, codes) == want
+
+
+@pytest.mark.parametrize("kw, step", [
+    # 64-bit coefficients: a * x3 needs 64 + 31 bits
+    (dict(a=Format(True, 52, 12), b=Format(True, 20, 12), c=Format(True, 20, 12)), "a*x3"),
+    # only b too wide: 52 + 31 = 83
+    (dict(a=Format(True, 20, 12), b=Format(True, 40, 12), c=Format(True, 20, 12)), "b*x2"),
+    # only c too wide: 67 + 16 = 83
+    (dict(a=Format(True, 20, 12), b=Format(True, 20, 12), c=Format(True, 55, 12)), "c*x"),
+    # a fine square: x2 * x needs 67 + 16 = 83
+    (dict(x2=Step(66), a=Format(True, 6, 6), b=Format(True, 6, 6), c=Format(True, 6, 6)), "x2*x"),
+    # a square of 61 bits: every product holds it, but not a rounded result of a wide one
+    (dict(x2=Step(60), a=Format(True, 6, 6), b=Format(True, 6, 6), c=Format(True, 6, 6)), "x2"),
     # a fine product: the sum needs 23 + 41 = 64 bits
     (dict(pa=Step(41)), "sum"),
 ])
 def test_numpy_refuses_wide_configs(kw, step):
-    if "a" in kw and kw["a"].int_bits < 10:
-        cubics = {k: CUBICS[k] for k in ("n1", "n5")}  # small enough for 6 integer bits
-        cfg = DatapathConfig(**kw)
-        rom = build_rom(cfg, list(cubics.items()))
-    else:
-        cfg, rom = _wide(**kw)
-        cubics = CUBICS
+    cfg, rom, cubics = _config_of(kw)
     with pytest.raises(ConfigError) as e:
         evaluate(cfg, rom, 0, np.arange(10))
     assert repr(step) in str(e.value) or step in str(e.value)
@@ -628,7 +658,7 @@ def _two_material_unit(x2_frac, out_bits=16, input_bits=12):
     return cfg, build_rom(cfg, cubics)
 
 
-@pytest.mark.parametrize("x2_frac, out_bits", [(24, 16), (40, 16), (40, 70)])
+@pytest.mark.parametrize("x2_frac, out_bits", [(24, 16), (40, 16), (70, 16), (40, 70)])
 def test_output_codes_is_the_exact_path_everywhere(x2_frac, out_bits):
     from cubispec.model.golden import numpy_refusal, output_codes
     cfg, rom = _two_material_unit(x2_frac, out_bits)
@@ -637,6 +667,7 @@ def test_output_codes_is_the_exact_path_everywhere(x2_frac, out_bits):
     got = output_codes(cfg, rom, mats, codes)
     want = evaluate_exact(cfg, rom, mats.tolist(), codes.tolist())
     assert [int(v) for v in got] == want                     # below the cutoff too
-    assert (numpy_refusal(cfg) is None) == (x2_frac == 24)
+    # x2_frac = 40: a * x3 needs 64 bits, held in halves; 70: x2 * x needs 83
+    assert (numpy_refusal(cfg) is None) == (x2_frac <= 40 and out_bits <= 63)
     assert got.dtype == (object if out_bits > 63 else np.int64)
     assert any(want) and not all(want)
