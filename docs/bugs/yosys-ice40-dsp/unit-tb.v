@@ -1,6 +1,7 @@
 // Icarus lockstep of a unit's RTL (module specular) and its netlist (renamed specular_net) on one
 // random stream (seed 12345): -Ptb.STALLS=0 drives i_valid = o_ready = 1; STALLS=1 random gaps,
 // back-pressure and resets. It also logs taken inputs and both outputs (in.txt, out_*.txt).
+`timescale 1ns/1ps
 module tb;
   parameter integer CYCLES = 20000;
   parameter integer STALLS = 1;   // 0: i_valid and o_ready always high, no reset after the first
