@@ -24,7 +24,11 @@ def test_devices_packages_and_capacity():
 def test_synthesis_keeps_the_hierarchy_and_maps_dsp_only_where_there_is_one():
     up5k = ICE40.synth_commands("t", netlist="n.json", device="up5k")
     hx8k = ICE40.synth_commands("t", device="hx8k")
-    assert up5k == ["synth_ice40 -noflatten -dsp -top t -json n.json"]
+    # The design's own SB_MAC16s under another type while synth_ice40 -dsp (ice40_dsp) runs.
+    assert up5k == ["read_verilog -lib +/ice40/cells_sim.v", "hierarchy -top t",
+                    "rename SB_MAC16 cubispec_SB_MAC16", "chtype -map SB_MAC16 cubispec_SB_MAC16",
+                    "synth_ice40 -noflatten -dsp -top t", "chtype -map cubispec_SB_MAC16 SB_MAC16",
+                    "delete cubispec_SB_MAC16", "write_json n.json"]
     assert hx8k == ["synth_ice40 -noflatten -top t"]
     assert ICE40.synth_fields("up5k") != ICE40.synth_fields("hx8k")    # two Yosys cache entries
     assert ICE40.pnr_args("up5k", "sg48", ()) == ["--up5k", "--package", "sg48"]
