@@ -175,3 +175,31 @@ def test_the_vendor_model_only_for_a_cell_yosys_does_not_simulate(family, added,
     assert fpga.vendor_dsp.sim_model_file not in [p.name for p, _ in target_models(fpga, "", tmp_path)]
     shipped = models_text([p for p, _ in target_models(fpga, f"  {name} u ();\n", tmp_path)])
     assert unmodelled_cells(f"module t();\n  {name} u ();\nendmodule\n", shipped) == []
+
+
+@pytest.mark.parametrize("guarded", [True, False], ids=["as-synthesised", "without-the-guard"])
+def test_ice40_vendor_mode_netlist_is_the_unit_only_with_the_guard(guarded, tmp_path, monkeypatch):
+    # Yosys' ice40_dsp rewrites the registers of an SB_MAC16 the design
+    # instantiates (docs/bugs/yosys-ice40-dsp/); ICE40.synth_commands hides
+    # them from it. The proof must pass with the guard and fail without it.
+    from cubispec.tools.targets.ice40 import ICE40, TARGET as ICE40_TARGET
+    if not guarded:
+        monkeypatch.setattr(ICE40, "synth_commands", lambda self, top, netlist=None, device=None:
+                            [f"synth_ice40 -noflatten -dsp -top {top}"])
+    text_scene = SMALL.replace('dsp = "ecp5"', 'dsp = "ice40"\ntarget = "ice40-up5k"')
+    p = plan(parse_scene(text_scene, "small-ice40.toml"))
+    text = verilog_text(p.unit)
+    net = flow.unit_netlist(text, "specular", target="ice40-up5k", cache_dir=tmp_path / "synth")
+    netlist = net.read_text()
+    macs = [netlist[lo:hi] for lo, hi in _instances(netlist, "SB_MAC16")]
+    assert macs
+    models = [m for m, _ in target_models(ICE40_TARGET, netlist, tmp_path)]
+    (tmp_path / "proof").mkdir()
+    res, _ = prove_netlist(p.unit, text, net, models, work=tmp_path / "proof")
+    assert res.exhaustive and res.vectors == res.total == 2 * 256
+    if guarded:
+        assert all(".A_REG(1'h1)" in m and ".B_REG(1'h1)" in m for m in macs)
+        assert res.passed and res.mismatches == 0
+    else:
+        assert any(".A_REG(1'h0)" in m for m in macs)
+        assert not res.passed and res.mismatches > 0
