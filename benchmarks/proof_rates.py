@@ -20,7 +20,6 @@ only.
 import resource
 
 import numpy as np
-import psutil
 
 from cubispec.hw.pipeline import pipeline
 from cubispec.model.golden import output_codes
@@ -37,20 +36,26 @@ def cpu_seconds():
     return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
 
-def proof_rates(scene_path, repeat=4, proofs=2):
+def proof_rates(scene_path, repeat=4, proofs=2, min_vectors=1 << 22):
     """``{"vectors", "harness", "proof", "ratio", "ratio_cpu", ...}`` of the
-    scene's unit (rates in vectors/s; the proof's the best of ``proofs`` runs)."""
+    scene's unit (rates in vectors/s; the proof's the best of ``proofs`` runs).
+
+    The harness alone streams the stimulus ``repeat`` times, and more for a
+    small unit, at least ``min_vectors`` in all: its CPU time counts the
+    process's start, which a few passes of 2^16 vectors would not dwarf."""
     p = plan(load_scene(scene_path))
     spec = p.unit
     zones = [(c.n, c.r, c.l) for _, c in p.cubics]
-    first = proof.prove(spec, zones, workers=1)           # builds (or finds) the harness
+    proof._BINARIES.clear()                               # so that the one left is this unit's
+    first = proof.prove(spec, zones, workers=1)           # builds (or finds in the cache) the harness
     if not first.passed:
         raise SystemExit(f"{scene_path}: the proof failed: {first.describe()}")
-    binary = list(proof._BINARIES.values())[-1]            # the one this process built (no trace)
+    (binary,) = proof._BINARIES.values()                  # no trace
     nm = len(spec.rom)
     codes = np.arange(spec.cfg.x.max_code + 1, dtype=np.int64)
     material, x = np.tile(np.arange(nm), codes.size), np.repeat(codes, nm)
     expected = output_codes(spec.cfg, spec.rom, material, x).astype(np.uint64)
+    repeat = max(repeat, -(-min_vectors // x.size))
     c0 = cpu_seconds()
     h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=pipeline(spec).latency,
                     repeat=repeat)
@@ -59,24 +64,23 @@ def proof_rates(scene_path, repeat=4, proofs=2):
         raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
     runs = []
     orig, orig_close = proof._in_order, proof._close_server   # a one-worker proof's ranges, in this process
+    start = [0.0]
     spent = [0.0]
 
     def timed(*a):
-        t = cpu_seconds()
+        start[0] = cpu_seconds()
         yield from orig(*a)
-        spent[0] += cpu_seconds() - t
 
     def close():
-        # The served harness's CPU time, all of it (its start too), before it ends.
-        server = proof._SERVED.get("server")
-        if server is not None and server.proc.poll() is None:
-            t = psutil.Process(server.proc.pid).cpu_times()
-            spent[0] += t.user + t.system
+        # The served harness is waited for when it closes, so from then on
+        # the children's CPU time holds all of it, its start too, to the
+        # microsecond (its /proc figure counts 10 ms ticks: as much as a
+        # small unit's whole proof).
         orig_close()
+        spent[0] = cpu_seconds() - start[0]
     proof._in_order, proof._close_server = timed, close
     try:
         for _ in range(proofs):
-            spent[0] = 0.0
             r = proof.prove(spec, zones, workers=1)
             runs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
     finally:

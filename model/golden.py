@@ -45,7 +45,18 @@ PROOF_MAX_CODES = (1 << 23, 1 << 20)
 
 def check_int64(cfg):
     """Raise :class:`ConfigError` naming the first step whose exact
-    intermediate could exceed int64.
+    intermediate could exceed int64 (:func:`numpy_refusal`'s message).
+    """
+    refusal = numpy_refusal(cfg)
+    if refusal is not None:
+        raise ConfigError(refusal)
+
+
+@lru_cache(maxsize=1024)
+def numpy_refusal(cfg):
+    """Why the numpy path refuses ``cfg``, naming the first step whose exact
+    intermediate could exceed int64, or ``None`` when it holds it (once per
+    configuration: every block of the golden model asks).
 
     A product step (``"u*v"`` in :meth:`~cubispec.model.structures.base.Structure.raw_bits`)
     is never formed whole when it is wider: every structure rounds its
@@ -64,8 +75,9 @@ def check_int64(cfg):
     for step, bits in [*bits_of.items(), *held.items()]:
         limit = WIDE_PRODUCT_BITS if "*" in step else HELD_BITS if step in held else INT64_BITS
         if bits > limit:
-            raise ConfigError(f"the numpy golden model cannot hold step {step!r} of {cfg.structure} "
-                              f"form in int64 ({bits} bits > {limit}); use the exact path")
+            return (f"the numpy golden model cannot hold step {step!r} of {cfg.structure} "
+                    f"form in int64 ({bits} bits > {limit}); use the exact path")
+    return None
 
 
 def _as_arrays(rom, material, x):
@@ -161,16 +173,6 @@ def evaluate_exact(cfg, rom, material, x):
     if isinstance(material, (int, np.integer)):
         material = [int(material)] * len(x)
     return [_exact_one(cfg, rom.codes(int(m)), v) for m, v in zip(material, x)]
-
-
-def numpy_refusal(cfg):
-    """Why the numpy path refuses ``cfg`` (:func:`check_int64`'s message), or
-    ``None`` when it holds it."""
-    try:
-        check_int64(cfg)
-    except ConfigError as e:
-        return str(e)
-    return None
 
 
 def output_codes(cfg, rom, material, x):

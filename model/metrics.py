@@ -145,6 +145,17 @@ class ZoneAccumulator:
         self.first = self.last = None      # (x, y) of the first and the last point
         self._ragged = False               # a chunk that was not whole blocks came
 
+    def copy(self):
+        """An accumulator of the same points that changes apart from this one.
+        What ``copy.deepcopy`` gives, without walking every block's sums: the
+        arrays in them are never written after they are appended, so the
+        lists are copied, not the arrays."""
+        new = object.__new__(ZoneAccumulator)
+        new.__dict__.update(self.__dict__)
+        new.zone_counts, new._max = dict(self.zone_counts), dict(self._max)
+        new._sums = {key: list(parts) for key, parts in self._sums.items()}
+        return new
+
     def add(self, x, y, weights=None, ref=None):
         """Take the next points (sorted, each at or after the last one taken).
         ``ref``: ``exact(x, n)``, when the caller has it already (several

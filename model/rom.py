@@ -90,10 +90,17 @@ class Rom:
 
     def column(self, name):
         """Array of field ``name`` (also ``shift``, ``square``) over the materials:
-        int64, or Python ints (``dtype=object``) for codes wider than int64."""
-        values = [self.field_value(m, name) for m in self.materials]
-        wide = any(not -(1 << 63) <= v < 1 << 63 for v in values)
-        return np.array(values, dtype=object if wide else np.int64)
+        int64, or Python ints (``dtype=object``) for codes wider than int64.
+        Read-only: made once per ROM and field (the golden model asks for
+        every column in every block it evaluates)."""
+        columns = self.__dict__.setdefault("_columns", {})
+        if name not in columns:
+            values = [self.field_value(m, name) for m in self.materials]
+            wide = any(not -(1 << 63) <= v < 1 << 63 for v in values)
+            col = np.array(values, dtype=object if wide else np.int64)
+            col.flags.writeable = False
+            columns[name] = col
+        return columns[name]
 
     def field_widths(self):
         """``{field: width}`` of a ROM word, in word order (LSB first)."""

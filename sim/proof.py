@@ -18,7 +18,6 @@ bit-identical to :func:`cubispec.model.metrics.code_errors` of the whole
 range, whatever the number of ranges or workers.
 """
 
-import copy
 import ctypes
 import functools
 import multiprocessing
@@ -278,7 +277,7 @@ def _finish(started, first_vector):
         if np.array_equal(r.outputs.view(np.int64), expected):
             # Every output is its golden code (checked here again, apart from
             # the harness): the errors of the outputs are those of the codes.
-            measured = copy.deepcopy(predicted)
+            measured = tuple(acc.copy() for acc in predicted)
         else:
             measured = _accumulate(cfg, job.zones, codes, r.outputs)[0]
     if measured is None:

@@ -266,6 +266,22 @@ def test_accumulator_in_chunks_is_bit_identical_and_exact(seed):
     assert acc.zone_counts["epicentre"] == len(epi)
 
 
+def test_accumulator_copy_is_apart_from_its_original():
+    rng = np.random.default_rng(4)
+    x = np.sort(rng.random(SUM_BLOCK * 3))
+    y = x ** 45.0 + 1e-3
+    first, second = x[:SUM_BLOCK * 2], x[SUM_BLOCK * 2:]
+    acc = ZoneAccumulator(45.0, 0.97, 0.8).add(first, y[:first.size])
+    twin = acc.copy()
+    assert twin.result() == acc.result()
+    # More points into each, different ones: neither sees the other's.
+    acc.add(second, y[first.size:])
+    twin.add(second, np.zeros(second.size))
+    assert acc.result() == zone_errors(x, y, 45.0, 0.97, 0.8)
+    assert twin.result() == zone_errors(x, np.concatenate([y[:first.size], np.zeros(second.size)]), 45.0, 0.97, 0.8)
+    assert acc.count == twin.count == x.size
+
+
 def test_accumulator_monotone_across_a_chunk_boundary():
     x = np.linspace(0, 1, 2 * SUM_BLOCK)
     y = x ** 2
