@@ -174,10 +174,10 @@ def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_
         fpga, device = parse_target(name)
         package = fpga.default_package_of(device)
         if fpga.timed:
-            flow = (f"Yosys `{' '.join(fpga.synth_commands('TOP', device=device))}`, {fpga.pnr.name} "
+            flow = (f"Yosys `{'; '.join(fpga.synth_commands('TOP', device=device))}`, {fpga.pnr.name} "
                     f"`{' '.join(fpga.pnr_args(device, package, tuple(fpga.constraints(device, package, 1))))}`")
         else:
-            flow = f"Yosys `{' '.join(fpga.synth_commands('TOP', device=device))}` alone ({ESTIMATE})"
+            flow = f"Yosys `{'; '.join(fpga.synth_commands('TOP', device=device))}` alone ({ESTIMATE})"
         notes = []
         if getattr(fpga, "note", None):
             notes.append(f"Synthesis: {fpga.note}.")
@@ -369,6 +369,15 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             "bit-level vectors. The harness builds netlists with -fno-dfg since, and that unit's netlist "
             "passes (327,680 vectors, 0 mismatches). "
             "The netlist of that unit with the MULT18X18D primitives (`dsp = \"ecp5\"`) passes.",
+            "",
+            "The netlist proof did find one synthesis bug, on iCE40: Yosys' `ice40_dsp` pass (run by "
+            "`synth_ice40 -dsp`) also rewrites the SB_MAC16 cells that a design instantiates, and sets "
+            "A_REG = B_REG = 0 on them, so the netlist of a unit with `dsp = \"ice40\"` was one clock short "
+            "(`two-shifted`: 8695 of 131,072 vectors wrong; Icarus Verilog shows the same netlist differing "
+            "from the RTL, with and without stalls). It is reduced to one 15-line SB_MAC16 in "
+            "`docs/bugs/yosys-ice40-dsp/` (`run.sh`). The iCE40 target hides the unit's own SB_MAC16 cells "
+            "from that pass under another cell type while `synth_ice40` runs (`tools/targets/ice40.py`), "
+            "and the proof passes on that netlist; with the plain command it fails (tests/sim/test_netlist.py).",
         ]
         for dsp_mode, title in modes:
             result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=target,

@@ -47,7 +47,9 @@ def test_every_target_implements_the_contract(t):
     for names, default in ((t.devices, t.default_device), (t.packages, t.default_package)):
         assert isinstance(names, tuple) and names and all(isinstance(n, str) and n for n in names)
         assert len(set(names)) == len(names) and default in names
-    assert isinstance(t.synth_pass, str) and t.synth_commands("top")[0].startswith(t.synth_pass)
+    # the family's pass runs among the commands, with the top named (a fix-up may run before it)
+    assert isinstance(t.synth_pass, str)
+    assert [c for c in t.synth_commands("top") if c.startswith(t.synth_pass) and "-top top" in c]
     assert any("netlist.json" in c for c in t.synth_commands("top", netlist="netlist.json"))
     assert not any("netlist.json" in c for c in t.synth_commands("top"))
     assert isinstance(t.timed, bool)

@@ -383,9 +383,10 @@ class Target(ABC):
     @abstractmethod
     def synth_commands(self, top, netlist=None, device=None):
         """The Yosys commands that synthesise the read design with ``top`` as
-        its top (and any fix-up passes the family needs) for ``device``
-        (``None``: :attr:`default_device`), writing the JSON netlist
-        ``netlist`` when given: a list of lines."""
+        its top (:attr:`synth_pass` among them, and any fix-up passes the
+        family needs before or after it) for ``device`` (``None``:
+        :attr:`default_device`), writing the JSON netlist ``netlist`` when
+        given: a list of lines."""
 
     @abstractmethod
     def constraints(self, device, package, pins):

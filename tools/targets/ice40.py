@@ -47,11 +47,17 @@ from ._cells import count_cells, ff_cells
 from ._ice40_mac16 import Mac16
 from .base import Capacity, DspShape, Target, resource_record
 
-__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "GUARDED_MAC16", "ICE40", "TARGET"]
+__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "GUARDED_MAC16", "MAC16_GUARD_NOTE", "ICE40",
+           "TARGET"]
 
 
 #: The cell type the design's own SB_MAC16 instances carry while ``synth_ice40 -dsp`` runs.
 GUARDED_MAC16 = "cubispec_SB_MAC16"
+
+#: What the docs and ``cubispec synth`` say of the guard (:meth:`ICE40.synth_commands`).
+MAC16_GUARD_NOTE = ("on a device with DSP blocks, the SB_MAC16 cells the unit instantiates (dsp = \"ice40\") are "
+                    "hidden from Yosys' ice40_dsp pass, which otherwise drops their operand registers "
+                    "(docs/bugs/yosys-ice40-dsp/); the netlist proof covers the result")
 
 
 #: nextpnr-ice40 device flags (``--up5k``, ``--hx8k``).
@@ -100,6 +106,7 @@ class ICE40(Target):
     carry_luts = 0
     cells_note = ("SB_LUT4 LUTs, SB_CARRY carry cells (beside the LUTs), SB_DFF* flip-flops, SB_MAC16 DSP blocks "
                   "(UP5K), SB_RAM40_4K block RAMs")
+    note = MAC16_GUARD_NOTE
 
     def synth_fields(self, device):
         return {"dsp_blocks": bool(self.capacity[device or self.default_device].dsp)}
