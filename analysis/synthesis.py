@@ -8,7 +8,7 @@ from pathlib import Path
 from cubispec.model.errors import ConfigError
 from cubispec.model.unit import INFERRED, dsp_at
 from cubispec.tools.targets import ESTIMATE, default_target, dsp_modes, parse_target
-from cubispec.tools.targets.flow import TARGET_MHZ, check_options, synthesize, synthesize_baseline
+from cubispec.tools.targets.flow import TARGET_MHZ, DeviceMisfit, check_options, synthesize, synthesize_baseline
 from cubispec.tools.versions import versions
 from cubispec.tools.yowasp import ToolError
 from cubispec.tools.output import progress as _progress
@@ -247,6 +247,10 @@ def _matrix_row(job):
     try:
         out = synth_scene(plan, target=target, seeds=seeds, cache_dir=cache_dir, baseline=False, unit=unit,
                           progress=None if say is None else lambda m: say(f"{name}: {m}"), prove_netlist=proof)
+    except DeviceMisfit as e:
+        # What only synthesis knows (the LUTs): the row says it, as a misfit
+        # found before synthesis does.
+        return unsynthesised(misfit=e.misfit)
     except ToolError as e:
         # One scene's tool crash (nextpnr-himbaechel-gatemate's wasm trap on
         # one unit, for one) is that row's result, not the whole matrix's end.

@@ -57,3 +57,23 @@ def test_an_estimate_table_has_no_fmax(monkeypatch):
     assert "MHz" not in text and "Fmax" not in text.replace("no Fmax", "")
     assert "DSP48 (25x18 needed)" in text and ESTIMATE in text.lower()
     assert len(re.findall(r"^\| (default|one-n45|two-shifted) \|", text, re.M)) == 3
+
+
+def test_a_scene_that_synthesis_finds_too_big_is_its_rows_misfit(monkeypatch):
+    # The LUTs are known only after synthesis (tools/targets/flow.py raises
+    # DeviceMisfit there): that scene's row says so, the others are measured.
+    from cubispec.tools.targets.flow import DeviceMisfit
+    real = synthesis.synth_scene
+
+    def synth_scene(plan, **kw):
+        if len(plan.rom) == 5:
+            raise DeviceMisfit("unit, multiplier_stages = 4",
+                               "7783 SB_LUT4 (with its SB_CARRY cells) against 7680 on ice40-hx8k; try fewer "
+                               "materials or narrower widths")
+        return real(plan, **kw)
+    monkeypatch.setattr(synthesis, "synth_scene", synth_scene)
+    res = _matrix(monkeypatch, "ice40-hx8k", 50.0, 100.0)
+    rows = {r["name"]: r for r in res["rows"]}
+    assert rows["default"]["misfit"].startswith("7783 SB_LUT4 (with its SB_CARRY cells) against 7680")
+    assert rows["default"]["fmax_mhz"] is None and rows["one-n45"]["ratio"] == 0.5
+    assert "does not fit: 7783 SB_LUT4" in matrix_markdown(res)

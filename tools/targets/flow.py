@@ -34,7 +34,7 @@ from cubispec.tools.yowasp import YOSYS, ToolError, run_tool, tool_versions
 from . import default_target, parse_target
 from .base import ESTIMATE, RESOURCE_KEYS
 
-__all__ = ["SynthError", "SynthResult", "synthesize", "unit_resources", "synthesize_baseline",
+__all__ = ["SynthError", "DeviceMisfit", "SynthResult", "synthesize", "unit_resources", "synthesize_baseline",
            "synthesize_vendor_baseline", "wrapper_verilog", "bare_multiplier_verilog", "parse_ports",
            "target_tools", "check_options", "unit_netlist", "default_cache_dir", "resources_text", "path_text", "TARGET_MHZ"]
 
@@ -63,6 +63,16 @@ FOLD = 4          # output bits XOR-ed onto one pin (one LUT4)
 #: A synthesis or place-and-route tool failed or is missing; the message ends
 #: with its last lines (the YoWASP runner's error, :class:`cubispec.tools.yowasp.ToolError`).
 SynthError = ToolError
+
+
+class DeviceMisfit(ConfigError):
+    """A synthesised design that needs more of a resource than the device
+    has (the user's choice of unit and device: exit 2). ``misfit`` is what
+    it needs against what the device has, without the design's label."""
+
+    def __init__(self, label, misfit):
+        super().__init__(f"{label}: {misfit}")
+        self.misfit = misfit
 
 
 def target_tools(fpga):
@@ -491,7 +501,7 @@ def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, 
     return path
 
 def _check_logic(fpga, device, wrapped, label):
-    """A :class:`ConfigError` when the synthesised design needs more LUTs
+    """A :class:`DeviceMisfit` when the synthesised design needs more LUTs
     (those of its carry cells included, :attr:`Target.carry_luts`) than the
     device has: the fit check's part that only synthesis knows, made before
     place and route (``hw/cost.py`` checks DSPs, flip-flops and ROM bits before
@@ -499,8 +509,8 @@ def _check_logic(fpga, device, wrapped, label):
     cap = fpga.capacity[device]
     luts = wrapped["lut"] + fpga.carry_luts * wrapped["carry"]
     if luts > cap.lut:
-        raise ConfigError(f"{label}: {luts} {fpga.labels['lut']} (with its {fpga.labels['carry']} cells) against "
-                          f"{cap.lut} on {fpga.name(device)}; try fewer materials or narrower widths")
+        raise DeviceMisfit(label, f"{luts} {fpga.labels['lut']} (with its {fpga.labels['carry']} cells) against "
+                                  f"{cap.lut} on {fpga.name(device)}; try fewer materials or narrower widths")
 
 
 def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None, label=None, cached_only=False,
