@@ -179,7 +179,7 @@ def main(argv=None):
         # worker, per second of wall time and of CPU time (a core's share).
         out["harness_vs_proof"] = []
         for bits in (int(b) for b in args.rates_bits.split(",") if b):
-            rates = proof_rates(scene(bits), proofs=1)
+            rates = proof_rates(scene(bits), rounds=3)
             out["harness_vs_proof"].append(rates)
             say("")
             for line in describe(rates, f"{bits}-bit unit, harness only against the exhaustive proof"):

@@ -121,7 +121,7 @@ def main(argv=None):
     free = rows["harness, ready high"]["vectors_per_second"]
 
     scene_row = proof_rates(args.scene)
-    matrix = [] if args.no_matrix else [proof_rates(f, repeat=2, proofs=2) for f in matrix_scenes(ROOT)]
+    matrix = [] if args.no_matrix else [proof_rates(f) for f in matrix_scenes(ROOT)]
     if args.json:
         print(json.dumps({"rows": rows, "builds": builds, "backpressure_cost": free / stalled,
                           "scene_unit": scene_row, "matrix": matrix}, indent=2))

@@ -5,16 +5,22 @@ Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
 
 * **harness only**: the unit's bulk harness streaming every vector of the
   exhaustive stimulus (its expected codes ready), with random back-pressure,
-  ``repeat`` passes: the simulation loop's own rate;
+  passes enough for at least ``min_vectors``: the simulation loop's own rate;
 * **end to end**: ``sim.proof.prove`` of the same unit on one worker (this
   process and its served harness): the golden codes, the stimulus, the
-  harness runs, the outputs and the zone errors of every range (the build
-  and the Verilog excluded, as the proof's own rate excludes them).
+  harness's start, its runs and its exit, the outputs and the zone errors of
+  every range (the build and the Verilog excluded, as the proof's own rate
+  excludes them).
 
 Each is given per second of wall time and per second of CPU time (this
 process and its children: the harness processes), the second what a core
 gives when the machine is shared; the ratios are end to end over harness
 only.
+
+The two are measured in turns, ``rounds`` of each, and each side's best
+round is kept: on these virtual machines the same loop runs up to 1.6 times
+slower for tens of milliseconds at a time, so one pass of each would compare
+two moments of the host rather than the proof with its harness.
 """
 
 import resource
@@ -36,13 +42,16 @@ def cpu_seconds():
     return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
 
-def proof_rates(scene_path, repeat=4, proofs=2, min_vectors=1 << 22):
+def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
     """``{"vectors", "harness", "proof", "ratio", "ratio_cpu", ...}`` of the
-    scene's unit (rates in vectors/s; the proof's the best of ``proofs`` runs).
+    scene's unit: rates in vectors/s, each side's the best of ``rounds``
+    taken in turns.
 
-    The harness alone streams the stimulus ``repeat`` times, and more for a
-    small unit, at least ``min_vectors`` in all: its CPU time counts the
-    process's start, which a few passes of 2^16 vectors would not dwarf."""
+    The harness alone streams the stimulus as many times as make at least
+    ``min_vectors``: its CPU time counts the process's start, which a few
+    passes of 2^16 vectors would not dwarf."""
+    if rounds < 1:
+        raise ValueError(f"rounds must be at least 1, not {rounds!r}")
     p = plan(load_scene(scene_path))
     spec = p.unit
     zones = [(c.n, c.r, c.l) for _, c in p.cubics]
@@ -55,17 +64,10 @@ def proof_rates(scene_path, repeat=4, proofs=2, min_vectors=1 << 22):
     codes = np.arange(spec.cfg.x.max_code + 1, dtype=np.int64)
     material, x = np.tile(np.arange(nm), codes.size), np.repeat(codes, nm)
     expected = output_codes(spec.cfg, spec.rom, material, x).astype(np.uint64)
-    repeat = max(repeat, -(-min_vectors // x.size))
-    c0 = cpu_seconds()
-    h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=pipeline(spec).latency,
-                    repeat=repeat)
-    h_cpu = cpu_seconds() - c0
-    if not h.passed:
-        raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
-    runs = []
+    repeat = max(1, -(-min_vectors // x.size))
+    latency = pipeline(spec).latency
     orig, orig_close = proof._in_order, proof._close_server   # a one-worker proof's ranges, in this process
-    start = [0.0]
-    spent = [0.0]
+    start, spent = [0.0], [0.0]
 
     def timed(*a):
         start[0] = cpu_seconds()
@@ -78,24 +80,36 @@ def proof_rates(scene_path, repeat=4, proofs=2, min_vectors=1 << 22):
         # small unit's whole proof).
         orig_close()
         spent[0] = cpu_seconds() - start[0]
+
+    harness, proofs = [], []
     proof._in_order, proof._close_server = timed, close
     try:
-        for _ in range(proofs):
+        for _ in range(rounds):
+            c0 = cpu_seconds()
+            h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency, repeat=repeat)
+            h_cpu = cpu_seconds() - c0
+            if not h.passed:
+                raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
+            harness.append((h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0, h))
             r = proof.prove(spec, zones, workers=1)
-            runs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
+            if not r.passed:
+                raise SystemExit(f"{scene_path}: the proof failed: {r.describe()}")
+            proofs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
     finally:
         proof._in_order, proof._close_server = orig, orig_close
-    rate, rate_cpu, r = max(runs, key=lambda t: t[0])
-    harness, harness_cpu = h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0
+    h_wall, h_cpu = max(t[0] for t in harness), max(t[1] for t in harness)
+    p_wall, p_cpu = max(t[0] for t in proofs), max(t[1] for t in proofs)
+    r, h = proofs[0][2], harness[0][2]
     return {"scene": str(scene_path), "vectors": r.vectors, "ranges": r.runs, "latency": r.latency,
-            "harness": harness, "harness_cpu": harness_cpu, "proof": rate, "proof_cpu": rate_cpu,
-            "ratio": rate / harness, "ratio_cpu": rate_cpu / harness_cpu if harness_cpu else None,
+            "rounds": rounds, "harness": h_wall, "harness_cpu": h_cpu, "proof": p_wall, "proof_cpu": p_cpu,
+            "ratio": p_wall / h_wall, "ratio_cpu": p_cpu / h_cpu if h_cpu else None,
             "cycles_per_vector": h.cycles / h.vectors}
 
 
 def describe(row, label):
     """Lines for :func:`proof_rates`'s ``row``."""
-    return [f"{label}: {row['vectors']:,} vectors in {row['ranges']} ranges, latency {row['latency']}",
+    return [f"{label}: {row['vectors']:,} vectors in {row['ranges']} ranges, latency {row['latency']}; "
+            f"the best of {row['rounds']} rounds of each, in turns",
             f"  harness only     {row['harness']:>13,.0f} vectors/s wall   {row['harness_cpu']:>13,.0f} per CPU-s",
             f"  end to end       {row['proof']:>13,.0f} vectors/s wall   {row['proof_cpu']:>13,.0f} per CPU-s",
             f"  end to end / harness only: {row['ratio']:.2f} (wall), {row['ratio_cpu']:.2f} (per core)"]
