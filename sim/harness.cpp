@@ -287,10 +287,24 @@ Options parse(int argc, char** argv) {
     return o;
 }
 
+// A job's vectors in the order they are streamed. A given (CUBISIM1) file's
+// inputs are held; a range's (CUBISIM2) follow from each vector's position
+// in the file, so that a job holds only its expected codes, its order and
+// its outputs (24 bytes a vector: on some virtual machines a page faulted
+// in afresh costs more than the vectors it holds take to simulate).
 struct Stimulus {
     uint64_t count = 0;
-    std::vector<uint64_t> x, expected;
+    bool range = false;
+    uint64_t first = 0;                  // a range's first input code
+    std::vector<uint64_t> x, expected;   // x (and material): a given file's only
     std::vector<uint32_t> material;
+    std::vector<uint64_t> order;         // the file position of each streamed vector (empty: the file's order)
+
+    uint64_t position(uint64_t i) const { return order.empty() ? i : order[i]; }
+    uint64_t x_at(uint64_t i) const { return range ? first + position(i) / HARNESS_N_MATERIALS : x[i]; }
+    uint32_t material_at(uint64_t i) const {
+        return range ? uint32_t(position(i) % HARNESS_N_MATERIALS) : material[i];
+    }
 };
 
 Stimulus load(const std::string& path) {
@@ -308,19 +322,17 @@ Stimulus load(const std::string& path) {
     ok = given || range;
     if (ok) {
         s.count = head[0];
-        s.x.resize(s.count);
+        s.range = range;
         s.expected.resize(s.count);
-        s.material.resize(s.count);
-        if (given)
+        if (given) {
+            s.x.resize(s.count);
+            s.material.resize(s.count);
             ok = std::fread(s.x.data(), sizeof(uint64_t), s.count, f) == s.count
                  && std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count
                  && std::fread(s.material.data(), sizeof(uint32_t), s.count, f) == s.count;
-        else {
+        } else {
+            s.first = head[1];
             ok = std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count;
-            for (uint64_t i = 0; i < s.count; ++i) {
-                s.x[i] = head[1] + i / HARNESS_N_MATERIALS;
-                s.material[i] = uint32_t(i % HARNESS_N_MATERIALS);
-            }
         }
     }
     std::fclose(f);
@@ -332,7 +344,12 @@ Stimulus load(const std::string& path) {
         std::fprintf(stderr, "harness: %s holds no vectors\n", path.c_str());
         std::exit(2);
     }
-    for (uint64_t i = 0; i < s.count; ++i) {
+    if (s.range && ((s.first & ~X_MASK) || ((s.first + (s.count - 1) / HARNESS_N_MATERIALS) & ~X_MASK))) {
+        std::fprintf(stderr, "harness: the range from x code %" PRIu64 " (%" PRIu64 " vectors) does not fit %d bits\n",
+                     s.first, s.count, HARNESS_X_WIDTH);
+        std::exit(2);
+    }
+    for (uint64_t i = 0; i < (s.range ? 0 : s.count); ++i) {
         if (s.x[i] & ~X_MASK) {
             std::fprintf(stderr, "harness: vector %" PRIu64 ": x code %" PRIu64 " does not fit %d bits\n", i, s.x[i],
                          HARNESS_X_WIDTH);
@@ -361,27 +378,22 @@ int run(int argc, char** argv) {
     // --shuffle: stream the file's vectors in a random order (a seeded
     // Fisher-Yates permutation); positions, outputs and reports stay the
     // file's own.
-    std::vector<uint64_t> perm;
     if (opt.shuffle) {
-        perm.resize(st.count);
-        for (uint64_t i = 0; i < st.count; ++i) perm[i] = i;
+        // The swaps done on the positions are done on the held arrays too,
+        // so that each holds its streamed order with no second copy.
+        st.order.resize(st.count);
+        for (uint64_t i = 0; i < st.count; ++i) st.order[i] = i;
         Rng order(opt.shuffle_seed ^ 0x5bd1e9955bd1e995ull);
         for (uint64_t i = st.count - 1; i > 0; --i) {
             // Lemire's multiply-shift: an index in 0 .. i, as good as the draw's top bits.
             const uint64_t j = (uint64_t)(((unsigned __int128)order.next() * (i + 1)) >> 64);
-            std::swap(perm[i], perm[j]);
+            std::swap(st.order[i], st.order[j]);
+            std::swap(st.expected[i], st.expected[j]);
+            if (!st.range) {
+                std::swap(st.x[i], st.x[j]);
+                std::swap(st.material[i], st.material[j]);
+            }
         }
-        Stimulus sh;
-        sh.count = st.count;
-        sh.x.resize(st.count);
-        sh.expected.resize(st.count);
-        sh.material.resize(st.count);
-        for (uint64_t i = 0; i < st.count; ++i) {
-            sh.x[i] = st.x[perm[i]];
-            sh.expected[i] = st.expected[perm[i]];
-            sh.material[i] = st.material[perm[i]];
-        }
-        st = std::move(sh);
     }
 
     auto ctx = std::make_unique<VerilatedContext>();
@@ -414,12 +426,12 @@ int run(int argc, char** argv) {
     const uint64_t ready_thr = threshold(opt.ready_prob);
     const uint64_t valid_thr = threshold(opt.valid_prob);
     const uint64_t total = st.count * opt.repeat;
-    const uint64_t* xs = st.x.data();
     const uint64_t* ex = st.expected.data();
-    const uint32_t* ms = st.material.data();
     std::vector<uint64_t> accept(RING);
-    // What the unit delivered for each vector of the file (the last repeat's),
-    // for measuring its accuracy on its own outputs (--outputs).
+    // What the unit delivered for each vector (the last repeat's), in the
+    // streamed order, for measuring its accuracy on its own outputs
+    // (--outputs); written in order here, put in the file's after the loop
+    // (a store to a random place per vector slowed the loop by half).
     const bool record = !opt.outputs.empty();
     std::vector<uint64_t> got(record ? st.count : 0, 0);
 
@@ -473,9 +485,9 @@ int run(int argc, char** argv) {
         if (!have_first) {
             have_first = true;
             f_index = out_idx;
-            f_pos = opt.shuffle ? perm[out_pos] : out_pos;
-            f_mat = ms[out_pos];
-            f_x = xs[out_pos];
+            f_pos = st.position(out_pos);
+            f_mat = st.material_at(out_pos);
+            f_x = st.x_at(out_pos);
             f_exp = e;
             f_got = y;
             f_cycle = cycle;
@@ -484,7 +496,7 @@ int run(int argc, char** argv) {
             std::fprintf(report,
                          "MISMATCH vector %" PRIu64 " (cycle %" PRIu64 "): material %u x %" PRIu64 " (0x%" PRIx64
                          ") expected %" PRIu64 " (0x%" PRIx64 ") got %" PRIu64 " (0x%" PRIx64 ")\n",
-                         out_idx, cycle, ms[out_pos], xs[out_pos], xs[out_pos], e, e, y, y);
+                         out_idx, cycle, st.material_at(out_pos), st.x_at(out_pos), st.x_at(out_pos), e, e, y, y);
             ++reported;
         }
         ++mismatches;
@@ -511,9 +523,9 @@ int run(int argc, char** argv) {
         top->clk = 0;
         top->rst = in_reset;
         top->i_valid = v;
-        top->i_x = xs[in_pos];
+        top->i_x = st.x_at(in_pos);
 #if HARNESS_N_MATERIALS > 1
-        top->i_material = ms[in_pos];
+        top->i_material = st.material_at(in_pos);
 #endif
 #if HARNESS_USER_WIDTH
         top->i_user = user_tag(in_idx);
@@ -609,11 +621,10 @@ int run(int argc, char** argv) {
     if (tfp) tfp->close();
 #endif
 
-    if (record && opt.shuffle) {
-        // Back to the file's order.
-        std::vector<uint64_t> back(got.size());
-        for (uint64_t i = 0; i < got.size(); ++i) back[perm[i]] = got[i];
-        got.swap(back);
+    if (record && !st.order.empty()) {
+        // Back to the file's order, in the expected codes' buffer: they are done with.
+        for (uint64_t i = 0; i < got.size(); ++i) st.expected[st.order[i]] = got[i];
+        got.swap(st.expected);
     }
     if (record) {
         // In place when the file is there (a served job's, reused): its pages stay.

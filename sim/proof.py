@@ -45,8 +45,11 @@ __all__ = ["RANGE_VECTORS", "ProofJob", "code_ranges", "run_range", "prove"]
 #: stimulus and outputs per worker at a time.
 RANGE_VECTORS = 1 << 20
 
-#: Ranges per worker (at least, when the codes allow): the slowest worker's
-#: last range is then a small part of the run.
+#: Ranges per worker process (at least, when the codes allow): the slowest
+#: worker's last range is then a small part of the run. A proof in this
+#: process cuts its codes only into ranges of at most :data:`RANGE_VECTORS`:
+#: each range costs a harness job's setup and the golden model's fixed work
+#: again (about a millisecond each: a tenth of a 2^16-vector proof).
 RANGES_PER_WORKER = 4
 
 #: The most vectors a proof runs in this process unless more workers are
@@ -109,18 +112,18 @@ class ProofJob:
     netlist: tuple | None = None
 
 
-def code_ranges(max_code, n_materials, workers=1, range_vectors=RANGE_VECTORS):
+def code_ranges(max_code, n_materials, workers=1, range_vectors=RANGE_VECTORS, per_worker=RANGES_PER_WORKER):
     """``[(lo, hi), ...]``: the input codes ``0 .. max_code`` in ranges.
 
     Every range but the last holds a multiple of
     :data:`~cubispec.model.metrics.SUM_BLOCK` codes, at most
     ``range_vectors`` vectors (codes times materials, but never fewer than
-    one block of codes), and there are at least
-    :data:`RANGES_PER_WORKER` ``* workers`` ranges when the codes allow.
+    one block of codes), and there are at least ``per_worker * workers``
+    ranges when the codes allow.
     """
     codes = max_code + 1
     most = max(SUM_BLOCK, range_vectors // n_materials // SUM_BLOCK * SUM_BLOCK)
-    share = -(-codes // (RANGES_PER_WORKER * max(1, workers)))
+    share = -(-codes // (per_worker * max(1, workers)))
     size = min(most, max(SUM_BLOCK, -(-share // SUM_BLOCK) * SUM_BLOCK))
     return [(lo, min(lo + size, codes)) for lo in range(0, codes, size)]
 
@@ -434,7 +437,9 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     t0 = time.perf_counter()
     _binary(job, vcd is not None)          # build here first: a broken build fails once, not per range
     build_seconds = time.perf_counter() - t0
-    ranges = code_ranges(spec.cfg.x.max_code, nm, workers if scheduler is None else 1, range_vectors)
+    in_process = scheduler is None and workers == 1
+    ranges = code_ranges(spec.cfg.x.max_code, nm, workers if scheduler is None else 1, range_vectors,
+                         per_worker=1 if in_process else RANGES_PER_WORKER)
     before = np.cumsum([0] + [(hi - lo) * nm for lo, hi in ranges])
     total = int(before[-1])
     submit, close, completed = _pool(workers, scheduler)

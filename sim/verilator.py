@@ -278,6 +278,19 @@ def write_stimulus(path, material, x, expected, *, first=None, in_place=False):
     return path
 
 
+def _harness_env():
+    """The environment a harness process runs in: this one's, with glibc's
+    allocator asked for transparent huge pages (``glibc.malloc.hugetlb=1``,
+    ignored by other C libraries and by kernels without them). A process's
+    buffers are faulted in afresh; on some virtual machines a 4 kB page costs
+    2-10 us that way, a 2 MB one about 0.3 ms (half the start and exit of a
+    served harness of 2^18 vectors, here)."""
+    env = dict(os.environ)
+    tunables = [t for t in env.get("GLIBC_TUNABLES", "").split(":") if t and not t.startswith("glibc.malloc.hugetlb=")]
+    env["GLIBC_TUNABLES"] = ":".join([*tunables, "glibc.malloc.hugetlb=1"])
+    return env
+
+
 def _scratch_dir():
     """Where a run's stimulus and outputs go: memory (``/dev/shm``) when the
     host has it, so that neither is written to a disk."""
@@ -396,6 +409,7 @@ class HarnessServer:
         self.tmp = tempfile.TemporaryDirectory(prefix="cubispec-serve-", dir=_scratch_dir())
         self.busy = False
         self.proc = subprocess.Popen([str(self.binary), "--serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     env=_harness_env(),
                                      stderr=subprocess.PIPE, text=True, bufsize=1)
 
     @property
@@ -503,6 +517,7 @@ class HarnessRun:
                 self.server.send(args)
             else:
                 self.proc = subprocess.Popen([str(binary), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                             env=_harness_env(),
                                              text=True)
         except BaseException:
             self._cleanup()

@@ -24,6 +24,7 @@ from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.rom import Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
+from cubispec.sim import verilator
 from cubispec.sim.verilator import (HarnessError, HarnessServer, build_harness, run_harness, start_harness,
                                     write_stimulus)
 from cubispec.model.unit import UnitSpec
@@ -191,8 +192,13 @@ def test_a_range_stimulus_is_the_vectors_it_implies(three, three_binary, tmp_pat
     k = 3 * 1234 + 2
     bad = good.copy()
     bad[k] ^= 4
-    m = run_harness(three_binary, None, None, bad, first=300, seed=5).first_mismatch
-    assert (m.position, m.material, m.x, m.expected, m.got) == (k, 2, 300 + 1234, bad[k], good[k])
+    for shuffle in (None, 3):
+        m = run_harness(three_binary, None, None, bad, first=300, seed=5, shuffle=shuffle).first_mismatch
+        assert (m.position, m.material, m.x, m.expected, m.got) == (k, 2, 300 + 1234, bad[k], good[k])
+    top = cfg.x.max_code - 9                        # 10 codes of 3 materials would pass the top code
+    write_stimulus(tmp_path / "over.bin", None, None, good[:33], first=top)
+    proc = subprocess.run([str(three_binary), "--stim", str(tmp_path / "over.bin")], capture_output=True, text=True)
+    assert proc.returncode == 2 and f"the range from x code {top} (33 vectors) does not fit" in proc.stderr
     write_stimulus(tmp_path / "s.bin", None, None, good, first=300)
     write_stimulus(tmp_path / "s.bin", None, None, good[:30], first=300, in_place=True)
     assert (tmp_path / "s.bin").stat().st_size == 24 + 8 * good.size
@@ -200,6 +206,13 @@ def test_a_range_stimulus_is_the_vectors_it_implies(three, three_binary, tmp_pat
     assert proc.returncode == 0 and json.loads(proc.stdout)["vectors"] == 30
     with pytest.raises(ValueError, match="material and x must be None"):
         write_stimulus(tmp_path / "t.bin", material, x, good, first=300)
+
+
+def test_a_harness_asks_for_huge_pages_and_keeps_the_callers_other_tunables(monkeypatch):
+    monkeypatch.setenv("GLIBC_TUNABLES", "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=0")
+    assert verilator._harness_env()["GLIBC_TUNABLES"] == "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1"
+    monkeypatch.delenv("GLIBC_TUNABLES")
+    assert verilator._harness_env()["GLIBC_TUNABLES"] == "glibc.malloc.hugetlb=1"
 
 
 def test_served_jobs_are_the_runs_of_their_own_processes(three, three_binary):

@@ -47,11 +47,19 @@ def test_code_ranges_cover_every_code_once_in_whole_blocks(max_code, materials, 
         assert len(ranges) >= RANGES_PER_WORKER * workers
 
 
+def test_a_proof_in_process_cuts_its_codes_only_at_the_range_size():
+    # One worker in this process: no ranges to balance, one per RANGE_VECTORS.
+    assert code_ranges(2 ** 16 - 1, 5, 1, 1 << 20, per_worker=1) == [(0, 2 ** 16)]
+    ranges = code_ranges(2 ** 20 - 1, 3, 1, 1 << 20, per_worker=1)
+    assert len(ranges) == 4 and all((hi - lo) * 3 <= 1 << 20 for lo, hi in ranges)
+    assert len(code_ranges(2 ** 16 - 1, 5, 1, 1 << 20)) == RANGES_PER_WORKER
+
+
 def test_errors_do_not_depend_on_ranges_or_workers(three, cache):
     rows = material_rows(three)
     runs = [prove(three.unit, _zones(three), seed=3, workers=w, range_vectors=v, cache_dir=cache)
-            for w, v in ((1, 1 << 20), (2, 1 << 20), (2, 3 * SUM_BLOCK))]
-    assert [r.runs for r in runs] == [4, 8, 8]     # 2^15 codes: 8 blocks of 4096
+            for w, v in ((1, 1 << 20), (1, 3 * SUM_BLOCK), (2, 1 << 20), (2, 3 * SUM_BLOCK))]
+    assert [r.runs for r in runs] == [1, 8, 8, 8]     # 2^15 codes: 8 blocks of 4096
     for r in runs:
         assert r.vectors == r.total == 3 * 2 ** 15 and r.mismatches == 0 and r.protocol_errors == 0
         assert [e.as_dict() for e in r.measured] == [e.as_dict() for e in r.predicted] == [x["errors"] for x in rows]
