@@ -165,7 +165,8 @@ class SimResult:
         if self.protocol_error:
             text += f"; {self.protocol_error}"
         if self.build_seconds is not None:
-            where = (f", {self.runs} ranges on {self.scheduler or f'{self.workers} process(es)'}"
+            where = (f", {self.runs} range{'s' if self.runs != 1 else ''} on "
+                     f"{self.scheduler or f'{self.workers} process(es)'}"
                      if self.ranges else "")
             text += f" (build {self.build_seconds:.1f} s{where})"
         return text

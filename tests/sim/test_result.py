@@ -64,6 +64,9 @@ def test_the_verdict_line_and_the_json_of_a_passing_proof():
     assert json.loads(json.dumps(d)) == d          # plain JSON types throughout
     on_dask = dataclasses.replace(r, workers=None, scheduler="tcp://10.0.0.5:8786")
     assert on_dask.describe().endswith("(build 1.3 s, 4 ranges on tcp://10.0.0.5:8786)")
+    one = dataclasses.replace(r, runs=1, ranges=({"lo": 0, "hi": 65536, "vectors": 65536, "seconds": 0.125,
+                                                  "host": "here"},))
+    assert one.describe().endswith("(build 1.3 s, 1 range on 1 process(es))")
 
 
 def test_a_mismatch_is_named_by_its_first_vector():
