@@ -6,6 +6,9 @@ Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
 * **harness only**: the unit's bulk harness streaming every vector of the
   exhaustive stimulus (its expected codes ready), with random back-pressure,
   passes enough for at least ``min_vectors``: the simulation loop's own rate;
+* **one pass**: the same, one pass in a process of its own, its start and
+  exit counted: the least a proof of the unit could cost with its harness
+  in another process;
 * **end to end**: ``sim.proof.prove`` of the same unit on one worker (this
   process and its served harness): the golden codes, the stimulus, the
   harness's start, its runs and its exit, the outputs and the zone errors of
@@ -81,7 +84,7 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
         orig_close()
         spent[0] = cpu_seconds() - start[0]
 
-    harness, proofs = [], []
+    harness, passes, proofs = [], [], []
     proof._in_order, proof._close_server = timed, close
     try:
         for _ in range(rounds):
@@ -91,6 +94,9 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
             if not h.passed:
                 raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
             harness.append((h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0, h))
+            c0 = cpu_seconds()
+            one = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency)
+            passes.append(one.vectors / (cpu_seconds() - c0))
             r = proof.prove(spec, zones, workers=1)
             if not r.passed:
                 raise SystemExit(f"{scene_path}: the proof failed: {r.describe()}")
@@ -101,7 +107,8 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
     p_wall, p_cpu = max(t[0] for t in proofs), max(t[1] for t in proofs)
     r, h = proofs[0][2], harness[0][2]
     return {"scene": str(scene_path), "vectors": r.vectors, "ranges": r.runs, "latency": r.latency,
-            "rounds": rounds, "harness": h_wall, "harness_cpu": h_cpu, "proof": p_wall, "proof_cpu": p_cpu,
+            "rounds": rounds, "harness": h_wall, "harness_cpu": h_cpu, "one_pass_cpu": max(passes),
+            "proof": p_wall, "proof_cpu": p_cpu,
             "ratio": p_wall / h_wall, "ratio_cpu": p_cpu / h_cpu if h_cpu else None,
             "cycles_per_vector": h.cycles / h.vectors}
 
@@ -111,5 +118,6 @@ def describe(row, label):
     return [f"{label}: {row['vectors']:,} vectors in {row['ranges']} ranges, latency {row['latency']}; "
             f"the best of {row['rounds']} rounds of each, in turns",
             f"  harness only     {row['harness']:>13,.0f} vectors/s wall   {row['harness_cpu']:>13,.0f} per CPU-s",
+            f"  one pass, its process start and exit counted             {row['one_pass_cpu']:>13,.0f} per CPU-s",
             f"  end to end       {row['proof']:>13,.0f} vectors/s wall   {row['proof_cpu']:>13,.0f} per CPU-s",
             f"  end to end / harness only: {row['ratio']:.2f} (wall), {row['ratio_cpu']:.2f} (per core)"]

@@ -4,7 +4,8 @@ small unit through Yosys and nextpnr-ice40 end to end (one seed, cold: about 5 s
 
 import pytest
 
-from cubispec.tools.targets import parse_target
+from cubispec.tools.targets import flow, parse_target
+from cubispec.tools.targets.flow import DeviceMisfit
 from cubispec.tools.targets.ice40 import TARGET as ICE40
 
 from tests.util import tiny_synth
@@ -66,3 +67,29 @@ def test_a_small_unit_places_routes_and_times(tmp_path):
     assert 10 < u.fmax_mhz < 300 and u.critical_path["segments"]
     assert u.utilization["ICESTORM_DSP"]["available"] == ICE40.capacity["up5k"].dsp
     assert u.utilization["ICESTORM_LC"]["available"] == ICE40.capacity["up5k"].lut
+
+
+def test_a_design_that_fills_the_device_in_placement_is_a_misfit(tmp_path):
+    """8000 flip-flops and no LUT pass the fit check made after Yosys (LUTs
+    only), but each takes one of the HX8K's 7680 logic cells: nextpnr's
+    placer fails, and that is the user's misfit (exit 2), not a tool error."""
+    v = ("module big(input clk, input din, output [1:0] dout);\n  reg [7999:0] s;\n"
+         "  always @(posedge clk) s <= {s[7998:0], din};\n  assign dout = {s[7999], s[4000]};\nendmodule\n")
+    with pytest.raises(DeviceMisfit) as e:
+        flow.synthesize(v, "big", target="ice40-hx8k", seeds=(1,), cache_dir=tmp_path, progress=lambda m: None)
+    assert str(e.value).startswith("big: nextpnr-ice40 placement needs ")
+    assert "ICESTORM_LC cells" in e.value.misfit and "than ice40-hx8k has" in e.value.misfit
+
+
+@pytest.mark.parametrize("line, misfit", [
+    ("ERROR: Failed to expand region (0, 0) |_> (33, 33) of 7794 ICESTORM_LCs",
+     "7794 ICESTORM_LC cells, more than ice40-hx8k has"),
+    ("ERROR: Unable to place cell 'u.m', no BELs remaining to implement cell type 'ICESTORM_DSP'",
+     "more ICESTORM_DSP cells than ice40-hx8k has"),
+])
+def test_the_placers_words_for_a_full_device(line, misfit):
+    e = flow.SynthError("nextpnr-ice40 failed (exit status 125)", ["Info: placing", line])
+    assert flow._pnr_misfit(e, ICE40, "hx8k") == (f"nextpnr-ice40 placement needs {misfit}; "
+                                                  "try fewer materials or narrower widths")
+    assert flow._pnr_misfit(flow.SynthError("nextpnr-ice40 failed", ["ERROR: Failed to route arc 0.0"]),
+                            ICE40, "hx8k") is None

@@ -513,6 +513,29 @@ def _check_logic(fpga, device, wrapped, label):
                                   f"{cap.lut} on {fpga.name(device)}; try fewer materials or narrower widths")
 
 
+# What nextpnr's placers say when the design has more cells of a kind than
+# the device has places for (the region grown to the whole chip, or no place
+# left), with the kind and, for the first, the count.
+_FULL = (re.compile(r"Failed to expand region .* of (?P<count>\d+) (?P<kind>\w+?)s\b"),
+         re.compile(r"no BELs remaining to implement cell type '(?P<kind>\w+)'"))
+
+
+def _pnr_misfit(error, fpga, device):
+    """The misfit nextpnr's failure ``error`` (a :class:`SynthError`) names,
+    or ``None``: the part of the fit check that only placement knows (on
+    iCE40 a logic cell holds a LUT, a carry and a flip-flop, and how many
+    cells they take is the packer's)."""
+    for line in reversed(error.tail or str(error).splitlines()):
+        for pattern in _FULL:
+            m = pattern.search(line)
+            if m:
+                count, where = m.groupdict().get("count"), fpga.name(device)
+                need = (f"{count} {m['kind']} cells, more than {where} has" if count
+                        else f"more {m['kind']} cells than {where} has")
+                return f"{fpga.pnr.name} placement needs {need}; try fewer materials or narrower widths"
+    return None
+
+
 def unit_resources(verilog_text, top, target=None, cache_dir=None, progress=None, label=None, cached_only=False,
                    clock="clk"):
     """The resources (:func:`~cubispec.tools.targets.base.resource_record`) of
@@ -644,9 +667,15 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
                 for name, text in constraints.items():
                     (work / name).write_text(text)
                 rep = f"report-{seed}.json"
-                run_tool(fpga.pnr, [*place, "--json", "netlist.json", "--freq", f"{target_mhz:g}", "--seed", str(seed),
-                                    "--timing-allow-fail", "--report", rep],
-                         work, f"nextpnr-{seed}.log")
+                try:
+                    run_tool(fpga.pnr, [*place, "--json", "netlist.json", "--freq", f"{target_mhz:g}", "--seed",
+                                        str(seed), "--timing-allow-fail", "--report", rep],
+                             work, f"nextpnr-{seed}.log")
+                except SynthError as e:
+                    misfit = _pnr_misfit(e, fpga, device)
+                    if misfit is None:
+                        raise
+                    raise DeviceMisfit(label, misfit) from None
                 report = json.loads((work / rep).read_text())
                 clock_name, fmax = _clock_fmax(report)
                 if fmax is None:
