@@ -47,9 +47,11 @@ def reset_cycles(vectors):
     runs about two cycles a vector), and one later in a long range."""
     return (max(1, min(1000, vectors // 4)), 20011)
 
-# A module header, and an instance: a type, an optional parameter list, a name, "(".
+# A module header, and an instance: a type, then a parameter list or white
+# space and a name, then "(" (the space keeps "if (", "for (" and "case (" from
+# reading as a type "i" and an instance "f").
 _MODULE = re.compile(r"^\s*module\s+(\\\S+|[A-Za-z_][\w$]*)", re.M)
-_INSTANCE = re.compile(r"^\s*(\\\S+|[A-Za-z_][\w$]*)\s*(?:#\s*\(|(?:\\\S+|[A-Za-z_][\w$]*)\s*(?:\[[^\]]*\]\s*)?\()",
+_INSTANCE = re.compile(r"^\s*(\\\S+|[A-Za-z_][\w$]*)(?:\s*#\s*\(|\s+(?:\\\S+|[A-Za-z_][\w$]*)\s*(?:\[[^\]]*\]\s*)?\()",
                        re.M)
 _KEYWORDS = {"module", "input", "output", "inout", "wire", "reg", "assign", "always", "initial", "begin", "end",
              "if", "else", "case", "endcase", "for", "generate", "endgenerate", "function", "task", "parameter",

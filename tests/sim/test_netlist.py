@@ -162,6 +162,19 @@ def test_a_blackbox_model_is_no_model(tmp_path):
     assert unmodelled_cells(netlist, shipped.replace("(* blackbox *)", "")) == []   # the attribute decides
 
 
+def test_statements_are_not_cells():
+    """Another tool's netlist may keep behaviour: ``if (``, ``for (``,
+    ``case (`` and a task call are statements, not instances of cells named
+    ``i``, ``fo`` or ``cas``; the one real cell (with its name glued to
+    its ports, and one with parameters) is found."""
+    netlist = ("module top(input clk, input [1:0] a, output reg [3:0] y);\n  integer i;\n"
+               "  always @(posedge clk) begin\n    if (a[0]) y <= 0;\n    for (i = 0; i < 2; i = i + 1) y[i] <= a[i];\n"
+               "    case (a)\n      2'd1: y <= 1;\n    endcase\n    casez (a)\n      2'b1?: y <= 2;\n    endcase\n"
+               "  end\n  CELL u(.A(a[0]));\n  OTHER #(.W(2)) v (.A(a[1]));\nendmodule\n")
+    assert netlist_modules(netlist)[1] == {"top": {"CELL", "OTHER"}}
+    assert unmodelled_cells(netlist, "module OTHER(input A); endmodule\n") == ["CELL"]
+
+
 @pytest.mark.parametrize("family, added", [("ecp5", True), ("nexus", False), ("ice40", False)])
 def test_the_vendor_model_only_for_a_cell_yosys_does_not_simulate(family, added, tmp_path):
     """ECP5's MULT18X18D is only a blackbox in Yosys' library: cubispec's model
