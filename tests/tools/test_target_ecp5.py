@@ -117,6 +117,24 @@ def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
     assert again["unit"].resources == out["unit"].resources
 
 
+def test_another_place_and_route_option_runs_nextpnr_again_but_not_yosys(tiny_run, monkeypatch):
+    """A family's ``pnr_fields`` (an option of its nextpnr command, such as
+    Nexus' router) key the nextpnr runs alone: a cached result made without
+    the option is not taken, and the Yosys run is."""
+    p, cache, _, _ = tiny_run
+    monkeypatch.setattr(type(ECP5), "pnr_fields", property(lambda self: {"router": "other"}))
+    ran = []
+
+    def record(tool, *args, **kwargs):
+        ran.append(tool.name)
+        raise flow.SynthError(f"{tool.name} stopped by the test")
+
+    monkeypatch.setattr(flow, "run_tool", record)
+    with pytest.raises(flow.SynthError):
+        synthesis.synth_scene(p, seeds=(1,), cache_dir=cache, baseline=False, progress=lambda m: None)
+    assert ran == ["nextpnr-ecp5"]
+
+
 @pytest.mark.parametrize("tool", ["yosys", "nextpnr-ecp5"])
 def test_a_result_of_other_tools_is_never_reused(tiny_run, monkeypatch, tool):
     p, cache, _, _ = tiny_run

@@ -16,7 +16,8 @@ from tests.util import tiny_synth
 def test_device_and_capacity():
     assert parse_target("nexus-lifcl-40") == (NEXUS, "LIFCL-40")
     assert parse_target("nexus-LFD2NX-40") == (NEXUS, "LFD2NX-40") and NEXUS.default_package_of("LFD2NX-40") == "BG256"
-    assert NEXUS.pnr_args("LFD2NX-40", "BG256", ("c.pdc",)) == ["--device", "LFD2NX-40-9BG256C", "--pdc", "c.pdc"]
+    assert NEXUS.pnr_args("LFD2NX-40", "BG256", ("c.pdc",)) == ["--device", "LFD2NX-40-9BG256C", "--router", "router1",
+                                                          "--pdc", "c.pdc"]
     assert "{F4} [get_ports clk]" in NEXUS.constraints("LFD2NX-40", "BG256", 3)["cons.pdc"]
     cap = NEXUS.capacity["LIFCL-40"]
     # nextpnr-nexus' utilization: OXIDE_COMB / OXIDE_FF 32256, MULT18_CORE 56, OXIDE_EBR 84
@@ -36,7 +37,8 @@ def test_the_pdc_puts_the_clock_on_pclk_and_every_pin_once():
     assert len(sites) == 2 + 9 and dict((p, s) for s, p in sites)["clk"] == CLOCK_PIN == "E12"
     assert len({s for s, _ in sites}) == len(sites)
     assert [p for _, p in sites[2:]] == [f"dout[{i}]" for i in range(9)]
-    assert NEXUS.pnr_args("LIFCL-40", "BG400", (name,)) == ["--device", "LIFCL-40-9BG400C", "--pdc", name]
+    assert NEXUS.pnr_args("LIFCL-40", "BG400", (name,)) == ["--device", "LIFCL-40-9BG400C", "--router", "router1",
+                                                           "--pdc", name]
     with pytest.raises(ConfigError, match=f"needs {len(DOUT_PINS) + 1} output pins"):
         NEXUS.constraints("LIFCL-40", "BG400", len(DOUT_PINS) + 1)
 

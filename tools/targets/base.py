@@ -371,6 +371,13 @@ class Target(ABC):
         """What sets this family's results apart in every cache key of the flow."""
         return {"family": self.family}
 
+    @property
+    def pnr_fields(self):
+        """What sets this family's place-and-route runs apart, in the nextpnr
+        cache key only, beyond the netlist, device, package and clock (an
+        option of :meth:`pnr_args`; ``{}``: nothing)."""
+        return {}
+
     def logic_cells(self, resources):
         """LUTs + :attr:`carry_luts` x carry cells + flip-flops of a resource record."""
         return resources["lut"] + self.carry_luts * resources["carry"] + resources["ff"]

@@ -643,7 +643,7 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
         # Which seeds the cache holds for this netlist on this device: a later
         # lookup reuses them whatever seeds it would have asked for.
         where = {"flow": FLOW_VERSION, "nextpnr": tools[pnr], "netlist": nhash, "device": device,
-                 "package": package, "freq": target_mhz, **fpga.cache_fields}
+                 "package": package, "freq": target_mhz, **fpga.cache_fields, **fpga.pnr_fields}
         skey = content_key(where)
         held = _cache_get(cache_dir, "seeds", skey) or []
         if any_seeds:
