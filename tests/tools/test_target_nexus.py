@@ -27,7 +27,7 @@ def test_device_and_capacity():
 
 def test_the_safe_synthesis_and_its_note():
     assert NEXUS.synth_commands("t", netlist="n.json") == ["synth_nexus -noccu2 -top t -json n.json"]
-    assert "-noccu2" in NEXUS.note and "4081" in NEXUS.note
+    assert "-noccu2" in NEXUS.note and "4081" in NEXUS.note and "router1" in NEXUS.note
 
 
 def test_the_pdc_puts_the_clock_on_pclk_and_every_pin_once():

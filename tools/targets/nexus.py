@@ -128,7 +128,8 @@ class Nexus(Target):
     carry_luts = 2
     cells_note = ("LUT4 and WIDEFN9 LUTs, CCU2 carry cells (none: the flow synthesises with -noccu2), FD1P3* "
                   "flip-flops, MULT18X18 (and half-block MULT9X9) multipliers, EBR block RAMs")
-    note = NOCCU2_NOTE
+    note = (NOCCU2_NOTE + "; placed and routed with --router router1: router2 in the single-threaded YoWASP build "
+            "fails the clock pad's arc into its DCC on about half the designs")
 
     def synth_commands(self, top, netlist=None, device=None):
         return [f"synth_nexus -noccu2 -top {top}" + (f" -json {netlist}" if netlist else "")]
