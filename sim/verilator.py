@@ -282,9 +282,10 @@ def _harness_env():
     """The environment a harness process runs in: this one's, with glibc's
     allocator asked for transparent huge pages (``glibc.malloc.hugetlb=1``,
     ignored by other C libraries and by kernels without them). A process's
-    buffers are faulted in afresh; on some virtual machines a 4 kB page costs
-    2-10 us that way, a 2 MB one about 0.3 ms (half the start and exit of a
-    served harness of 2^18 vectors, here)."""
+    buffers are faulted in afresh, and on some virtual machines a 4 kB page
+    costs 2-10 us that way: 8 MB took 3.5-5.5 ms in 4 kB pages and 0.2-0.3 ms
+    in 2 MB ones here, and a served harness of the default scene's 327,680
+    vectors started and closed in 2.4 ms instead of 4.7."""
     env = dict(os.environ)
     tunables = [t for t in env.get("GLIBC_TUNABLES", "").split(":") if t and not t.startswith("glibc.malloc.hugetlb=")]
     env["GLIBC_TUNABLES"] = ":".join([*tunables, "glibc.malloc.hugetlb=1"])
