@@ -437,12 +437,12 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
     t0 = time.perf_counter()
     _binary(job, vcd is not None)          # build here first: a broken build fails once, not per range
     build_seconds = time.perf_counter() - t0
-    in_process = scheduler is None and workers == 1
+    submit, close, completed = _pool(workers, scheduler)
+    # The pool decides whether the ranges run in this process (submit None).
     ranges = code_ranges(spec.cfg.x.max_code, nm, workers if scheduler is None else 1, range_vectors,
-                         per_worker=1 if in_process else RANGES_PER_WORKER)
+                         per_worker=1 if submit is None else RANGES_PER_WORKER)
     before = np.cumsum([0] + [(hi - lo) * nm for lo, hi in ranges])
     total = int(before[-1])
-    submit, close, completed = _pool(workers, scheduler)
     results, done = [], 0
     if counter is not None:
         counter(0, total)

@@ -45,7 +45,7 @@ from ._nexus_mult18 import Mult18x18
 from .base import Capacity, DspShape, Target, resource_record
 
 __all__ = ["DEVICES", "DEVICE_PACKAGES", "PACKAGES", "CAPACITY", "CELLS", "PINS", "CLOCK_PIN", "DIN_PIN", "DOUT_PINS",
-           "NOCCU2_NOTE", "Nexus", "TARGET"]
+           "ROUTER", "NOCCU2_NOTE", "Nexus", "TARGET"]
 
 
 #: Devices (nextpnr-nexus ``--device <device>-9<package>C``, speed grade 9,
@@ -92,6 +92,11 @@ PINS = {
 CLOCK_PIN, DIN_PIN, DOUT_PINS = PINS["BG400"]
 
 
+#: nextpnr-nexus' router (``--router``): router1, since router2 fails on the
+#: clock pad's arc into its DCC (the module's docstring).
+ROUTER = "router1"
+
+
 #: What every Nexus output says of its synthesis.
 NOCCU2_NOTE = ("synthesised with synth_nexus -noccu2 (adders in LUT4s): Yosys issue 4081's constant CCU2 "
                "carry-ins stop nextpnr otherwise, and no netlist proof covers removing them")
@@ -128,7 +133,7 @@ class Nexus(Target):
     carry_luts = 2
     cells_note = ("LUT4 and WIDEFN9 LUTs, CCU2 carry cells (none: the flow synthesises with -noccu2), FD1P3* "
                   "flip-flops, MULT18X18 (and half-block MULT9X9) multipliers, EBR block RAMs")
-    note = (NOCCU2_NOTE + "; placed and routed with --router router1: router2 in the single-threaded YoWASP build "
+    note = (NOCCU2_NOTE + f"; placed and routed with --router {ROUTER}: router2 in the single-threaded YoWASP build "
             "fails the clock pad's arc into its DCC on about half the designs")
 
     def synth_commands(self, top, netlist=None, device=None):
@@ -146,12 +151,11 @@ class Nexus(Target):
 
     @property
     def pnr_fields(self):
-        # router1 (pnr_args): router2's cached runs are not reused.
-        return {"router": "router1"}
+        # The router of pnr_args: router2's cached runs are not reused.
+        return {"router": ROUTER}
 
     def pnr_args(self, device, package, constraints):
-        # router2 fails on the clock's arc into its DCC (the module's docstring).
-        return ["--device", f"{device}-9{package}C", "--router", "router1",
+        return ["--device", f"{device}-9{package}C", "--router", ROUTER,
                 *(a for c in constraints for a in ("--pdc", c))]
 
     def native_cells(self, cells_by_type):
