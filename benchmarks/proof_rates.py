@@ -22,7 +22,7 @@ only.
 
 The two are measured in turns, ``rounds`` of each, and each side's best
 round is kept: on these virtual machines the same loop runs up to 1.6 times
-slower for tens of milliseconds at a time, so one pass of each would compare
+slower for tens of milliseconds to seconds at a time, so one pass of each would compare
 two moments of the host rather than the proof with its harness.
 """
 
@@ -87,16 +87,19 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
     harness, passes, proofs = [], [], []
     proof._in_order, proof._close_server = timed, close
     try:
-        for _ in range(rounds):
+        def alone(times):
+            # The harness alone, checked: its result and its vectors per CPU-second.
             c0 = cpu_seconds()
-            h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency, repeat=repeat)
-            h_cpu = cpu_seconds() - c0
+            h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency, repeat=times)
+            cpu = cpu_seconds() - c0
             if not h.passed:
                 raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
-            harness.append((h.vectors_per_second, h.vectors / h_cpu if h_cpu > 0 else 0.0, h))
-            c0 = cpu_seconds()
-            one = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency)
-            passes.append(one.vectors / (cpu_seconds() - c0))
+            return h, h.vectors / cpu if cpu > 0 else 0.0
+
+        for _ in range(rounds):
+            h, h_cpu = alone(repeat)
+            harness.append((h.vectors_per_second, h_cpu, h))
+            passes.append(alone(1)[1])
             r = proof.prove(spec, zones, workers=1)
             if not r.passed:
                 raise SystemExit(f"{scene_path}: the proof failed: {r.describe()}")
