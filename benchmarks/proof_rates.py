@@ -6,19 +6,19 @@ Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
 * **harness only**: the unit's bulk harness streaming every vector of the
   exhaustive stimulus (its expected codes ready), with random back-pressure,
   passes enough for at least ``min_vectors``: the simulation loop's own rate;
-* **one pass**: the same, one pass in a process of its own, its start and
-  exit counted: the least a proof of the unit could cost with its harness
-  in another process;
-* **end to end**: ``sim.proof.prove`` of the same unit on one worker (this
-  process and its served harness): the golden codes, the stimulus, the
-  harness's start, its runs and its exit, the outputs and the zone errors of
-  every range (the build and the Verilog excluded, as the proof's own rate
-  excludes them).
+* **one pass**: the same, one pass in a process of its own (the
+  executable), its start and exit counted: the most a proof of the unit
+  could give with its harness in another process, as it had before the
+  harness was loaded;
+* **end to end**: ``sim.proof.prove`` of the same unit on one worker (its
+  harness loaded into this process): the golden codes, the harness's runs,
+  the outputs and the zone errors of every range (the build and the Verilog
+  excluded, as the proof's own rate excludes them).
 
 Each is given per second of wall time and per second of CPU time (this
-process and its children: the harness processes), the second what a core
-gives when the machine is shared; the ratios are end to end over harness
-only.
+process, its threads and its children: the harness processes), the second
+what a core gives when the machine is shared; the ratios are end to end
+over harness only.
 
 The two are measured in turns, ``rounds`` of each, and each side's best
 round is kept: on these virtual machines the same loop runs up to 1.6 times
@@ -69,23 +69,16 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
     expected = output_codes(spec.cfg, spec.rom, material, x).astype(np.uint64)
     repeat = max(1, -(-min_vectors // x.size))
     latency = pipeline(spec).latency
-    orig, orig_close = proof._in_order, proof._close_server   # a one-worker proof's ranges, in this process
-    start, spent = [0.0], [0.0]
+    orig = proof._in_order                  # a one-worker proof's ranges, in this process
+    spent = [0.0]
 
     def timed(*a):
-        start[0] = cpu_seconds()
+        start = cpu_seconds()
         yield from orig(*a)
-
-    def close():
-        # The served harness is waited for when it closes, so from then on
-        # the children's CPU time holds all of it, its start too, to the
-        # microsecond (its /proc figure counts 10 ms ticks: as much as a
-        # small unit's whole proof).
-        orig_close()
-        spent[0] = cpu_seconds() - start[0]
+        spent[0] = cpu_seconds() - start
 
     harness, passes, proofs = [], [], []
-    proof._in_order, proof._close_server = timed, close
+    proof._in_order = timed
     try:
         def alone(times):
             # The harness alone, checked: its result and its vectors per CPU-second.
@@ -105,7 +98,7 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
                 raise SystemExit(f"{scene_path}: the proof failed: {r.describe()}")
             proofs.append((r.vectors_per_second, r.vectors / spent[0] if spent[0] > 0 else 0.0, r))
     finally:
-        proof._in_order, proof._close_server = orig, orig_close
+        proof._in_order = orig
     h_wall, h_cpu = max(t[0] for t in harness), max(t[1] for t in harness)
     p_wall, p_cpu = max(t[0] for t in proofs), max(t[1] for t in proofs)
     r, h = proofs[0][2], harness[0][2]

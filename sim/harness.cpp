@@ -39,11 +39,13 @@
 // --shuffle N (stream the vectors in a random order seeded by N; positions,
 // outputs and reports keep the file's order).
 //
-// --serve (the only argument): run job after job, one per line of stdin,
-// each line the options above separated by tabs; every line a job prints
-// (reports, progress, its summary last) goes to stdout, and the process
-// ends at the end of stdin. Memory freed by a job stays in the process for
-// the next one, so that a job's buffers are not faulted in afresh.
+// Loaded (the same source linked as a shared library): cubispec_harness_job()
+// runs one job in the caller's process, its stimulus an exhaustive range
+// whose expected codes are the caller's memory, its outputs written to the
+// caller's memory, its reports and summary returned as text; a job's error
+// (a bad option, a model that calls $fatal or does not converge) is its
+// status 2 and a line of text, never the end of the process. Its options are
+// those above, separated by tabs, without --stim, --outputs and --vcd.
 //
 // Checks, besides every output code: no output while no vector is in flight
 // (nothing from before a reset comes out after it), o_valid low in the first
@@ -59,6 +61,7 @@
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cinttypes>
@@ -66,8 +69,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -114,13 +117,11 @@
 void Vspecular___024root___eval(Vspecular___024root* vlSelf);
 bool Vspecular___024root___eval_phase__act(Vspecular___024root* vlSelf);
 bool Vspecular___024root___eval_phase__nba(Vspecular___024root* vlSelf);
+static void harness_fail(const std::string& what);
 static inline void harness_eval_edge(Vspecular___024root* root) {
     uint32_t rounds = 0;
     do {
-        if (VL_UNLIKELY(++rounds > 10000)) {
-            std::fprintf(stderr, "harness: the NBA region did not converge\n");
-            std::exit(2);
-        }
+        if (VL_UNLIKELY(++rounds > 10000)) harness_fail("the NBA region did not converge");
         root->__VactIterCount = 0;
         do {
             ++root->__VactIterCount;
@@ -140,11 +141,25 @@ static_assert(HARNESS_X_WIDTH >= 1 && HARNESS_X_WIDTH <= 64, "i_x must be 1..64 
 static_assert(HARNESS_Y_WIDTH >= 1 && HARNESS_Y_WIDTH <= 64, "o_y must be 1..64 bits");
 static_assert(HARNESS_USER_WIDTH >= 0 && HARNESS_USER_WIDTH <= 64, "i_user must be 0..64 bits");
 
-namespace {
+// A job that cannot run: a bad option or file, or a model that stops. Thrown,
+// so that a loaded job returns its status instead of ending the caller's process.
+struct Failure : std::runtime_error {
+    bool usage;
+    Failure(const std::string& what, bool usage_) : std::runtime_error(what), usage(usage_) {}
+};
 
-// Where a job's reports go: stderr, or stdout under --serve (its lines then
-// come before the job's summary, on one stream).
-FILE* report = stderr;
+static void harness_fail(const std::string& what) { throw Failure(what, false); }
+
+// The model's $stop, $fatal and fatal errors (Verilator's default prints
+// and exits): this job's failure. Built with -DVL_USER_FATAL.
+void vl_fatal(const char* filename, int linenum, const char* hier, const char* msg) {
+    (void)hier;
+    const char* slash = std::strrchr(filename, '/');  // the build's folder says nothing
+    harness_fail(std::string("the model stopped: ") + (slash ? slash + 1 : filename) + ":" + std::to_string(linenum) +
+                 ": " + msg);
+}
+
+namespace {
 
 constexpr uint64_t width_mask(int w) { return w >= 64 ? ~uint64_t(0) : ((uint64_t(1) << w) - 1); }
 constexpr uint64_t X_MASK = width_mask(HARNESS_X_WIDTH);
@@ -208,17 +223,15 @@ struct Options {
     uint64_t max_report = 10;
 };
 
-[[noreturn]] void usage(const char* msg) {
-    std::fprintf(stderr,
-                 "harness: %s\n"
-                 "usage: harness --stim FILE [--seed N] [--ready-prob P] [--valid-prob P]\n"
-                 "               [--latency L] [--reset-at C[,C...]] [--reset-cycles K]\n"
-                 "               [--repeat R] [--progress N] [--stall-limit S]\n"
-                 "               [--max-report K] [--vcd FILE] [--outputs FILE] [--shuffle N]\n"
-                 "       harness --serve   (jobs of those options, tab-separated, one per line of stdin)\n",
-                 msg);
-    std::exit(2);
-}
+constexpr const char* USAGE =
+    "usage: harness --stim FILE [--seed N] [--ready-prob P] [--valid-prob P]\n"
+    "               [--latency L] [--reset-at C[,C...]] [--reset-cycles K]\n"
+    "               [--repeat R] [--progress N] [--stall-limit S]\n"
+    "               [--max-report K] [--vcd FILE] [--outputs FILE] [--shuffle N]\n";
+
+[[noreturn]] void usage(const std::string& msg) { throw Failure(msg, true); }
+
+[[noreturn]] void fail(const std::string& msg) { throw Failure(msg, false); }
 
 uint64_t parse_u64(const char* opt, const char* s) {
     char* end = nullptr;
@@ -226,7 +239,7 @@ uint64_t parse_u64(const char* opt, const char* s) {
     unsigned long long v = std::strtoull(s, &end, 0);
     if (errno || !end || *end || *s == '-') {
         std::string m = std::string(opt) + " expects an unsigned integer, not '" + s + "'";
-        usage(m.c_str());
+        usage(m);
     }
     return v;
 }
@@ -235,18 +248,20 @@ double parse_prob(const char* opt, const char* s) {
     char* end = nullptr;
     double v = std::strtod(s, &end);
     if (!end || *end || !(v >= 0.0 && v <= 1.0)) {
-        std::string m = std::string(opt) + " expects a probability in [0, 1], not '" + s + "'";
-        usage(m.c_str());
+        usage(std::string(opt) + " expects a probability in [0, 1], not '" + s + "'");
     }
     return v;
 }
 
-Options parse(int argc, char** argv) {
+// The options of argv[1 ..]; a loaded job's (file) names no --stim, --outputs or --vcd.
+Options parse(int argc, char** argv, bool file) {
     Options o;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         if (a.rfind("+verilator", 0) == 0) continue;  // Verilator's own plusargs
-        if (i + 1 >= argc) usage(("missing value after " + a).c_str());
+        if (i + 1 >= argc) usage("missing value after " + a);
+        if (!file && (a == "--stim" || a == "--outputs" || a == "--vcd"))
+            usage(a + " is not an option of a loaded job (its stimulus and outputs are the caller's memory)");
         const char* v = argv[++i];
         if (a == "--stim") o.stim = v;
         else if (a == "--vcd") o.vcd = v;
@@ -274,9 +289,9 @@ Options parse(int argc, char** argv) {
                 if (comma == std::string::npos) break;
                 start = comma + 1;
             }
-        } else usage(("unknown option " + a).c_str());
+        } else usage("unknown option " + a);
     }
-    if (o.stim.empty()) usage("--stim FILE is required");
+    if (file && o.stim.empty()) usage("--stim FILE is required");
     if (o.repeat < 1) usage("--repeat must be >= 1");
     if (o.reset_cycles < 1) usage("--reset-cycles must be >= 1");
 #if !HARNESS_TRACE
@@ -288,31 +303,68 @@ Options parse(int argc, char** argv) {
 }
 
 // A job's vectors in the order they are streamed. A given (CUBISIM1) file's
-// inputs are held; a range's (CUBISIM2) follow from each vector's position
-// in the file, so that a job holds only its expected codes, its order and
-// its outputs (24 bytes a vector: on some virtual machines a page faulted
-// in afresh costs more than the vectors it holds take to simulate).
+// inputs are held; a range's (CUBISIM2, or a loaded job's) follow from each
+// vector's position in the range, so that a job holds only its expected
+// codes and its order (12 bytes a vector, 20 with outputs: on some virtual
+// machines a page faulted in afresh costs more than the vectors it holds
+// take to simulate).
 struct Stimulus {
     uint64_t count = 0;
     bool range = false;
     uint64_t first = 0;                  // a range's first input code
-    std::vector<uint64_t> x, expected;   // x (and material): a given file's only
+    const uint64_t* expected = nullptr;  // in the streamed order: held, or the caller's
+    std::vector<uint64_t> held;          // the expected codes, when not the caller's
+    std::vector<uint64_t> x;             // x and material: a given file's only
     std::vector<uint32_t> material;
-    std::vector<uint64_t> order;         // the file position of each streamed vector (empty: the file's order)
+    std::vector<uint32_t> order;         // the position of each streamed vector (empty: the range's order)
 
     uint64_t position(uint64_t i) const { return order.empty() ? i : order[i]; }
     uint64_t x_at(uint64_t i) const { return range ? first + position(i) / HARNESS_N_MATERIALS : x[i]; }
     uint32_t material_at(uint64_t i) const {
         return range ? uint32_t(position(i) % HARNESS_N_MATERIALS) : material[i];
     }
+
+    void check_range() const {
+        if (count == 0) fail("the stimulus holds no vectors");
+        if ((first & ~X_MASK) || ((first + (count - 1) / HARNESS_N_MATERIALS) & ~X_MASK))
+            fail("the range from x code " + std::to_string(first) + " (" + std::to_string(count) +
+                 " vectors) does not fit " + std::to_string(HARNESS_X_WIDTH) + " bits");
+    }
+
+    // Stream in a random order (a seeded Fisher-Yates permutation of the
+    // positions), the held arrays gathered into it: drawn on the 4-byte
+    // positions alone and then gathered, it costs a third of swapping every
+    // array at each draw (a range's arrays outgrow the caches).
+    void shuffle(uint64_t seed) {
+        if (count > UINT32_MAX) fail("--shuffle takes at most 2^32 - 1 vectors, not " + std::to_string(count));
+        order.resize(count);
+        for (uint64_t i = 0; i < count; ++i) order[i] = uint32_t(i);
+        Rng draw(seed ^ 0x5bd1e9955bd1e995ull);
+        for (uint64_t i = count - 1; i > 0; --i) {
+            // Lemire's multiply-shift: an index in 0 .. i, as good as the draw's top bits.
+            const uint64_t j = (uint64_t)(((unsigned __int128)draw.next() * (i + 1)) >> 64);
+            std::swap(order[i], order[j]);
+        }
+        std::vector<uint64_t> ex(count);
+        for (uint64_t i = 0; i < count; ++i) ex[i] = expected[order[i]];
+        held.swap(ex);
+        expected = held.data();
+        if (!range) {
+            std::vector<uint64_t> xs(count);
+            std::vector<uint32_t> ms(count);
+            for (uint64_t i = 0; i < count; ++i) {
+                xs[i] = x[order[i]];
+                ms[i] = material[order[i]];
+            }
+            x.swap(xs);
+            material.swap(ms);
+        }
+    }
 };
 
 Stimulus load(const std::string& path) {
     FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) {
-        std::fprintf(stderr, "harness: cannot open stimulus file %s: %s\n", path.c_str(), std::strerror(errno));
-        std::exit(2);
-    }
+    if (!f) fail("cannot open stimulus file " + path + ": " + std::strerror(errno));
     char magic[8];
     uint64_t head[2];
     Stimulus s;
@@ -323,43 +375,30 @@ Stimulus load(const std::string& path) {
     if (ok) {
         s.count = head[0];
         s.range = range;
-        s.expected.resize(s.count);
+        s.held.resize(s.count);
+        s.expected = s.held.data();
         if (given) {
             s.x.resize(s.count);
             s.material.resize(s.count);
             ok = std::fread(s.x.data(), sizeof(uint64_t), s.count, f) == s.count
-                 && std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count
+                 && std::fread(s.held.data(), sizeof(uint64_t), s.count, f) == s.count
                  && std::fread(s.material.data(), sizeof(uint32_t), s.count, f) == s.count;
         } else {
             s.first = head[1];
-            ok = std::fread(s.expected.data(), sizeof(uint64_t), s.count, f) == s.count;
+            ok = std::fread(s.held.data(), sizeof(uint64_t), s.count, f) == s.count;
         }
     }
     std::fclose(f);
-    if (!ok) {
-        std::fprintf(stderr, "harness: %s is not a complete CUBISIM1 or CUBISIM2 stimulus file\n", path.c_str());
-        std::exit(2);
-    }
-    if (s.count == 0) {
-        std::fprintf(stderr, "harness: %s holds no vectors\n", path.c_str());
-        std::exit(2);
-    }
-    if (s.range && ((s.first & ~X_MASK) || ((s.first + (s.count - 1) / HARNESS_N_MATERIALS) & ~X_MASK))) {
-        std::fprintf(stderr, "harness: the range from x code %" PRIu64 " (%" PRIu64 " vectors) does not fit %d bits\n",
-                     s.first, s.count, HARNESS_X_WIDTH);
-        std::exit(2);
-    }
+    if (!ok) fail(path + " is not a complete CUBISIM1 or CUBISIM2 stimulus file");
+    if (s.count == 0) fail(path + " holds no vectors");
+    if (s.range) s.check_range();
     for (uint64_t i = 0; i < (s.range ? 0 : s.count); ++i) {
-        if (s.x[i] & ~X_MASK) {
-            std::fprintf(stderr, "harness: vector %" PRIu64 ": x code %" PRIu64 " does not fit %d bits\n", i, s.x[i],
-                         HARNESS_X_WIDTH);
-            std::exit(2);
-        }
-        if (s.material[i] >= (uint32_t)HARNESS_N_MATERIALS) {
-            std::fprintf(stderr, "harness: vector %" PRIu64 ": material %u outside 0..%d\n", i, s.material[i],
-                         HARNESS_N_MATERIALS - 1);
-            std::exit(2);
-        }
+        if (s.x[i] & ~X_MASK)
+            fail("vector " + std::to_string(i) + ": x code " + std::to_string(s.x[i]) + " does not fit " +
+                 std::to_string(HARNESS_X_WIDTH) + " bits");
+        if (s.material[i] >= (uint32_t)HARNESS_N_MATERIALS)
+            fail("vector " + std::to_string(i) + ": material " + std::to_string(s.material[i]) + " outside 0.." +
+                 std::to_string(HARNESS_N_MATERIALS - 1));
     }
     return s;
 }
@@ -372,32 +411,14 @@ uint64_t threshold(double p) {
 
 }  // namespace
 
-int run(int argc, char** argv) {
-    Options opt = parse(argc, argv);
-    Stimulus st = load(opt.stim);
-    // --shuffle: stream the file's vectors in a random order (a seeded
-    // Fisher-Yates permutation); positions, outputs and reports stay the
-    // file's own.
-    if (opt.shuffle) {
-        // The swaps done on the positions are done on the held arrays too,
-        // so that each holds its streamed order with no second copy.
-        st.order.resize(st.count);
-        for (uint64_t i = 0; i < st.count; ++i) st.order[i] = i;
-        Rng order(opt.shuffle_seed ^ 0x5bd1e9955bd1e995ull);
-        for (uint64_t i = st.count - 1; i > 0; --i) {
-            // Lemire's multiply-shift: an index in 0 .. i, as good as the draw's top bits.
-            const uint64_t j = (uint64_t)(((unsigned __int128)order.next() * (i + 1)) >> 64);
-            std::swap(st.order[i], st.order[j]);
-            std::swap(st.expected[i], st.expected[j]);
-            if (!st.range) {
-                std::swap(st.x[i], st.x[j]);
-                std::swap(st.material[i], st.material[j]);
-            }
-        }
-    }
+// One job: the stimulus streamed through a fresh model. Reports go to
+// `report`, the summary line to `summary`; with `outputs`, what the unit
+// delivered for each vector (the last repeat's) in the stimulus's order.
+int run(const Options& opt, Stimulus& st, FILE* report, FILE* summary, uint64_t* outputs, int argc, char** argv) {
+    if (opt.shuffle) st.shuffle(opt.shuffle_seed);
 
     auto ctx = std::make_unique<VerilatedContext>();
-    ctx->commandArgs(argc, argv);
+    if (argc) ctx->commandArgs(argc, argv);  // a file job's plusargs
     auto top = std::make_unique<Vspecular>(ctx.get(), "specular");
 #if HARNESS_DIRECT_EVAL
     Vspecular___024root* const root = top->rootp;
@@ -426,13 +447,13 @@ int run(int argc, char** argv) {
     const uint64_t ready_thr = threshold(opt.ready_prob);
     const uint64_t valid_thr = threshold(opt.valid_prob);
     const uint64_t total = st.count * opt.repeat;
-    const uint64_t* ex = st.expected.data();
+    const uint64_t* ex = st.expected;
     std::vector<uint64_t> accept(RING);
     // What the unit delivered for each vector (the last repeat's), in the
-    // streamed order, for measuring its accuracy on its own outputs
-    // (--outputs); written in order here, put in the file's after the loop
-    // (a store to a random place per vector slowed the loop by half).
-    const bool record = !opt.outputs.empty();
+    // streamed order, for measuring its accuracy on its own outputs;
+    // written in order here, put in the stimulus's after the loop (a store
+    // to a random place per vector slowed the loop by half).
+    const bool record = outputs != nullptr;
     std::vector<uint64_t> got(record ? st.count : 0, 0);
 
     // Counters. *_idx count vectors over all repeats; *_pos index the file.
@@ -621,19 +642,10 @@ int run(int argc, char** argv) {
     if (tfp) tfp->close();
 #endif
 
-    if (record && !st.order.empty()) {
-        // Back to the file's order, in the expected codes' buffer: they are done with.
-        for (uint64_t i = 0; i < got.size(); ++i) st.expected[st.order[i]] = got[i];
-        got.swap(st.expected);
-    }
     if (record) {
-        // In place when the file is there (a served job's, reused): its pages stay.
-        std::FILE* f = std::fopen(opt.outputs.c_str(), "r+b");
-        if (!f) f = std::fopen(opt.outputs.c_str(), "wb");
-        if (!f || std::fwrite(got.data(), sizeof(uint64_t), got.size(), f) != got.size() || std::fclose(f) != 0) {
-            std::fprintf(stderr, "harness: cannot write %s: %s\n", opt.outputs.c_str(), std::strerror(errno));
-            return 2;
-        }
+        if (st.order.empty()) std::copy(got.begin(), got.end(), outputs);
+        else
+            for (uint64_t i = 0; i < got.size(); ++i) outputs[st.order[i]] = got[i];
     }
     const double secs = std::chrono::duration<double>(t1 - t0).count();
     const bool ok = mismatches == 0 && protocol_errors == 0 && out_idx == total;
@@ -648,54 +660,94 @@ int run(int argc, char** argv) {
         std::fprintf(report, "FAIL: %s\n", first_protocol.c_str());
     std::fflush(report);
 
-    std::printf("{\"ok\": %s, \"vectors\": %" PRIu64 ", \"total\": %" PRIu64 ", \"mismatches\": %" PRIu64
+    std::fprintf(summary, "{\"ok\": %s, \"vectors\": %" PRIu64 ", \"total\": %" PRIu64 ", \"mismatches\": %" PRIu64
                 ", \"cycles\": %" PRIu64 ", \"seconds\": %.9f, \"vectors_per_second\": %.1f",
                 ok ? "true" : "false", out_idx, total, mismatches, cycle, secs, secs > 0 ? out_idx / secs : 0.0);
-    if (min_lat == UINT64_MAX) std::printf(", \"min_latency\": null, \"max_latency\": null");
-    else std::printf(", \"min_latency\": %" PRIu64 ", \"max_latency\": %" PRIu64, min_lat, max_lat);
-    std::printf(", \"resets\": %" PRIu64 ", \"resent_after_reset\": %" PRIu64 ", \"protocol_errors\": %" PRIu64,
+    if (min_lat == UINT64_MAX) std::fprintf(summary, ", \"min_latency\": null, \"max_latency\": null");
+    else std::fprintf(summary, ", \"min_latency\": %" PRIu64 ", \"max_latency\": %" PRIu64, min_lat, max_lat);
+    std::fprintf(summary, ", \"resets\": %" PRIu64 ", \"resent_after_reset\": %" PRIu64 ", \"protocol_errors\": %" PRIu64,
                 resets, lost_in_reset, protocol_errors);
-    if (first_protocol.empty()) std::printf(", \"protocol_error\": null");
+    if (first_protocol.empty()) std::fprintf(summary, ", \"protocol_error\": null");
     else {
-        std::printf(", \"protocol_error\": \"");
+        std::fprintf(summary, ", \"protocol_error\": \"");
         for (char c : first_protocol) {
-            if (c == '"' || c == '\\') std::putchar('\\');
-            std::putchar(c);
+            if (c == '"' || c == '\\') std::fputc('\\', summary);
+            std::fputc(c, summary);
         }
-        std::printf("\"");
+        std::fprintf(summary, "\"");
     }
     if (have_first)
-        std::printf(", \"first_mismatch\": {\"index\": %" PRIu64 ", \"position\": %" PRIu64 ", \"material\": %" PRIu64
+        std::fprintf(summary, ", \"first_mismatch\": {\"index\": %" PRIu64 ", \"position\": %" PRIu64 ", \"material\": %" PRIu64
                     ", \"x\": %" PRIu64 ", \"expected\": %" PRIu64 ", \"got\": %" PRIu64 ", \"cycle\": %" PRIu64 "}",
                     f_index, f_pos, f_mat, f_x, f_exp, f_got, f_cycle);
-    else std::printf(", \"first_mismatch\": null");
-    std::printf("}\n");
-    std::fflush(stdout);
+    else std::fprintf(summary, ", \"first_mismatch\": null");
+    std::fprintf(summary, "}\n");
+    std::fflush(summary);
     return ok ? 0 : 1;
 }
+
+// The loaded job's entry points (the only symbols a shared build exports).
+#define HARNESS_EXPORT extern "C" __attribute__((visibility("default")))
+
+// Runs the job of `options` (tab-separated) on the exhaustive range of
+// `count` vectors from input code `first`, `expected` its expected codes
+// and `outputs` (null: none) where its outputs go, both in the range's
+// order. `*text` is its report lines and summary, or "harness: " and why it
+// could not run (status 2); the caller frees it (cubispec_harness_free).
+// Status 0: every vector matched and the protocol held; 1: it did not.
+HARNESS_EXPORT int cubispec_harness_job(const char* options, const uint64_t* expected, uint64_t count,
+                                        uint64_t first, uint64_t* outputs, char** text) {
+    size_t size = 0;
+    FILE* out = open_memstream(text, &size);
+    if (!out) return 2;
+    int status = 2;
+    try {
+        std::vector<std::string> args{"harness"};
+        for (const char* p = options; *p;) {
+            const char* tab = std::strchr(p, '\t');
+            args.emplace_back(p, tab ? tab - p : std::strlen(p));
+            p = tab ? tab + 1 : p + std::strlen(p);
+        }
+        std::vector<char*> av;
+        for (auto& a : args) av.push_back(a.data());
+        const Options opt = parse(int(av.size()), av.data(), false);
+        Stimulus st;
+        st.count = count;
+        st.range = true;
+        st.first = first;
+        st.expected = expected;
+        st.check_range();
+        status = run(opt, st, out, out, outputs, 0, nullptr);
+    } catch (const Failure& e) {
+        std::fprintf(out, "harness: %s\n", e.what());
+    } catch (const std::exception& e) {
+        std::fprintf(out, "harness: %s\n", e.what());
+    }
+    std::fclose(out);
+    return status;
+}
+
+HARNESS_EXPORT void cubispec_harness_free(char* text) { std::free(text); }
 
 int main(int argc, char** argv) {
     // Freed memory stays in the process (no mmap'd chunks, no trimming): a
     // page faulted in afresh costs more than the vector it holds on some
-    // virtual machines, and a served job reuses the last one's pages.
+    // virtual machines.
     mallopt(M_MMAP_MAX, 0);
     mallopt(M_TRIM_THRESHOLD, INT32_MAX);
-    if (argc != 2 || std::strcmp(argv[1], "--serve") != 0) return run(argc, argv);
-    report = stdout;
-    std::string line;
-    while (std::getline(std::cin, line)) {
-        std::vector<std::string> args{argv[0]};
-        size_t start = 0;
-        while (start <= line.size()) {
-            const size_t tab = line.find('\t', start);
-            args.push_back(line.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
-            if (tab == std::string::npos) break;
-            start = tab + 1;
+    try {
+        const Options opt = parse(argc, argv, true);
+        Stimulus st = load(opt.stim);
+        std::vector<uint64_t> got(opt.outputs.empty() ? 0 : st.count);
+        const int status = run(opt, st, stderr, stdout, opt.outputs.empty() ? nullptr : got.data(), argc, argv);
+        if (!opt.outputs.empty()) {
+            std::FILE* f = std::fopen(opt.outputs.c_str(), "wb");
+            if (!f || std::fwrite(got.data(), sizeof(uint64_t), got.size(), f) != got.size() || std::fclose(f) != 0)
+                fail("cannot write " + opt.outputs + ": " + std::strerror(errno));
         }
-        std::vector<char*> av;
-        for (auto& a : args) av.push_back(a.data());
-        av.push_back(nullptr);
-        run(int(args.size()), av.data());
+        return status;
+    } catch (const Failure& e) {
+        std::fprintf(stderr, "harness: %s\n%s", e.what(), e.usage ? USAGE : "");
+        return 2;
     }
-    return 0;
 }

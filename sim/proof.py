@@ -21,7 +21,6 @@ range, whatever the number of ranges or workers.
 import ctypes
 import functools
 import multiprocessing
-import multiprocessing.util
 import os
 import sys
 import tempfile
@@ -37,7 +36,7 @@ from ..model.errors import ConfigError
 from ..model.golden import output_codes
 from ..model.metrics import SUM_BLOCK, ZoneAccumulator
 from .result import SimResult
-from .verilator import HarnessServer, build_harness, start_harness
+from .verilator import HarnessLibrary, build_harness, start_harness
 
 __all__ = ["RANGE_VECTORS", "ProofJob", "code_ranges", "run_range", "prove"]
 
@@ -182,28 +181,16 @@ def _keep_freed_memory():
         mallopt(-1, 2 ** 31 - 1)        # M_TRIM_THRESHOLD
 
 
-# A worker runs its ranges through one served harness: one process start per
-# unit, and every range's buffers in pages the last range faulted in. Another
-# unit's range closes it, as do the end of a proof in this process and the
-# worker's exit.
-_SERVED = {}
+# A worker runs its ranges through its units' harnesses loaded into its
+# process, each loaded once (a library is never unloaded: a model's code is
+# a few hundred kB).
+_LOADED = {}
 
 
-def _server(binary):
-    server = _SERVED.get("server")
-    if server is not None and (server.binary != binary or server.proc.poll() is not None):
-        _close_server()
-        server = None
-    if server is None:
-        server = _SERVED["server"] = HarnessServer(binary)
-        multiprocessing.util.Finalize(server, server.close, exitpriority=10)
-    return server
-
-
-def _close_server():
-    server = _SERVED.pop("server", None)
-    if server is not None:
-        server.close()
+def _library(binary):
+    if binary not in _LOADED:
+        _LOADED[binary] = HarnessLibrary(binary)
+    return _LOADED[binary]
 
 
 def run_range(job, index, lo, hi, first_vector=0):
@@ -257,7 +244,7 @@ def _start(job, index, golden):
     # seed (a Fisher-Yates permutation) and gives the outputs back in this
     # order; the range's inputs are implied by it (x-major, material fastest).
     binary = _binary(job, trace)
-    run = start_harness(binary if trace else _server(binary), None, None, expected.view(np.uint64),
+    run = start_harness(binary if trace else _library(binary), None, None, expected.view(np.uint64),
                         first=int(codes[0]), seed=job.seed + index, ready_prob=job.ready_prob,
                         valid_prob=job.valid_prob, latency=job.latency, reset_at=job.reset_at,
                         vcd=job.vcd if trace else None, outputs=True, shuffle=_order_seed(job.seed, index))
@@ -460,8 +447,6 @@ def prove(spec, zones, *, seed=0, ready_prob=2.0 / 3.0, valid_prob=1.0, reset_at
                 counter(done, total)
     finally:
         close()
-        if submit is None:
-            _close_server()
     seconds = time.perf_counter() - t1
     return _merge(job, sorted(results, key=lambda r: r.ranges[0]["lo"]), total, seconds, build_seconds,
                   None if scheduler else workers, scheduler)

@@ -1,25 +1,27 @@
 """The bulk C++ Verilator harness: build it, feed it, read its verdict.
 
 :func:`build_harness` compiles ``harness.cpp`` (beside this file) with a
-generated ``specular.v`` into one executable, cached under a directory named
-by a hash of everything that goes into it. :func:`run_harness` writes a
-stimulus file (material, x code, expected output code per vector), runs the
-executable, and returns its verdict, a :class:`~cubispec.sim.result.SimResult`;
-a :class:`HarnessServer` runs job after job in one process of the
-executable instead (``--serve``), as a proof's worker does with its ranges.
-The executable streams every vector through the design with optional random
+generated ``specular.v`` into one executable and one shared library of the
+same code, cached under a directory named by a hash of everything that goes
+into them. :func:`run_harness` writes a stimulus file (material, x code,
+expected output code per vector), runs the executable, and returns its
+verdict, a :class:`~cubispec.sim.result.SimResult`; given a
+:class:`HarnessLibrary` instead, it runs the job in this process, on the
+caller's arrays, as a proof's ranges do. The harness streams every vector through the design with optional random
 input gaps and random output back-pressure, checks each output against the
 expected code in order, checks the valid/ready protocol (no output without an
 input in flight, output held while not taken, minimum latency), and exits
 non-zero on any failure.
 """
 
+import ctypes
 import json
 import os
 import platform
 import shutil
 import subprocess
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -30,10 +32,11 @@ from .result import Mismatch, SimResult
 from .toolchain import verilator_bin, verilator_env, verilator_version
 
 __all__ = ["HARNESS_SOURCE", "HarnessError", "build_harness",
-           "default_cache_dir", "write_stimulus", "run_harness", "start_harness", "HarnessRun", "HarnessServer"]
+           "default_cache_dir", "write_stimulus", "run_harness", "start_harness", "HarnessRun", "HarnessLibrary"]
 
 HARNESS_SOURCE = Path(__file__).with_name("harness.cpp")
 BINARY_NAME = "harness"
+LIBRARY_NAME = "harness.so"
 MAGIC = b"CUBISIM1"
 RANGE_MAGIC = b"CUBISIM2"
 
@@ -42,7 +45,17 @@ RANGE_MAGIC = b"CUBISIM2"
 # (a plain clocked design; Verilator 5 would otherwise want C++20 coroutines).
 VERILATOR_OPTIONS = ("-O3", "--x-assign", "fast", "--x-initial", "fast", "--no-timing",
                      "-Wno-fatal", "-Wno-lint", "-Wno-style")
-CXX_OPTIONS = ("-march=native",)
+# Position-independent code with only the loaded job's entry points exported,
+# so that the same objects link into the executable and into a library that
+# several units' proofs load into one process, each its own model and runtime;
+# the model's $fatal (VL_USER_FATAL: the harness's vl_fatal) fails the job
+# instead of ending the process that loaded it.
+CXX_OPTIONS = ("-march=native", "-fPIC", "-fvisibility=hidden", "-DVL_USER_FATAL")
+# The library's link rule, beside the executable's in Verilator's makefile.
+LIBRARY_MAKEFILE = """include Vspecular.mk
+$(LIBRARY): $(VK_USER_OBJS) $(VK_GLOBAL_OBJS) $(VM_PREFIX)__ALL.a
+\t$(LINK) -shared $(LDFLAGS) $^ $(LOADLIBES) $(LDLIBS) $(LIBS) -o $@
+"""
 # Verilator compiles its generated code -Os by default; the model and the
 # harness are the hot loop (-O3), its runtime library is not (-O1, quick to build).
 MAKE_OPTIONS = ("OPT_FAST=-O3", "OPT_SLOW=-O1", "OPT_GLOBAL=-O1")
@@ -104,7 +117,7 @@ def build_harness(verilog_path, n_materials, x_width, y_width, *, trace=False, c
     Returns
     -------
     pathlib.Path
-        The executable.
+        The executable; the library (:class:`HarnessLibrary`) is beside it.
 
     Raises
     ------
@@ -174,7 +187,8 @@ def _compile(root, key, verilog_path, options, defines, jobs, progress, facts):
                "-Mdir", str(obj), "-o", str(work / BINARY_NAME), *options,
                "-CFLAGS", " ".join((*CXX_OPTIONS, *defines)),
                str(work / "harness.cpp"), str(work / "specular.v")]
-        make = ["make", "-C", str(obj), "-f", "Vspecular.mk", "-j", str(jobs), *MAKE_OPTIONS]
+        make = ["make", "-C", str(obj), "-f", "library.mk", "-j", str(jobs), *MAKE_OPTIONS,
+                f"LIBRARY={work / LIBRARY_NAME}", "default", str(work / LIBRARY_NAME)]
         if progress is not None:
             progress(f"building Verilator harness {key}{' with tracing' if facts['trace'] else ''}")
         t0 = time.perf_counter()
@@ -185,8 +199,9 @@ def _compile(root, key, verilog_path, options, defines, jobs, progress, facts):
         runtime = root / _runtime_key()
         if proc.returncode == 0:
             reused = _reuse_runtime(runtime, obj)
+            (obj / "library.mk").write_text(LIBRARY_MAKEFILE)
             proc = subprocess.run(make, cwd=work, env=env, capture_output=True, text=True, errors="replace")
-        if proc.returncode != 0 or not (work / BINARY_NAME).is_file():
+        if proc.returncode != 0 or not (work / BINARY_NAME).is_file() or not (work / LIBRARY_NAME).is_file():
             tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-40:])
             raise HarnessError(f"building the Verilator harness failed (exit {proc.returncode}):\n"
                                f"$ {' '.join(proc.args)}\n{tail}")
@@ -195,7 +210,7 @@ def _compile(root, key, verilog_path, options, defines, jobs, progress, facts):
             "command": [cmd, make], "reused_runtime": reused, "seconds": time.perf_counter() - t0,
             "verilator": verilator_version(), **facts,
         }, indent=2) + "\n")
-        shutil.rmtree(work / "obj", ignore_errors=True)  # the executable is all that is needed
+        shutil.rmtree(work / "obj", ignore_errors=True)  # the executable and the library are all that is needed
         try:
             os.rename(work, final)
         except OSError:
@@ -241,7 +256,7 @@ def _keep_runtime(runtime, obj, reused):
         os.replace(tmp, runtime / f.name)
 
 
-def write_stimulus(path, material, x, expected, *, first=None, in_place=False):
+def write_stimulus(path, material, x, expected, *, first=None):
     """Write a stimulus file for the harness.
 
     ``material``, ``x`` and ``expected`` are equal-length integer arrays
@@ -250,8 +265,6 @@ def write_stimulus(path, material, x, expected, *, first=None, in_place=False):
     ``material`` and ``x`` are ``None`` and the vectors are an exhaustive
     range: vector ``i`` is material ``i % n_materials`` at code
     ``first + i // n_materials`` (the file then holds only ``expected``).
-    ``in_place`` writes over an existing file without shortening it (its
-    header says how much is the stimulus), so that its pages are reused.
     """
     expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
     if first is None:
@@ -269,7 +282,7 @@ def write_stimulus(path, material, x, expected, *, first=None, in_place=False):
     if expected.size == 0:
         raise ValueError("the stimulus needs at least one vector")
     path = Path(path)
-    with open(path, "r+b" if in_place and path.exists() else "wb") as f:
+    with open(path, "wb") as f:
         f.write(head[0])
         f.write(np.array([expected.size, head[1]], dtype="<u8").tobytes())
         # Written from the arrays' own memory (no copy on a little-endian host).
@@ -307,9 +320,9 @@ def run_harness(binary, material, x, expected, *, seed=0, backpressure=True, rea
 
     Parameters
     ----------
-    binary : path-like or HarnessServer
+    binary : path-like or HarnessLibrary
         From :func:`build_harness` (with ``trace=True`` if ``vcd`` is given),
-        or a :class:`HarnessServer` of one, which runs the job in its process.
+        or its :class:`HarnessLibrary`, which runs the job in this process.
     material, x, expected : array-like of int
         Per vector: ROM index (scalar allowed), input code, expected output
         code, in the order they are streamed.
@@ -387,85 +400,51 @@ def start_harness(binary, material, x, expected, *, seed=0, backpressure=True, r
                       first=first)
 
 
-class HarnessServer:
-    """One harness process that runs job after job (``harness --serve``).
+class HarnessLibrary:
+    """A unit's harness loaded into this process (its shared library).
 
-    A proof runs many ranges through one unit's harness. Served, they share
-    one process and its scratch files (a range's stimulus and outputs are
-    written over the last one's), so that neither a process start nor the
-    pages of a range's buffers are paid again per range. Jobs run one at a
-    time: :func:`start_harness` with the server in place of the binary
-    starts one, and its :meth:`HarnessRun.result` must come before the next.
+    A proof runs many ranges through one unit's harness. Loaded, a range is a
+    call on the proof's own arrays: no process is started, and neither the
+    stimulus nor the outputs go through files. :func:`start_harness` with the
+    library in place of the executable runs the job in a thread of this
+    process (the model releases the interpreter while it runs), so that the
+    caller works beside it; jobs on several threads at once are each their
+    own model. A loaded job is an exhaustive range (``first``), and has no
+    waveform, timeout or progress (each needs the executable).
 
     Parameters
     ----------
     binary : path-like
-        From :func:`build_harness`.
+        From :func:`build_harness`: its library is beside it.
     """
 
     def __init__(self, binary):
         self.binary = Path(binary)
-        if not self.binary.is_file():
-            raise HarnessError(f"no harness executable at {self.binary}")
-        self.tmp = tempfile.TemporaryDirectory(prefix="cubispec-serve-", dir=_scratch_dir())
-        self.busy = False
-        self.proc = subprocess.Popen([str(self.binary), "--serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     env=_harness_env(),
-                                     stderr=subprocess.PIPE, text=True, bufsize=1)
+        path = self.binary.with_name(LIBRARY_NAME)
+        if not path.is_file():
+            raise HarnessError(f"no harness library at {path}")
+        # RTLD_LOCAL (ctypes' default): each unit's model and runtime stay its own.
+        self.lib = lib = ctypes.CDLL(str(path))
+        lib.cubispec_harness_job.argtypes = [ctypes.c_char_p, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_uint64,
+                                             ctypes.c_void_p, ctypes.POINTER(ctypes.c_void_p)]
+        lib.cubispec_harness_job.restype = ctypes.c_int
+        lib.cubispec_harness_free.argtypes = [ctypes.c_void_p]
+        lib.cubispec_harness_free.restype = None
 
-    @property
-    def work_dir(self):
-        """The folder of its jobs' stimulus and outputs."""
-        if self.tmp is None:
-            raise HarnessError("the harness server is closed")
-        return self.tmp.name
-
-    def send(self, args):
-        """Start the job of harness options ``args``."""
-        if self.busy:
-            raise RuntimeError("the harness server is running a job: take its result first")
-        if self.proc.poll() is not None:
-            raise HarnessError(f"the harness server has exited ({self.proc.returncode})")
-        if any("\t" in a or "\n" in a for a in args):
-            raise ValueError(f"a served job's options cannot hold tabs or newlines: {args!r}")
-        self.proc.stdin.write("\t".join(args) + "\n")
-        self.proc.stdin.flush()
-        self.busy = True
-
-    def lines(self):
-        """The job's lines up to and with its summary (the ``{`` line)."""
+    def job(self, args, expected, first, outputs):
+        """``(status, text)`` of the job of options ``args`` on the range of
+        ``expected`` (contiguous uint64) from input code ``first``, its
+        outputs into ``outputs`` (the same, or ``None``)."""
+        if any("\t" in a for a in args):
+            raise ValueError(f"a loaded job's options cannot hold tabs: {args!r}")
+        text = ctypes.c_void_p()
+        status = self.lib.cubispec_harness_job("\t".join(args).encode(), expected.ctypes.data, expected.size,
+                                               first, None if outputs is None else outputs.ctypes.data,
+                                               ctypes.byref(text))
         try:
-            for line in self.proc.stdout:
-                yield line
-                if line.startswith("{"):
-                    return
-            self.proc.wait()
-            raise HarnessError(f"the harness server exited ({self.proc.returncode}) in a job: "
-                               f"{self.proc.stderr.read().strip()}")
+            return status, ctypes.string_at(text).decode(errors="replace") if text.value else ""
         finally:
-            self.busy = False
-
-    def close(self):
-        """End the process (at the end of its stdin) and remove its files; again, nothing."""
-        if self.tmp is None:
-            return
-        if self.proc.poll() is None:
-            self.proc.stdin.close()
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        for f in (self.proc.stdout, self.proc.stderr):
-            f.close()
-        self.tmp.cleanup()
-        self.tmp = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+            self.lib.cubispec_harness_free(text)
 
 
 class HarnessRun:
@@ -475,10 +454,14 @@ class HarnessRun:
     def __init__(self, binary, material, x, expected, *, seed, backpressure, ready_prob, valid_prob, latency,
                  reset_at, reset_cycles, repeat, vcd, counter, stall_limit, max_report, work_dir, timeout,
                  check, outputs, shuffle, first):
-        self.server = binary if isinstance(binary, HarnessServer) else None
-        if self.server is not None and timeout is not None:
-            raise ValueError("a served job has no timeout: run it in its own process (the binary's path)")
-        binary = self.server.binary if self.server else Path(binary)
+        self.library = binary if isinstance(binary, HarnessLibrary) else None
+        if self.library is not None:
+            for name, value in (("timeout", timeout), ("vcd", vcd), ("counter", counter), ("work_dir", work_dir)):
+                if value is not None:
+                    raise ValueError(f"a loaded job has no {name}: run it in its own process (the binary's path)")
+            if first is None:
+                raise ValueError("a loaded job is an exhaustive range: first must be given")
+        binary = self.library.binary if self.library else Path(binary)
         if not binary.is_file():
             raise HarnessError(f"no harness executable at {binary}")
         if ready_prob is None:
@@ -487,16 +470,26 @@ class HarnessRun:
         self.ready_prob, self.latency, self.counter = ready_prob, latency, counter
         self.timeout, self.check, self.outputs = timeout, check, outputs
         self.tmp = None
-        if self.server is not None:
-            work_dir = self.server.work_dir
-        elif work_dir is None:
+        if self.library is None and work_dir is None:
             self.tmp = tempfile.TemporaryDirectory(prefix="cubispec-harness-", dir=_scratch_dir())
             work_dir = self.tmp.name
         try:
-            stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected, first=first,
-                                  in_place=self.server is not None)
+            if self.library is None:
+                stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected, first=first)
+                args = ["--stim", str(stim)]
+            else:
+                if material is not None or x is not None:
+                    raise ValueError("with first, the inputs are implied: material and x must be None")
+                if not isinstance(first, (int, np.integer)) or first < 0:
+                    raise ValueError(f"first must be an input code >= 0, not {first!r}")
+                # The job reads the caller's memory: these stay referenced until it ends.
+                self.expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
+                if self.expected.size == 0:
+                    raise ValueError("the stimulus needs at least one vector")
+                self.got = np.empty_like(self.expected) if outputs else None
+                args = []
             self.count = count = int(np.asarray(expected).size)
-            args = ["--stim", str(stim), "--seed", str(int(seed)),
+            args += ["--seed", str(int(seed)),
                     "--ready-prob", repr(float(ready_prob)), "--valid-prob", repr(float(valid_prob)),
                     "--reset-cycles", str(int(reset_cycles)), "--repeat", str(int(repeat)),
                     "--stall-limit", str(int(stall_limit)), "--max-report", str(int(max_report))]
@@ -508,14 +501,16 @@ class HarnessRun:
                 args += ["--reset-at", ",".join(str(c) for c in sorted({int(c) for c in reset_at}))]
             if vcd is not None:
                 args += ["--vcd", str(Path(vcd).resolve())]
-            self.out_path = Path(work_dir) / "outputs.bin"
-            if outputs:
+            if outputs and self.library is None:
+                self.out_path = Path(work_dir) / "outputs.bin"
                 args += ["--outputs", str(self.out_path)]
             if counter is not None:
                 step = max(1, count * repeat // 100)
                 args += ["--progress", str(step)]
-            if self.server is not None:
-                self.server.send(args)
+            if self.library is not None:
+                self.loaded = {}
+                self.thread = threading.Thread(target=self._job, args=(args, int(first)), daemon=True)
+                self.thread.start()
             else:
                 self.proc = subprocess.Popen([str(binary), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                              env=_harness_env(),
@@ -532,7 +527,7 @@ class HarnessRun:
     def result(self):
         """Wait for the run; its :class:`SimResult` (see :func:`run_harness`)."""
         try:
-            out, stderr, returncode = self._served() if self.server is not None else self._waited()
+            out, stderr, returncode = self._loaded() if self.library is not None else self._waited()
             summary = None
             for line in reversed(out.strip().splitlines()):
                 if line.startswith("{"):
@@ -540,11 +535,14 @@ class HarnessRun:
                     break
             if summary is None:
                 raise HarnessError(f"the harness exited {returncode} without a summary:\n{stderr.strip()}")
-            got = np.fromfile(self.out_path, dtype="<u8", count=self.count) if self.outputs else None
+            if not self.outputs:
+                got = None
+            elif self.library is not None:
+                got = self.got
+            else:
+                got = np.fromfile(self.out_path, dtype="<u8", count=self.count)
         finally:
             self._cleanup()
-        if returncode is None:                     # served: the job's verdict is its status
-            returncode = 0 if summary["ok"] else 1
         if returncode not in (0, 1):
             raise HarnessError(f"the Verilator harness failed to run (exit {returncode}): {stderr.strip()}")
         first = summary.pop("first_mismatch")
@@ -589,9 +587,21 @@ class HarnessRun:
             raise HarnessError(f"the harness ran longer than {timeout} s") from None
         return out, "".join(err_lines), proc.returncode
 
-    def _served(self):
-        """``(summary line, report lines, None)`` of a served job: one
-        stream, the reports before the summary."""
-        lines = []
-        self._progress(self.server.lines(), lines)
-        return lines[-1], "".join(lines[:-1]), None
+    def _job(self, args, first):
+        # On the job's thread: the exception, if any, is the caller's to see in result().
+        try:
+            self.loaded["done"] = self.library.job(args, self.expected, first, self.got)
+        except BaseException as e:
+            self.loaded["error"] = e
+
+    def _loaded(self):
+        """``(summary line, report lines, status)`` of a loaded job: one
+        text, the reports before the summary."""
+        self.thread.join()
+        if "error" in self.loaded:
+            raise self.loaded["error"]
+        status, text = self.loaded["done"]
+        lines = text.splitlines(keepends=True)
+        if status not in (0, 1) or not lines:
+            raise HarnessError(f"the loaded Verilator harness failed to run (status {status}): {text.strip()}")
+        return lines[-1], "".join(lines[:-1]), status

@@ -25,7 +25,7 @@ from cubispec.model.rom import Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim import verilator
-from cubispec.sim.verilator import (HarnessError, HarnessServer, build_harness, run_harness, start_harness,
+from cubispec.sim.verilator import (HarnessError, HarnessLibrary, build_harness, run_harness, start_harness,
                                     write_stimulus)
 from cubispec.model.unit import UnitSpec
 from util import SEGMENTED_SCENE
@@ -180,8 +180,7 @@ def _range_vectors(cfg, rom, lo, hi):
 def test_a_range_stimulus_is_the_vectors_it_implies(three, three_binary, tmp_path):
     """CUBISIM2 (``first``): the harness streams the same vectors as the
     stimulus that names them, cycle for cycle, and a mismatch names the
-    material and code of its place; a shorter stimulus written in place
-    over a longer file is only its own vectors."""
+    material and code of its place."""
     cfg, rom = three
     material, x, good = _range_vectors(cfg, rom, 300, 2300)
     opts = dict(seed=5, valid_prob=0.8, outputs=True, shuffle=3, reset_at=[700])
@@ -199,11 +198,6 @@ def test_a_range_stimulus_is_the_vectors_it_implies(three, three_binary, tmp_pat
     write_stimulus(tmp_path / "over.bin", None, None, good[:33], first=top)
     proc = subprocess.run([str(three_binary), "--stim", str(tmp_path / "over.bin")], capture_output=True, text=True)
     assert proc.returncode == 2 and f"the range from x code {top} (33 vectors) does not fit" in proc.stderr
-    write_stimulus(tmp_path / "s.bin", None, None, good, first=300)
-    write_stimulus(tmp_path / "s.bin", None, None, good[:30], first=300, in_place=True)
-    assert (tmp_path / "s.bin").stat().st_size == 24 + 8 * good.size
-    proc = subprocess.run([str(three_binary), "--stim", str(tmp_path / "s.bin")], capture_output=True, text=True)
-    assert proc.returncode == 0 and json.loads(proc.stdout)["vectors"] == 30
     with pytest.raises(ValueError, match="material and x must be None"):
         write_stimulus(tmp_path / "t.bin", material, x, good, first=300)
 
@@ -215,36 +209,88 @@ def test_a_harness_asks_for_huge_pages_and_keeps_the_callers_other_tunables(monk
     assert verilator._harness_env()["GLIBC_TUNABLES"] == "glibc.malloc.hugetlb=1"
 
 
-def test_served_jobs_are_the_runs_of_their_own_processes(three, three_binary):
-    """One served process, job after job: each job's verdict, cycles,
-    outputs and reports are those of the same run in a process of its own,
-    a failing job does not spoil the next, and a job waits for the last."""
+def test_loaded_jobs_are_the_runs_of_their_own_processes(three, three_binary):
+    """The library in this process, job after job: each job's verdict,
+    cycles, outputs and reports are those of the same run in a process of
+    its own, a failing job does not spoil the next, and two jobs on two
+    threads at once are each their own."""
     cfg, rom = three
+    library = HarnessLibrary(three_binary)
     jobs = [(0, 1000, 1), (1000, 3000, 2), (3000, 3500, 3)]
-    with HarnessServer(three_binary) as server:
-        for lo, hi, seed in jobs:
-            _, _, good = _range_vectors(cfg, rom, lo, hi)
-            bad = good.copy()
-            bad[7] ^= 1
-            for want in (good, bad):
-                opts = dict(first=lo, seed=seed, valid_prob=0.8, outputs=True, shuffle=seed, latency=5)
-                alone = run_harness(three_binary, None, None, want, **opts)
-                served = run_harness(server, None, None, want, **opts)
-                assert (served.passed, served.mismatches, served.cycles) == \
-                       (alone.passed, alone.mismatches, alone.cycles)
-                assert served.first_mismatch == alone.first_mismatch
-                assert np.array_equal(served.outputs, alone.outputs)
-                assert served.stderr == alone.stderr and (served.stderr == "") == served.passed
-        run = start_harness(server, None, None, good, first=lo)
-        with pytest.raises(RuntimeError, match="running a job"):
-            start_harness(server, None, None, good, first=lo)
-        assert run.result().passed
-        with pytest.raises(ValueError, match="no timeout"):
-            start_harness(server, None, None, good, first=lo, timeout=5)
-    server.close()                                  # again: nothing
-    assert server.proc.poll() == 0
-    with pytest.raises(HarnessError, match="closed"):
-        run_harness(server, None, None, good, first=lo)
+    for lo, hi, seed in jobs:
+        _, _, good = _range_vectors(cfg, rom, lo, hi)
+        bad = good.copy()
+        bad[7] ^= 1
+        for want in (good, bad):
+            opts = dict(first=lo, seed=seed, valid_prob=0.8, outputs=True, shuffle=seed, latency=5, reset_at=[99])
+            alone = run_harness(three_binary, None, None, want, **opts)
+            loaded = run_harness(library, None, None, want, **opts)
+            assert (loaded.passed, loaded.mismatches, loaded.cycles, loaded.resets) == \
+                   (alone.passed, alone.mismatches, alone.cycles, alone.resets)
+            assert loaded.first_mismatch == alone.first_mismatch
+            assert np.array_equal(loaded.outputs, alone.outputs)
+            assert loaded.stderr == alone.stderr and (loaded.stderr == "") == loaded.passed
+    _, _, good = _range_vectors(cfg, rom, 0, 3000)
+    bad = good.copy()
+    bad[-1] ^= 2
+    runs = [start_harness(library, None, None, want, first=0, seed=4, outputs=True) for want in (good, bad)]
+    first, second = (r.result() for r in runs)
+    assert first.passed and np.array_equal(first.outputs, good)
+    assert second.mismatches == 1 and second.first_mismatch.position == good.size - 1
+
+
+def test_a_loaded_job_refuses_what_only_a_process_has(three, three_binary, tmp_path):
+    """A loaded job is an exhaustive range with no waveform, timeout or
+    progress; a range past the input width fails the job, not this process."""
+    cfg, rom = three
+    library = HarnessLibrary(three_binary)
+    material, x, good = _range_vectors(cfg, rom, 0, 10)
+    for extra in (dict(timeout=5), dict(vcd=tmp_path / "w.vcd"), dict(counter=print)):
+        with pytest.raises(ValueError, match="a loaded job has no"):
+            start_harness(library, None, None, good, first=0, **extra)
+    with pytest.raises(ValueError, match="exhaustive range"):
+        start_harness(library, material, x, good)
+    with pytest.raises(HarnessError, match=f"does not fit {cfg.x.width} bits"):
+        run_harness(library, None, None, good, first=cfg.x.max_code)
+    with pytest.raises(HarnessError, match="no harness library"):
+        HarnessLibrary(tmp_path / "harness")
+    assert run_harness(library, None, None, good, first=0).passed
+
+
+# A unit that stops: latency 1, and $fatal at the input code 5.
+STOPPING = """module specular(input clk, input rst, input i_valid, output i_ready, input [9:0] i_x,
+                input [1:0] i_material, output reg o_valid, input o_ready, output reg [11:0] o_y);
+  assign i_ready = o_ready | ~o_valid;
+  always @(posedge clk) begin
+    if (rst) o_valid <= 0;
+    else if (i_ready) begin
+      o_valid <= i_valid;
+      o_y <= {2'b0, i_x};
+      if (i_valid && i_x == 10'd5) $fatal(1, "code five");
+    end
+  end
+endmodule
+"""
+
+
+def test_a_model_that_stops_fails_its_job_not_the_process(cache, tmp_path, capfd):
+    """$fatal in the model: the executable exits 2 with the model's words;
+    loaded, the job fails with them and this process runs the next job."""
+    src = tmp_path / "specular.v"
+    src.write_text(STOPPING)
+    binary = build_harness(src, 3, 10, 12, cache_dir=cache)
+    codes = np.arange(4, dtype=np.uint64)
+    below = np.repeat(codes, 3)                     # codes 0 .. 3 of 3 materials: passes
+    library = HarnessLibrary(binary)
+    assert run_harness(library, None, None, below, first=0).passed
+    past = np.repeat(np.arange(8, dtype=np.uint64), 3)
+    with pytest.raises(HarnessError, match=r"the model stopped: specular.v:9: Verilog \$stop"):
+        run_harness(library, None, None, past, first=0)
+    assert "code five" in capfd.readouterr().out
+    assert run_harness(library, None, None, below, first=0).passed
+    stim = write_stimulus(tmp_path / "s.bin", None, None, past, first=0)
+    proc = subprocess.run([str(binary), "--stim", str(stim)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "the model stopped" in proc.stderr and "code five" in proc.stdout + proc.stderr
 
 
 # -- the checker can fail -----------------------------------------------------
