@@ -143,11 +143,12 @@ def main(argv=None):
     print(f"  floor 0.8: {'MET' if scene_row['ratio_cpu'] >= 0.8 else 'MISSED'} per core"
           f" ({'MET' if scene_row['ratio'] >= 0.8 else 'MISSED'} wall)")
     if matrix:
-        print(f"\nthe synthesis matrix, each scene's unit on one worker, per CPU-s (each the best of "
+        print(f"\nthe synthesis matrix, each scene's unit on one worker: its harness loop's rate, the one pass "
+              f"and the proof per CPU-s, the ratio per core (each the best of "
               f"{matrix[0]['rounds']} rounds in turns):\n"
-              f"{'scene':<28} {'vectors':>11} {'harness only':>13} {'one pass':>10} {'end to end':>12} {'ratio':>6}")
+              f"{'scene':<28} {'vectors':>11} {'harness loop':>13} {'one pass':>10} {'end to end':>12} {'ratio':>6}")
         for row in matrix:
-            print(f"{Path(row['scene']).relative_to(ROOT)!s:<28} {row['vectors']:>11,} {row['harness_cpu']:>13,.0f} "
+            print(f"{Path(row['scene']).relative_to(ROOT)!s:<28} {row['vectors']:>11,} {row['harness']:>13,.0f} "
                   f"{row['one_pass_cpu']:>10,.0f} {row['proof_cpu']:>12,.0f} {row['ratio_cpu']:>6.2f}")
         worst = min(matrix, key=lambda r: r["ratio_cpu"])
         print(f"worst ratio per core {worst['ratio_cpu']:.2f} ({Path(worst['scene']).name}); floor 0.8: "

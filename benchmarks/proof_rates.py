@@ -15,10 +15,13 @@ Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
   the outputs and the zone errors of every range (the build and the Verilog
   excluded, as the proof's own rate excludes them).
 
-Each is given per second of wall time and per second of CPU time (this
-process, its threads and its children: the harness processes), the second
-what a core gives when the machine is shared; the ratios are end to end
-over harness only.
+The harness loop is one thread: its rate is that of one core. The proof is
+given per second of wall time and per second of CPU time (this process, its
+threads and its children), the second what a core gives when the machine is
+shared. The ratios are the proof's rate, per wall second and per CPU-second,
+over the harness loop's: "per core" is the second. (The harness alone per
+CPU-second of its whole run is printed too; at 2^24 vectors it holds
+writing and reading a 335 MB stimulus, so it is no measure of the loop.)
 
 The two are measured in turns, ``rounds`` of each, and each side's best
 round is kept: on these virtual machines the same loop runs up to 1.6 times
@@ -105,7 +108,7 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
     return {"scene": str(scene_path), "vectors": r.vectors, "ranges": r.runs, "latency": r.latency,
             "rounds": rounds, "harness": h_wall, "harness_cpu": h_cpu, "one_pass_cpu": max(passes),
             "proof": p_wall, "proof_cpu": p_cpu,
-            "ratio": p_wall / h_wall, "ratio_cpu": p_cpu / h_cpu if h_cpu else None,
+            "ratio": p_wall / h_wall, "ratio_cpu": p_cpu / h_wall,
             "cycles_per_vector": h.cycles / h.vectors}
 
 
@@ -116,4 +119,4 @@ def describe(row, label):
             f"  harness only     {row['harness']:>13,.0f} vectors/s wall   {row['harness_cpu']:>13,.0f} per CPU-s",
             f"  one pass, its process start and exit counted             {row['one_pass_cpu']:>13,.0f} per CPU-s",
             f"  end to end       {row['proof']:>13,.0f} vectors/s wall   {row['proof_cpu']:>13,.0f} per CPU-s",
-            f"  end to end / harness only: {row['ratio']:.2f} (wall), {row['ratio_cpu']:.2f} (per core)"]
+            f"  end to end / harness loop: {row['ratio']:.2f} (wall), {row['ratio_cpu']:.2f} (per core: per CPU-s)"]

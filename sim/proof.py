@@ -221,14 +221,15 @@ def _golden(job, lo, hi):
     codes = np.arange(lo, hi, dtype=np.int64)
     # Each material's golden codes come from its own run of codes (one ROM
     # word for all: no gathers); the codes above 1.0 are the golden model's
-    # code at 1.0 (its first step saturates them to it), evaluated once.
+    # code at 1.0 (its first step saturates them to it): the last of the
+    # run's when the run reaches 1.0, else evaluated once.
     rom = spec.rom if job.golden_rom is None else job.golden_rom
     one = cfg.x_sat.one
     below = codes[codes <= one]
     expected = np.empty(codes.size * nm, dtype=np.int64)
     for m in range(nm):
         col = output_codes(cfg, rom, m, below)
-        top = output_codes(cfg, rom, m, np.array([one], dtype=np.int64)) if below.size < codes.size else col
+        top = col if below.size else output_codes(cfg, rom, m, np.array([one], dtype=np.int64))
         if col.dtype == object or top.dtype == object:
             raise ConfigError("the Verilator harness compares output codes of at most 64 bits")
         expected[m::nm][:below.size] = col

@@ -297,8 +297,8 @@ def _harness_env():
     ignored by other C libraries and by kernels without them). A process's
     buffers are faulted in afresh, and on some virtual machines a 4 kB page
     costs 2-10 us that way: 8 MB took 3.5-5.5 ms in 4 kB pages and 0.2-0.3 ms
-    in 2 MB ones here, and a served harness of the default scene's 327,680
-    vectors started and closed in 2.4 ms instead of 4.7."""
+    in 2 MB ones here, and a harness process serving the default scene's
+    327,680 vectors started and closed in 2.4 ms instead of 4.7."""
     env = dict(os.environ)
     tunables = [t for t in env.get("GLIBC_TUNABLES", "").split(":") if t and not t.startswith("glibc.malloc.hugetlb=")]
     env["GLIBC_TUNABLES"] = ":".join([*tunables, "glibc.malloc.hugetlb=1"])
