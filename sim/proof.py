@@ -293,8 +293,15 @@ def _in_order(job, ranges, before):
 
 
 def _order_seed(seed, index):
-    """The seed of range ``index``'s streamed order (apart from its handshake's, ``seed + index``)."""
-    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0])
+    """The seed of range ``index``'s streamed order (apart from its handshake's,
+    ``seed + index``): splitmix64's mix of the two, in Python integers (numpy's
+    SeedSequence took 21 ms the first time in a process, its import, twice
+    the loop's time at 2^16 vectors)."""
+    mask = (1 << 64) - 1
+    z = ((seed & mask) * 0x9E3779B97F4A7C15 + index + 1) & mask
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+    return z ^ (z >> 31)
 
 
 def _accumulate(cfg, zones, codes, *outputs):

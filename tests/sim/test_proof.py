@@ -14,7 +14,7 @@ from cubispec.model.metrics import SUM_BLOCK
 from cubispec.model.rom import Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes
-from cubispec.sim.proof import RANGES_PER_WORKER, code_ranges, prove
+from cubispec.sim.proof import RANGES_PER_WORKER, _order_seed, code_ranges, prove
 
 SCENE = ('[datapath]\ninput_bits = {bits}\noutput_bits = 12\n[hardware]\nmultiplier_stages = 2\n'
          '[[material]]\nname = "a"\nn = 45\n[[material]]\nname = "b"\nn = 5\n[[material]]\nname = "c"\nn = 900\n')
@@ -53,6 +53,15 @@ def test_a_proof_in_process_cuts_its_codes_only_at_the_range_size():
     ranges = code_ranges(2 ** 20 - 1, 3, 1, 1 << 20, per_worker=1)
     assert len(ranges) == 4 and all((hi - lo) * 3 <= 1 << 20 for lo, hi in ranges)
     assert len(code_ranges(2 ** 16 - 1, 5, 1, 1 << 20)) == RANGES_PER_WORKER
+
+
+def test_every_range_of_every_seed_draws_its_own_order():
+    """The orders' seeds: one 64-bit value per (seed, range), none repeated
+    over a grid of seeds (negative and past 63 bits too) and ranges."""
+    seeds = [*range(-3, 40), 2 ** 63 + 1]
+    drawn = [_order_seed(seed, index) for seed in seeds for index in range(300)]
+    assert len(set(drawn)) == len(drawn) and all(0 <= v < 2 ** 64 for v in drawn)
+    assert _order_seed(7, 3) == _order_seed(7, 3)
 
 
 def test_errors_do_not_depend_on_ranges_or_workers(three, cache):
