@@ -60,6 +60,7 @@
 // (o_valid & o_ready). The simulation loop alone is timed ("seconds").
 
 #include <malloc.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -173,6 +174,47 @@ inline uint64_t user_tag(uint64_t i) {
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
     return (z ^ (z >> 31)) & U_MASK;
 }
+
+// A job's array of n Ts, uninitialised, in transparent huge pages where the
+// system gives them on request (madvise; "madvise" is a common default). On
+// some virtual machines a 4 kB page faulted in afresh costs 2-10 us, more
+// than the vectors it holds take to simulate; a 2 MB page costs about as
+// much as sixteen. A loaded job's process was started by someone else, so
+// the harness asks for its own big buffers rather than through glibc's
+// tunables; freed, they stay in the process for the next job.
+template <class T>
+class Buffer {
+  public:
+    Buffer() = default;
+    explicit Buffer(uint64_t n) : n_(n) {
+        constexpr size_t HUGE_PAGE = size_t(2) << 20;
+        const size_t bytes = std::max<size_t>(sizeof(T), n * sizeof(T));
+        if (bytes >= HUGE_PAGE) {
+            const size_t whole = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
+            p_ = static_cast<T*>(std::aligned_alloc(HUGE_PAGE, whole));
+            if (p_) madvise(p_, whole, MADV_HUGEPAGE);  // advice: refused, the pages are plain ones
+        } else p_ = static_cast<T*>(std::malloc(bytes));
+        if (!p_) throw std::bad_alloc();
+    }
+    Buffer(Buffer&& o) noexcept : p_(o.p_), n_(o.n_) { o.p_ = nullptr, o.n_ = 0; }
+    Buffer& operator=(Buffer&& o) noexcept {
+        std::swap(p_, o.p_);
+        std::swap(n_, o.n_);
+        return *this;
+    }
+    Buffer(const Buffer&) = delete;
+    Buffer& operator=(const Buffer&) = delete;
+    ~Buffer() { std::free(p_); }
+    T& operator[](uint64_t i) { return p_[i]; }
+    const T& operator[](uint64_t i) const { return p_[i]; }
+    T* data() { return p_; }
+    uint64_t size() const { return n_; }
+    bool empty() const { return n_ == 0; }
+
+  private:
+    T* p_ = nullptr;
+    uint64_t n_ = 0;
+};
 
 // In-flight vectors are tracked in a ring of accept cycles; more than this
 // many accepted but undelivered vectors is a protocol error.
@@ -313,10 +355,10 @@ struct Stimulus {
     bool range = false;
     uint64_t first = 0;                  // a range's first input code
     const uint64_t* expected = nullptr;  // in the streamed order: held, or the caller's
-    std::vector<uint64_t> held;          // the expected codes, when not the caller's
-    std::vector<uint64_t> x;             // x and material: a given file's only
-    std::vector<uint32_t> material;
-    std::vector<uint32_t> order;         // the position of each streamed vector (empty: the range's order)
+    Buffer<uint64_t> held;               // the expected codes, when not the caller's
+    Buffer<uint64_t> x;                  // x and material: a given file's only
+    Buffer<uint32_t> material;
+    Buffer<uint32_t> order;              // the position of each streamed vector (empty: the range's order)
 
     uint64_t position(uint64_t i) const { return order.empty() ? i : order[i]; }
     uint64_t x_at(uint64_t i) const { return range ? first + position(i) / HARNESS_N_MATERIALS : x[i]; }
@@ -337,7 +379,7 @@ struct Stimulus {
     // array at each draw (a range's arrays outgrow the caches).
     void shuffle(uint64_t seed) {
         if (count > UINT32_MAX) fail("--shuffle takes at most 2^32 - 1 vectors, not " + std::to_string(count));
-        order.resize(count);
+        order = Buffer<uint32_t>(count);
         for (uint64_t i = 0; i < count; ++i) order[i] = uint32_t(i);
         Rng draw(seed ^ 0x5bd1e9955bd1e995ull);
         for (uint64_t i = count - 1; i > 0; --i) {
@@ -345,19 +387,19 @@ struct Stimulus {
             const uint64_t j = (uint64_t)(((unsigned __int128)draw.next() * (i + 1)) >> 64);
             std::swap(order[i], order[j]);
         }
-        std::vector<uint64_t> ex(count);
+        Buffer<uint64_t> ex(count);
         for (uint64_t i = 0; i < count; ++i) ex[i] = expected[order[i]];
-        held.swap(ex);
+        held = std::move(ex);
         expected = held.data();
         if (!range) {
-            std::vector<uint64_t> xs(count);
-            std::vector<uint32_t> ms(count);
+            Buffer<uint64_t> xs(count);
+            Buffer<uint32_t> ms(count);
             for (uint64_t i = 0; i < count; ++i) {
                 xs[i] = x[order[i]];
                 ms[i] = material[order[i]];
             }
-            x.swap(xs);
-            material.swap(ms);
+            x = std::move(xs);
+            material = std::move(ms);
         }
     }
 };
@@ -375,11 +417,11 @@ Stimulus load(const std::string& path) {
     if (ok) {
         s.count = head[0];
         s.range = range;
-        s.held.resize(s.count);
+        s.held = Buffer<uint64_t>(s.count);
         s.expected = s.held.data();
         if (given) {
-            s.x.resize(s.count);
-            s.material.resize(s.count);
+            s.x = Buffer<uint64_t>(s.count);
+            s.material = Buffer<uint32_t>(s.count);
             ok = std::fread(s.x.data(), sizeof(uint64_t), s.count, f) == s.count
                  && std::fread(s.held.data(), sizeof(uint64_t), s.count, f) == s.count
                  && std::fread(s.material.data(), sizeof(uint32_t), s.count, f) == s.count;
@@ -454,7 +496,7 @@ int run(const Options& opt, Stimulus& st, FILE* report, FILE* summary, uint64_t*
     // written in order here, put in the stimulus's after the loop (a store
     // to a random place per vector slowed the loop by half).
     const bool record = outputs != nullptr;
-    std::vector<uint64_t> got(record ? st.count : 0, 0);
+    Buffer<uint64_t> got(record ? st.count : 0);
 
     // Counters. *_idx count vectors over all repeats; *_pos index the file.
     uint64_t in_idx = 0, out_idx = 0, in_pos = 0, out_pos = 0;
@@ -642,8 +684,10 @@ int run(const Options& opt, Stimulus& st, FILE* report, FILE* summary, uint64_t*
     if (tfp) tfp->close();
 #endif
 
+    if (record && out_idx < st.count)  // a run that ended early: what never came out reads 0
+        std::fill(got.data() + out_idx, got.data() + st.count, uint64_t(0));
     if (record) {
-        if (st.order.empty()) std::copy(got.begin(), got.end(), outputs);
+        if (st.order.empty()) std::copy(got.data(), got.data() + got.size(), outputs);
         else
             for (uint64_t i = 0; i < got.size(); ++i) outputs[st.order[i]] = got[i];
     }
