@@ -291,20 +291,6 @@ def write_stimulus(path, material, x, expected, *, first=None):
     return path
 
 
-def _harness_env():
-    """The environment a harness process runs in: this one's, with glibc's
-    allocator asked for transparent huge pages (``glibc.malloc.hugetlb=1``,
-    ignored by other C libraries and by kernels without them). A process's
-    buffers are faulted in afresh, and on some virtual machines a 4 kB page
-    costs 2-10 us that way: 8 MB took 3.5-5.5 ms in 4 kB pages and 0.2-0.3 ms
-    in 2 MB ones here, and a harness process serving the default scene's
-    327,680 vectors started and closed in 2.4 ms instead of 4.7."""
-    env = dict(os.environ)
-    tunables = [t for t in env.get("GLIBC_TUNABLES", "").split(":") if t and not t.startswith("glibc.malloc.hugetlb=")]
-    env["GLIBC_TUNABLES"] = ":".join([*tunables, "glibc.malloc.hugetlb=1"])
-    return env
-
-
 def _scratch_dir():
     """Where a run's stimulus and outputs go: memory (``/dev/shm``) when the
     host has it, so that neither is written to a disk."""
@@ -513,7 +499,6 @@ class HarnessRun:
                 self.thread.start()
             else:
                 self.proc = subprocess.Popen([str(binary), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                             env=_harness_env(),
                                              text=True)
         except BaseException:
             self._cleanup()

@@ -24,7 +24,6 @@ from cubispec.model.quantize import build_rom, coefficient_formats
 from cubispec.model.rom import Rom
 from cubispec.model.scene import parse_scene, plan
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
-from cubispec.sim import verilator
 from cubispec.sim.verilator import (HarnessError, HarnessLibrary, build_harness, run_harness, start_harness,
                                     write_stimulus)
 from cubispec.model.unit import UnitSpec
@@ -200,13 +199,6 @@ def test_a_range_stimulus_is_the_vectors_it_implies(three, three_binary, tmp_pat
     assert proc.returncode == 2 and f"the range from x code {top} (33 vectors) does not fit" in proc.stderr
     with pytest.raises(ValueError, match="material and x must be None"):
         write_stimulus(tmp_path / "t.bin", material, x, good, first=300)
-
-
-def test_a_harness_asks_for_huge_pages_and_keeps_the_callers_other_tunables(monkeypatch):
-    monkeypatch.setenv("GLIBC_TUNABLES", "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=0")
-    assert verilator._harness_env()["GLIBC_TUNABLES"] == "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1"
-    monkeypatch.delenv("GLIBC_TUNABLES")
-    assert verilator._harness_env()["GLIBC_TUNABLES"] == "glibc.malloc.hugetlb=1"
 
 
 def test_loaded_jobs_are_the_runs_of_their_own_processes(three, three_binary):
