@@ -38,7 +38,7 @@ from pathlib import Path
 
 import psutil
 
-from proof_rates import cpu_seconds, describe, proof_rates
+from proof_rates import cpu_seconds, describe, floor_line, proof_rates
 
 SCENE = """[datapath]
 input_bits = {bits}
@@ -179,12 +179,12 @@ def main(argv=None):
         # worker, per second of wall time and of CPU time (a core's share).
         out["harness_vs_proof"] = []
         for bits in (int(b) for b in args.rates_bits.split(",") if b):
-            rates = proof_rates(scene(bits), rounds=3)
+            rates = proof_rates(scene(bits), rounds=5)
             out["harness_vs_proof"].append(rates)
             say("")
             for line in describe(rates, f"{bits}-bit unit, harness only against the exhaustive proof"):
                 say(line)
-            say(f"  floor 0.8 per core: {'MET' if rates['ratio_cpu'] >= 0.8 else 'MISSED'}")
+            say(floor_line(rates))
 
         vectors = 2 * 2 ** 32
         if args.projection_bits:

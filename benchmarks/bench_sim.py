@@ -39,7 +39,7 @@ from cubispec.model.unit import UnitSpec
 from cubispec.sim.cocotb_bench import run_cocotb
 from cubispec.sim.engines import exhaustive_stimulus, expected_codes, simulate
 from cubispec.sim.verilator import build_harness, run_harness
-from proof_rates import describe, proof_rates
+from proof_rates import FLOOR, describe, floor_line, proof_rates
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENE = ROOT / "scenes" / "default.toml"
@@ -140,19 +140,20 @@ def main(argv=None):
           f"({scene_row['harness_cpu']:,.0f} per CPU-s), the depth-1 unit's {stalled:,.0f} vectors/s")
     for line in describe(scene_row, f"{Path(args.scene).name}'s unit, exhaustive proof on one worker"):
         print(line)
-    print(f"  floor 0.8: {'MET' if scene_row['ratio_cpu'] >= 0.8 else 'MISSED'} per core"
-          f" ({'MET' if scene_row['ratio'] >= 0.8 else 'MISSED'} wall)")
+    print(floor_line(scene_row))
     if matrix:
-        print(f"\nthe synthesis matrix, each scene's unit on one worker: its harness loop's rate, the one pass "
-              f"and the proof per CPU-s, the ratio per core (each the best of "
+        print(f"\nthe synthesis matrix, each scene's unit on one worker, per CPU-s: its harness loop, the one "
+              f"pass and the proof, their ratio and the loop's share of the proof (each the best of "
               f"{matrix[0]['rounds']} rounds in turns):\n"
-              f"{'scene':<28} {'vectors':>11} {'harness loop':>13} {'one pass':>10} {'end to end':>12} {'ratio':>6}")
+              f"{'scene':<28} {'vectors':>11} {'harness loop':>13} {'one pass':>10} {'end to end':>12} {'ratio':>6} "
+              f"{'loop share':>10}")
         for row in matrix:
-            print(f"{Path(row['scene']).relative_to(ROOT)!s:<28} {row['vectors']:>11,} {row['harness']:>13,.0f} "
-                  f"{row['one_pass_cpu']:>10,.0f} {row['proof_cpu']:>12,.0f} {row['ratio_cpu']:>6.2f}")
-        worst = min(matrix, key=lambda r: r["ratio_cpu"])
-        print(f"worst ratio per core {worst['ratio_cpu']:.2f} ({Path(worst['scene']).name}); floor 0.8: "
-              f"{'MET' if worst['ratio_cpu'] >= 0.8 else 'MISSED'}")
+            print(f"{Path(row['scene']).relative_to(ROOT)!s:<28} {row['vectors']:>11,} {row['harness_cpu']:>13,.0f} "
+                  f"{row['one_pass_cpu']:>10,.0f} {row['proof_cpu']:>12,.0f} {row['ratio_cpu']:>6.2f} "
+                  f"{row['loop_share_cpu']:>10.2f}")
+        worst = min(matrix, key=lambda r: r["loop_share_cpu"])
+        print(f"worst loop share per core {worst['loop_share_cpu']:.2f} ({Path(worst['scene']).name}); "
+              f"floor {FLOOR}: {'MET' if worst['loop_share_cpu'] >= FLOOR else 'MISSED'}")
     return 0
 
 

@@ -57,7 +57,9 @@
 // the handshakes are sampled, then clk rises and one evaluation clocks the
 // design. A vector's latency is the number of cycles from the cycle in which
 // it was accepted (i_valid & i_ready) to the cycle in which it was delivered
-// (o_valid & o_ready). The simulation loop alone is timed ("seconds").
+// (o_valid & o_ready). The simulation loop alone is timed: "seconds" of
+// wall time, "cpu_seconds" of its thread's CPU time (what it cost a core,
+// whatever else the machine ran meanwhile).
 
 #include <malloc.h>
 #include <sys/mman.h>
@@ -70,6 +72,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -374,9 +377,10 @@ struct Stimulus {
     }
 
     // Stream in a random order (a seeded Fisher-Yates permutation of the
-    // positions), the held arrays gathered into it: drawn on the 4-byte
-    // positions alone and then gathered, it costs a third of swapping every
-    // array at each draw (a range's arrays outgrow the caches).
+    // positions), the held arrays gathered into it. Drawn on the 4-byte
+    // positions alone and then gathered, it took 0.6 of the time of swapping
+    // the 8-byte positions and the expected codes at each draw (6.3 against
+    // 10.2 ms for 2^20 vectors here: a range's arrays outgrow the caches).
     void shuffle(uint64_t seed) {
         if (count > UINT32_MAX) fail("--shuffle takes at most 2^32 - 1 vectors, not " + std::to_string(count));
         order = Buffer<uint32_t>(count);
@@ -570,6 +574,8 @@ int run(const Options& opt, Stimulus& st, FILE* report, FILE* summary, uint64_t*
     // The hot loop. The common case (a random handshake, matching outputs)
     // runs without data-dependent branches; anything unusual (a reset, a
     // mismatch, a protocol error, a progress line) takes one cold branch.
+    timespec c0, c1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
     auto t0 = std::chrono::steady_clock::now();
     while (out_idx < total) {
         const uint64_t r = rng.next();
@@ -679,6 +685,8 @@ int run(const Options& opt, Stimulus& st, FILE* report, FILE* summary, uint64_t*
         }
     }
     auto t1 = std::chrono::steady_clock::now();
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+    const double cpu_secs = double(c1.tv_sec - c0.tv_sec) + 1e-9 * double(c1.tv_nsec - c0.tv_nsec);
     top->final();
 #if HARNESS_TRACE
     if (tfp) tfp->close();
@@ -705,8 +713,9 @@ int run(const Options& opt, Stimulus& st, FILE* report, FILE* summary, uint64_t*
     std::fflush(report);
 
     std::fprintf(summary, "{\"ok\": %s, \"vectors\": %" PRIu64 ", \"total\": %" PRIu64 ", \"mismatches\": %" PRIu64
-                ", \"cycles\": %" PRIu64 ", \"seconds\": %.9f, \"vectors_per_second\": %.1f",
-                ok ? "true" : "false", out_idx, total, mismatches, cycle, secs, secs > 0 ? out_idx / secs : 0.0);
+                ", \"cycles\": %" PRIu64 ", \"seconds\": %.9f, \"cpu_seconds\": %.9f, \"vectors_per_second\": %.1f",
+                ok ? "true" : "false", out_idx, total, mismatches, cycle, secs, cpu_secs,
+                secs > 0 ? out_idx / secs : 0.0);
     if (min_lat == UINT64_MAX) std::fprintf(summary, ", \"min_latency\": null, \"max_latency\": null");
     else std::fprintf(summary, ", \"min_latency\": %" PRIu64 ", \"max_latency\": %" PRIu64, min_lat, max_lat);
     std::fprintf(summary, ", \"resets\": %" PRIu64 ", \"resent_after_reset\": %" PRIu64 ", \"protocol_errors\": %" PRIu64,

@@ -276,7 +276,7 @@ def _finish(started, first_vector):
     # The outputs stay here: a worker sends back the verdict and the errors.
     return replace(r, first_mismatch=first, measured=measured, predicted=predicted, outputs=None,
                    ranges=({"lo": int(codes[0]), "hi": int(codes[-1]) + 1, "vectors": r.vectors,
-                            "seconds": r.seconds, "host": os.uname().nodename},))
+                            "seconds": r.seconds, "cpu_seconds": r.cpu_seconds, "host": os.uname().nodename},))
 
 
 def _in_order(job, ranges, before):

@@ -61,6 +61,9 @@ class SimResult:
     seconds : float
         Simulation time (for Verilator the harness's own loop, build and
         stimulus excluded; for a streamed proof the wall time of its ranges).
+    cpu_seconds : float or None
+        One harness run's loop in CPU time of its thread (``None`` for the
+        rest): what it cost a core, whatever else the machine ran.
     min_latency, max_latency : int or None
         Observed cycles from acceptance to delivery.
     protocol_errors : int
@@ -87,7 +90,8 @@ class SimResult:
         Separate runs from reset (the ranges of a streamed proof).
     ranges : tuple of dict
         For a streamed proof, each range's codes (``lo``, ``hi``), vectors,
-        seconds and host (:mod:`.proof`); a range's own result holds its one.
+        seconds, its loop's CPU seconds (``cpu_seconds``) and host
+        (:mod:`.proof`); a range's own result holds its one.
     workers : int or None
         Local processes the ranges ran on (1: this one; ``None`` on a Dask cluster).
     scheduler : str or None
@@ -140,6 +144,7 @@ class SimResult:
     wall_seconds: float | None = None
     stderr: str = ""
     outputs: object = None
+    cpu_seconds: float | None = None
 
     @property
     def passed(self):

@@ -149,7 +149,8 @@ def test_harness_range_proof_simulate_and_cli_return_the_record(small, cache_roo
     one = run_range(job, 1, 1024, 2048, first_vector=2048)
     assert type(one) is SimResult and one.passed and one.vectors == one.total == 2 * 1024
     assert one.ranges == ({"lo": 1024, "hi": 2048, "vectors": 2048, "seconds": one.seconds,
-                           "host": one.ranges[0]["host"]},)
+                           "cpu_seconds": one.cpu_seconds, "host": one.ranges[0]["host"]},)
+    assert one.cpu_seconds > 0 and one.seconds > 0          # the loop's thread ran, and was timed
     assert one.outputs is None and len(one.measured) == 2
 
     # the harness on its own, found in the default cache
