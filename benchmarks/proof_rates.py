@@ -5,7 +5,9 @@ Shared by ``bench_sim.py`` (the default scene's unit) and ``bench_proof.py``
 
 * **harness only**: the unit's bulk harness streaming every vector of the
   exhaustive stimulus (its expected codes ready), with random back-pressure,
-  passes enough for at least ``min_vectors``: the simulation loop's own rate;
+  in a random order as the proof streams it (the same work: in six runs
+  of each, x rising and shuffled ran within the host's noise of each other),
+  passes enough for at least ``min_vectors``: the simulation loop's own rate.
 * **one pass**: the same, one pass in a process of its own (the
   executable), its start and exit counted: the most a proof of the unit
   could give with its harness in another process, as it had before the
@@ -28,7 +30,9 @@ two moments of the host rather than the proof with its harness.
 
 Even the best of five rounds is not always still (a round of 2^16 vectors
 lasts 10 ms, and one of the two sides may catch a slow spell in every
-round), so each proof also times its own harness loop, range by range, in
+round), and CPU time does not escape the host either: in one minute the
+same loop gave 3.3 to 5.1 M vectors per CPU-second, and 5.8 M minutes
+before. So each proof also times its own harness loop, range by range, in
 the same moments as the rest of its work: **the loop's share**, the loop's
 CPU seconds (its thread's) over the proof's CPU seconds, and the loop's wall
 seconds over the proof's, the median of the rounds, is the ratio the host's
@@ -96,7 +100,8 @@ def proof_rates(scene_path, rounds=5, min_vectors=1 << 22):
         def alone(times):
             # The harness alone, checked: its result and its vectors per CPU-second of its whole run.
             c0 = cpu_seconds()
-            h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency, repeat=times)
+            h = run_harness(binary, material, x, expected, seed=1, ready_prob=2 / 3, latency=latency, repeat=times,
+                            shuffle=7)
             cpu = cpu_seconds() - c0
             if not h.passed:
                 raise SystemExit(f"{scene_path}: the harness failed: {h.describe()}")
