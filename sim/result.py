@@ -104,8 +104,8 @@ class SimResult:
         holds its :class:`~cubispec.model.metrics.ZoneAccumulator`); ``None``
         otherwise.
     returncode : int or None
-        The harness process's exit status (``None`` when no harness process
-        ran alone: a merged proof, the Python engines).
+        The harness process's exit status, or a loaded harness job's status
+        (``None`` for a merged proof and the Python engines).
     wall_seconds : float or None
         One harness run's time with writing the stimulus and starting the process.
     stderr : str

@@ -7,8 +7,8 @@ into them. :func:`run_harness` writes a stimulus file (material, x code,
 expected output code per vector), runs the executable, and returns its
 verdict, a :class:`~cubispec.sim.result.SimResult`; given a
 :class:`HarnessLibrary` instead, it runs the job in this process, on the
-caller's arrays, as a proof's ranges do. The harness streams every vector through the design with optional random
-input gaps and random output back-pressure, checks each output against the
+caller's arrays, as a proof's ranges do. The harness streams every vector
+through the design with optional random input gaps and random output back-pressure, checks each output against the
 expected code in order, checks the valid/ready protocol (no output without an
 input in flight, output held while not taken, minimum latency), and exits
 non-zero on any failure.
@@ -267,6 +267,7 @@ def write_stimulus(path, material, x, expected, *, first=None):
     ``first + i // n_materials`` (the file then holds only ``expected``).
     """
     expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
+    _check_range(material, x, first)
     if first is None:
         x = np.ascontiguousarray(x, dtype=np.uint64).ravel()
         material = np.ascontiguousarray(np.broadcast_to(np.asarray(material), x.shape), dtype=np.uint32).ravel()
@@ -274,10 +275,6 @@ def write_stimulus(path, material, x, expected, *, first=None):
             raise ValueError(f"expected has {expected.size} codes for {x.size} inputs")
         arrays, head = ((x, "<u8"), (expected, "<u8"), (material, "<u4")), (MAGIC, 0)
     else:
-        if material is not None or x is not None:
-            raise ValueError("with first, the inputs are implied: material and x must be None")
-        if not isinstance(first, (int, np.integer)) or first < 0:
-            raise ValueError(f"first must be an input code >= 0, not {first!r}")
         arrays, head = ((expected, "<u8"),), (RANGE_MAGIC, int(first))
     if expected.size == 0:
         raise ValueError("the stimulus needs at least one vector")
@@ -289,6 +286,16 @@ def write_stimulus(path, material, x, expected, *, first=None):
         for a, t in arrays:
             f.write(memoryview(np.ascontiguousarray(a.astype(t, copy=False))).cast("B"))
     return path
+
+
+def _check_range(material, x, first):
+    """An exhaustive range (``first``) implies its inputs."""
+    if first is None:
+        return
+    if material is not None or x is not None:
+        raise ValueError("with first, the inputs are implied: material and x must be None")
+    if not isinstance(first, (int, np.integer)) or first < 0:
+        raise ValueError(f"first must be an input code >= 0, not {first!r}")
 
 
 def _scratch_dir():
@@ -464,10 +471,7 @@ class HarnessRun:
                 stim = write_stimulus(Path(work_dir) / "stimulus.bin", material, x, expected, first=first)
                 args = ["--stim", str(stim)]
             else:
-                if material is not None or x is not None:
-                    raise ValueError("with first, the inputs are implied: material and x must be None")
-                if not isinstance(first, (int, np.integer)) or first < 0:
-                    raise ValueError(f"first must be an input code >= 0, not {first!r}")
+                _check_range(material, x, first)
                 # The job reads the caller's memory: these stay referenced until it ends.
                 self.expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
                 if self.expected.size == 0:
