@@ -121,11 +121,11 @@
 void Vspecular___024root___eval(Vspecular___024root* vlSelf);
 bool Vspecular___024root___eval_phase__act(Vspecular___024root* vlSelf);
 bool Vspecular___024root___eval_phase__nba(Vspecular___024root* vlSelf);
-static void harness_fail(const std::string& what);
+[[noreturn]] static void fail(const std::string& what);
 static inline void harness_eval_edge(Vspecular___024root* root) {
     uint32_t rounds = 0;
     do {
-        if (VL_UNLIKELY(++rounds > 10000)) harness_fail("the NBA region did not converge");
+        if (VL_UNLIKELY(++rounds > 10000)) fail("the NBA region did not converge");
         root->__VactIterCount = 0;
         do {
             ++root->__VactIterCount;
@@ -152,15 +152,15 @@ struct Failure : std::runtime_error {
     Failure(const std::string& what, bool usage_) : std::runtime_error(what), usage(usage_) {}
 };
 
-static void harness_fail(const std::string& what) { throw Failure(what, false); }
+[[noreturn]] static void fail(const std::string& what) { throw Failure(what, false); }
 
 // The model's $stop, $fatal and fatal errors (Verilator's default prints
 // and exits): this job's failure. Built with -DVL_USER_FATAL.
 void vl_fatal(const char* filename, int linenum, const char* hier, const char* msg) {
     (void)hier;
     const char* slash = std::strrchr(filename, '/');  // the build's folder says nothing
-    harness_fail(std::string("the model stopped: ") + (slash ? slash + 1 : filename) + ":" + std::to_string(linenum) +
-                 ": " + msg);
+    fail(std::string("the model stopped: ") + (slash ? slash + 1 : filename) + ":" + std::to_string(linenum) + ": " +
+         msg);
 }
 
 namespace {
@@ -275,8 +275,6 @@ constexpr const char* USAGE =
     "               [--max-report K] [--vcd FILE] [--outputs FILE] [--shuffle N]\n";
 
 [[noreturn]] void usage(const std::string& msg) { throw Failure(msg, true); }
-
-[[noreturn]] void fail(const std::string& msg) { throw Failure(msg, false); }
 
 uint64_t parse_u64(const char* opt, const char* s) {
     char* end = nullptr;
@@ -771,9 +769,7 @@ HARNESS_EXPORT int cubispec_harness_job(const char* options, const uint64_t* exp
         st.expected = expected;
         st.check_range();
         status = run(opt, st, out, out, outputs, 0, nullptr);
-    } catch (const Failure& e) {
-        std::fprintf(out, "harness: %s\n", e.what());
-    } catch (const std::exception& e) {
+    } catch (const std::exception& e) {  // a Failure, or memory the job could not have
         std::fprintf(out, "harness: %s\n", e.what());
     }
     std::fclose(out);
