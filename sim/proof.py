@@ -181,16 +181,11 @@ def _keep_freed_memory():
         mallopt(-1, 2 ** 31 - 1)        # M_TRIM_THRESHOLD
 
 
-# A worker runs its ranges through its units' harnesses loaded into its
-# process, each loaded once (a library is never unloaded: a model's code is
-# a few hundred kB).
-_LOADED = {}
-
-
+@functools.cache
 def _library(binary):
-    if binary not in _LOADED:
-        _LOADED[binary] = HarnessLibrary(binary)
-    return _LOADED[binary]
+    """The unit's harness loaded into this worker's process, once (a library
+    is never unloaded: a model's code is a few hundred kB)."""
+    return HarnessLibrary(binary)
 
 
 def run_range(job, index, lo, hi, first_vector=0):

@@ -266,18 +266,17 @@ def write_stimulus(path, material, x, expected, *, first=None):
     range: vector ``i`` is material ``i % n_materials`` at code
     ``first + i // n_materials`` (the file then holds only ``expected``).
     """
-    expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
     _check_range(material, x, first)
     if first is None:
         x = np.ascontiguousarray(x, dtype=np.uint64).ravel()
         material = np.ascontiguousarray(np.broadcast_to(np.asarray(material), x.shape), dtype=np.uint32).ravel()
-        if expected.shape != x.shape:
-            raise ValueError(f"expected has {expected.size} codes for {x.size} inputs")
+        if np.size(expected) != x.size:
+            raise ValueError(f"expected has {np.size(expected)} codes for {x.size} inputs")
+    expected = _expected_codes(expected)
+    if first is None:
         arrays, head = ((x, "<u8"), (expected, "<u8"), (material, "<u4")), (MAGIC, 0)
     else:
         arrays, head = ((expected, "<u8"),), (RANGE_MAGIC, int(first))
-    if expected.size == 0:
-        raise ValueError("the stimulus needs at least one vector")
     path = Path(path)
     with open(path, "wb") as f:
         f.write(head[0])
@@ -286,6 +285,14 @@ def write_stimulus(path, material, x, expected, *, first=None):
         for a, t in arrays:
             f.write(memoryview(np.ascontiguousarray(a.astype(t, copy=False))).cast("B"))
     return path
+
+
+def _expected_codes(expected):
+    """The expected codes as one contiguous uint64 array of at least one vector."""
+    expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
+    if expected.size == 0:
+        raise ValueError("the stimulus needs at least one vector")
+    return expected
 
 
 def _check_range(material, x, first):
@@ -473,9 +480,7 @@ class HarnessRun:
             else:
                 _check_range(material, x, first)
                 # The job reads the caller's memory: these stay referenced until it ends.
-                self.expected = np.ascontiguousarray(expected, dtype=np.uint64).ravel()
-                if self.expected.size == 0:
-                    raise ValueError("the stimulus needs at least one vector")
+                self.expected = _expected_codes(expected)
                 self.got = np.empty_like(self.expected) if outputs else None
                 args = []
             self.count = count = int(np.asarray(expected).size)
