@@ -453,7 +453,9 @@ class Timed(Schedule):
     unsigned (17 for an 18 x 18 signed block) and a signed top limb of
     :attr:`~cubispec.tools.targets.base.DspShape.signed_limb_bits`; a
     family's name makes each limb product that family's primitive whose
-    input registers hold them
+    input registers hold them, and whose product register, where it has one
+    (:attr:`~cubispec.tools.targets.base.VendorDsp.output_register`), is the
+    term's ``pp_*`` register
     (:meth:`~cubispec.tools.targets.base.VendorDsp.product`; the vendor
     primitive when ``primitive``, else its Amaranth behaviour), with its
     limbs, unsigned or signed alike
@@ -532,9 +534,16 @@ class Timed(Schedule):
                 if self.vendor is not None and not isinstance(la, Const) and not isinstance(lb, Const):
                     self.dsp_count += 1
                     inst = f"dsp{self.dsp_count}_{tag}"
-                    prod = self.vendor.product(self.m, la, lb, self.ce_at(rank + 1), inst, self.primitive)
+                    out = self.vendor.output_register
+                    prod = self.vendor.product(self.m, la, lb, self.ce_at(rank + 1), inst, self.primitive,
+                                               ce_out=None if out is None else self.ce_at(rank + 2))
                     self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", self.vendor.operand_bits)
                                                                 for r in self.vendor.input_registers)
+                    if out is not None:
+                        # The primitive's product register is this term's pp_* register.
+                        self.inside.setdefault(rank + 2, []).append((f"{inst}.{out}", self.vendor.product_bits))
+                        terms.append((Staged(_mod(prod, hi - shift), rank + 2, f"pp_{tag}"), shift, False))
+                        continue
                 else:
                     # Each DSP reads its own copy of its operand limbs, registered
                     # next to it (kept apart by synthesis): no operand register fans

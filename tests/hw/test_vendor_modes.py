@@ -28,7 +28,8 @@ from util import check_protocol, drive
 
 #: family -> (the primitive's register parameters as the Verilog writes them, the model's clock-enable test).
 MODES = {"ice40": ((".A_REG(1'h1)", ".B_REG(1'h1)"), "if (CE) begin"),
-         "nexus": ((".REGINPUTA(\"REGISTER\")", ".REGINPUTB(\"REGISTER\")"), "if (CEA)")}
+         "nexus": ((".REGINPUTA(\"REGISTER\")", ".REGINPUTB(\"REGISTER\")", ".REGOUTPUT(\"REGISTER\")"),
+                   "if (CEA)")}
 
 SHIFTED = ('[datapath]\nstructure = "shifted"\ninput_bits = 12\noutput_bits = 10\n[[material]]\nname = "a"\n'
            'n = 10\n[[material]]\nname = "b"\nn = 200\n')
@@ -64,7 +65,9 @@ def test_the_verilog_instantiates_one_registered_primitive_per_product(family):
     assert mult.name not in verilog_text(spec.replace(dsp="inferred"))
     st = pipeline(spec)
     inside = [w for s in st.stages for _, w in s.inside]
-    assert len(inside) == 2 * len(instances) and set(inside) == {mult.operand_bits}
+    # the operand registers of every primitive, and its product register where it has one
+    out = [mult.product_bits] if mult.output_register else []
+    assert sorted(inside) == sorted(([mult.operand_bits] * 2 + out) * len(instances))
     assert st.register_bits < pipeline(spec.replace(dsp="inferred")).register_bits
 
 
@@ -78,11 +81,13 @@ def test_verilator_proof_with_the_model(family, tmp_path):
     assert res.passed and res.mismatches == 0 and res.vectors == res.total == 2 * (spec.cfg.x.max_code + 1)
 
 
-@pytest.mark.parametrize("family", list(MODES))
-def test_the_proof_fails_when_the_models_registers_are_bypassed(family, tmp_path, monkeypatch):
+@pytest.mark.parametrize("family, register", [("ice40", "input"), ("nexus", "input"), ("nexus", "output")])
+def test_the_proof_fails_when_the_models_registers_are_bypassed(family, register, tmp_path, monkeypatch):
     mult = TARGETS[family].vendor_dsp
-    regs = mult.input_registers
-    broken = re.sub(rf"\? {regs[0]} :", "? A :", mult.sim_model)
+    if register == "input":
+        broken = re.sub(rf"\? {mult.input_registers[0]} :", "? A :", mult.sim_model)
+    else:
+        broken = re.sub(rf"\? {mult.output_register} :", "? prod[35:0] :", mult.sim_model)
     assert broken != mult.sim_model
     monkeypatch.setattr(mult, "sim_model", broken)
     res = simulate(_spec(family, "direct", names=("n5", "n45")), engine="verilator", exhaustive=True, workers=1,

@@ -34,15 +34,16 @@ def _ice40(module, sa, sb, k, w, p):
 
 
 def _nexus(module, sa, sb, k, w, p):
-    return (f"  {module} #(.REGINPUTA(\"REGISTER\"), .REGINPUTB(\"REGISTER\"), .REGOUTPUT(\"BYPASS\"), "
+    return (f"  {module} #(.REGINPUTA(\"REGISTER\"), .REGINPUTB(\"REGISTER\"), .REGOUTPUT(\"REGISTER\"), "
             f".GSR(\"DISABLED\"), .RESETMODE(\"SYNC\")) {w}{k} (.A(a), .B(b), .CLK(clk), .CEA(ce), .CEB(ce), "
-            f".RSTA(1'b0), .RSTB(1'b0), .SIGNEDA(1'b{sa}), .SIGNEDB(1'b{sb}), .RSTOUT(1'b0), .CEOUT(1'b0), "
+            f".RSTA(1'b0), .RSTB(1'b0), .SIGNEDA(1'b{sa}), .SIGNEDB(1'b{sb}), .RSTOUT(1'b0), .CEOUT(ce), "
             f".Z({p}{k}));\n")
 
 
-#: family -> (its primitive's module, the instance writer, its Yosys library).
-PRIMITIVES = {"ice40": (_ice40_mac16, _ice40, "ice40/cells_sim.v"),
-              "nexus": (_nexus_mult18, _nexus, "nexus/cells_sim.v")}
+#: family -> (its primitive's module, the instance writer, its Yosys library, whether the product is
+#: registered: the SB_MAC16 as cubispec sets it passes it through, the MULT18X18 registers it).
+PRIMITIVES = {"ice40": (_ice40_mac16, _ice40, "ice40/cells_sim.v", False),
+              "nexus": (_nexus_mult18, _nexus, "nexus/cells_sim.v", True)}
 
 
 def _value(v, bits, signed_):
@@ -51,7 +52,7 @@ def _value(v, bits, signed_):
 
 @pytest.mark.parametrize("family", list(PRIMITIVES))
 def test_the_model_is_yosys_cell_and_the_integers(family, tmp_path):
-    mod, inst, library = PRIMITIVES[family]
+    mod, inst, library, registered = PRIMITIVES[family]
     prim = mod.SIM_MODEL.split("module ", 1)[1].split()[0]
     w, pw = mod.OPERAND_BITS, mod.PRODUCT_BITS
     rnd = random.Random(5)
@@ -86,12 +87,21 @@ def test_the_model_is_yosys_cell_and_the_integers(family, tmp_path):
                          check=True).stdout
     rows = [[int(v) for v in line.split()] for line in out.splitlines() if line and line[0].isdigit()]
     assert len(rows) == len(steps)
-    held = None
+    def products(held):
+        return [(_value(held[0], w, sa) * _value(held[1], w, sb)) % (1 << pw) for sa, sb in KINDS]
+
+    # A registered product takes the operands held before the enabled edge; the first one is unknown.
+    held = shown = None
     for (x, y, e), row in zip(steps, rows):
         if e:
+            shown = products(held) if registered and held else shown
             held = (x, y)
-        want = [(_value(held[0], w, sa) * _value(held[1], w, sb)) % (1 << pw) for sa, sb in KINDS]
+        want = shown if registered else products(held)
+        if want is None:
+            continue
         assert row[0::2] == want, ("Yosys' cell", held, row, want)
         assert row[1::2] == want, ("our model", held, row, want)
-    # the signed corner: -2^(w-1) squared, and an unsigned full-scale square
-    assert rows[0][6] == 1 << (2 * w - 2) and rows[3][0] == full * full
+    # the signed corner: -2^(w-1) squared (step 0), and an unsigned full-scale square (step 3); registered,
+    # each shows at the next enabled edge (steps 1 and 5: step 4 is not enabled)
+    signed_row, square_row = (1, 5) if registered else (0, 3)
+    assert rows[signed_row][6] == 1 << (2 * w - 2) and rows[square_row][0] == full * full

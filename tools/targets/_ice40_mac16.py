@@ -114,7 +114,7 @@ class Mac16(VendorDsp):
     sim_model_file = SIM_MODEL_FILE
     sim_model = SIM_MODEL
 
-    def product(self, m, a, b, ce, name, primitive):
+    def product(self, m, a, b, ce, name, primitive, ce_out=None):
         for op in (a, b):
             if len(op) > OPERAND_BITS:
                 raise AssertionError(f"{name}: a {op.shape()} operand does not fit the 16-bit port")

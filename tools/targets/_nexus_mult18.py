@@ -1,12 +1,17 @@
-"""The Lattice Nexus ``MULT18X18`` with its input registers: the vendor
-primitive of ``dsp = "nexus"`` (:class:`Mult18x18`).
+"""The Lattice Nexus ``MULT18X18`` with its input and output registers: the
+vendor primitive of ``dsp = "nexus"`` (:class:`Mult18x18`).
 
 Each limb product of the timed schedule (``hw/schedule.py``) is one
-``MULT18X18`` whose own input registers hold the operands: ``REGINPUTA`` and
-``REGINPUTB`` are ``"REGISTER"``, ``REGOUTPUT`` is ``"BYPASS"``, the
-pipeline's clock enable drives ``CEA`` and ``CEB``. The product ``Z`` leaves
-the block combinationally into the schedule's fabric ``pp_*`` register: one
-enabled clock of latency, as the fabric operand registers it replaces.
+``MULT18X18`` whose own registers hold the operands and the product:
+``REGINPUTA``, ``REGINPUTB`` and ``REGOUTPUT`` are ``"REGISTER"``; the
+operand rank's clock enable drives ``CEA`` and ``CEB``, the product rank's
+``CEOUT``. They take the places of the schedule's fabric operand (``op_*``)
+and product (``pp_*``) registers, so the latency is the inferred product's.
+Why both: nextpnr-nexus times the block's paths, and a path from its input
+registers out to a fabric flip-flop (4.15 ns: 3.0 ns in the block, 1.15 ns
+of routing, 241 MHz) is slower than the block between its own registers
+(3.71 ns, 269.8 MHz: the bare multiplier, whose registers Yosys packs into
+the block), the ceiling the unit is measured against.
 ``SIGNEDA`` / ``SIGNEDB`` are tied to each operand's signedness, so a limb is
 18 bits, unsigned or signed.
 
@@ -20,7 +25,8 @@ from amaranth.hdl import ClockSignal, Const, Instance, Signal, signed
 
 from .base import VendorDsp
 
-__all__ = ["OPERAND_BITS", "PRODUCT_BITS", "INPUT_REGISTERS", "SIM_MODEL_FILE", "SIM_MODEL", "Mult18x18"]
+__all__ = ["OPERAND_BITS", "PRODUCT_BITS", "INPUT_REGISTERS", "OUTPUT_REGISTER", "SIM_MODEL_FILE", "SIM_MODEL",
+           "Mult18x18"]
 
 #: Width of each operand port (two's complement with ``SIGNEDA`` / ``SIGNEDB`` high).
 OPERAND_BITS = 18
@@ -29,6 +35,9 @@ PRODUCT_BITS = 36
 
 #: The names of :data:`SIM_MODEL`'s operand registers (A, B).
 INPUT_REGISTERS = ("a_r", "b_r")
+
+#: The name of :data:`SIM_MODEL`'s product register.
+OUTPUT_REGISTER = "z_r"
 
 #: The file name under which :func:`cubispec.hw.verilog.emit` writes :data:`SIM_MODEL`.
 SIM_MODEL_FILE = "MULT18X18_sim.v"
@@ -40,7 +49,8 @@ SIM_MODEL = f"""\
 // on CLK when CEA / CEB is high if REGINPUTA / REGINPUTB are "REGISTER",
 // passed through if "BYPASS"; SIGNEDA and SIGNEDB (two's complement when
 // high) as static, as cubispec ties each to a constant; the full product on
-// Z, never registered (REGOUTPUT = "BYPASS"). No reset.
+// Z, registered on CLK when CEOUT is high if REGOUTPUT is "REGISTER". No
+// reset.
 /* verilator lint_off UNUSEDSIGNAL */
 /* verilator lint_off UNUSEDPARAM */
 module MULT18X18 #(
@@ -56,6 +66,7 @@ module MULT18X18 #(
     output [35:0] Z
 );
   reg [17:0] {INPUT_REGISTERS[0]}, {INPUT_REGISTERS[1]};
+  reg [35:0] {OUTPUT_REGISTER};
   always @(posedge CLK) begin
     if (CEA) {INPUT_REGISTERS[0]} <= A;
     if (CEB) {INPUT_REGISTERS[1]} <= B;
@@ -66,7 +77,9 @@ module MULT18X18 #(
   wire signed [18:0] ax = {{SIGNEDA & a_in[17], a_in}};
   wire signed [18:0] bx = {{SIGNEDB & b_in[17], b_in}};
   wire signed [37:0] prod = ax * bx;
-  assign Z = prod[35:0];
+  always @(posedge CLK)
+    if (CEOUT) {OUTPUT_REGISTER} <= prod[35:0];
+  assign Z = REGOUTPUT == "REGISTER" ? {OUTPUT_REGISTER} : prod[35:0];
 endmodule
 /* verilator lint_on UNUSEDPARAM */
 /* verilator lint_on UNUSEDSIGNAL */
@@ -75,9 +88,10 @@ endmodule
 
 class Mult18x18(VendorDsp):
     """The ``MULT18X18`` with its input registers (``REGINPUTA`` /
-    ``REGINPUTB`` = ``"REGISTER"``, clock enables ``CEA`` and ``CEB``), the
-    product on ``Z`` combinationally (``REGOUTPUT`` = ``"BYPASS"``). Its limbs
-    are 18 bits, unsigned or signed: ``SIGNEDA`` / ``SIGNEDB`` follow each
+    ``REGINPUTB`` = ``"REGISTER"``, clock enables ``CEA`` and ``CEB``) and its
+    output register (``REGOUTPUT`` = ``"REGISTER"``, clock enable ``CEOUT``):
+    the product on ``Z`` two enabled clocks after the operands. Its limbs are
+    18 bits, unsigned or signed: ``SIGNEDA`` / ``SIGNEDB`` follow each
     operand's shape."""
 
     name = "MULT18X18"
@@ -86,15 +100,18 @@ class Mult18x18(VendorDsp):
     limb_bits = OPERAND_BITS
     input_registers = INPUT_REGISTERS
     input_register_params = ("REGINPUTA", "REGINPUTB")
+    output_register = OUTPUT_REGISTER
     sim_model_file = SIM_MODEL_FILE
     sim_model = SIM_MODEL
 
-    def product(self, m, a, b, ce, name, primitive):
+    def product(self, m, a, b, ce, name, primitive, ce_out=None):
+        if ce_out is None:
+            raise AssertionError(f"{name}: the MULT18X18's output register needs its clock enable")
         for op in (a, b):
             if len(op) > OPERAND_BITS:
                 raise AssertionError(f"{name}: a {op.shape()} operand does not fit the 18-bit port")
         sa, sb = a.shape().signed, b.shape().signed
-        p = Signal(signed(PRODUCT_BITS) if sa or sb else PRODUCT_BITS, name=f"{name}_p")
+        p = Signal(signed(PRODUCT_BITS) if sa or sb else PRODUCT_BITS, name=f"{name}_p", reset_less=True)
         if m is None:
             return p
         shape_a, shape_b = (signed(OPERAND_BITS) if s else OPERAND_BITS for s in (sa, sb))
@@ -105,27 +122,29 @@ class Mult18x18(VendorDsp):
             rb = Signal(shape_b, name=f"{name}_rb", reset_less=True)
             with m.If(ce):
                 m.d.sync += [ra.eq(a18), rb.eq(b18)]
-            m.d.comb += p.eq(ra * rb)
+            with m.If(ce_out):
+                m.d.sync += p.eq(ra * rb)
             return p
         zero = Const(0, 1)
         m.submodules[name] = Instance(
-            "MULT18X18", p_REGINPUTA="REGISTER", p_REGINPUTB="REGISTER", p_REGOUTPUT="BYPASS",
+            "MULT18X18", p_REGINPUTA="REGISTER", p_REGINPUTB="REGISTER", p_REGOUTPUT="REGISTER",
             p_GSR="DISABLED", p_RESETMODE="SYNC",
             i_A=a18.as_unsigned(), i_B=b18.as_unsigned(), i_CLK=ClockSignal("sync"), i_CEA=ce, i_CEB=ce,
             i_RSTA=zero, i_RSTB=zero, i_SIGNEDA=Const(sa, 1), i_SIGNEDB=Const(sb, 1), i_RSTOUT=zero,
-            i_CEOUT=zero, o_Z=p)
+            i_CEOUT=ce_out, o_Z=p)
         return p
 
     def baseline_verilog(self, name):
-        """The bare multiplier with its operand registers inside the DSP and
-        the product in fabric flip-flops; plain vector ports, the DSP's
-        SIGNEDA / SIGNEDB making the product signed."""
-        return (f"// The baseline with DSP input registers: MULT18X18 instantiated, product in fabric FFs.\n"
+        """The bare multiplier with its operand and product registers inside
+        the DSP, the product then in fabric flip-flops (as a unit's adder
+        reads it); plain vector ports, the DSP's SIGNEDA / SIGNEDB making the
+        product signed."""
+        return (f"// The baseline with DSP input and output registers: MULT18X18 instantiated, then fabric FFs.\n"
                 f"module {name}(input wire clk, input wire [17:0] a, input wire [17:0] b, output reg [35:0] p);\n"
                 f"  wire [35:0] m;\n"
-                f"  MULT18X18 #(.REGINPUTA(\"REGISTER\"), .REGINPUTB(\"REGISTER\"), .REGOUTPUT(\"BYPASS\"),\n"
+                f"  MULT18X18 #(.REGINPUTA(\"REGISTER\"), .REGINPUTB(\"REGISTER\"), .REGOUTPUT(\"REGISTER\"),\n"
                 f"    .GSR(\"DISABLED\"), .RESETMODE(\"SYNC\")) dsp (\n"
                 f"    .A(a), .B(b), .CLK(clk), .CEA(1'b1), .CEB(1'b1), .RSTA(1'b0), .RSTB(1'b0),\n"
-                f"    .SIGNEDA(1'b1), .SIGNEDB(1'b1), .RSTOUT(1'b0), .CEOUT(1'b0), .Z(m));\n"
+                f"    .SIGNEDA(1'b1), .SIGNEDB(1'b1), .RSTOUT(1'b0), .CEOUT(1'b1), .Z(m));\n"
                 f"  always @(posedge clk) p <= m;\n"
                 f"endmodule\n")

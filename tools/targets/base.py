@@ -132,8 +132,10 @@ class DspShape:
 class VendorDsp(ABC):
     """A family's multiplier primitive as the timed schedule instantiates it
     (``dsp = "<family>"``): each limb product one primitive whose own input
-    registers hold the operands, one enabled clock of latency, the product
-    read combinationally into a fabric register.
+    registers hold the operands, one enabled clock of latency; the product is
+    read combinationally into a fabric register, or, when the primitive has
+    :attr:`output_register`, held in the primitive's own output register in
+    that register's place (two enabled clocks in all).
 
     Attributes
     ----------
@@ -148,6 +150,10 @@ class VendorDsp(ABC):
         formal harness finds what the primitive holds.
     input_register_params : tuple of str
         The primitive's parameters that enable its operand registers.
+    output_register : str or None
+        The name of :attr:`sim_model`'s product register when the primitive
+        registers its product (the schedule's ``pp_*`` register, moved into
+        the block); ``None``: the product leaves the block unregistered.
     sim_model_file, sim_model : str
         A behavioural Verilog model of the subset used, for simulators only
         (synthesis takes the vendor's cell), and the file it is written to.
@@ -159,13 +165,15 @@ class VendorDsp(ABC):
     limb_bits: int
     input_registers: tuple
     input_register_params: tuple
+    output_register = None
     sim_model_file: str
     sim_model: str
 
     @abstractmethod
-    def product(self, m, a, b, ce, name, primitive):
+    def product(self, m, a, b, ce, name, primitive, ce_out=None):
         """``a * b`` one enabled clock later, from one primitive registering
-        its operands (each at most :attr:`operand_bits`, signed or not).
+        its operands (each at most :attr:`operand_bits`, signed or not); a
+        clock more with :attr:`output_register`.
 
         Parameters
         ----------
@@ -175,6 +183,9 @@ class VendorDsp(ABC):
             The operands.
         ce : Signal
             The clock enable of the input registers.
+        ce_out : Signal or None
+            The clock enable of the output register (with
+            :attr:`output_register` only).
         name : str
             The instance's name (unique in ``m``).
         primitive : bool

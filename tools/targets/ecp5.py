@@ -143,7 +143,7 @@ class Mult18x18d(VendorDsp):
     sim_model_file = SIM_MODEL_FILE
     sim_model = SIM_MODEL
 
-    def product(self, m, a, b, ce, name, primitive):
+    def product(self, m, a, b, ce, name, primitive, ce_out=None):
         for op in (a, b):
             if len(op) > OPERAND_BITS:
                 raise AssertionError(f"{name}: a {op.shape()} operand does not fit the 18-bit port")

@@ -125,7 +125,8 @@ class Nexus(Target):
     # The netlist proof runs about 3.5x faster with this LUT4 than with Yosys' (tools/targets/_nexus_lut4.py):
     # with -noccu2 every adder is LUT4s.
     cell_replacements = {_nexus_lut4.MODULE: _nexus_lut4.SIM_MODEL}
-    # dsp = "nexus": each limb product one MULT18X18 with its input registers (tools/targets/_nexus_mult18.py).
+    # dsp = "nexus": each limb product one MULT18X18 with its input and output registers
+    # (tools/targets/_nexus_mult18.py).
     vendor_dsp = Mult18x18()
     labels = {"lut": "LUT4", "carry": "CCU2", "ff": "FF", "dsp": "MULT18X18", "bram": "EBR"}
     lut_kinds = ("LUT4", "WIDEFN9")
