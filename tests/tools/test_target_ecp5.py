@@ -117,12 +117,8 @@ def test_cache_hit_runs_no_tool(tiny_run, monkeypatch):
     assert again["unit"].resources == out["unit"].resources
 
 
-def test_another_place_and_route_option_runs_nextpnr_again_but_not_yosys(tiny_run, monkeypatch):
-    """A family's ``pnr_fields`` (an option of its nextpnr command, such as
-    Nexus' router) key the nextpnr runs alone: a cached result made without
-    the option is not taken, and the Yosys run is."""
-    p, cache, _, _ = tiny_run
-    monkeypatch.setattr(type(ECP5), "pnr_fields", property(lambda self: {"router": "other"}))
+def _first_tool_run(p, cache, monkeypatch):
+    """The tool that the next synthesis of ``p`` would run first (``None``: all cached)."""
     ran = []
 
     def record(tool, *args, **kwargs):
@@ -130,9 +126,35 @@ def test_another_place_and_route_option_runs_nextpnr_again_but_not_yosys(tiny_ru
         raise flow.SynthError(f"{tool.name} stopped by the test")
 
     monkeypatch.setattr(flow, "run_tool", record)
-    with pytest.raises(flow.SynthError):
+    try:
         synthesis.synth_scene(p, seeds=(1,), cache_dir=cache, baseline=False, progress=lambda m: None)
-    assert ran == ["nextpnr-ecp5"]
+    except flow.SynthError:
+        pass
+    return ran[0] if ran else None
+
+
+def test_another_place_and_route_option_runs_nextpnr_again_but_not_yosys(tiny_run, monkeypatch):
+    """An option of a family's nextpnr command (such as Nexus' router), or
+    another constraint, keys the nextpnr runs alone: a cached result made
+    without it is not taken, and the Yosys run is."""
+    p, cache, _, _ = tiny_run
+    assert _first_tool_run(p, cache, monkeypatch) is None
+    args, cons = type(ECP5).pnr_args, type(ECP5).constraints
+    monkeypatch.setattr(type(ECP5), "pnr_args", lambda self, *a: [*args(self, *a), "--router", "router1"])
+    assert _first_tool_run(p, cache, monkeypatch) == "nextpnr-ecp5"
+    monkeypatch.setattr(type(ECP5), "pnr_args", args)
+    monkeypatch.setattr(type(ECP5), "constraints", lambda self, *a: {**cons(self, *a), "extra.lpf": "BLOCK;\n"})
+    assert _first_tool_run(p, cache, monkeypatch) == "nextpnr-ecp5"
+
+
+def test_another_synthesis_command_runs_yosys_again(tiny_run, monkeypatch):
+    """A change to a family's Yosys commands is never served the netlist
+    the old commands made (the commands key the run)."""
+    p, cache, _, _ = tiny_run
+    commands = type(ECP5).synth_commands
+    monkeypatch.setattr(type(ECP5), "synth_commands", lambda self, top, netlist=None, device=None: [
+        "opt_clean", *commands(self, top, netlist=netlist, device=device)])
+    assert _first_tool_run(p, cache, monkeypatch) == "yosys"
 
 
 @pytest.mark.parametrize("tool", ["yosys", "nextpnr-ecp5"])

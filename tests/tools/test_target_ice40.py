@@ -31,7 +31,6 @@ def test_synthesis_keeps_the_hierarchy_and_maps_dsp_only_where_there_is_one():
                     "synth_ice40 -noflatten -dsp -top t", "chtype -map cubispec_SB_MAC16 SB_MAC16",
                     "delete cubispec_SB_MAC16", "write_json n.json"]
     assert hx8k == ["synth_ice40 -noflatten -top t"]
-    assert ICE40.synth_fields("up5k") != ICE40.synth_fields("hx8k")    # two Yosys cache entries
     assert ICE40.pnr_args("up5k", "sg48", ()) == ["--up5k", "--package", "sg48"]
 
 

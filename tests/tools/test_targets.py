@@ -94,14 +94,16 @@ def test_every_vendor_primitive_implements_the_contract(t):
     assert len(v.input_registers) == 2 and v.input_register_params
     assert v.sim_model_file.endswith(".v") and f"module {v.name}" in v.sim_model
     assert all(r in v.sim_model for r in v.input_registers)
+    assert v.output_register is None or f"{v.output_register} <=" in v.sim_model
+    ce_out = None if v.output_register is None else Signal()
     assert f"module {v.name}" not in v.baseline_verilog("base") and v.name in v.baseline_verilog("base")
     # one product of each signedness, as a record (m=None) and into a module, in Amaranth and as the primitive
     for sa, sb in itertools.product((False, True), repeat=2):
         a = Signal(signed(v.limb_bits) if sa else v.limb_bits)
         b = Signal(signed(v.limb_bits) if sb else v.limb_bits)
-        assert len(v.product(None, a, b, Signal(), "p", True)) == v.product_bits
+        assert len(v.product(None, a, b, Signal(), "p", True, ce_out=ce_out)) == v.product_bits
         for primitive in (False, True):
-            p = v.product(Module(), a, b, Signal(), "p", primitive)
+            p = v.product(Module(), a, b, Signal(), "p", primitive, ce_out=ce_out)
             assert len(p) == v.product_bits and p.shape().signed == (sa or sb)
 
 

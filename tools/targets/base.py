@@ -372,22 +372,13 @@ class Target(ABC):
             raise ConfigError(f"package must be one of {', '.join(packages)}, not {package!r}")
         return package
 
-    def synth_fields(self, device):
-        """What sets a device's Yosys run apart from the family's others, in
-        the Yosys cache key (``{}``: every device is synthesised alike)."""
-        return {}
-
     @property
     def cache_fields(self):
-        """What sets this family's results apart in every cache key of the flow."""
+        """What sets this family's results apart in every cache key of the
+        flow, beside the commands of :meth:`synth_commands` and
+        :meth:`pnr_args` and the :meth:`constraints`, which key their runs
+        themselves."""
         return {"family": self.family}
-
-    @property
-    def pnr_fields(self):
-        """What sets this family's place-and-route runs apart, in the nextpnr
-        cache key only, beyond the netlist, device, package and clock (an
-        option of :meth:`pnr_args`; ``{}``: nothing)."""
-        return {}
 
     def logic_cells(self, resources):
         """LUTs + :attr:`carry_luts` x carry cells + flip-flops of a resource record."""

@@ -231,13 +231,6 @@ class ECP5(Target):
     cells_note = ("LUT4, CCU2C carry cells of two LUTs each, TRELLIS_FF flip-flops, MULT18X18D multipliers, "
                   "DP16KD block RAMs")
 
-    @property
-    def cache_fields(self):
-        # The ECP5 was cubispec's only family before the registry: its cache
-        # keys name no family, so that the results cached then stay valid.
-        # Every other family's keys carry its name (Target.cache_fields).
-        return {}
-
     def synth_commands(self, top, netlist=None, device=None):
         return [f"synth_ecp5 -top {top}" + (f" -json {netlist}" if netlist else "")]
 

@@ -8,7 +8,7 @@ Verilog. On a target that is not timed (:attr:`~cubispec.tools.targets.base.Targ
 :func:`synthesize` stops after Yosys: the result has resources and no Fmax, and says
 :data:`~cubispec.tools.targets.base.ESTIMATE`. What differs between families is the :class:`~cubispec.tools.targets.base.Target`'s
 (``tools/targets/<family>.py``); this module is the same for all. Results are cached under a key of
-the Verilog, the options and the tool versions (:mod:`cubispec.tools.files`).
+the Verilog, the tools' commands, options and constraints, and the tool versions (:mod:`cubispec.tools.files`).
 
 ``target`` is a target string ``"<family>-<device>"`` (:func:`~cubispec.tools.targets.parse_target`;
 ``None``: the default target); ``cache_dir=None`` is the default cache (:func:`default_cache_dir`);
@@ -39,8 +39,9 @@ __all__ = ["SynthError", "DeviceMisfit", "SynthResult", "synthesize", "unit_reso
            "target_tools", "check_options", "unit_netlist", "default_cache_dir", "resources_text", "path_text", "TARGET_MHZ"]
 
 
-#: Bumped whenever the flow (scripts, wrapper, parsing) changes: part of every cache key.
-FLOW_VERSION = 3
+#: Bumped whenever the flow (wrapper, parsing, what a result holds) changes:
+#: part of every cache key. The tools' commands key their runs themselves.
+FLOW_VERSION = 4
 
 
 #: nextpnr's timing target when measuring Fmax: above anything the device
@@ -433,8 +434,11 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     design (the netlist to place), cached. Returns ``(data, netlist path,
     cached)``, ``data`` holding the native cell counts, or ``None`` when
     ``cached_only`` and the cache lacks it."""
+    # The commands themselves key the run: a changed script is never served an old netlist.
     ykey = content_key({"flow": FLOW_VERSION, "yosys": tools[YOSYS.name], "verilog": verilog_text,
-                        "wrapper": wrapper, "top": top, **fpga.cache_fields, **fpga.synth_fields(device)})
+                        "wrapper": wrapper, "top": top, **fpga.cache_fields,
+                        "script": [fpga.synth_commands(top, device=device),
+                                   fpga.synth_commands(WRAPPER, netlist="netlist.json", device=device)]})
     ydata = _cache_get(cache_dir, "yosys", ykey)
     netlist_path = Path(cache_dir) / f"netlist-{ykey}.json"
     if ydata is not None and netlist_path.is_file():
@@ -485,7 +489,8 @@ def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, 
     fpga, device = parse_target(target, key="target")
     cache_dir = Path(default_cache_dir() if cache_dir is None else cache_dir)
     key = content_key({"flow": FLOW_VERSION, "yosys": target_tools(fpga)[YOSYS.name], "verilog": verilog_text,
-                       "top": top, "netlist": "write_verilog -noattr", "device": device, **fpga.cache_fields})
+                       "top": top, "netlist": "write_verilog -noattr", **fpga.cache_fields,
+                       "script": fpga.synth_commands(top, device=device)})
     path = cache_dir / f"netlist-{key}.v"
     if path.is_file():
         return path
@@ -640,10 +645,14 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
         pnr = fpga.pnr.name
         netlist = netlist_path.read_bytes()
         nhash = hashlib.sha256(netlist).hexdigest()
-        # Which seeds the cache holds for this netlist on this device: a later
-        # lookup reuses them whatever seeds it would have asked for.
+        constraints = fpga.constraints(device, package, facts["pins"])
+        place = fpga.pnr_args(device, package, tuple(constraints))
+        # Which seeds the cache holds for this netlist, placed by these
+        # options under these constraints: a later lookup reuses them
+        # whatever seeds it would have asked for.
         where = {"flow": FLOW_VERSION, "nextpnr": tools[pnr], "netlist": nhash, "device": device,
-                 "package": package, "freq": target_mhz, **fpga.cache_fields, **fpga.pnr_fields}
+                 "package": package, "freq": target_mhz, **fpga.cache_fields, "args": place,
+                 "constraints": constraints}
         skey = content_key(where)
         held = _cache_get(cache_dir, "seeds", skey) or []
         if any_seeds:
@@ -652,8 +661,6 @@ def synthesize(verilog_text, top, target=None, device=None, package=None, clock_
             seeds = tuple(held)
 
         files = {"unit.v": verilog_text.splitlines(), "wrapper.v": wrapper.splitlines()}
-        constraints = fpga.constraints(device, package, facts["pins"])
-        place = fpga.pnr_args(device, package, tuple(constraints))
         runs = {}
         for i, seed in enumerate(seeds):
             nkey = content_key({**where, "seed": seed})

@@ -62,9 +62,6 @@ class Gowin(Estimate):
     carry_luts = 1
     cells_note = "LUT1-4, ALU carry cells, DFF* flip-flops, MULT18X18 (and MULT9X9) multipliers, B-SRAM blocks"
 
-    def synth_fields(self, device):
-        return {"family": FAMILY[device or self.default_device]}
-
     def synth_commands(self, top, netlist=None, device=None):
         family = FAMILY[device or self.default_device]
         return [f"synth_gowin -family {family} -top {top}" + (f" -json {netlist}" if netlist else "")]

@@ -108,14 +108,6 @@ class ICE40(Target):
                   "(UP5K), SB_RAM40_4K block RAMs")
     note = MAC16_GUARD_NOTE
 
-    def synth_fields(self, device):
-        return {"dsp_blocks": bool(self.capacity[device or self.default_device].dsp)}
-
-    @property
-    def cache_fields(self):
-        # 2: the instantiated SB_MAC16s are hidden from ice40_dsp (the module's docstring).
-        return {**super().cache_fields, "script": 2}
-
     def synth_commands(self, top, netlist=None, device=None):
         if not self.capacity[device or self.default_device].dsp:
             return [f"synth_ice40 -noflatten -top {top}" + (f" -json {netlist}" if netlist else "")]

@@ -150,11 +150,6 @@ class Nexus(Target):
         lines += [f"ldc_set_location -site {{{dout[i]}}} [get_ports {{dout[{i}]}}]" for i in range(pins)]
         return {"cons.pdc": "\n".join(lines) + "\n"}
 
-    @property
-    def pnr_fields(self):
-        # The router of pnr_args: router2's cached runs are not reused.
-        return {"router": ROUTER}
-
     def pnr_args(self, device, package, constraints):
         return ["--device", f"{device}-9{package}C", "--router", ROUTER,
                 *(a for c in constraints for a in ("--pdc", c))]

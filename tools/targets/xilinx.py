@@ -63,9 +63,6 @@ class Xilinx(Estimate):
     carry_luts = 0
     cells_note = "LUT1-6, CARRY4/CARRY8 carry cells, FD*E flip-flops, DSP48E1/DSP48E2 slices, RAMB36/RAMB18 block RAMs"
 
-    def synth_fields(self, device):
-        return {"family": FAMILY[device or self.default_device]}
-
     def synth_commands(self, top, netlist=None, device=None):
         family = FAMILY[device or self.default_device]
         return [f"synth_xilinx -family {family} -top {top}" + (f" -json {netlist}" if netlist else "")]
