@@ -32,7 +32,7 @@ from ..tools.targets import parse_target, vendor_dsp
 from .arith import fit, round_to, round_window
 
 __all__ = ["Multiplier", "RegisterStage", "Staged", "Schedule", "Levels",
-           "Timed", "dsp_shape", "schedule_for", "register_name", "csd_digits"]
+           "Timed", "dsp_shape", "schedule_for", "register_name", "enable_copy_name", "is_enable_copy", "csd_digits"]
 
 @dataclass(frozen=True)
 class Multiplier:
@@ -68,6 +68,18 @@ def register_name(stage, hold):
     (a name of :attr:`RegisterStage.holds`): how a formal harness finds it.
     The output rank's value registers are the ``o_y``/``o_user`` ports."""
     return f"{stage}_{hold}"
+
+
+def enable_copy_name(owner=None):
+    """The hold name of a rank's copy of the output's valid register (its
+    clock enable's source): ``ce_valid``, or ``ce_valid_<owner>`` for the
+    enable of an instance's own (:meth:`Schedule.ce_at`)."""
+    return "ce_valid" if owner is None else f"ce_valid_{owner}"
+
+
+def is_enable_copy(hold):
+    """Whether the hold name ``hold`` is a copy of :func:`enable_copy_name`."""
+    return hold == "ce_valid" or hold.startswith("ce_valid_")
 
 
 @dataclass(frozen=True)
@@ -150,13 +162,15 @@ class Schedule:
     Every rank has a clock enable of its own (:meth:`ce_at`), all equal: each
     is made from the rank's own copy of the output's valid register
     (:meth:`stages`, :meth:`drive_enables`), so that no one net fans out to
-    every register of the unit.
+    every register of the unit. A vendor primitive with
+    :attr:`~cubispec.tools.targets.base.VendorDsp.own_enables` gets enables
+    of its own the same way, from copies of its own.
     """
 
     def __init__(self, m, structure):
         self.m, self.structure = m, structure
-        self.enables = {}      # rank -> its clock enable
-        self.copies = {}       # rank -> its copy of the output's valid register
+        self.enables = {}      # (rank, owner) -> a clock enable; owner None: the rank's own
+        self.copies = {}       # (rank, owner) -> its copy of the output's valid register
         self.holds = {}        # rank -> [(name, width), ...]
         self.delays = {}       # (id(staged), rank) -> (staged, delayed Value)
         self.inside = {}       # rank -> [(instance.register, width), ...] inside primitives
@@ -254,18 +268,21 @@ class Schedule:
         return self.wire(fn, raw, name=name)
 
     # -- shared -------------------------------------------------------------
-    def ce_at(self, rank):
-        """The clock enable of the registers of ``rank``."""
-        if rank not in self.enables:
-            self.enables[rank] = Signal(name=f"ce_rank{rank}")
-        return self.enables[rank]
+    def ce_at(self, rank, owner=None):
+        """The clock enable of the registers of ``rank``; with ``owner`` (an
+        instance's name), one of that instance's own, equal to the rank's,
+        from a copy of the output's valid register of its own."""
+        key = (rank, owner)
+        if key not in self.enables:
+            self.enables[key] = Signal(name=f"ce_rank{rank}" + ("" if owner is None else f"_{owner}"))
+        return self.enables[key]
 
     def drive_enables(self, o_valid, o_ready, rst):
-        """Every rank's clock enable, ``~o_valid | o_ready`` (the handshake's
-        one rule), with ``o_valid`` = the rank's copy of the output valid
+        """Every clock enable, ``~o_valid | o_ready`` (the handshake's one
+        rule), with ``o_valid`` = the enable's copy of the output valid
         register, low during ``rst``; the output rank uses the register itself."""
-        for rank, ce in self.enables.items():
-            copy = self.copies.get(rank)
+        for key, ce in self.enables.items():
+            copy = self.copies.get(key)
             valid = o_valid if copy is None else copy & ~rst
             self.m.d.comb += ce.eq(~valid | o_ready)
 
@@ -366,7 +383,8 @@ class Schedule:
         width), ...)}`` of registers made elsewhere; ``user``: sideband bits
         that ride with the valid bit through every rank (or ``None``).
         Every rank but the last also holds ``ce_valid``, its copy of the last
-        rank's valid bit (:meth:`drive_enables`).
+        rank's valid bit, and ``ce_valid_<owner>`` for each enable of an
+        owner's own (:meth:`ce_at`, :meth:`drive_enables`).
         Returns the last valid bit, the last user bits and the records."""
         regs, users = [], []
         for r in range(1, last + 1):
@@ -375,21 +393,27 @@ class Schedule:
             # The sideband needs no reset: the valid bit beside it is cleared.
             users.append(None if user is None else
                          Signal(len(user), name=register_name(stage, "user"), reset_less=True))
+        copies = {}     # rank -> [(hold, copy, the enable it feeds)]
         for r in range(1, last):
-            # Kept: synthesis would merge the copies back into one register.
-            self.copies[r] = Signal(name=register_name(self.stage_name(r, last), "ce_valid"), attrs={"keep": 1})
+            for owner in [None, *(o for rr, o in self.enables if rr == r and o is not None)]:
+                hold = enable_copy_name(owner)
+                self.copies[r, owner] = Signal(name=register_name(self.stage_name(r, last), hold), attrs={"keep": 1})
+                copies.setdefault(r, []).append((hold, self.copies[r, owner], self.ce_at(r, owner)))
         records, ins = [], [valid] + regs[:-1]
         for r in range(1, last + 1):
             holds = [("valid", 1)] + ([("user", len(user))] if user is not None else [])
-            if r < last:
-                holds.append(("ce_valid", 1))
+            holds += [(hold, 1) for hold, _, _ in copies.get(r, ())]
             if self.m is not None:
                 with self.m.If(self.ce_at(r)):
                     self.m.d.sync += regs[r - 1].eq(ins[r - 1])
-                    if r < last:
-                        self.m.d.sync += self.copies[r].eq(ins[last - 1])
                     if user is not None:
                         self.m.d.sync += users[r - 1].eq(user if r == 1 else users[r - 2])
+                for _, copy, ce in copies.get(r, ()):
+                    # Each copy loads under the enable it feeds: no two copies
+                    # are alike, so synthesis cannot merge them (Yosys' opt_merge
+                    # merges equal flip-flops whatever their keep attribute).
+                    with self.m.If(ce):
+                        self.m.d.sync += copy.eq(ins[last - 1])
             records.append(RegisterStage(self.stage_name(r, last), tuple(holds) + tuple(self.holds.get(r, ()))
                                          + tuple(extra.get(r, ())), tuple(self.inside.get(r, ()))))
         return regs[-1], users[-1], records
@@ -535,8 +559,9 @@ class Timed(Schedule):
                     self.dsp_count += 1
                     inst = f"dsp{self.dsp_count}_{tag}"
                     out = self.vendor.output_register
-                    prod = self.vendor.product(self.m, la, lb, self.ce_at(rank + 1), inst, self.primitive,
-                                               ce_out=None if out is None else self.ce_at(rank + 2))
+                    own = inst if self.vendor.own_enables else None
+                    prod = self.vendor.product(self.m, la, lb, self.ce_at(rank + 1, own), inst, self.primitive,
+                                               ce_out=None if out is None else self.ce_at(rank + 2, own))
                     self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", self.vendor.operand_bits)
                                                                 for r in self.vendor.input_registers)
                     if out is not None:

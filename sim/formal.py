@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 
-from cubispec.hw.schedule import register_name
+from cubispec.hw.schedule import is_enable_copy, register_name
 from cubispec.hw.vendor import with_sim_model
 from cubispec.hw.verilog import manifest, verilog_text
 from cubispec.model.errors import ConfigError
@@ -255,7 +255,7 @@ def harness_text(man, data=True):
         connects.append(f"connect -set dut_valid[{k}] dut.{valid}")
         if data:
             connects.append(f"connect -set twin_valid[{k}] twin.{valid}")
-    copies = [reg for _, regs in ranks for hold, reg, _ in regs if hold == "ce_valid"]
+    copies = [reg for _, regs in ranks for hold, reg, _ in regs if is_enable_copy(hold)]
     w(f"  wire [{len(copies) - 1}:0] dut_copies{', twin_copies' if data else ''};")
     for i, reg in enumerate(copies):
         connects.append(f"connect -set dut_copies[{i}] dut.{reg}")

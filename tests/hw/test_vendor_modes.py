@@ -15,14 +15,16 @@ import pytest
 
 from cubispec.hw.cost import unit_cost
 from cubispec.hw.pipeline import pipeline
+from cubispec.hw.schedule import register_name
 from cubispec.hw.unit import SpecularUnit
-from cubispec.hw.verilog import verilog_text
+from cubispec.hw.verilog import manifest, verilog_text
 from cubispec.model.datapath import DatapathConfig
 from cubispec.model.scene import parse_scene, plan
 from cubispec.model.unit import UnitSpec
 from cubispec.sim.engines import simulate
-from cubispec.sim.formal import prove_formal
+from cubispec.sim.formal import harness_text, prove_formal
 from cubispec.tools.targets import TARGETS
+from cubispec.tools.targets.flow import unit_netlist
 from test_rtl import check_results, edge_codes, random_items, scene
 from util import check_protocol, drive
 
@@ -69,6 +71,44 @@ def test_the_verilog_instantiates_one_registered_primitive_per_product(family):
     out = [mult.product_bits] if mult.output_register else []
     assert sorted(inside) == sorted(([mult.operand_bits] * 2 + out) * len(instances))
     assert st.register_bits < pipeline(spec.replace(dsp="inferred")).register_bits
+
+
+@pytest.mark.parametrize("family", list(MODES))
+def test_each_primitive_with_enables_of_its_own_has_its_own_copies(family):
+    """With ``own_enables`` (Nexus), no two primitives share a clock-enable
+    net, each enable is made from a copy of the output's valid register of
+    its own, and the formal harness checks every copy; else every primitive
+    of a rank shares the rank's enable."""
+    mult = TARGETS[family].vendor_dsp
+    spec = _spec(family)
+    text = verilog_text(spec)
+    pins = ("CEA", "CEOUT") if family == "nexus" else ("CE",)
+    nets = {pin: re.findall(rf"\.{pin}\((\w+)\)", text) for pin in pins}
+    n = unit_cost(spec)["dsp18"]
+    for pin, found in nets.items():
+        assert len(found) == n
+        assert (len(set(found)) == n) == mult.own_enables, (pin, found)
+    stages = pipeline(spec).stages
+    shared = [register_name(s.name, h) for s in stages for h, _ in s.holds if h == "ce_valid"]
+    own = [register_name(s.name, h) for s in stages for h, _ in s.holds if h.startswith("ce_valid_")]
+    # one copy per primitive and enabled rank: the operands' and, on Nexus, the product's
+    assert len(own) == (len(pins) * n if mult.own_enables else 0) and len(set(own)) == len(own)
+    _, connects = harness_text(manifest(spec))
+    copies = {c.split(" dut.")[-1] for c in connects if " dut_copies[" in c}
+    assert copies == set(shared) | set(own)
+
+
+@pytest.mark.parametrize("family", [f for f in MODES if TARGETS[f].vendor_dsp.own_enables])
+def test_synthesis_keeps_each_primitives_enables_apart(family, tmp_path):
+    """Yosys merges equal flip-flops whatever their ``keep``: each copy is
+    loaded under the enable it feeds, so that the netlist still has one
+    clock-enable net per primitive and pin."""
+    spec = _spec(family)
+    net = unit_netlist(verilog_text(spec), "specular", target=spec.target, cache_dir=tmp_path).read_text()
+    n = unit_cost(spec)["dsp18"]
+    for pin in ("CEA", "CEOUT"):
+        found = re.findall(rf"\.{pin}\(([^)]*)\)", net)
+        assert len(found) == n and len(set(found)) == n, (pin, found)
 
 
 @pytest.mark.parametrize("family", list(MODES))

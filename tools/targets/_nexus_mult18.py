@@ -101,6 +101,12 @@ class Mult18x18(VendorDsp):
     input_registers = INPUT_REGISTERS
     input_register_params = ("REGINPUTA", "REGINPUTB")
     output_register = OUTPUT_REGISTER
+    # nextpnr-nexus times the block's clock-enable pins: a rank's shared
+    # enable, one LUT4 fanning out to every block of the rank, was the
+    # critical path of the units below the bare multiplier with it (4.1 ns:
+    # the o_ready or rst register, 1.1-1.5 ns to the LUT4, 1.3 ns more to a
+    # CEA or CEOUT pin with 0.9-1.2 ns setup in the block).
+    own_enables = True
     sim_model_file = SIM_MODEL_FILE
     sim_model = SIM_MODEL
 

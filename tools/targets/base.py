@@ -154,6 +154,11 @@ class VendorDsp(ABC):
         The name of :attr:`sim_model`'s product register when the primitive
         registers its product (the schedule's ``pp_*`` register, moved into
         the block); ``None``: the product leaves the block unregistered.
+    own_enables : bool
+        Whether each primitive's clock enables are its own: the rank's
+        enable rule made again from a copy of the output's valid register
+        of the primitive's own (``hw/schedule.py``), so that no rank's
+        enable net fans out over the DSP column to its clock-enable pins.
     sim_model_file, sim_model : str
         A behavioural Verilog model of the subset used, for simulators only
         (synthesis takes the vendor's cell), and the file it is written to.
@@ -166,6 +171,7 @@ class VendorDsp(ABC):
     input_registers: tuple
     input_register_params: tuple
     output_register = None
+    own_enables = False
     sim_model_file: str
     sim_model: str
 
