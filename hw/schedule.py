@@ -571,8 +571,10 @@ class Timed(Schedule):
                         continue
                 else:
                     # Each DSP reads its own copy of its operand limbs, registered
-                    # next to it (kept apart by synthesis): no operand register fans
-                    # out across the DSP column.
+                    # next to it, so that no operand register fans out across the
+                    # DSP column. Yosys (0.71) merges equal flip-flops whatever
+                    # their keep attribute, so in the netlist the copies of one
+                    # limb are one register again (docs/pipeline.md).
                     ra, rb = (op if isinstance(op, Const) else
                               self.reg(Staged(op, rank, f"op_{tag}"), keep=True).value for op in (la, lb))
                     prod = ra * rb
