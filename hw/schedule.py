@@ -559,9 +559,15 @@ class Timed(Schedule):
                     self.dsp_count += 1
                     inst = f"dsp{self.dsp_count}_{tag}"
                     out = self.vendor.output_register
-                    own = inst if self.vendor.own_enables else None
-                    prod = self.vendor.product(self.m, la, lb, self.ce_at(rank + 1, own), inst, self.primitive,
-                                               ce_out=None if out is None else self.ce_at(rank + 2, own))
+                    if self.vendor.own_enables:
+                        # One enable of its own for the operand and the product
+                        # registers alike: every enable of the unit is equal, and
+                        # each more is one more load on o_ready and rst.
+                        ce = ce_out = self.ce_at(rank + 1, inst)
+                    else:
+                        ce, ce_out = self.ce_at(rank + 1), self.ce_at(rank + 2)
+                    prod = self.vendor.product(self.m, la, lb, ce, inst, self.primitive,
+                                               ce_out=None if out is None else ce_out)
                     self.inside.setdefault(rank + 1, []).extend((f"{inst}.{r}", self.vendor.operand_bits)
                                                                 for r in self.vendor.input_registers)
                     if out is not None:
