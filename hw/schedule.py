@@ -280,10 +280,16 @@ class Schedule:
     def drive_enables(self, o_valid, o_ready, rst):
         """Every clock enable, ``~o_valid | o_ready`` (the handshake's one
         rule), with ``o_valid`` = the enable's copy of the output valid
-        register, low during ``rst``; the output rank uses the register itself."""
-        for key, ce in self.enables.items():
-            copy = self.copies.get(key)
-            valid = o_valid if copy is None else copy & ~rst
+        register, low during ``rst`` (an instance's own enable: the copy
+        alone); the output rank uses the register itself."""
+        for (rank, owner), ce in self.enables.items():
+            copy = self.copies.get((rank, owner))
+            # An instance's own enable leaves rst out: rst clears every copy and
+            # valid bit, so it differs only in reset, where the registers it
+            # enables hold nothing that is read. With rst in, abc shares one
+            # LUT of rst | o_ready among all of them, and that LUT's fan-out was
+            # Nexus' critical path (generic: rst, 0.26 ns to it, 1.48 ns on).
+            valid = o_valid if copy is None else copy if owner is not None else copy & ~rst
             self.m.d.comb += ce.eq(~valid | o_ready)
 
     def reg(self, sv, name=None, into=None, keep=False):

@@ -1,7 +1,9 @@
 """The Nexus target (``tools/targets/nexus.py``): the PDC with the clock on a PCLK pin, the
-safe ``synth_nexus -noccu2`` (Yosys issue 4081), the counts in 18 x 18 blocks, and one small
-unit through Yosys and nextpnr-nexus end to end, its netlist proven (one seed, cold: about 20 s)."""
+synthesis whose carry chains nextpnr takes (Yosys issue 4081), the counts in 18 x 18 blocks, and
+one small unit through Yosys and nextpnr-nexus end to end, its netlist proven (one seed, cold:
+about 20 s)."""
 
+import json
 import re
 
 import pytest
@@ -10,6 +12,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.tools.targets import parse_target
 from cubispec.tools.targets.nexus import CLOCK_PIN, DOUT_PINS, TARGET as NEXUS
 
+from cubispec.tools.yowasp import YOSYS, run_tool
 from tests.util import tiny_synth
 
 
@@ -25,9 +28,31 @@ def test_device_and_capacity():
     assert NEXUS.dsp.a_bits == NEXUS.dsp.b_bits == 18 and NEXUS.dsp.signed
 
 
-def test_the_safe_synthesis_and_its_note():
-    assert NEXUS.synth_commands("t", netlist="n.json") == ["synth_nexus -noccu2 -top t -json n.json"]
-    assert "-noccu2" in NEXUS.note and "4081" in NEXUS.note and "router1" in NEXUS.note
+ADDER = "module a(input clk, input [15:0] x, y, output reg [16:0] s);\n  always @(posedge clk) s <= x + y;\nendmodule\n"
+
+
+def _carry_ins(commands, work):
+    """What drives the CIN of each CCU2 after ``commands`` on :data:`ADDER`: the driving cell's type,
+    or ``None`` for a CIN left unconnected."""
+    (work / "a.v").write_text(ADDER)
+    (work / "s.ys").write_text("\n".join(["read_verilog a.v", *commands, "write_json n.json"]) + "\n")
+    run_tool(YOSYS, ["-q", "-s", "s.ys"], work, "yosys.out")
+    cells = json.loads((work / "n.json").read_text())["modules"]["a"]["cells"].values()
+    outputs = {"COUT", "Z", "Q", "F0", "F1", "S0", "S1"}
+    driver = {b: c["type"] for c in cells for p, bits in c["connections"].items() if p in outputs for b in bits}
+    return [driver[c["connections"]["CIN"][0]] if "CIN" in c["connections"] else None
+            for c in cells if c["type"] == "CCU2"]
+
+
+def test_no_carry_chain_starts_from_a_constant_cell(tmp_path):
+    """nextpnr-nexus refuses a CCU2 whose CIN another cell than a CCU2 drives;
+    synth_nexus (its abc9) ties a first CIN to VLO, the target's commands leave it unconnected."""
+    tied = _carry_ins(["synth_nexus -top a"], tmp_path)
+    assert "VLO" in tied                                     # the bug, as Yosys 0.71 has it
+    ours = _carry_ins(NEXUS.synth_commands("a"), tmp_path)
+    assert len(ours) == len(tied) > 0 and set(ours) <= {"CCU2", None}
+    assert "-noccu2" not in " ".join(NEXUS.synth_commands("a")) and "abc -lut 4" in NEXUS.synth_commands("a")
+    assert "4081" in NEXUS.note and "router1" in NEXUS.note
 
 
 def test_the_pdc_puts_the_clock_on_pclk_and_every_pin_once():
@@ -63,7 +88,7 @@ def test_a_small_unit_places_routes_and_times(tmp_path):
     u = out["unit"]
     r = u.resources
     assert u.target == "nexus-LIFCL-40" and u.timed
-    assert r["carry"] == 0                      # -noccu2: no CCU2 at all
+    assert r["carry"] > 0                       # its adders are CCU2 chains, which nextpnr placed
     assert 1 <= r["dsp"] <= len(unit.multipliers)
     assert 0 < r["ff"] <= unit.register_bits + 8
     assert 30 < u.fmax_mhz < 400 and u.critical_path["segments"]

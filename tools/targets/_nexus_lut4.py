@@ -6,8 +6,8 @@ chain of 8-, 4- and 2-bit multiplexers on the parsed ``INIT`` table, one
 input at a time. Verilator keeps every step of that chain as a variable of
 its own, each updated under its own branch. The Nexus netlist of the
 one-material unit (``scenes/matrix/one-n45.toml``) has about 1,200 LUT4s
-(734, and two in each of 237 WIDEFN9s: ``synth_nexus -noccu2`` makes every
-adder of LUTs), against 53 in its ECP5 netlist (whose adders are CCU2C
+(734, and two in each of 237 WIDEFN9s: the flow then synthesised with
+``synth_nexus -noccu2``, every adder of LUTs), against 53 in its ECP5 netlist (whose adders are CCU2C
 carry cells); with Yosys' LUT4 its model was 38,500 lines of C++ and ran
 115,000 clock cycles a second in the proof's harness (the ECP5 netlist:
 231,000). Indexed by the four inputs at once, the same table gives 16,200
