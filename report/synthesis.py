@@ -158,7 +158,8 @@ FAMILY_SEEDS = (1,)
 def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_dir=None, progress=None):
     """The section of docs/synthesis.md on the other families: the scene
     matrix of every timed target (inferred products, against the family's
-    own bare multiplier) and the resource table of every estimate target."""
+    own bare multiplier; again with the family's primitives where nextpnr
+    times its DSP block) and the resource table of every estimate target."""
     lines = [
         "",
         "## Other FPGA families",
@@ -168,7 +169,8 @@ def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_
         f"{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}. Each timed family's ratio is to its own bare "
         "multiplier of the block's width in the same run. A scene that does not fit the device is refused before "
         "synthesis, as `cubispec synth` refuses it, and its row says why. Estimate targets are synthesised "
-        f"alone: {ESTIMATE}, resources only.",
+        f"alone: {ESTIMATE}, resources only. Where nextpnr times the family's DSP block and cubispec has its "
+        "primitive, the matrix is measured with that primitive too (`dsp = \"<family>\"`).",
     ]
     for name in targets:
         fpga, device = parse_target(name)
@@ -187,10 +189,15 @@ def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_
                          "the routing out of the block.")
         if fpga.capacity[device].dsp == 0:
             notes.append(f"The device has no DSP block: its {fpga.labels['dsp']} products are built in the fabric.")
-        result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=name, cache_dir=cache_dir,
-                              progress=progress, dsp=INFERRED)
-        lines += ["", f"### {fpga.title} {device} ({package})", "", f"Flow: {flow}. " + " ".join(notes), "",
-                  matrix_markdown(result).rstrip()]
+        lines += ["", f"### {fpga.title} {device} ({package})", "", f"Flow: {flow}. " + " ".join(notes)]
+        modes = [(INFERRED, f"Inferred products (`dsp = \"{INFERRED}\"`)")]
+        if fpga.timed and fpga.dsp_timed and fpga.vendor_dsp is not None and fpga.capacity[device].dsp:
+            modes.append((fpga.family, f"{fpga.vendor_dsp.name} primitives (`dsp = \"{fpga.family}\"`)"))
+        for dsp_mode, title in modes:
+            result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=name, cache_dir=cache_dir,
+                                  progress=progress, dsp=dsp_mode)
+            lines += ["", f"#### {title}"] if len(modes) > 1 else []
+            lines += ["", matrix_markdown(result).rstrip()]
     return "\n".join(lines) + "\n"
 
 

@@ -77,3 +77,25 @@ def test_a_scene_that_synthesis_finds_too_big_is_its_rows_misfit(monkeypatch):
     assert rows["default"]["misfit"].startswith("7783 SB_LUT4 (with its SB_CARRY cells) against 7680")
     assert rows["default"]["fmax_mhz"] is None and rows["one-n45"]["ratio"] == 0.5
     assert "does not fit: 7783 SB_LUT4" in matrix_markdown(res)
+
+
+def test_a_family_whose_dsp_is_timed_is_measured_with_its_primitives_too(monkeypatch):
+    """The Nexus section has the matrix twice, inferred and with the MULT18X18 primitives; the iCE40
+    UP5K, whose SB_MAC16 nextpnr does not time, and GateMate, with no primitive, only inferred."""
+    from cubispec.report import synthesis as report
+
+    ran = []
+
+    def matrix(paths, seeds, jobs, target, cache_dir, progress, dsp):
+        ran.append((target, dsp))
+        return f"<{target} {dsp}>"
+
+    monkeypatch.setattr(report, "synth_matrix", matrix)
+    monkeypatch.setattr(report, "matrix_markdown", lambda result: result + "\n")
+    text = report.families_markdown(targets=("nexus-LIFCL-40", "ice40-up5k", "gatemate-CCGM1A1"))
+    assert ran == [("nexus-LIFCL-40", "inferred"), ("nexus-LIFCL-40", "nexus"), ("ice40-up5k", "inferred"),
+                   ("gatemate-CCGM1A1", "inferred")]
+    nexus = text.split("\n### Nexus")[1].split("\n### ")[0]
+    assert nexus.index("#### Inferred products") < nexus.index("<nexus-LIFCL-40 inferred>") \
+        < nexus.index('#### MULT18X18 primitives (`dsp = "nexus"`)') < nexus.index("<nexus-LIFCL-40 nexus>")
+    assert "####" not in text.split("\n### iCE40")[1]
