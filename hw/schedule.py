@@ -163,8 +163,8 @@ class Schedule:
     is made from the rank's own copy of the output's valid register
     (:meth:`stages`, :meth:`drive_enables`), so that no one net fans out to
     every register of the unit. A vendor primitive with
-    :attr:`~cubispec.tools.targets.base.VendorDsp.own_enables` gets enables
-    of its own the same way, from copies of its own.
+    :attr:`~cubispec.tools.targets.base.VendorDsp.own_enables` gets an
+    enable of its own the same way, from a copy of its own.
     """
 
     def __init__(self, m, structure):
@@ -568,7 +568,7 @@ class Timed(Schedule):
                     if self.vendor.own_enables:
                         # One enable of its own for the operand and the product
                         # registers alike: every enable of the unit is equal, and
-                        # each more is one more load on o_ready and rst.
+                        # each more is one more load on o_ready.
                         ce = ce_out = self.ce_at(rank + 1, inst)
                     else:
                         ce, ce_out = self.ce_at(rank + 1), self.ce_at(rank + 2)

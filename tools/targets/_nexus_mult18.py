@@ -4,8 +4,8 @@ vendor primitive of ``dsp = "nexus"`` (:class:`Mult18x18`).
 Each limb product of the timed schedule (``hw/schedule.py``) is one
 ``MULT18X18`` whose own registers hold the operands and the product:
 ``REGINPUTA``, ``REGINPUTB`` and ``REGOUTPUT`` are ``"REGISTER"``; the
-operand rank's clock enable drives ``CEA`` and ``CEB``, the product rank's
-``CEOUT``. They take the places of the schedule's fabric operand (``op_*``)
+block's own clock enable (``own_enables``, ``hw/schedule.py``) drives
+``CEA``, ``CEB`` and ``CEOUT``. They take the places of the schedule's fabric operand (``op_*``)
 and product (``pp_*``) registers, so the latency is the inferred product's.
 Why both: nextpnr-nexus times the block's paths, and a path from its input
 registers out to a fabric flip-flop (4.15 ns: 3.0 ns in the block, 1.15 ns
@@ -103,7 +103,7 @@ class Mult18x18(VendorDsp):
     output_register = OUTPUT_REGISTER
     # nextpnr-nexus times the block's clock-enable pins: a rank's shared
     # enable, one LUT4 fanning out to every block of the rank, was the
-    # critical path of the units below the bare multiplier with it (4.1 ns:
+    # critical path of generic, narrow-eight and wide with it (4.1 ns:
     # the o_ready or rst register, 1.1-1.5 ns to the LUT4, 1.3 ns more to a
     # CEA or CEOUT pin with 0.9-1.2 ns setup in the block).
     own_enables = True
