@@ -292,9 +292,10 @@ class Schedule:
             valid = o_valid if copy is None else copy if owner is not None else copy & ~rst
             self.m.d.comb += ce.eq(~valid | o_ready)
 
-    def reg(self, sv, name=None, into=None, keep=False):
+    def reg(self, sv, name=None, into=None, keep=False, owner=None):
         """``sv`` registered: valid one rank later (a constant stays as it is);
-        ``keep``: synthesis must not merge it with an equal register."""
+        ``keep``: synthesis must not merge it with an equal register;
+        ``owner``: it loads under that owner's own enable (:meth:`ce_at`)."""
         name = name or sv.name
         if isinstance(sv.value, Const):
             return Staged(sv.value, None, name)
@@ -306,8 +307,9 @@ class Schedule:
             hold = f"{name}_{i}"
         sig = into if into is not None else Signal(sv.value.shape(), name=register_name(self.reg_prefix(rank), hold),
                                                    reset_less=True, attrs={"keep": 1} if keep else {})
+        ce = self.ce_at(rank, owner)     # recorded with m or without: the record is the circuit's
         if self.m is not None:
-            with self.m.If(self.ce_at(rank)):
+            with self.m.If(ce):
                 self.m.d.sync += sig.eq(sv.value)
         self.holds[rank].append((hold, len(sig)))
         return Staged(sig, rank, name)
@@ -522,7 +524,13 @@ class Timed(Schedule):
         return self.reg(sv)
 
     def enter(self, value, fn, name):
-        return self.reg(Staged(Value.cast(fn(value)), 0, name))
+        # With own enables, so has the input register: Yosys folds fn (the
+        # clamp of x) into its flip-flops' synchronous clear, which it gates
+        # with the enable, so there the enable is a LUT level deeper than
+        # anywhere (Nexus generic: o_ready, two LUTs of rank 1's enable, the
+        # clear's LUT, 3.95 ns; with its own enable, 3.71, the block's).
+        own = self.vendor is not None and self.vendor.own_enables
+        return self.reg(Staged(Value.cast(fn(value)), 0, name), owner=f"in_{name}" if own else None)
 
     def _settle(self, sv, into):
         return self.reg(sv, into=into)

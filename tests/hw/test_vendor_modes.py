@@ -76,9 +76,10 @@ def test_the_verilog_instantiates_one_registered_primitive_per_product(family):
 @pytest.mark.parametrize("family", list(MODES))
 def test_each_primitive_with_enables_of_its_own_has_its_own_copies(family):
     """With ``own_enables`` (Nexus), no two primitives share a clock-enable
-    net, each primitive's enable is made from a copy of the output's valid
-    register of its own, and the formal harness checks every copy; else
-    every primitive of a rank shares the rank's enable."""
+    net, each primitive's enable (and the input register's) is made from a
+    copy of the output's valid register of its own, and the formal harness
+    checks every copy; else every primitive of a rank shares the rank's
+    enable."""
     mult = TARGETS[family].vendor_dsp
     spec = _spec(family)
     text = verilog_text(spec)
@@ -91,8 +92,9 @@ def test_each_primitive_with_enables_of_its_own_has_its_own_copies(family):
     stages = pipeline(spec).stages
     shared = [register_name(s.name, h) for s in stages for h, _ in s.holds if h == "ce_valid"]
     own = [register_name(s.name, h) for s in stages for h, _ in s.holds if h.startswith("ce_valid_")]
-    # one copy per primitive, for its operand and product registers alike
-    assert len(own) == (n if mult.own_enables else 0) and len(set(own)) == len(own)
+    # one copy per primitive, for its operand and product registers alike, and the input register's
+    assert len(own) == (n + 1 if mult.own_enables else 0) and len(set(own)) == len(own)
+    assert not mult.own_enables or sum(h.endswith("_ce_valid_in_xs") for h in own) == 1
     _, connects = harness_text(manifest(spec))
     copies = {c.split(" dut.")[-1] for c in connects if " dut_copies[" in c}
     assert copies == set(shared) | set(own)

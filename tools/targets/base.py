@@ -158,7 +158,9 @@ class VendorDsp(ABC):
         Whether each primitive's clock enables are its own: the rank's
         enable rule made again from a copy of the output's valid register
         of the primitive's own (``hw/schedule.py``), so that no rank's
-        enable net fans out over the DSP column to its clock-enable pins.
+        enable net fans out over the DSP column to its clock-enable pins; the
+        timed schedule's input register then gets one too (``hw/schedule.py``,
+        ``Timed.enter``).
     sim_model_file, sim_model : str
         A behavioural Verilog model of the subset used, for simulators only
         (synthesis takes the vendor's cell), and the file it is written to.
