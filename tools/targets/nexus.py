@@ -123,7 +123,7 @@ class Nexus(Target):
     dsp_timed = True
     capacity = CAPACITY
     # No carry limit: with CCU2 chains every scene of the matrix reaches the
-    # bare multiplier unsplit but one, whose limit is no adder (docs/pipeline.md).
+    # bare multiplier unsplit with dsp = "nexus" (docs/pipeline.md).
     dsp = DspShape(18, 18, signed=True)
     cell_models = ("nexus/cells_sim.v",)
     # The netlist proof runs about 3.5x faster with this LUT4 than with Yosys' (tools/targets/_nexus_lut4.py).
