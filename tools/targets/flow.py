@@ -434,11 +434,12 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     design (the netlist to place), cached. Returns ``(data, netlist path,
     cached)``, ``data`` holding the native cell counts, or ``None`` when
     ``cached_only`` and the cache lacks it."""
+    unit_commands = fpga.synth_commands(top, device=device)
+    wrapped_commands = fpga.synth_commands(WRAPPER, netlist="netlist.json", device=device)
     # The commands themselves key the run: a changed script is never served an old netlist.
     ykey = content_key({"flow": FLOW_VERSION, "yosys": tools[YOSYS.name], "verilog": verilog_text,
                         "wrapper": wrapper, "top": top, **fpga.cache_fields,
-                        "script": [fpga.synth_commands(top, device=device),
-                                   fpga.synth_commands(WRAPPER, netlist="netlist.json", device=device)]})
+                        "script": [unit_commands, wrapped_commands]})
     ydata = _cache_get(cache_dir, "yosys", ykey)
     netlist_path = Path(cache_dir) / f"netlist-{ykey}.json"
     if ydata is not None and netlist_path.is_file():
@@ -450,11 +451,11 @@ def _yosys(fpga, verilog_text, top, wrapper, facts, tools, cache_dir, cached_onl
     (work / "wrapper.v").write_text(wrapper)
     script = "\n".join([
         "read_verilog -sv unit.v",
-        *fpga.synth_commands(top, device=device),
+        *unit_commands,
         "tee -q -o unit_stat.json stat -json",
         "design -reset",
         "read_verilog -sv unit.v wrapper.v",
-        *fpga.synth_commands(WRAPPER, netlist="netlist.json", device=device),
+        *wrapped_commands,
         "tee -q -o top_stat.json stat -json",
     ]) + "\n"
     (work / "synth.ys").write_text(script)
@@ -488,9 +489,9 @@ def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, 
     """
     fpga, device = parse_target(target, key="target")
     cache_dir = Path(default_cache_dir() if cache_dir is None else cache_dir)
+    commands, write = fpga.synth_commands(top, device=device), "write_verilog -noattr"
     key = content_key({"flow": FLOW_VERSION, "yosys": target_tools(fpga)[YOSYS.name], "verilog": verilog_text,
-                       "top": top, "netlist": "write_verilog -noattr", **fpga.cache_fields,
-                       "script": fpga.synth_commands(top, device=device)})
+                       "top": top, "netlist": write, **fpga.cache_fields, "script": commands})
     path = cache_dir / f"netlist-{key}.v"
     if path.is_file():
         return path
@@ -498,8 +499,7 @@ def unit_netlist(verilog_text, top, target=None, cache_dir=None, progress=None, 
     with tempfile.TemporaryDirectory(prefix="cubispec-netlist-") as work:
         work = Path(work)
         (work / "unit.v").write_text(verilog_text)
-        (work / "netlist.ys").write_text("\n".join(["read_verilog -sv unit.v", *fpga.synth_commands(top, device=device),
-                                                    "write_verilog -noattr netlist.v"]) + "\n")
+        (work / "netlist.ys").write_text("\n".join(["read_verilog -sv unit.v", *commands, f"{write} netlist.v"]) + "\n")
         run_tool(YOSYS, ["-q", "-l", "yosys.log", "-s", "netlist.ys"], work, "yosys.out", "yosys.log")
         cache_dir.mkdir(parents=True, exist_ok=True)
         write_atomic(path, (work / "netlist.v").read_text())
