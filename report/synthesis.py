@@ -155,6 +155,20 @@ FAMILY_TARGETS = ("ice40-up5k", "ice40-hx8k", "nexus-LIFCL-40", "gatemate-CCGM1A
 FAMILY_SEEDS = (1,)
 
 
+def _mode_matrices(fpga, target, modes, heading, seeds, jobs, cache_dir, progress):
+    """The scene matrix on ``target`` once per ``dsp`` mode of ``modes``,
+    each under a ``heading`` (``"###"``, ...; ``None``: no heading) that
+    names its products: the family's primitives or the inferred ones."""
+    lines = []
+    for dsp_mode in modes:
+        title = (f"Inferred products (`dsp = \"{INFERRED}\"`)" if dsp_mode == INFERRED else
+                 f"{fpga.vendor_dsp.name} primitives (`dsp = \"{dsp_mode}\"`)")
+        result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=target, cache_dir=cache_dir,
+                              progress=progress, dsp=dsp_mode)
+        lines += (["", f"{heading} {title}"] if heading else []) + ["", matrix_markdown(result).rstrip()]
+    return lines
+
+
 def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_dir=None, progress=None):
     """The section of docs/synthesis.md on the other families: the scene
     matrix of every timed target (inferred products, against the family's
@@ -190,14 +204,11 @@ def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_
         if fpga.capacity[device].dsp == 0:
             notes.append(f"The device has no DSP block: its {fpga.labels['dsp']} products are built in the fabric.")
         lines += ["", f"### {fpga.title} {device} ({package})", "", f"Flow: {flow}. " + " ".join(notes)]
-        modes = [(INFERRED, f"Inferred products (`dsp = \"{INFERRED}\"`)")]
+        modes = [INFERRED]
         if fpga.timed and fpga.dsp_timed and fpga.vendor_dsp is not None and fpga.capacity[device].dsp:
-            modes.append((fpga.family, f"{fpga.vendor_dsp.name} primitives (`dsp = \"{fpga.family}\"`)"))
-        for dsp_mode, title in modes:
-            result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=name, cache_dir=cache_dir,
-                                  progress=progress, dsp=dsp_mode)
-            lines += ["", f"#### {title}"] if len(modes) > 1 else []
-            lines += ["", matrix_markdown(result).rstrip()]
+            modes.append(fpga.family)
+        lines += _mode_matrices(fpga, name, modes, "####" if len(modes) > 1 else None, seeds, jobs, cache_dir,
+                                progress)
     return "\n".join(lines) + "\n"
 
 
@@ -324,9 +335,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
     if dsp is not None:
         lines.append(f"- {with_regs}: {path_text(dsp.critical_path, fpga)}")
     if matrix:
-        modes = ([] if vendor is None else
-                 [(fpga.family, f"{vendor.name} primitives (`dsp = \"{fpga.family}\"`)")])
-        modes.append((INFERRED, f"Inferred products (`dsp = \"{INFERRED}\"`)"))
+        modes = ([] if vendor is None else [fpga.family]) + [INFERRED]
         lines += [
             "",
             "## The scene matrix",
@@ -386,10 +395,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             "from that pass under another cell type while `synth_ice40` runs (`tools/targets/ice40.py`), "
             "and the proof passes on that netlist; with the plain command it fails (tests/sim/test_netlist.py).",
         ]
-        for dsp_mode, title in modes:
-            result = synth_matrix(matrix_scenes(), seeds=tuple(seeds), jobs=jobs, target=target,
-                                  cache_dir=cache_dir, progress=progress, dsp=dsp_mode)
-            lines += ["", f"### {title}", "", matrix_markdown(result).rstrip()]
+        lines += _mode_matrices(fpga, target, modes, "###", seeds, jobs, cache_dir, progress)
         if families:
             lines.append(families_markdown(families, jobs=jobs, cache_dir=cache_dir, progress=progress).rstrip())
     return "\n".join(lines) + "\n"
