@@ -284,12 +284,18 @@ class Schedule:
         alone); the output rank uses the register itself."""
         for (rank, owner), ce in self.enables.items():
             copy = self.copies.get((rank, owner))
-            # An instance's own enable leaves rst out: rst clears every copy and
-            # valid bit, so it differs only in reset, where the registers it
-            # enables hold nothing that is read. With rst in, abc shares one
-            # LUT of rst | o_ready among all of them, and that LUT's fan-out was
-            # Nexus' critical path (generic: rst, 0.26 ns to it, 1.48 ns on).
-            valid = o_valid if copy is None else copy if owner is not None else copy & ~rst
+            if copy is None:
+                valid = o_valid
+            elif owner is None:
+                valid = copy & ~rst
+            else:
+                # An instance's own enable leaves rst out: rst clears every copy
+                # and valid bit, so it differs only in reset, where the registers
+                # it enables hold nothing that is read. With rst in, abc shares
+                # one LUT of rst | o_ready among all of them, and that LUT's
+                # fan-out was Nexus' critical path (generic: rst, 0.26 ns to it,
+                # 1.48 ns on).
+                valid = copy
             self.m.d.comb += ce.eq(~valid | o_ready)
 
     def reg(self, sv, name=None, into=None, keep=False, owner=None):

@@ -8,10 +8,10 @@ expected output code per vector), runs the executable, and returns its
 verdict, a :class:`~cubispec.sim.result.SimResult`; given a
 :class:`HarnessLibrary` instead, it runs the job in this process, on the
 caller's arrays, as a proof's ranges do. The harness streams every vector
-through the design with optional random input gaps and random output back-pressure, checks each output against the
-expected code in order, checks the valid/ready protocol (no output without an
-input in flight, output held while not taken, minimum latency), and exits
-non-zero on any failure.
+through the design with optional random input gaps and random output
+back-pressure, checks each output against the expected code in order, checks
+the valid/ready protocol (no output without an input in flight, output held
+while not taken, minimum latency), and exits non-zero on any failure.
 """
 
 import ctypes
