@@ -33,7 +33,7 @@ def _all(attribute):
 def add_parser(subparsers):
     """Add ``synth`` to the CLI's subparsers; returns the parser (``func`` set)."""
     d = default_target()
-    p = subparsers.add_parser("synth", description="Synthesise, place and route the scene's unit on its FPGA target (hardware.target) with Yosys and nextpnr (cached), beside a bare 18x18 multiplier in the same run: Fmax, resources, latency; --clock picks the cheapest depth that meets a clock.", help="synthesise, place and route the unit on its FPGA (Fmax, cost)")
+    p = subparsers.add_parser("synth", description="Synthesise, place and route the scene's unit on its FPGA target (hardware.target) with Yosys and nextpnr (cached), beside the family's bare registered multiplier in the same run (18x18 on ECP5): Fmax, resources, latency; --clock picks the cheapest depth that meets a clock.", help="synthesise, place and route the unit on its FPGA (Fmax, cost)")
     p.add_argument("scene", help="the scene file (TOML; docs/scenes.md)")
     add_target(p, "the unit is synthesised on")
     p.add_argument("--device", type=_choice_of("--device", _all("devices")), default=None,
@@ -74,7 +74,7 @@ def cmd_synth(args):
         print(f"depth: {out['choice'].reason} (tried "
               + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
     print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
-          f"{_shape(fpga)} DSP block(s) by the tiling rule of docs/sweeps.md")
+          f"{fpga.dsp_shape(u.device).label} DSP block(s) by the tiling rule of docs/sweeps.md")
     net = out["netlist"]
     print(f"netlist:   {record_text(net)}")
     fmax = "Fmax:     " if net["proven"] else "Fmax (of a netlist NOT proven):"
@@ -83,7 +83,7 @@ def cmd_synth(args):
     print(f"latency:   {u.latency_cycles} cycles = {u.latency_ns:.1f} ns; throughput "
           f"{u.throughput / 1e6:.1f} M results/s (II = 1)")
     if b is not None:
-        w = fpga.dsp.signed_limb_bits
+        w = fpga.dsp_shape(u.device).baseline_bits
         print(f"baseline:  bare {w}x{w} multiplier {b.fmax_mhz:.1f} MHz median ({b.fmax_min:.1f} .. "
               f"{b.fmax_max:.1f}); unit / baseline = {out['ratio']:.3f}")
     print(f"critical:  {path_text(u.critical_path, fpga)}")
@@ -104,21 +104,18 @@ def _netlist_status(record):
     return 1
 
 
-def _shape(fpga):
-    return f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits}"
-
-
 def _estimate_text(args, out, fpga):
     """The text of a target that is not timed: resources, and no Fmax."""
     u, b = out["unit"], out["baseline"]
     print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']} "
           f"({ESTIMATE}: synthesis only, no Fmax)")
     print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
-          f"{_shape(fpga)} DSP block(s) by the tiling rule of docs/sweeps.md")
+          f"{fpga.dsp_shape(u.device).label} DSP block(s) by the tiling rule of docs/sweeps.md")
     print(f"netlist:   {record_text(out['netlist'])}")
     print(f"latency:   {u.latency_cycles} cycles")
     if b is not None:
-        print(f"baseline:  bare {fpga.dsp.signed_limb_bits}x{fpga.dsp.signed_limb_bits} multiplier: "
+        w = fpga.dsp_shape(u.device).baseline_bits
+        print(f"baseline:  bare {w}x{w} multiplier: "
               f"{resources_text(b.resources, fpga)}")
     return _netlist_status(out["netlist"])
 

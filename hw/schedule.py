@@ -716,16 +716,18 @@ def csd_digits(c):
 
 
 def dsp_shape(spec):
-    """The DSP block shape of the unit ``spec``'s target
+    """The DSP block shape of the unit ``spec``'s target and device
     (:attr:`~cubispec.model.unit.UnitSpec.target`; ``None``: the default
-    target's): what its timed schedule's limbs and its DSP cost follow."""
-    return _target(spec).dsp
+    target's; :meth:`~cubispec.tools.targets.base.Target.dsp_shape`): what
+    its timed schedule's limbs and its DSP cost follow."""
+    target, device = _target(spec)
+    return target.dsp_shape(device)
 
 
 def _target(spec):
-    """The :class:`~cubispec.tools.targets.base.Target` of the unit ``spec``."""
+    """``(Target, device)`` of the unit ``spec``."""
     try:
-        return parse_target(spec.target)[0]
+        return parse_target(spec.target)
     except ConfigError as e:
         # Scenes are checked when planned (hw.cost.plan_scene): a unit that
         # gets here with an unknown target is a bug of its caller.
@@ -737,5 +739,5 @@ def schedule_for(spec, m, primitive=False):
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive, _target(spec).bram_bits)
+        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive, _target(spec)[0].bram_bits)
     return Levels(m, spec.cfg.structure, spec.multiplier_stages)

@@ -106,7 +106,7 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
         points.append({
             "id": rid, "label": label, "structure": p.cfg.structure, "error": max(errors),
             "dsp": facts["dsp18"] if res is None else res["dsp"],
-            "dsp_source": (f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits} blocks the product widths need (tiling rule, "
+            "dsp_source": (f"{fpga.dsp_shape(device).label} blocks the product widths need (tiling rule, "
                            f"not synthesised)" if res is None
                            else f"{fpga.labels['dsp']} after Yosys {fpga.synth_pass}"),
             "bram": None if res is None else res["bram"],
@@ -119,7 +119,7 @@ def unit_costs(width_plans, sections, synth, scene_resources=None, progress=None
                                  for pt in points])
         fronts[axis] = front
     return {"target": target, "axes": [list(a) for a in axes(fpga)],
-            "dsp_shape": f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits}",
+            "dsp_shape": fpga.dsp_shape(device).label,
             "error": "worst whole-range max abs error over the materials", "points": points,
             "fronts": fronts, "front_rule": FRONT_RULE + " (here with the cost in place of the time)",
             "measured": all(pt["resources"] is not None for pt in points)}

@@ -281,20 +281,20 @@ def _resources_html(hw):
     if not res:
         return "<p>Resources: not measured (the clock was given, not read from a synthesis result).</p>"
     need = hw.get("dsp18_needed")
-    fpga, _ = parse_target(hw.get("target"), key="target")
+    fpga, device = parse_target(hw.get("target"), key="target")
     return (f"<p>Resources (Yosys {fpga.synth_pass} of the unit alone, from the same synthesis): "
             + ", ".join(f"{fpga.labels[key]} {res.get(key, 0)}" for key in RESOURCE_KEYS) + "."
-            + (f" Its product widths need {need} {fpga.dsp.a_bits}x{fpga.dsp.b_bits} DSP block(s) by the tiling "
+            + (f" Its product widths need {need} {fpga.dsp_shape(device).label} DSP block(s) by the tiling "
                f"rule of docs/sweeps.md."
                if need is not None else "") + "</p>")
 
 
 def _cost_html(cost, images):
     """The error-against-hardware-cost section: its chart and its table."""
-    fpga, _ = parse_target(cost.get("target"), key="target")
+    fpga, device = parse_target(cost.get("target"), key="target")
     how = (f"resources from Yosys {fpga.synth_pass} of each unit alone (seed-independent; only the scene's unit "
            "is also placed and routed)" if cost["measured"] else
-           f"<b>not synthesised</b>: DSP blocks are the {fpga.dsp.a_bits}x{fpga.dsp.b_bits} blocks that the "
+           f"<b>not synthesised</b>: DSP blocks are the {fpga.dsp_shape(device).label} blocks that the "
            f"product widths need by the tiling "
            "rule of docs/sweeps.md, and logic cells are not known")
     parts = ["<h2 id=\"cost\">Error against hardware cost</h2>",

@@ -57,14 +57,14 @@ def matrix_markdown(result):
     scene that does not fit the device is a row that says why; on a target
     that is not timed the table has resources and no Fmax."""
     base = result["baseline"]
-    fpga, _ = parse_target(result["target"], key="target")
+    fpga, device = parse_target(result["target"], key="target")
+    shape = fpga.dsp_shape(device)
     if not fpga.timed:
-        return _estimate_markdown(result, fpga)
+        return _estimate_markdown(result, fpga, shape)
     cell = fpga.labels
-    shape = f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits}"
     lines = [
         "| scene | structure | materials | prune | multiplier_stages | dsp | Fmax MHz (spread) | vs bare | "
-        f"{cell['dsp']} ({shape} needed) | {cell['lut']} | {cell['carry']} | {cell['ff']} | {cell['bram']} | "
+        f"{cell['dsp']} ({shape.label} needed) | {cell['lut']} | {cell['carry']} | {cell['ff']} | {cell['bram']} | "
         "latency cycles | netlist after synthesis |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -82,7 +82,7 @@ def matrix_markdown(result):
             f"{res['ff']} | {res['bram']} | {r['latency_cycles']} | {_netlist_cell(r['netlist'])} |")
     w = result["worst"]
     timed = [r for r in result["rows"] if r["ratio"] is not None]
-    width = fpga.dsp.baseline_bits
+    width = shape.baseline_bits
     if w is None:
         return "\n".join(lines + ["", f"No scene fits the device. Bare {width}x{width} multiplier: "
                                        f"{base.fmax_mhz:.1f} MHz."]) + "\n"
@@ -115,12 +115,12 @@ def _netlist_cell(record):
             + (f", first vector {fm['vector']} (material {fm['material']}, x {fm['x']})" if fm else ""))
 
 
-def _estimate_markdown(result, fpga):
-    """:func:`matrix_markdown` of a target that is not timed: resources alone."""
+def _estimate_markdown(result, fpga, shape):
+    """:func:`matrix_markdown` of a target that is not timed (its device's
+    DSP ``shape``): resources alone."""
     cell = fpga.labels
-    shape = f"{fpga.dsp.a_bits}x{fpga.dsp.b_bits}"
     lines = [
-        f"| scene | structure | materials | multiplier_stages | {cell['dsp']} ({shape} needed) | {cell['lut']} | "
+        f"| scene | structure | materials | multiplier_stages | {cell['dsp']} ({shape.label} needed) | {cell['lut']} | "
         f"{cell['carry']} | {cell['ff']} | {cell['bram']} | latency cycles |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -133,7 +133,7 @@ def _estimate_markdown(result, fpga):
             lines.append(head + f"{res['dsp']} ({r['dsp18_needed']}) | {res['lut']} | {res['carry']} | {res['ff']} | "
                                 f"{res['bram']} | {r['latency_cycles']} |")
     base = result["baseline"].resources
-    width = fpga.dsp.baseline_bits
+    width = shape.baseline_bits
     lines += ["", f"Bare {width}x{width} multiplier: {resources_text(base, fpga)}. {ESTIMATE.capitalize()}: "
                   "synthesis alone, no Fmax."]
     return "\n".join(lines) + "\n"
@@ -290,7 +290,7 @@ def doc_markdown(scene_path, seeds=(1, 2, 3), stages=(0, 1, 2, 4), width_variant
             f"{r.fmax_mhz:.1f} ({r.fmax_min:.1f} .. {r.fmax_max:.1f}) | "
             f"{r.fmax_mhz / base.fmax_mhz:.3f} | {r.throughput / 1e6:.1f} | {r.latency_cycles} | "
             f"{r.latency_ns:.1f} | {'yes' if r.clock_met else 'no'} | {err:.4g} |")
-    w = fpga.dsp.baseline_bits
+    w = fpga.dsp_shape(device).baseline_bits
     bare = f"bare {w}x{w} multiplier"
     lines.append(
         f"| {bare} | - | {INFERRED} | signed {w} x {w} -> {2 * w} | {counts(base.resources)} | "

@@ -41,6 +41,7 @@ SHAPES = {
     "dsp48e1": DspShape(25, 18, signed=True),
     "dsp48e2": DspShape(27, 18, signed=True),
     "soft9": DspShape(9, 9, signed=True, soft=True),
+    "soft12u": DspShape(12, 12, signed=False, soft=True, bare_bits=16),    # the iCE40 HX8K's
     "carry6": DspShape(18, 18, signed=True, carry_bits=6),
     "mac16c5": DspShape(16, 16, signed=False, carry_bits=5),
 }
@@ -132,12 +133,12 @@ def test_a_block_of_per_operand_signedness_takes_16_bit_unsigned_limbs(family):
     assert max(ops) == 16
 
 
-@pytest.mark.parametrize("family", ["soft9"], indirect=True)
+@pytest.mark.parametrize("family", ["soft9", "soft12u"], indirect=True)
 def test_a_soft_shape_uses_no_dsp_block(family):
     spec = _unit(family.name())
     assert unit_cost(spec)["dsp18"] == 0
     ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
-    assert ops and max(ops) <= 9
+    assert ops and max(ops) == family.dsp.limb_bits      # unsigned operands: the widest unsigned limb
 
 
 def test_the_shape_fields_are_checked_and_the_reference_width_defaults_to_the_block():

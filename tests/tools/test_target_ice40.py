@@ -4,11 +4,23 @@ small unit through Yosys and nextpnr-ice40 end to end (one seed, cold: about 5 s
 
 import pytest
 
+import re
+
+from cubispec.analysis.netlist import netlist_proof
+from cubispec.hw.cost import plan_scene, unit_cost
+from cubispec.hw.schedule import dsp_shape
+from cubispec.hw.verilog import verilog_text
+from cubispec.model.scene import parse_scene
 from cubispec.tools.targets import flow, parse_target
 from cubispec.tools.targets.flow import DeviceMisfit
-from cubispec.tools.targets.ice40 import TARGET as ICE40
+from cubispec.tools.targets.ice40 import FABRIC_SHAPE, TARGET as ICE40
 
 from tests.util import tiny_synth
+
+#: Two materials at 14 bits: operands wider than a 12-bit limb, narrower than an SB_MAC16 port.
+LIMB_SCENE = ('[datapath]\nstructure = "shifted"\ninput_bits = 14\noutput_bits = 10\n'
+              '[hardware]\nmultiplier_stages = 4\n'
+              '[[material]]\nname = "dull"\nn = 5\n[[material]]\nname = "shiny"\nn = 45\n')
 
 
 def test_devices_packages_and_capacity():
@@ -32,6 +44,24 @@ def test_synthesis_keeps_the_hierarchy_and_maps_dsp_only_where_there_is_one():
                     "delete cubispec_SB_MAC16", "write_json n.json"]
     assert hx8k == ["synth_ice40 -noflatten -top t"]
     assert ICE40.pnr_args("up5k", "sg48", ()) == ["--up5k", "--package", "sg48"]
+
+
+def _operand_bits(spec):
+    return [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+
+
+def test_a_device_without_sb_mac16_builds_soft_12_bit_limbs_and_its_netlist_is_the_unit(tmp_path):
+    up5k, hx8k = (plan_scene(parse_scene(LIMB_SCENE, "limbs.toml"), target=t).unit
+                  for t in ("ice40-up5k", "ice40-hx8k"))
+    assert dsp_shape(up5k) == ICE40.dsp and dsp_shape(hx8k) == FABRIC_SHAPE
+    assert FABRIC_SHAPE.soft and FABRIC_SHAPE.a_bits == FABRIC_SHAPE.b_bits == 12
+    # Both measured against the same bare 16 x 16 multiplier.
+    assert FABRIC_SHAPE.baseline_bits == ICE40.dsp.baseline_bits == 16
+    assert unit_cost(hx8k)["dsp18"] == 0 < unit_cost(up5k)["dsp18"]
+    assert max(_operand_bits(hx8k)) == 12 < max(_operand_bits(up5k)) <= 16
+    # Every code of both materials through Yosys' HX8K netlist, with its cell models.
+    rec = netlist_proof(hx8k, target="ice40-hx8k", cache_dir=tmp_path, progress=lambda m: None)
+    assert rec["proven"] is True and rec["vectors"] == 2 << 14
 
 
 def test_native_counts_and_record():

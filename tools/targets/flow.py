@@ -717,8 +717,8 @@ def synthesize_baseline(target=None, device=None, package=None, seeds=(1, 2, 3),
                         target_mhz=TARGET_MHZ, width=None):
     """The bare registered ``width`` x ``width`` multiplier (default: the
     width of the family's DSP block) through the same flow."""
-    fpga, _ = parse_target(target, key="target")
-    width = fpga.dsp.baseline_bits if width is None else width
+    fpga, default_device = parse_target(target, key="target")
+    width = fpga.dsp_shape(device or default_device).baseline_bits if width is None else width
     return synthesize(bare_multiplier_verilog(width), BARE, target=target, device=device, package=package,
                       seeds=seeds, cache_dir=cache_dir, progress=progress, latency=2, target_mhz=target_mhz,
                       label=f"bare {width}x{width} multiplier")

@@ -17,7 +17,14 @@ constraint file (nextpnr places the timing wrapper's pins itself).
   either signedness takes one port. ``synth_ice40 -dsp`` maps products to
   them and packs the operand and product registers it can into the block.
   The HX8K has no DSP block: it is synthesised without ``-dsp`` and its
-  multipliers are LUTs and SB_CARRY chains.
+  multipliers are LUTs and SB_CARRY chains, so a unit on it follows
+  :data:`FABRIC_SHAPE` (:meth:`ICE40.dsp_shape`): soft 12 x 12 limbs, each
+  product shallower than the bare 16 x 16 fabric multiplier it is measured
+  against. With the block's 16 x 16 limbs the two fullest matrix scenes were
+  the slowest (generic, 5363 of 7680 LUTs: 56.3 MHz against the bare
+  multiplier's 65.9, its path one limb product); with 12 x 12 limbs the same
+  scene ran at 73.2 MHz in fewer LUTs (5055) and more flip-flops (2169
+  against 1296), 6 cycles longer (seed 1, 2026-12-25).
 * **Instantiated SB_MAC16s are hidden from ice40_dsp.** ``synth_ice40
   -dsp`` runs the pass ``ice40_dsp`` on every SB_MAC16, the ones a design
   instantiates too, and rewrites their ``A_REG`` / ``B_REG`` (to 0 when it
@@ -47,7 +54,7 @@ from ._cells import count_cells, ff_cells
 from ._ice40_mac16 import Mac16
 from .base import Capacity, DspShape, Target, resource_record
 
-__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "GUARDED_MAC16", "MAC16_GUARD_NOTE", "ICE40",
+__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "FABRIC_SHAPE", "GUARDED_MAC16", "MAC16_GUARD_NOTE", "ICE40",
            "TARGET"]
 
 
@@ -74,6 +81,11 @@ DEVICE_PACKAGES = {"up5k": ("sg48", "uwg30"), "hx8k": ("ct256", "cb132", "tq144"
 #: not counted: Yosys maps no ROM to them.
 CAPACITY = {"up5k": Capacity(lut=5280, ff=5280, dsp=8, bram=30, bram_bits=4096),
             "hx8k": Capacity(lut=7680, ff=7680, dsp=0, bram=32, bram_bits=4096)}
+
+
+#: The limbs of a unit on a device without SB_MAC16 (the HX8K): soft,
+#: unsigned 12 x 12, measured against the bare 16 x 16 multiplier.
+FABRIC_SHAPE = DspShape(12, 12, signed=False, soft=True, bare_bits=16)
 
 
 #: Native count keys and the Yosys cell types (regular expressions) each counts.
@@ -107,6 +119,9 @@ class ICE40(Target):
     cells_note = ("SB_LUT4 LUTs, SB_CARRY carry cells (beside the LUTs), SB_DFF* flip-flops, SB_MAC16 DSP blocks "
                   "(UP5K), SB_RAM40_4K block RAMs")
     note = MAC16_GUARD_NOTE
+
+    def dsp_shape(self, device=None):
+        return self.dsp if self.capacity[device or self.default_device].dsp else FABRIC_SHAPE
 
     def synth_commands(self, top, netlist=None, device=None):
         if not self.capacity[device or self.default_device].dsp:
