@@ -10,11 +10,13 @@ def target_rows():
     """One JSON-ready dict per ``"<family>-<device>"`` (registry order):
     its family, device, default package, whether it is timed (else
     :data:`~cubispec.tools.targets.base.ESTIMATE`), the DSP block's shape and
-    count, LUTs, flip-flops and block RAMs."""
+    count, the limbs a unit's products are cut into there
+    (:meth:`~cubispec.tools.targets.base.Target.dsp_shape`), LUTs, flip-flops
+    and block RAMs."""
     rows = []
     for t in TARGETS.values():
         for device in t.devices:
-            cap = t.capacity[device]
+            cap, limbs = t.capacity[device], t.dsp_shape(device)
             rows.append({
                 "name": t.name(device), "family": t.family, "title": t.title, "device": device,
                 "package": t.default_package_of(device), "packages": list(t.packages_of(device)),
@@ -22,6 +24,8 @@ def target_rows():
                 "default": t.default and device == t.default_device,
                 "dsp": {"cell": t.labels["dsp"], "a_bits": t.dsp.a_bits, "b_bits": t.dsp.b_bits,
                         "signed": t.dsp.signed, "count": cap.dsp},
+                "limbs": {"a_bits": limbs.a_bits, "b_bits": limbs.b_bits, "signed": limbs.signed,
+                          "soft": limbs.soft},
                 "lut": cap.lut, "lut_cell": t.labels["lut"], "ff": cap.ff,
                 "bram": cap.bram, "bram_bits": cap.bram_bits, "bram_cell": t.labels["bram"],
                 "synth_pass": t.synth_pass, "pnr": None if t.pnr is None else t.pnr.name,
@@ -39,7 +43,7 @@ def cmd_targets(args):
         d = r["dsp"]
         flow = ("timed" + ("" if r["dsp_timed"] else " (DSP paths untimed)")) if r["timed"] else ESTIMATE
         dsp = (f"{d['count']} x {d['cell']} {d['a_bits']}x{d['b_bits']}{' s' if d['signed'] else ''}"
-               if d["count"] else f"none ({d['cell']} in fabric)")
+               if d["count"] else f"none ({r['limbs']['a_bits']}x{r['limbs']['b_bits']} limbs in fabric)")
         bram = f"{r['bram']} x {r['bram_bits'] // 1024} kbit"
         print(f"{r['name'] + (' *' if r['default'] else ''):22} {r['package']:9} {flow:28} {dsp:24} "
               f"{r['lut']:>7} {r['ff']:>7} {bram:>18}")

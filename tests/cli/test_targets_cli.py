@@ -40,6 +40,10 @@ def test_targets_json_lists_every_target():
     assert by["ecp5-25k"]["dsp"]["count"] == 28 and by["ecp5-25k"]["lut"] == 24288 and by["ecp5-25k"]["bram"] == 56
     assert by["xilinx-xc7a35t"]["dsp"]["a_bits"] == 25 and by["xilinx-xc7a35t"]["dsp"]["count"] == 90
     assert by["gatemate-CCGM1A1"]["dsp"]["count"] == 0
+    # Where the device has the block, the unit's limbs are its ports; the HX8K has none: soft 12 x 12.
+    assert by["ice40-up5k"]["limbs"] == {"a_bits": 16, "b_bits": 16, "signed": False, "soft": False}
+    assert by["ice40-hx8k"]["limbs"] == {"a_bits": 12, "b_bits": 12, "signed": False, "soft": True}
+    assert by["gatemate-CCGM1A1"]["limbs"]["soft"] and by["ecp5-25k"]["limbs"]["a_bits"] == 18
     for r in rows:
         t = TARGETS[r["family"]]
         assert r["package"] in r["packages"] and r["device"] in t.devices
