@@ -89,7 +89,7 @@ def cmd_synth(args):
     print(f"critical:  {path_text(u.critical_path, fpga)}")
     if getattr(fpga, "note", None):
         print(f"note:      {fpga.note}")
-    if not fpga.dsp_timed:
+    if not fpga.products_timed(u.device):
         print(f"note:      {fpga.pnr.name} does not time the multiply inside the {fpga.labels['dsp']}: this Fmax "
               f"holds for the fabric, and the baseline's is the routing out of the block")
     return _netlist_status(net) or _clock_status(u)

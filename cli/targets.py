@@ -9,7 +9,8 @@ __all__ = ["add_parser", "target_rows"]
 def target_rows():
     """One JSON-ready dict per ``"<family>-<device>"`` (registry order):
     its family, device, default package, whether it is timed (else
-    :data:`~cubispec.tools.targets.base.ESTIMATE`), the DSP block's shape and
+    :data:`~cubispec.tools.targets.base.ESTIMATE`) and whether its products
+    are timed, the DSP block's shape and
     count, the limbs a unit's products are cut into there
     (:meth:`~cubispec.tools.targets.base.Target.dsp_shape`), LUTs, flip-flops
     and block RAMs."""
@@ -20,7 +21,7 @@ def target_rows():
             rows.append({
                 "name": t.name(device), "family": t.family, "title": t.title, "device": device,
                 "package": t.default_package_of(device), "packages": list(t.packages_of(device)),
-                "timed": t.timed, "estimate": None if t.timed else ESTIMATE, "dsp_timed": t.dsp_timed,
+                "timed": t.timed, "estimate": None if t.timed else ESTIMATE, "dsp_timed": t.timed and t.products_timed(device),
                 "default": t.default and device == t.default_device,
                 "dsp": {"cell": t.labels["dsp"], "a_bits": t.dsp.a_bits, "b_bits": t.dsp.b_bits,
                         "signed": t.dsp.signed, "count": cap.dsp},
@@ -38,14 +39,14 @@ def cmd_targets(args):
     if args.json:
         print_json({"targets": rows})
         return 0
-    print(f"{'target':22} {'package':9} {'flow':28} {'DSP block':24} {'LUTs':>7} {'FFs':>7} {'block RAM':>18}")
+    print(f"{'target':22} {'package':9} {'flow':28} {'DSP block':28} {'LUTs':>7} {'FFs':>7} {'block RAM':>18}")
     for r in rows:
         d = r["dsp"]
         flow = ("timed" + ("" if r["dsp_timed"] else " (DSP paths untimed)")) if r["timed"] else ESTIMATE
         dsp = (f"{d['count']} x {d['cell']} {d['a_bits']}x{d['b_bits']}{' s' if d['signed'] else ''}"
                if d["count"] else f"none ({r['limbs']['a_bits']}x{r['limbs']['b_bits']} limbs in fabric)")
         bram = f"{r['bram']} x {r['bram_bits'] // 1024} kbit"
-        print(f"{r['name'] + (' *' if r['default'] else ''):22} {r['package']:9} {flow:28} {dsp:24} "
+        print(f"{r['name'] + (' *' if r['default'] else ''):22} {r['package']:9} {flow:28} {dsp:28} "
               f"{r['lut']:>7} {r['ff']:>7} {bram:>18}")
     print("* the default target (a scene without [hardware] target); "
           "'s': a signed block (an unsigned operand takes a zero sign bit)")

@@ -197,12 +197,13 @@ def families_markdown(targets=FAMILY_TARGETS, seeds=FAMILY_SEEDS, jobs=2, cache_
         notes = []
         if getattr(fpga, "note", None):
             notes.append(f"Synthesis: {fpga.note}.")
-        if fpga.timed and not fpga.dsp_timed:
+        if fpga.timed and not fpga.products_timed(device):
             notes.append(f"nextpnr does not time the multiply inside the {fpga.labels['dsp']} "
                          f"(`{_module_path(fpga)}`): the Fmax holds for the fabric, and the bare multiplier's is "
                          "the routing out of the block.")
         if fpga.capacity[device].dsp == 0:
-            notes.append(f"The device has no DSP block: its {fpga.labels['dsp']} products are built in the fabric.")
+            notes.append(f"The device has no DSP block: its products are built in the fabric, cut into "
+                         f"{fpga.dsp_shape(device).label} limbs.")
         lines += ["", f"### {fpga.title} {device} ({package})", "", f"Flow: {flow}. " + " ".join(notes)]
         modes = [INFERRED]
         if fpga.timed and fpga.dsp_timed and fpga.vendor_dsp is not None and fpga.capacity[device].dsp:

@@ -44,6 +44,9 @@ def test_targets_json_lists_every_target():
     assert by["ice40-up5k"]["limbs"] == {"a_bits": 16, "b_bits": 16, "signed": False, "soft": False}
     assert by["ice40-hx8k"]["limbs"] == {"a_bits": 12, "b_bits": 12, "signed": False, "soft": True}
     assert by["gatemate-CCGM1A1"]["limbs"]["soft"] and by["ecp5-25k"]["limbs"]["a_bits"] == 18
+    # nextpnr-ice40 does not time an SB_MAC16; the HX8K's products are fabric, timed like the rest.
+    assert by["ice40-up5k"]["dsp_timed"] is False and by["ice40-hx8k"]["dsp_timed"] is True
+    assert by["ecp5-25k"]["dsp_timed"] is True and by["xilinx-xc7a35t"]["dsp_timed"] is False
     for r in rows:
         t = TARGETS[r["family"]]
         assert r["package"] in r["packages"] and r["device"] in t.devices

@@ -400,6 +400,12 @@ class Target(ABC):
         family builds its products otherwise on a device without the block."""
         return self.dsp
 
+    def products_timed(self, device=None):
+        """Whether the place-and-route tool times every multiply of a unit on
+        ``device``: the family's DSP paths are timed (:attr:`dsp_timed`), or
+        the device has no DSP block and its products are fabric."""
+        return self.dsp_timed or not self.capacity[device or self.default_device].dsp
+
     def logic_cells(self, resources):
         """LUTs + :attr:`carry_luts` x carry cells + flip-flops of a resource record."""
         return resources["lut"] + self.carry_luts * resources["carry"] + resources["ff"]
