@@ -90,7 +90,8 @@ def unit_fit(spec, facts=None):
     unit, :func:`search_cost` ranks it after every unit that fits).
 
     What is known before synthesis is checked against the device's
-    :class:`~cubispec.tools.targets.base.Capacity`: DSP blocks by the cost
+    :class:`~cubispec.tools.targets.base.Capacity`: the family's vendor
+    primitive (``dsp = "<family>"``) needs a device with its block; DSP blocks by the cost
     rule's tiling (``dsp18``; not on a device without DSP blocks, whose
     multipliers are fabric), pipeline flip-flops (``register_bits``) and the
     ROM's bits against all of the device's block RAM (``rom_bits``). LUTs
@@ -101,6 +102,9 @@ def unit_fit(spec, facts=None):
     cap = target.capacity[device]
     facts = unit_cost(spec) if facts is None else facts
     where = target.name(device)
+    if spec.dsp == target.family and not cap.dsp:
+        return (f"dsp = {spec.dsp!r} instantiates {target.labels['dsp']} blocks and {where} has none; "
+                f"try dsp = {INFERRED!r}")
     if cap.dsp and facts["dsp18"] > cap.dsp:
         hint = "fewer materials" if facts["structure"] == "shifted" else 'structure = "shifted" or fewer materials'
         return f"{facts['dsp18']} {target.labels['dsp']} against {cap.dsp} on {where}; try {hint}"

@@ -79,6 +79,19 @@ def test_flip_flops_and_rom_bits_are_checked_too():
     assert unit_fit(p.unit.replace(target="ice40-hx8k"), {**facts, "dsp18": 99}) is None
 
 
+def test_a_vendor_primitive_on_a_device_without_its_block_is_refused(tmp_path):
+    p = plan_scene(DEFAULT)
+    facts = {"structure": "shifted", "dsp18": 0, "register_bits": 10, "rom_bits": 0}
+    assert unit_fit(p.unit.replace(target="ice40-hx8k", dsp="ice40"), facts) == (
+        "dsp = 'ice40' instantiates SB_MAC16 blocks and ice40-hx8k has none; try dsp = 'inferred'")
+    assert unit_fit(p.unit.replace(target="ice40-up5k", dsp="ice40"), facts) is None
+    assert unit_fit(p.unit.replace(target="ice40-hx8k", dsp="inferred"), facts) is None
+    scene = tmp_path / "hx8k.toml"
+    scene.write_text('[hardware]\ntarget = "ice40-hx8k"\ndsp = "ice40"\n[[material]]\nname = "m"\nn = 45\n')
+    with pytest.raises(ConfigError, match=r": dsp = 'ice40' instantiates SB_MAC16 blocks and ice40-hx8k has none"):
+        plan_scene(scene)
+
+
 def test_the_search_ranks_a_misfit_after_every_fit():
     s = load_scene(DEFAULT)
     big = plan_scene(replace(s, hardware={**s.hardware, "dsp": "inferred"}))
