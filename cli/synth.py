@@ -73,8 +73,7 @@ def cmd_synth(args):
     if out["choice"] is not None:
         print(f"depth: {out['choice'].reason} (tried "
               + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
-    print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
-          f"{fpga.dsp_shape(u.device).label} DSP block(s) by the tiling rule of docs/sweeps.md")
+    print(f"unit:      {resources_text(u.resources, fpga)}; {fpga.dsp_shape(u.device).need_text(out['dsp18_needed'])}")
     net = out["netlist"]
     print(f"netlist:   {record_text(net)}")
     fmax = "Fmax:     " if net["proven"] else "Fmax (of a netlist NOT proven):"
@@ -109,8 +108,7 @@ def _estimate_text(args, out, fpga):
     u, b = out["unit"], out["baseline"]
     print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']} "
           f"({ESTIMATE}: synthesis only, no Fmax)")
-    print(f"unit:      {resources_text(u.resources, fpga)}; the product widths need {out['dsp18_needed']} "
-          f"{fpga.dsp_shape(u.device).label} DSP block(s) by the tiling rule of docs/sweeps.md")
+    print(f"unit:      {resources_text(u.resources, fpga)}; {fpga.dsp_shape(u.device).need_text(out['dsp18_needed'])}")
     print(f"netlist:   {record_text(out['netlist'])}")
     print(f"latency:   {u.latency_cycles} cycles")
     if b is not None:

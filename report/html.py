@@ -40,6 +40,11 @@ def _esc(v):
     return html.escape(str(v), quote=True)
 
 
+def _sentence(text):
+    """``text`` with its first letter upper case."""
+    return text[:1].upper() + text[1:]
+
+
 def _png_size(png):
     """``(width, height)`` from a PNG's header chunk."""
     if png[:8] != b"\x89PNG\r\n\x1a\n" or png[12:16] != b"IHDR":
@@ -284,9 +289,7 @@ def _resources_html(hw):
     fpga, device = parse_target(hw.get("target"), key="target")
     return (f"<p>Resources (Yosys {fpga.synth_pass} of the unit alone, from the same synthesis): "
             + ", ".join(f"{fpga.labels[key]} {res.get(key, 0)}" for key in RESOURCE_KEYS) + "."
-            + (f" Its product widths need {need} {fpga.dsp_shape(device).label} DSP block(s) by the tiling "
-               f"rule of docs/sweeps.md."
-               if need is not None else "") + "</p>")
+            + (f" {_sentence(fpga.dsp_shape(device).need_text(need))}." if need is not None else "") + "</p>")
 
 
 def _cost_html(cost, images):

@@ -147,6 +147,11 @@ def test_the_shape_fields_are_checked_and_the_reference_width_defaults_to_the_bl
     assert DspShape(25, 18, True).side_limbs(0) == (24, 25) and DspShape(25, 18, True).side_limbs(1) == (17, 18)
     assert DspShape(16, 16, False).side_limbs(1) == (16, 16)
     assert DspShape(12, 12, True, soft=True).blocks((30, 30), (True, True)) == 0
+    assert DspShape(25, 18, True).label == "25x18"
+    assert DspShape(18, 18, True).need_text(3) == ("the product widths need 3 18x18 DSP block(s) by the tiling rule "
+                                                   "of docs/sweeps.md")
+    assert DspShape(12, 12, False, soft=True).need_text(0) == ("its products are soft 12x12 limbs in the fabric "
+                                                               "(no DSP block)")
     for bad in ({"carry_bits": 1}, {"carry_bits": True}, {"bare_bits": 0}, {"soft": 1}):
         with pytest.raises(ValueError, match=f"{next(iter(bad))} must be"):
             DspShape(18, 18, True, **bad)

@@ -111,6 +111,13 @@ class DspShape:
         """``"<a_bits>x<b_bits>"``, as tables name the shape."""
         return f"{self.a_bits}x{self.b_bits}"
 
+    def need_text(self, blocks):
+        """What text says a unit's products take of this shape: ``blocks``
+        blocks by the tiling rule, or, a :attr:`soft` shape, fabric limbs."""
+        if self.soft:
+            return f"its products are soft {self.label} limbs in the fabric (no DSP block)"
+        return f"the product widths need {blocks} {self.label} DSP block(s) by the tiling rule of docs/sweeps.md"
+
     @property
     def signed_limb_bits(self):
         """The widest signed operand limb one block takes (its narrower port)."""
