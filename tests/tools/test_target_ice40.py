@@ -98,6 +98,20 @@ def test_a_small_unit_places_routes_and_times(tmp_path):
     assert u.utilization["ICESTORM_LC"]["available"] == ICE40.capacity["up5k"].lut
 
 
+def test_the_up5k_fabric_is_far_below_its_bare_multiplier(tmp_path):
+    """Why no UP5K unit nears 0.95 of its baseline: nextpnr-ice40 gives the
+    SB_MAC16 no arc through the multiply, and even a registered 8-bit adder,
+    the least a unit adds, is slower than half the bare multiplier."""
+    adder = ("module add8(input wire clk, input wire [7:0] a, input wire [7:0] b, output reg [8:0] s);\n"
+             "  reg [7:0] a_r, b_r;\n  always @(posedge clk) begin a_r <= a; b_r <= b; s <= a_r + b_r; end\n"
+             "endmodule\n")
+    opts = dict(target="ice40-up5k", seeds=(1,), cache_dir=tmp_path, progress=lambda m: None)
+    add = flow.synthesize(adder, "add8", latency=2, **opts)
+    bare = flow.synthesize_baseline(**opts)
+    assert add.critical_path["carry_cells"] >= 7 and bare.resources["dsp"] == 1
+    assert add.fmax_mhz < 0.6 * bare.fmax_mhz
+
+
 def test_a_design_that_fills_the_device_in_placement_is_a_misfit(tmp_path):
     """8000 flip-flops and no LUT pass the fit check made after Yosys (LUTs
     only), but each takes one of the HX8K's 7680 logic cells: nextpnr's

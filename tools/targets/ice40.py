@@ -43,7 +43,12 @@ constraint file (nextpnr places the timing wrapper's pins itself).
   block). So it does not time the multiply (:attr:`ICE40.dsp_timed` is
   ``False``): an iCE40 Fmax holds for the fabric (carry chains, LUTs,
   routing), and the bare multiplier's Fmax is that of the routing out of the
-  block. The docs say so beside every iCE40 figure.
+  block. The docs say so beside every iCE40 figure. nextpnr's own source
+  agrees (``ice40/arch.cc``: every ICESTORM_DSP port is a register port,
+  0.1 ns setup and clock-to-output). On the UP5K that baseline is out of the
+  fabric's reach: a bare registered adder of 8, 16 and 32 bits runs at 92.1,
+  73.3 and 52.1 MHz against the bare multiplier's 202.7 (seed 1,
+  2026-12-25), so no unit, which adds, comes near 0.95 of it there.
 """
 
 import re
