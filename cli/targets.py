@@ -10,8 +10,8 @@ def target_rows():
     """One JSON-ready dict per ``"<family>-<device>"`` (registry order):
     its family, device, default package, whether it is timed (else
     :data:`~cubispec.tools.targets.base.ESTIMATE`) and whether its products
-    are timed, the DSP block's shape and
-    count, the limbs a unit's products are cut into there
+    are (``dsp_timed``), the DSP block's shape and count, the limbs a unit's
+    products are cut into there
     (:meth:`~cubispec.tools.targets.base.Target.dsp_shape`), LUTs, flip-flops
     and block RAMs."""
     rows = []
@@ -21,7 +21,8 @@ def target_rows():
             rows.append({
                 "name": t.name(device), "family": t.family, "title": t.title, "device": device,
                 "package": t.default_package_of(device), "packages": list(t.packages_of(device)),
-                "timed": t.timed, "estimate": None if t.timed else ESTIMATE, "dsp_timed": t.timed and t.products_timed(device),
+                "timed": t.timed, "estimate": None if t.timed else ESTIMATE,
+                "dsp_timed": t.timed and t.products_timed(device),
                 "default": t.default and device == t.default_device,
                 "dsp": {"cell": t.labels["dsp"], "a_bits": t.dsp.a_bits, "b_bits": t.dsp.b_bits,
                         "signed": t.dsp.signed, "count": cap.dsp},
