@@ -73,7 +73,7 @@ def cmd_synth(args):
     if out["choice"] is not None:
         print(f"depth: {out['choice'].reason} (tried "
               + ", ".join(f"{k}: {r.fmax_mhz:.1f} MHz" for k, r in out["tried"].items()) + ")")
-    print(f"unit:      {resources_text(u.resources, fpga)}; {fpga.dsp_shape(u.device).need_text(out['dsp18_needed'])}")
+    print(_unit_text(out, fpga))
     net = out["netlist"]
     print(f"netlist:   {record_text(net)}")
     fmax = "Fmax:     " if net["proven"] else "Fmax (of a netlist NOT proven):"
@@ -103,12 +103,19 @@ def _netlist_status(record):
     return 1
 
 
+def _unit_text(out, fpga):
+    """The ``unit:`` line: the unit's resources, and what its products take of its device's DSP shape."""
+    u = out["unit"]
+    return (f"unit:      {resources_text(u.resources, fpga)}; "
+            f"{fpga.dsp_shape(u.device).need_text(out['dsp18_needed'])}")
+
+
 def _estimate_text(args, out, fpga):
     """The text of a target that is not timed: resources, and no Fmax."""
     u, b = out["unit"], out["baseline"]
     print(f"scene {args.scene}: {fpga.title}-{u.device} {u.package}, multiplier_stages = {out['stages']} "
           f"({ESTIMATE}: synthesis only, no Fmax)")
-    print(f"unit:      {resources_text(u.resources, fpga)}; {fpga.dsp_shape(u.device).need_text(out['dsp18_needed'])}")
+    print(_unit_text(out, fpga))
     print(f"netlist:   {record_text(out['netlist'])}")
     print(f"latency:   {u.latency_cycles} cycles")
     if b is not None:

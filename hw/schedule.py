@@ -739,5 +739,6 @@ def schedule_for(spec, m, primitive=False):
     ``primitive``: vendor primitives where ``spec.dsp`` asks for them (for
     Verilog), else their Amaranth behaviour (for Amaranth's simulator)."""
     if spec.schedule == "timed":
-        return Timed(m, spec.cfg.structure, dsp_shape(spec), spec.dsp, primitive, _target(spec)[0].bram_bits)
+        target, device = _target(spec)
+        return Timed(m, spec.cfg.structure, target.dsp_shape(device), spec.dsp, primitive, target.bram_bits)
     return Levels(m, spec.cfg.structure, spec.multiplier_stages)

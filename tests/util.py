@@ -5,6 +5,7 @@ the independent fixed-point models of docs/fixed-point.md (``Spec``, ``Doc``).""
 import contextlib
 import io
 import random
+import re
 import sys
 import traceback
 import warnings
@@ -525,6 +526,11 @@ clock_mhz = 50
 name = "dull"
 n = 5
 """
+
+
+def operand_registers(verilog):
+    """Width of every operand-limb register (``*_op_*``) that ``verilog`` declares."""
+    return [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog)]
 
 
 def tiny_synth(target, cache_dir, baseline=False):

@@ -2,7 +2,6 @@
 DSP count come from ``UnitSpec.target``'s shape, and the outputs stay the
 golden model's (a made-up family with a 12 x 12 block, registered for the test)."""
 
-import re
 from math import ceil
 
 import pytest
@@ -16,7 +15,7 @@ from cubispec.model.scene import parse_scene, plan
 from cubispec.tools import targets
 from cubispec.tools.targets.base import DspShape
 from test_rtl import check_results, edge_codes, random_items
-from util import check_protocol, drive
+from util import check_protocol, drive, operand_registers
 
 SCENE = """
 [datapath]
@@ -56,16 +55,11 @@ def _unit(target):
     return plan(parse_scene(SCENE.format(target=line), "toy.toml")).unit
 
 
-def _operand_registers(verilog):
-    """Width of every operand-limb register the Verilog declares (``*_op_*``)."""
-    return [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog)]
-
-
 def test_the_limbs_follow_the_targets_block(toy):
     default, small = _unit(None), _unit(toy)
     assert dsp_shape(small) == DspShape(SMALL, SMALL, True) and dsp_shape(default) == targets.default_target().dsp
-    wide = _operand_registers(verilog_text(default))
-    narrow = _operand_registers(verilog_text(small))
+    wide = operand_registers(verilog_text(default))
+    narrow = operand_registers(verilog_text(small))
     assert max(wide) > SMALL, "the scene must have operands wider than the toy block, or it tests nothing"
     assert narrow and max(narrow) <= SMALL
     assert len(narrow) > len(wide)        # narrower limbs: more partial products

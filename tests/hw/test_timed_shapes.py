@@ -14,7 +14,7 @@ from cubispec.model.scene import parse_scene, plan
 from cubispec.tools import targets
 from cubispec.tools.targets.base import DspShape
 from test_rtl import check_results, edge_codes, random_items
-from util import check_protocol, drive
+from util import check_protocol, drive, operand_registers
 
 SCENE = """
 [datapath]
@@ -121,7 +121,7 @@ def test_the_carry_limit_splits_the_structures_own_sums(family, structure, sums)
 @pytest.mark.parametrize("family", ["dsp48e1"], indirect=True)
 def test_an_asymmetric_block_takes_the_wide_operand_on_its_wide_port(family):
     spec = _unit(family.name(), bits=16)
-    ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+    ops = operand_registers(verilog_text(spec))
     assert max(ops) > 18, "some limb must use the 25-bit port"
     assert max(ops) <= 25
 
@@ -129,7 +129,7 @@ def test_an_asymmetric_block_takes_the_wide_operand_on_its_wide_port(family):
 @pytest.mark.parametrize("family", ["mac16"], indirect=True)
 def test_a_block_of_per_operand_signedness_takes_16_bit_unsigned_limbs(family):
     spec = _unit(family.name(), bits=16)
-    ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+    ops = operand_registers(verilog_text(spec))
     assert max(ops) == 16
 
 
@@ -137,7 +137,7 @@ def test_a_block_of_per_operand_signedness_takes_16_bit_unsigned_limbs(family):
 def test_a_soft_shape_uses_no_dsp_block(family):
     spec = _unit(family.name())
     assert unit_cost(spec)["dsp18"] == 0
-    ops = [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
+    ops = operand_registers(verilog_text(spec))
     assert ops and max(ops) == family.dsp.limb_bits      # unsigned operands: the widest unsigned limb
 
 

@@ -4,8 +4,6 @@ small unit through Yosys and nextpnr-ice40 end to end (one seed, cold: about 5 s
 
 import pytest
 
-import re
-
 from cubispec.analysis.netlist import netlist_proof
 from cubispec.hw.cost import plan_scene, unit_cost
 from cubispec.hw.schedule import dsp_shape
@@ -15,7 +13,7 @@ from cubispec.tools.targets import flow, parse_target
 from cubispec.tools.targets.flow import DeviceMisfit
 from cubispec.tools.targets.ice40 import FABRIC_SHAPE, TARGET as ICE40
 
-from tests.util import tiny_synth
+from tests.util import operand_registers, tiny_synth
 
 #: Two materials at 14 bits: operands wider than a 12-bit limb, narrower than an SB_MAC16 port.
 LIMB_SCENE = ('[datapath]\nstructure = "shifted"\ninput_bits = 14\noutput_bits = 10\n'
@@ -46,10 +44,6 @@ def test_synthesis_keeps_the_hierarchy_and_maps_dsp_only_where_there_is_one():
     assert ICE40.pnr_args("up5k", "sg48", ()) == ["--up5k", "--package", "sg48"]
 
 
-def _operand_bits(spec):
-    return [int(hi) + 1 for hi in re.findall(r"reg (?:signed )?\[(\d+):0\] \w*_op_\w*", verilog_text(spec))]
-
-
 def test_a_device_without_sb_mac16_builds_soft_12_bit_limbs_and_its_netlist_is_the_unit(tmp_path):
     up5k, hx8k = (plan_scene(parse_scene(LIMB_SCENE, "limbs.toml"), target=t).unit
                   for t in ("ice40-up5k", "ice40-hx8k"))
@@ -58,7 +52,7 @@ def test_a_device_without_sb_mac16_builds_soft_12_bit_limbs_and_its_netlist_is_t
     # Both measured against the same bare 16 x 16 multiplier.
     assert FABRIC_SHAPE.baseline_bits == ICE40.dsp.baseline_bits == 16
     assert unit_cost(hx8k)["dsp18"] == 0 < unit_cost(up5k)["dsp18"]
-    assert max(_operand_bits(hx8k)) == 12 < max(_operand_bits(up5k)) <= 16
+    assert max(operand_registers(verilog_text(hx8k))) == 12 < max(operand_registers(verilog_text(up5k))) <= 16
     # Every code of both materials through Yosys' HX8K netlist, with its cell models.
     rec = netlist_proof(hx8k, target="ice40-hx8k", cache_dir=tmp_path, progress=lambda m: None)
     assert rec["proven"] is True and rec["vectors"] == 2 << 14
