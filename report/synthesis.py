@@ -25,6 +25,20 @@ def _untimed_text(rows):
     return f" ({'; '.join(parts)})." if parts else "."
 
 
+def _dsp_header(cell, shape):
+    """The DSP column's heading: the cells counted and, with a DSP block, the
+    blocks the unit's products need (a soft shape needs none: its limbs are
+    fabric)."""
+    if shape.soft:
+        return f"{cell['dsp']} (soft {shape.label} limbs, no DSP block)"
+    return f"{cell['dsp']} ({shape.label} needed)"
+
+
+def _dsp_cell(res, row, shape):
+    """The DSP column of a row: the cells, and the blocks needed (``_dsp_header``)."""
+    return f"{res['dsp']}" if shape.soft else f"{res['dsp']} ({row['dsp18_needed']})"
+
+
 def _unsynthesised(row):
     """Why a matrix row has no numbers: it does not fit, or a tool failed on it."""
     return f"does not fit: {row['misfit']}" if row.get("misfit") else f"synthesis failed: {row['failed']}"
@@ -64,7 +78,7 @@ def matrix_markdown(result):
     cell = fpga.labels
     lines = [
         "| scene | structure | materials | prune | multiplier_stages | dsp | Fmax MHz (spread) | vs bare | "
-        f"{cell['dsp']} ({shape.label} needed) | {cell['lut']} | {cell['carry']} | {cell['ff']} | {cell['bram']} | "
+        f"{_dsp_header(cell, shape)} | {cell['lut']} | {cell['carry']} | {cell['ff']} | {cell['bram']} | "
         "latency cycles | netlist after synthesis |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -78,7 +92,7 @@ def matrix_markdown(result):
         lines.append(
             f"| {r['name']} | {r['structure']} | {r['materials']} | {'yes' if r['prune'] else 'no'} | "
             f"{r['multiplier_stages']} | {r['dsp']} | {_fmax_cell(r)} | "
-            f"{r['ratio']:.3f} | {res['dsp']} ({r['dsp18_needed']}) | {res['lut']} | {res['carry']} | "
+            f"{r['ratio']:.3f} | {_dsp_cell(res, r, shape)} | {res['lut']} | {res['carry']} | "
             f"{res['ff']} | {res['bram']} | {r['latency_cycles']} | {_netlist_cell(r['netlist'])} |")
     w = result["worst"]
     timed = [r for r in result["rows"] if r["ratio"] is not None]
@@ -120,7 +134,7 @@ def _estimate_markdown(result, fpga, shape):
     DSP ``shape``): resources alone."""
     cell = fpga.labels
     lines = [
-        f"| scene | structure | materials | multiplier_stages | {cell['dsp']} ({shape.label} needed) | {cell['lut']} | "
+        f"| scene | structure | materials | multiplier_stages | {_dsp_header(cell, shape)} | {cell['lut']} | "
         f"{cell['carry']} | {cell['ff']} | {cell['bram']} | latency cycles |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -130,7 +144,7 @@ def _estimate_markdown(result, fpga, shape):
         if r.get("misfit") or r.get("failed"):
             lines.append(head + f"{_unsynthesised(r)} | - | - | - | - | - |")
         else:
-            lines.append(head + f"{res['dsp']} ({r['dsp18_needed']}) | {res['lut']} | {res['carry']} | {res['ff']} | "
+            lines.append(head + f"{_dsp_cell(res, r, shape)} | {res['lut']} | {res['carry']} | {res['ff']} | "
                                 f"{res['bram']} | {r['latency_cycles']} |")
     base = result["baseline"].resources
     width = shape.baseline_bits

@@ -50,6 +50,18 @@ def test_a_timed_matrix_with_scenes_that_do_not_fit(monkeypatch):
     assert "0 of 2 scenes reach 0.95 (1 do not fit the device)." in text
 
 
+def test_a_device_without_dsp_blocks_has_no_blocks_needed(monkeypatch):
+    # The HX8K builds every product from soft 12 x 12 limbs: its table counts
+    # the (zero) SB_MAC16 cells and says the limbs are soft, not that the
+    # unit needs some number of 12 x 12 blocks.
+    res = _matrix(monkeypatch, "ice40-hx8k", 80.0, 100.0)
+    text = matrix_markdown(res)
+    assert "SB_MAC16 (soft 12x12 limbs, no DSP block)" in text and "needed" not in text
+    row = next(line for line in text.splitlines() if line.startswith("| one-n45 |")).split(" | ")
+    assert row[7:9] == ["0.800", "2"]               # the ratio, then the cell count alone
+    assert "Bare 16x16 multiplier in the same run: 100.0 MHz" in text
+
+
 def test_an_estimate_table_has_no_fmax(monkeypatch):
     res = _matrix(monkeypatch, "xilinx-xc7a35t", None, None)
     assert all(r["ratio"] is None and r["fmax_mhz"] is None for r in res["rows"]) and res["worst"] is None
