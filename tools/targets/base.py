@@ -321,6 +321,12 @@ class Target(ABC):
         checked against it in a test) and that Verilator runs faster.
         A model's `` `include`` files are read from the folder of the
         model file it goes into.
+    cell_additions : dict
+        Module name -> cubispec's Verilog model of a cell that Yosys' models
+        do not simulate: it takes the place of the cell's blackbox in
+        :attr:`cell_models`, or is added where a netlist uses a cell they do
+        not declare. Each states what it covers and stops the simulation
+        outside it.
     vendor_dsp : VendorDsp or None
         The primitive of ``dsp = "<family>"``; ``None``: the family has no
         vendor-primitive option.
@@ -356,6 +362,7 @@ class Target(ABC):
     dsp: DspShape
     cell_models: tuple = ()
     cell_replacements: dict = {}
+    cell_additions: dict = {}
     vendor_dsp = None
     bram_bits = 0
     labels: dict

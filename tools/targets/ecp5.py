@@ -30,6 +30,7 @@ from amaranth.hdl import ClockSignal, Const, Instance, Signal, signed
 
 from cubispec.tools.yowasp import Tool
 
+from . import _ecp5_dp16kd
 from .base import Capacity, DspShape, Target, VendorDsp, resource_record
 
 __all__ = ["DEVICES", "PACKAGES", "CAPACITY", "CELLS", "OPERAND_BITS", "PRODUCT_BITS", "INPUT_REGISTERS", "SIM_MODEL_FILE",
@@ -221,6 +222,8 @@ class ECP5(Target):
     # MULT18X18D is only a blackbox in Yosys' ECP5 library (cells_bb.v): a
     # netlist that keeps one takes :attr:`Mult18x18d.sim_model` besides.
     cell_models = ("ecp5/cells_sim.v",)
+    # DP16KD, where Yosys maps tables, is a blackbox there too (tools/targets/_ecp5_dp16kd.py).
+    cell_additions = {_ecp5_dp16kd.MODULE: _ecp5_dp16kd.SIM_MODEL}
     # DP16KD: 18 Kbit (16K x 1 .. 512 x 36)
     bram_bits = 18432
     vendor_dsp = Mult18x18d()

@@ -45,7 +45,7 @@ from cubispec.model.errors import ConfigError
 from cubispec.tools.yowasp import Tool
 
 from ._cells import count_cells, ff_cells
-from . import _nexus_lut4
+from . import _nexus_lut4, _nexus_pdp16k
 from ._nexus_mult18 import Mult18x18
 from .base import Capacity, DspShape, Target, resource_record
 
@@ -128,6 +128,8 @@ class Nexus(Target):
     cell_models = ("nexus/cells_sim.v",)
     # The netlist proof runs about 3.5x faster with this LUT4 than with Yosys' (tools/targets/_nexus_lut4.py).
     cell_replacements = {_nexus_lut4.MODULE: _nexus_lut4.SIM_MODEL}
+    # Yosys maps tables to PDPSC16K and has no model of it (tools/targets/_nexus_pdp16k.py).
+    cell_additions = {_nexus_pdp16k.MODULE: _nexus_pdp16k.SIM_MODEL}
     # dsp = "nexus": each limb product one MULT18X18 with its input and output registers
     # (tools/targets/_nexus_mult18.py).
     vendor_dsp = Mult18x18()
