@@ -28,7 +28,7 @@ writes them. A word of ``w`` = 9, 18 or 36 bits at address ``a`` is bytes
 ties high). So what the proof shows is that the netlist computes the unit
 when the block reads its ``INITVAL`` as Yosys writes it: Yosys' layout is the
 reference here, since no model of the cell's own is at hand to check this
-one against. ``tests/tools/test_nexus_pdp16k.py`` maps ROMs of each width
+one against. ``tests/tools/test_block_ram_models.py`` maps ROMs of each width
 through ``synth_nexus`` and reads every word back through this model.
 """
 
