@@ -18,7 +18,7 @@ from cubispec.hw.verilog import verilog_text
 from cubispec.analysis.netlist import SYNTHESIS, netlist_proof, skipped_record, unproven_record
 
 __all__ = ["DepthChoice", "choose_depth", "unit_for", "scene_target", "synth_scene", "scene_report", "MATRIX",
-           "matrix_scenes", "matrix_unit", "synth_matrix"]
+           "matrix_scenes", "matrix_unit", "synth_matrix", "counted"]
 
 
 # -- choosing the pipeline depth ---------------------------------------------
@@ -282,7 +282,8 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
         :class:`SynthResult`), ``rows`` (per scene, in the order of ``paths``:
         structure, materials, Fmax median, min and max, ``ratio`` to the bare
         multiplier's median, resources, ``dsp18_needed``, latency and critical
-        path, ``netlist``) and ``worst`` (the row of the lowest ratio).
+        path, ``netlist``) and ``worst`` (the row of the lowest ratio among
+        those that :func:`counted`).
     """
     # The process pool (multiprocessing, logging: 5 to 10 ms) only here, not on
     # the start of every command (cli/main imports this module).
@@ -302,6 +303,14 @@ def synth_matrix(paths, seeds=(1, 2, 3), jobs=2, target=None, cache_dir=None, pr
             rows = list(pool.map(_matrix_row, work))
     for row in rows:
         row["ratio"] = None if row["fmax_mhz"] is None else row["fmax_mhz"] / base.fmax_mhz
-    timed = [r for r in rows if r["ratio"] is not None]
+    timed = [r for r in rows if counted(r)]
     return {"target": target, "baseline": base, "rows": rows,
             "worst": min(timed, key=lambda r: r["ratio"]) if timed else None}
+
+
+def counted(row):
+    """Whether a matrix row's ratio counts (in the worst ratio and in the
+    scenes that reach the floor): it has one, and its netlist after synthesis
+    is not shown to be another circuit than the unit (an Fmax of that
+    netlist is not the unit's)."""
+    return row["ratio"] is not None and row.get("netlist", {}).get("proven") is not False

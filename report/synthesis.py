@@ -11,7 +11,7 @@ from cubispec.tools.targets.flow import (TARGET_MHZ, path_text, resources_text, 
                                          synthesize_vendor_baseline)
 from cubispec.tools.versions import stamp
 from cubispec.analysis.measure import material_rows
-from cubispec.analysis.synthesis import MATRIX, matrix_scenes, scene_target, synth_matrix, unit_verilog
+from cubispec.analysis.synthesis import MATRIX, counted, matrix_scenes, scene_target, synth_matrix, unit_verilog
 
 __all__ = ["DOC_WIDTHS", "DOC_TOOLS", "FAMILY_TARGETS", "FAMILY_SEEDS", "doc_tools", "whole_range_error",
            "matrix_markdown", "families_markdown", "doc_markdown"]
@@ -19,9 +19,11 @@ __all__ = ["DOC_WIDTHS", "DOC_TOOLS", "FAMILY_TARGETS", "FAMILY_SEEDS", "doc_too
 
 # -- docs/synthesis.md -------------------------------------------------------
 def _untimed_text(rows):
-    """The end of the matrix's summary line: the scenes that have no ratio, and why."""
+    """The end of the matrix's summary line: the scenes whose ratio is not counted, and why."""
     misfit, failed = sum(bool(r.get("misfit")) for r in rows), sum(bool(r.get("failed")) for r in rows)
-    parts = [f"{misfit} do not fit the device"] * bool(misfit) + [f"{failed} failed in synthesis"] * bool(failed)
+    other = sum(r["ratio"] is not None and not counted(r) for r in rows)
+    parts = ([f"{misfit} do not fit the device"] * bool(misfit) + [f"{failed} failed in synthesis"] * bool(failed)
+             + [f"{other} whose netlist is not the unit, not counted"] * bool(other))
     return f" ({'; '.join(parts)})." if parts else "."
 
 
@@ -95,7 +97,7 @@ def matrix_markdown(result):
             f"{r['ratio']:.3f} | {_dsp_cell(res, r, shape)} | {res['lut']} | {res['carry']} | "
             f"{res['ff']} | {res['bram']} | {r['latency_cycles']} | {_netlist_cell(r['netlist'])} |")
     w = result["worst"]
-    timed = [r for r in result["rows"] if r["ratio"] is not None]
+    timed = [r for r in result["rows"] if counted(r)]
     width = shape.baseline_bits
     if w is None:
         return "\n".join(lines + ["", f"No scene fits the device. Bare {width}x{width} multiplier: "

@@ -9,6 +9,8 @@ from cubispec.analysis import synthesis
 from cubispec.analysis.netlist import skipped_record
 from cubispec.hw.cost import plan_scene, unit_cost
 from cubispec.model.errors import ConfigError
+from cubispec.model.structures import REGISTRY
+from cubispec.tools.targets.ecp5 import TARGET as ECP5
 from cubispec.tools.targets.flow import SynthResult
 from util import ROOT
 
@@ -17,7 +19,7 @@ def test_the_matrix_covers_every_axis():
     paths = synthesis.matrix_scenes(ROOT)
     assert len(paths) >= 12 and paths[0] == ROOT / "scenes/default.toml"
     plans = [plan_scene(p) for p in paths]
-    assert {p.cfg.structure for p in plans} == {"direct", "horner", "shifted", "exact"}
+    assert {p.cfg.structure for p in plans} == set(REGISTRY)               # every structure
     sizes = [len(p.rom) for p in plans]
     assert min(sizes) == 1 and max(sizes) >= 16
     ns = [c.n for p in plans for _, c in p.cubics]
@@ -40,6 +42,36 @@ def _fake(fmax):
                            wrapped={}, fmax_by_seed={s: fmax(text) for s in seeds}, critical_path=None,
                            latency_cycles=latency, tools={})
     return synthesize
+
+
+def test_a_row_whose_netlist_is_not_the_unit_is_not_counted(monkeypatch):
+    # The slowest unit's netlist is shown to be another circuit: its Fmax is
+    # not the unit's, so neither the worst ratio nor the page's count of the
+    # scenes that reach 0.95 takes it, and the page says why.
+    from cubispec.report.synthesis import matrix_markdown
+    paths = synthesis.matrix_scenes(ROOT)[:3]
+    speeds, proofs = {}, []           # jobs=1: the rows in order, the first the slow one
+
+    def fmax(text):
+        return speeds.setdefault(text, 100.0 if not speeds else 150.0)
+
+    def netlist_proof(spec, **kw):
+        proofs.append(spec)
+        if len(proofs) > 1:
+            return skipped_record()
+        return {**skipped_record(), "proven": False, "mismatches": 3, "first_mismatch": None}
+    monkeypatch.setattr(synthesis, "synthesize", _fake(fmax))
+    monkeypatch.setattr(synthesis, "synthesize_baseline", lambda **kw: _fake(lambda t: 140.0)("", "bare", **kw))
+    monkeypatch.setattr(synthesis, "netlist_proof", netlist_proof)
+    res = synthesis.synth_matrix(paths, seeds=(1,), jobs=1, progress=lambda m: None)
+    rows = res["rows"]
+    assert rows[0]["ratio"] == pytest.approx(100 / 140) and not synthesis.counted(rows[0])
+    assert all(synthesis.counted(r) for r in rows[1:]) and res["worst"] is rows[1]
+    for r in rows:        # this file's fake gives the native ECP5 counts, the page the normalised record
+        r["resources"] = ECP5.normalise({**r["resources"], "other": {}})
+    text = matrix_markdown(res)
+    assert "2 of 2 scenes reach 0.95 (1 whose netlist is not the unit, not counted)." in text
+    assert "**NOT the unit**: 3 mismatches" in text
 
 
 def test_rows_ratios_and_the_worst(monkeypatch):
