@@ -19,6 +19,7 @@ from cubispec.model.scene import load_scene, plan
 from cubispec.sim.netlist import models_text, target_models, unmodelled_cells
 from cubispec.sim.toolchain import verilator_bin, verilator_env
 from cubispec.tools.targets.ecp5 import TARGET as ECP5
+from cubispec.tools.targets.ice40 import TARGET as ICE40
 from cubispec.tools.targets.nexus import TARGET as NEXUS
 from cubispec.tools.yowasp import YOSYS, run_tool
 from tests.util import TB_MAIN
@@ -48,11 +49,12 @@ def _roms(shapes, seed):
 
 
 def _synthesise(tmp_path, fpga, shapes, seed=1):
-    """``(words written, netlist)`` of :func:`_roms` through the family's ``synth_*``."""
+    """``(words written, netlist)`` of :func:`_roms` through the target's synthesis commands."""
     text, words = _roms(shapes, seed)
     (tmp_path / "roms.v").write_text(text)
-    run_tool(YOSYS, ["-q", "-p", f"read_verilog roms.v; {fpga.synth_pass} -top roms; write_verilog -noattr net.v"],
-             tmp_path, "yosys.out", "yosys.log")
+    script = ["read_verilog roms.v", *fpga.synth_commands("roms"), "write_verilog -noattr net.v"]
+    (tmp_path / "roms.ys").write_text("\n".join(script) + "\n")
+    run_tool(YOSYS, ["-q", "-s", "roms.ys"], tmp_path, "yosys.out", "yosys.log")
     return words, (tmp_path / "net.v").read_text()
 
 
@@ -135,3 +137,17 @@ def test_a_segmented_unit_with_its_table_in_block_ram_is_proven(tmp_path, target
     name = CELL[target.split("-")[0]]
     assert record["proven"] is True and record["vectors"] == 4 * 1024 and record["mismatches"] == 0
     assert any(f"cubispec's {name}" in m["source"] for m in record["models"])
+
+
+# 12 bits in a 16-bit-wide block, and 57 in four: the words that do not fill their blocks.
+ICE40_SHAPES = ((12, 256), (57, 256), (16, 256))
+
+
+def test_ice40_tables_that_do_not_fill_their_blocks_read_back(tmp_path):
+    # Yosys' own SB_RAM40_4K model; without the flow's setundef step (docs/bugs/yosys-ice40-bram/)
+    # the first two read back wrong (5 of 256 and 36 of 256 words right).
+    words, netlist = _synthesise(tmp_path, ICE40, ICE40_SHAPES)
+    assert re.search(r"\.READ_MODE\(2'h0\)", netlist) and "'bx" not in netlist
+    rows, _ = _read_back(tmp_path / "model", ICE40, ICE40_SHAPES, netlist)
+    for k, ((_, d), ws) in enumerate(zip(ICE40_SHAPES, words)):
+        assert [rows[a][k] for a in range(d)] == ws, ICE40_SHAPES[k]

@@ -36,11 +36,18 @@ def test_synthesis_keeps_the_hierarchy_and_maps_dsp_only_where_there_is_one():
     up5k = ICE40.synth_commands("t", netlist="n.json", device="up5k")
     hx8k = ICE40.synth_commands("t", device="hx8k")
     # The design's own SB_MAC16s under another type while synth_ice40 -dsp (ice40_dsp) runs.
+    # synth_ice40 split around its map_ram step, the block RAM cells' undefined INIT bits set to 0
+    # between memory_libmap and brams_map.v (docs/bugs/yosys-ice40-bram/).
+    def ram(options):
+        return [f"synth_ice40 {options} -run :map_ram",
+                "memory_libmap -lib +/ice40/brams.txt -lib +/ice40/spram.txt -no-auto-huge",
+                "setundef -zero -params t:$__ICE40_RAM4K_",
+                "techmap -map +/ice40/brams_map.v -map +/ice40/spram_map.v", "ice40_braminit"]
     assert up5k == ["read_verilog -lib +/ice40/cells_sim.v", "hierarchy -top t",
                     "rename SB_MAC16 cubispec_SB_MAC16", "chtype -map SB_MAC16 cubispec_SB_MAC16",
-                    "synth_ice40 -noflatten -dsp -top t", "chtype -map cubispec_SB_MAC16 SB_MAC16",
-                    "delete cubispec_SB_MAC16", "write_json n.json"]
-    assert hx8k == ["synth_ice40 -noflatten -top t"]
+                    *ram("-noflatten -dsp -top t"), "synth_ice40 -noflatten -dsp -top t -run map_ffram:",
+                    "chtype -map cubispec_SB_MAC16 SB_MAC16", "delete cubispec_SB_MAC16", "write_json n.json"]
+    assert hx8k == [*ram("-noflatten -top t"), "synth_ice40 -noflatten -top t -run map_ffram:"]
     assert ICE40.pnr_args("up5k", "sg48", ()) == ["--up5k", "--package", "sg48"]
 
 

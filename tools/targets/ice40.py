@@ -59,7 +59,7 @@ from ._cells import count_cells, ff_cells
 from ._ice40_mac16 import Mac16
 from .base import Capacity, DspShape, Target, resource_record
 
-__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "FABRIC_SHAPE", "GUARDED_MAC16", "MAC16_GUARD_NOTE", "ICE40",
+__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "FABRIC_SHAPE", "GUARDED_MAC16", "MAC16_GUARD_NOTE", "BRAM_INIT_NOTE", "ICE40",
            "TARGET"]
 
 
@@ -98,6 +98,32 @@ CELLS = {"lut4": r"SB_LUT4", "carry": r"SB_CARRY", "ff": r"SB_DFF\w*", "mac16": 
          "ram40_4k": r"SB_RAM40_4K\w*", "spram": r"SB_SPRAM256KA"}
 
 
+#: What the docs and ``cubispec synth`` say of the block RAM step (:func:`_synth_ice40`).
+BRAM_INIT_NOTE = ("the block RAMs' contents are made free of undefined bits before Yosys maps them to "
+                  "SB_RAM40_4K, whose mapping otherwise turns stored bits undefined (docs/bugs/yosys-ice40-bram/); "
+                  "the netlist proof covers the result")
+
+
+def _synth_ice40(options, netlist):
+    """``synth_ice40 options`` with one step added to its block RAM mapping.
+
+    Yosys 0.71's ``brams_map.v`` permutes a block's ``INIT`` with XOR delta
+    swaps, and the bits of a block the memory does not fill (a 12-bit table
+    in a 16-bit-wide block) are undefined (``x``) there: an XOR with ``x`` is
+    ``x``, so stored bits that a swap pairs with unused ones become ``x`` as
+    well, and 0 in the netlist (a 12 x 256 ROM read back 5 of its 256 words
+    right). ``setundef -zero -params`` on the mapper's cells first gives the
+    unused bits 0, which the swaps carry only into unused places; the run is
+    otherwise ``synth_ice40``'s own, split around its ``map_ram`` step."""
+    head = f"synth_ice40 {options}"
+    return [f"{head} -run :map_ram",
+            "memory_libmap -lib +/ice40/brams.txt -lib +/ice40/spram.txt -no-auto-huge",
+            "setundef -zero -params t:$__ICE40_RAM4K_",
+            "techmap -map +/ice40/brams_map.v -map +/ice40/spram_map.v",
+            "ice40_braminit",
+            f"{head} -run map_ffram:" + (f" -json {netlist}" if netlist else "")]
+
+
 class ICE40(Target):
     """The Lattice iCE40 through Yosys ``synth_ice40`` and nextpnr-ice40."""
 
@@ -123,18 +149,18 @@ class ICE40(Target):
     carry_luts = 0
     cells_note = ("SB_LUT4 LUTs, SB_CARRY carry cells (beside the LUTs), SB_DFF* flip-flops, SB_MAC16 DSP blocks "
                   "(UP5K), SB_RAM40_4K block RAMs")
-    note = MAC16_GUARD_NOTE
+    note = f"{MAC16_GUARD_NOTE}; {BRAM_INIT_NOTE}"
 
     def dsp_shape(self, device=None):
         return self.dsp if self.capacity[device or self.default_device].dsp else FABRIC_SHAPE
 
     def synth_commands(self, top, netlist=None, device=None):
         if not self.capacity[device or self.default_device].dsp:
-            return [f"synth_ice40 -noflatten -top {top}" + (f" -json {netlist}" if netlist else "")]
+            return _synth_ice40(f"-noflatten -top {top}", netlist)
         # Elaborated first: hierarchy would rebuild a module from its AST, with the old cell type.
         return ["read_verilog -lib +/ice40/cells_sim.v", f"hierarchy -top {top}",
                 f"rename SB_MAC16 {GUARDED_MAC16}", f"chtype -map SB_MAC16 {GUARDED_MAC16}",
-                f"synth_ice40 -noflatten -dsp -top {top}",
+                *_synth_ice40(f"-noflatten -dsp -top {top}", None),
                 f"chtype -map {GUARDED_MAC16} SB_MAC16", f"delete {GUARDED_MAC16}",
                 *([f"write_json {netlist}"] if netlist else [])]
 
