@@ -153,21 +153,23 @@ def target_models(fpga, netlist_text, work):
             path.write_text(_expanded(share / m, text=text))
             source += f" with cubispec's {', '.join(swapped)} (tools/targets/{fpga.family}.py)"
         out.append((path, source))
-    # cubispec's models of the cells Yosys' files do not define at all (Nexus' PDPSC16K), where the
-    # netlist has one.
-    missing = set(unmodelled_cells(netlist_text, models_text([p for p, _ in out])))
-    for name in sorted(missing & set(fpga.cell_additions)):
-        path = Path(work) / f"{fpga.family}_{name}.v"
-        path.write_text(fpga.cell_additions[name])
-        out.append((path, f"cubispec's {name} model (tools/targets/{fpga.family}.py)"))
+    # cubispec's models of the cells that Yosys' files do not simulate at all, where the netlist has
+    # one: the vendor multiplier's (ECP5's MULT18X18D is a blackbox in cells_bb.v, not in these files)
+    # and the family's additions (Nexus' PDPSC16K). Only there: Verilator keeps the first of two
+    # modules of one name, so ours after Yosys' would never run.
+    shipped = models_text([p for p, _ in out])
+    own = [(name, text, f"{fpga.family}_{name}.v", f"cubispec's {name} model (tools/targets/{fpga.family}.py)")
+           for name, text in sorted(fpga.cell_additions.items())]
     vendor = fpga.vendor_dsp
-    # Only where Yosys' models have no behaviour of the cell (ECP5's MULT18X18D is a blackbox there):
-    # Verilator keeps the first of two modules of one name, so ours after Yosys' would never run.
-    if vendor is not None and re.search(rf"^\s*{re.escape(vendor.name)}\b", netlist_text, re.M) \
-            and unmodelled_cells(f"module t();\n  {vendor.name} u ();\nendmodule\n", models_text([p for p, _ in out])):
-        path = Path(work) / vendor.sim_model_file
-        path.write_text(vendor.sim_model)
-        out.append((path, f"cubispec tools/targets/{fpga.family}.py ({vendor.name} behavioural model)"))
+    if vendor is not None:
+        own.append((vendor.name, vendor.sim_model, vendor.sim_model_file,
+                    f"cubispec tools/targets/{fpga.family}.py ({vendor.name} behavioural model)"))
+    for name, text, file, source in own:
+        if re.search(rf"^\s*{re.escape(name)}\b", netlist_text, re.M) \
+                and unmodelled_cells(f"module t();\n  {name} u ();\nendmodule\n", shipped):
+            path = Path(work) / file
+            path.write_text(text)
+            out.append((path, source))
     return out
 
 

@@ -59,8 +59,8 @@ from ._cells import count_cells, ff_cells
 from ._ice40_mac16 import Mac16
 from .base import Capacity, DspShape, Target, resource_record
 
-__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "FABRIC_SHAPE", "GUARDED_MAC16", "MAC16_GUARD_NOTE", "BRAM_INIT_NOTE", "ICE40",
-           "TARGET"]
+__all__ = ["DEVICES", "DEVICE_PACKAGES", "CAPACITY", "CELLS", "FABRIC_SHAPE", "GUARDED_MAC16", "MAC16_GUARD_NOTE",
+           "BRAM_INIT_NOTE", "ICE40", "TARGET"]
 
 
 #: The cell type the design's own SB_MAC16 instances carry while ``synth_ice40 -dsp`` runs.
